@@ -1,0 +1,237 @@
+"""The ``hybrid-opt`` command line: a thin layer over Python calls.
+
+Every error a user can cause is a :class:`~symbolic.errors.HybridOptError`; it is
+printed as one line on stderr with exit status 2, never a traceback, and nothing is
+written before the inputs have all been checked.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+import numpy as np
+import sympy as sp
+
+from symbolic.errata import counts, ledger
+from symbolic.errors import HybridOptError
+from symbolic.models import MODELS, NDOF, check_model_id, get_derived, get_spec
+from symbolic.numeric import mode_stability, numeric_model, resolve
+from symbolic.presets import PRESETS, get_preset
+
+
+class UsageError(HybridOptError):
+    """A malformed command line."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2 (not argparse's usage dump)
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def parse_set(items: Sequence[str] | None) -> dict[str, object]:
+    """``NAME=VALUE`` pairs; VALUE is a number or a JSON list (a matrix for N-DOF models)."""
+    out: dict[str, object] = {}
+    for item in items or []:
+        name, sep, text = item.partition("=")
+        if not sep or not name:
+            raise UsageError(f"--set expects NAME=VALUE, got {item!r}")
+        text = text.strip()
+        try:
+            value = json.loads(text) if text.startswith("[") else float(text)
+        except ValueError:
+            raise UsageError(f"--set {name}: {text!r} is not a number") from None
+        if isinstance(value, list):
+            try:
+                value = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                raise UsageError(f"--set {name}: {text!r} is not a numeric matrix") from None
+        out[name] = value
+    return out
+
+
+def _jsonable(v):
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, float | int):
+        return float(v)
+    return v
+
+
+def _emit(text: str, path: str | None) -> None:
+    if path:
+        from hybrid_opt.cache import atomic_write_text
+
+        atomic_write_text(path, text + "\n")
+    else:
+        print(text)
+
+
+# ---------------------------------------------------------------- commands
+def cmd_models(args) -> None:
+    rows = []
+    for model_id in MODELS:
+        spec = get_spec(model_id)
+        derived_states = {
+            "impedance": [str(x) for x, _ in spec.states_i],
+            "admittance": [str(x) for x, _ in spec.states_a],
+        }
+        defaults = resolve(spec)
+        rows.append({
+            "id": model_id,
+            "section": spec.section,
+            "title": spec.title,
+            "states": derived_states,
+            "parameters": [
+                {"name": p.name, "unit": p.unit, "rule": p.rule, "description": p.description,
+                 "default": _jsonable(defaults[p.name]), "derived_default": p.derived is not None}
+                for p in spec.params
+            ],
+            "presets": [name for name, pre in PRESETS.items() if model_id in pre.models],
+            "dof": "parameter (--dof, default 2)" if model_id in NDOF else 1,
+        })
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return
+    for r in rows:
+        print(f"{r['id']:<24} thesis {r['section']:<8} {r['title']}")
+        print(f"    states impedance:  {', '.join(r['states']['impedance'])}")
+        print(f"    states admittance: {', '.join(r['states']['admittance'])}")
+        params = ", ".join(
+            f"{p['name']}={'I*' if r['id'] in NDOF else ''}{p['default']:g} {p['unit']}"
+            if not isinstance(p["default"], list) else f"{p['name']} {p['unit']}"
+            for p in r["parameters"]
+        )
+        print(f"    parameters: {params}")
+        print(f"    presets: {', '.join(r['presets']) or '-'}")
+
+
+def _symbolic_output(model_id: str, dof: int | None, fmt: str) -> str:
+    derived = get_derived(model_id, dof)
+    mats = derived.matrices
+    if fmt == "json":
+        return json.dumps({
+            "model": model_id,
+            "params": {p.name: str(p.symbol) for p in derived.spec.params},
+            "states": {k: [str(s) for s in v] for k, v in derived.states.items()},
+            "matrices": {k: [[str(e) for e in row] for row in v.tolist()]
+                         for k, v in mats.items()},
+            "exact": derived.exact,
+        }, indent=2)
+    if fmt == "latex":
+        return "\n\n".join(f"{_latex_name(k)} = {sp.latex(v)}" for k, v in mats.items())
+    return "\n\n".join(f"{k} =\n{sp.pretty(v, wrap_line=False, use_unicode=False)}"
+                       for k, v in mats.items())
+
+
+def _latex_name(name: str) -> str:
+    head, _, tail = name.partition("_")
+    return f"{head}_{{\\mathrm{{{tail}}}}}" if tail else head
+
+
+def cmd_derive(args) -> None:
+    check_model_id(args.model)
+    overrides = parse_set(args.set)
+    dof = args.dof
+    if args.symbolic and (args.preset or overrides):
+        raise UsageError("--symbolic cannot be combined with --preset or --set")
+    if args.symbolic:
+        print(_symbolic_output(args.model, dof, args.format))
+        return
+    values, derived, mats = numeric_model(args.model, preset=args.preset,
+                                          overrides=overrides, dof=dof)
+    stability = mode_stability(mats)
+    if args.format == "json":
+        print(json.dumps({
+            "model": args.model,
+            "params": {k: _jsonable(v) for k, v in values.items()},
+            "states": {k: derived.state_names(k) for k in derived.states},
+            "matrices": {k: v.tolist() for k, v in mats.items()},
+            "mode_stability": stability,
+            "exact": derived.exact,
+        }, indent=2))
+        return
+    if args.format == "latex":
+        print("\n\n".join(f"{_latex_name(k)} = {sp.latex(sp.Matrix(v).evalf(6))}"
+                          for k, v in mats.items()))
+        return
+    print(f"{args.model} at " + ", ".join(
+        f"{k}={v:g}" if not isinstance(v, np.ndarray) else f"{k}={v.tolist()}"
+        for k, v in values.items()))
+    for k in derived.states:
+        print(f"states ({k}): {', '.join(derived.state_names(k))}")
+    with np.printoptions(precision=6, suppress=False, linewidth=150):
+        for k, v in mats.items():
+            print(f"\n{k} =\n{v}")
+    print()
+    for mode, s in stability.items():
+        slow, fast = s["slowest_eigenvalue"], s["fastest_eigenvalue"]
+        print(f"{mode:<10} alone: {'stable' if s['stable'] else 'UNSTABLE'}; slowest eigenvalue "
+              f"{slow[0]:.6g}{slow[1]:+.6g}j, fastest {fast[0]:.6g}{fast[1]:+.6g}j")
+
+
+def cmd_check(args) -> None:
+    for m in args.models:
+        check_model_id(m)
+    rows = ledger(tuple(args.models) if args.models else None)
+    if args.json:
+        print(json.dumps([r.as_dict() for r in rows], indent=2))
+        return
+    w = {"model": 22, "equation": 8, "entry": 12, "verdict": 12}
+    print(f"{'model':<{w['model']}} {'eq.':<{w['equation']}} {'entry':<{w['entry']}} "
+          f"{'verdict':<{w['verdict']}} reason")
+    for r in rows:
+        print(f"{r.model:<{w['model']}} {r.equation:<{w['equation']}} {r.entry:<{w['entry']}} "
+              f"{r.verdict:<{w['verdict']}} {r.reason}")
+        if r.verdict != "agrees":
+            print(f"{'':<{w['model'] + w['equation'] + 2}}printed: {r.printed}")
+            print(f"{'':<{w['model'] + w['equation'] + 2}}derived: {r.derived}")
+    c = counts(rows)
+    print("\n" + ", ".join(f"{k}: {v}" for k, v in sorted(c.items())) + f" ({len(rows)} entries)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="hybrid-opt", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", parser_class=_Parser)
+    m = sub.add_parser("models", help="list the models: id, section, states, parameters, presets")
+    m.add_argument("--json", action="store_true")
+    m.set_defaults(func=cmd_models)
+
+    d = sub.add_parser("derive", help="derive a model's closed-loop matrices and reset maps")
+    d.add_argument("model")
+    d.add_argument("--preset", choices=None)
+    d.add_argument("--set", action="append", metavar="NAME=VALUE")
+    d.add_argument("--dof", type=int, help="number of joints of the N-DOF models (default 2)")
+    d.add_argument("--format", choices=["text", "latex", "json"], default="text")
+    d.add_argument("--symbolic", action="store_true",
+                   help="SymPy expressions instead of numbers (slow for N-DOF with dof > 2)")
+    d.set_defaults(func=cmd_derive)
+
+    c = sub.add_parser("check", help="the errata ledger: printed against derived, per entry")
+    c.add_argument("models", nargs="*")
+    c.add_argument("--json", action="store_true")
+    c.set_defaults(func=cmd_check)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        if not getattr(args, "command", None):
+            raise UsageError("missing command; choose one of: models, derive, check")
+        if getattr(args, "preset", None) is not None:
+            get_preset(args.preset, getattr(args, "model", None))
+        args.func(args)
+    except HybridOptError as exc:
+        print(f"hybrid-opt: error: {exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        return 0
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,196 @@
+"""Numbers for a model: parameter resolution (defaults, presets, overrides, rules) and
+the derived matrices evaluated at them.
+
+1-DOF models are derived symbolically once and then evaluated; N-DOF models
+(symbolic inverses of N x N matrices swell quickly) are derived with the parameter
+values substituted first, in exact rational arithmetic, so both routes are exact
+until the final conversion to float.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import sympy as sp
+
+from .engine import derive
+from .errors import HybridOptError
+from .model import RULES, DerivedModel, ModelSpec, Param
+from .models import NDOF, get_derived, get_spec
+from .presets import get_preset
+
+Value = float | np.ndarray
+
+
+class ParameterError(HybridOptError):
+    """A parameter value that is unknown, not a number, or breaks its rule."""
+
+
+def _check_rule(p: Param, value: Value) -> None:
+    rule = p.rule
+    if p.is_matrix:
+        a = np.asarray(value, dtype=float)
+        if not np.all(np.isfinite(a)):
+            raise ParameterError(f"{p.name} must be finite")
+        if rule in ("spd", "psd", "symmetric") and not np.allclose(a, a.T, rtol=0, atol=1e-12):
+            raise ParameterError(f"{p.name} {RULES[rule]} (it is not symmetric)")
+        if rule in ("spd", "psd"):
+            low = float(np.linalg.eigvalsh((a + a.T) / 2).min())
+            if (rule == "spd" and low <= 0) or (rule == "psd" and low < 0):
+                raise ParameterError(f"{p.name} {RULES[rule]} (smallest eigenvalue {low:g})")
+        return
+    v = float(value)
+    if not math.isfinite(v):
+        raise ParameterError(f"{p.name} must be a finite number, got {value}")
+    bad = (
+        (rule == "positive" and v <= 0)
+        or (rule == "nonnegative" and v < 0)
+        or (rule == "unit" and not 0 <= v <= 1)
+    )
+    if bad:
+        raise ParameterError(f"{p.name} {RULES[rule]}, got {v:g}")
+
+
+def _as_value(p: Param, value, dof: int) -> Value:
+    if p.is_matrix:
+        a = np.asarray(value, dtype=float)
+        if a.ndim == 0:
+            return float(a) * np.eye(dof)
+        if a.ndim == 1 and a.shape == (dof,):
+            return np.diag(a)
+        if a.shape != (dof, dof):
+            raise ParameterError(f"{p.name} must be a scalar, {dof} diagonal values or a "
+                                 f"{dof}x{dof} matrix, got shape {a.shape}")
+        return a
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{p.name} must be a number, got {value!r}") from None
+
+
+def resolve(spec: ModelSpec, preset: str | None = None,
+            overrides: dict[str, object] | None = None) -> dict[str, Value]:
+    """All parameter values of ``spec``: defaults < preset < overrides, then derived ones.
+
+    A derived default (``K_d = 1.4 sqrt(K_p m)`` ...) is computed from the final values
+    unless it was given explicitly.
+    """
+    names = [p.name for p in spec.params]
+    given: dict[str, object] = {}
+    if preset is not None:
+        pre = get_preset(preset, spec.id)
+        given.update({k: v for k, v in pre.values.items() if k in names})
+    for k, v in (overrides or {}).items():
+        if k not in names:
+            raise ParameterError(
+                f"unknown parameter {k!r} for {spec.id}; parameters: {', '.join(names)}"
+            )
+        given[k] = v
+    values: dict[str, Value] = {}
+    for p in spec.params:
+        if p.name in given:
+            values[p.name] = _as_value(p, given[p.name], spec.dof)
+        elif p.default is not None:
+            values[p.name] = _as_value(p, p.default, spec.dof)
+    for p in spec.params:  # the given values first: derived ones are computed from them
+        if p.name in values:
+            _check_rule(p, values[p.name])
+    pending = [p for p in spec.params if p.name not in values]
+    for _ in range(len(pending) + 1):
+        for p in list(pending):
+            try:
+                values[p.name] = _as_value(p, p.derived(values), spec.dof)
+                pending.remove(p)
+            except KeyError:
+                continue
+    if pending:
+        raise ParameterError(f"cannot compute {', '.join(p.name for p in pending)}")
+    for p in spec.params:
+        _check_rule(p, values[p.name])
+    if "K_m" in values and "K_theta" in values and values["K_m"] <= values["K_theta"]:
+        raise ParameterError("K_m must exceed K_theta (K_c = (1/K_theta - 1/K_m)^-1 > 0, 5.16)")
+    return {p.name: values[p.name] for p in spec.params}
+
+
+def _exact(v: float) -> sp.Rational:
+    return sp.Rational(repr(float(v)))
+
+
+def substitution(spec: ModelSpec, values: dict[str, Value]) -> dict[sp.Symbol, sp.Rational]:
+    """Parameter symbols -> exact rationals of their float values."""
+    out: dict[sp.Symbol, sp.Rational] = {}
+    for p in spec.params:
+        v = values[p.name]
+        if p.is_matrix:
+            a = np.asarray(v, dtype=float)
+            for i in range(spec.dof):
+                for j in range(spec.dof):
+                    out[p.symbol[i, j]] = _exact(a[i, j])
+        else:
+            out[p.symbol] = _exact(v)
+    return out
+
+
+def specialise(spec: ModelSpec, subs: dict) -> ModelSpec:
+    """The spec with parameter values substituted in every expression."""
+
+    def s(e):
+        return sp.sympify(e).xreplace(subs)
+
+    env = spec.environment
+    return replace(
+        spec,
+        eom=[s(e) for e in spec.eom],
+        impedance=replace(spec.impedance, expr=[s(e) for e in spec.impedance.expr]),
+        admittance=replace(spec.admittance, expr=[s(e) for e in spec.admittance.expr]),
+        reference=replace(spec.reference, accel=[s(e) for e in spec.reference.accel]),
+        environment=None if env is None else ([s(e) for e in env] if isinstance(env, list)
+                                              else s(env)),
+        aux={k: s(v) for k, v in spec.aux.items()},
+        exogenous={k: s(v) for k, v in spec.exogenous.items()},
+        states_i=[(x, s(d)) for x, d in spec.states_i],
+        states_a=[(x, s(d)) for x, d in spec.states_a],
+        estimates={k: s(v) for k, v in spec.estimates.items()},
+    )
+
+
+def to_float(m: sp.Matrix) -> np.ndarray:
+    return np.array([[float(sp.N(v, 30)) for v in row] for row in m.tolist()], dtype=float)
+
+
+def numeric_model(model_id: str, *, preset: str | None = None,
+                  overrides: dict[str, object] | None = None,
+                  dof: int | None = None) -> tuple[dict[str, Value], DerivedModel,
+                                                   dict[str, np.ndarray]]:
+    """(parameter values, derivation, float matrices) of a model at given parameters."""
+    spec = get_spec(model_id, dof)
+    values = resolve(spec, preset, overrides)
+    subs = substitution(spec, values)
+    if model_id in NDOF:
+        derived = derive(specialise(spec, subs))
+        mats = {k: to_float(v) for k, v in derived.matrices.items()}
+    else:
+        derived = get_derived(model_id, None)
+        mats = {k: to_float(v.xreplace(subs)) for k, v in derived.matrices.items()}
+    return values, derived, mats
+
+
+def mode_stability(mats: dict[str, np.ndarray]) -> dict[str, dict]:
+    """Whether each mode alone is stable (Hurwitz), with its slowest/fastest eigenvalues."""
+    out = {}
+    for mode, key in (("impedance", "A_i"), ("admittance", "A_a"), ("convex", "A")):
+        if key not in mats:
+            continue
+        ev = np.linalg.eigvals(mats[key])
+        order = np.argsort(ev.real)
+        slow, fast = ev[order[-1]], ev[order[0]]
+        out[mode] = {
+            "stable": bool(ev.real.max() < 0),
+            "max_real_part": float(ev.real.max()),
+            "slowest_eigenvalue": [float(slow.real), float(slow.imag)],
+            "fastest_eigenvalue": [float(fast.real), float(fast.imag)],
+            "eigenvalues": [[float(v.real), float(v.imag)] for v in ev[order[::-1]]],
+        }
+    return out
