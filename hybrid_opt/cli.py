@@ -11,11 +11,14 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 import sympy as sp
 
-from symbolic.errata import counts, ledger
+import symbolic
+from hybrid_opt.cache import atomic_write_text, cache_dir, key
+from symbolic.errata import LedgerRow, counts, ledger
 from symbolic.errors import HybridOptError
 from symbolic.models import MODELS, NDOF, check_model_id, get_derived, get_spec
 from symbolic.numeric import mode_stability, numeric_model, resolve
@@ -62,8 +65,6 @@ def _jsonable(v):
 
 def _emit(text: str, path: str | None) -> None:
     if path:
-        from hybrid_opt.cache import atomic_write_text
-
         atomic_write_text(path, text + "\n")
     else:
         print(text)
@@ -172,10 +173,26 @@ def cmd_derive(args) -> None:
               f"{slow[0]:.6g}{slow[1]:+.6g}j, fastest {fast[0]:.6g}{fast[1]:+.6g}j")
 
 
+def cached_ledger(models: tuple[str, ...] | None):
+    """The ledger, cached on disk under a hash of every source file of ``symbolic``.
+
+    The cache holds plain JSON (parsed, never evaluated); a corrupt entry is rebuilt.
+    """
+    sources = sorted(Path(symbolic.__file__).parent.rglob("*.py"))
+    digest = key(*(p.read_bytes() for p in sources), repr(models))
+    path = cache_dir("ledger") / f"{digest}.json"
+    try:
+        return [LedgerRow(**row) for row in json.loads(path.read_text())]
+    except (OSError, ValueError, TypeError):
+        rows = list(ledger(models))
+        atomic_write_text(path, json.dumps([r.as_dict() for r in rows]))
+        return rows
+
+
 def cmd_check(args) -> None:
     for m in args.models:
         check_model_id(m)
-    rows = ledger(tuple(args.models) if args.models else None)
+    rows = cached_ledger(tuple(args.models) if args.models else None)
     if args.json:
         print(json.dumps([r.as_dict() for r in rows], indent=2))
         return

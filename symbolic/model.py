@@ -137,6 +137,11 @@ class ModelSpec:
         raise KeyError(name)
 
     @property
+    def dof_matrices(self) -> bool:
+        """True where the parameters are N x N matrices (the chapter-4 models)."""
+        return any(p.is_matrix for p in self.params)
+
+    @property
     def measured(self) -> bool:
         """True where F_ext is a measured input (B_i, B_a, K_ai exist)."""
         return self.environment is None

@@ -19,7 +19,7 @@ from .engine import derive
 from .errors import HybridOptError
 from .model import RULES, DerivedModel, ModelSpec, Param
 from .models import NDOF, get_derived, get_spec
-from .presets import get_preset
+from .presets import NDOF_ALIASES, get_preset
 
 Value = float | np.ndarray
 
@@ -81,7 +81,10 @@ def resolve(spec: ModelSpec, preset: str | None = None,
     given: dict[str, object] = {}
     if preset is not None:
         pre = get_preset(preset, spec.id)
-        given.update({k: v for k, v in pre.values.items() if k in names})
+        for k, v in pre.values.items():
+            k = NDOF_ALIASES.get(k, k) if spec.dof_matrices else k
+            if k in names:
+                given[k] = v
     for k, v in (overrides or {}).items():
         if k not in names:
             raise ParameterError(

@@ -54,12 +54,18 @@ PRESETS: dict[str, Preset] = {
     "6.5": Preset(
         "6.5", "KUKA-DLR LWR joint (6.5) with the desired impedance (6.6) and gains (6.13)",
         {"m": 3.6, "B": 1.5308, "K_m": 24000.0, "D_m": 12.0, "g_0": 73.0, "K_theta": 100.0,
-         "K_p": 6732.78, "K_d": 292.09, "K_T": -0.402, "K_S": -0.00446},
-        ("lwr-joint",) + FLEXIBLE, ("M_theta", "D_theta", "B_theta", "m_hat"),
+         "K_p": 6732.78, "K_d": 292.09, "K_T": -0.402, "K_S": -0.00446,
+         # (6.6): M_theta = m, D_theta = 1.4 sqrt(K_theta M_theta), B / B_theta = 4.5
+         "M_theta": 3.6, "D_theta": 1.4 * (100.0 * 3.6) ** 0.5, "B_theta": 1.5308 / 4.5},
+        ("lwr-joint",) + FLEXIBLE, ("m_hat",),
         "M_theta = m, D_theta = 1.4 sqrt(K_theta M_theta), B_theta = B/4.5 (6.6); "
         "flexible models ignore D_m and g_0",
     ),
 }
+
+
+#: preset names -> N-DOF parameter names (a 1-DOF value becomes a multiple of I)
+NDOF_ALIASES = {"m": "M"}
 
 
 class UnknownPresetError(HybridOptError):

@@ -110,3 +110,15 @@ def test_console_script_exit_status():
     proc = subprocess.run([sys.executable, "-m", "hybrid_opt.cli", "derive", "nope"],
                           capture_output=True, text=True)
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
+
+
+def test_ledger_cache_is_reused_and_rebuilt_when_corrupt(capsys, tmp_path, monkeypatch):
+    monkeypatch.setenv("HYBRID_OPT_CACHE", str(tmp_path))
+    _, first, _ = run(capsys, "check", "rigid-1dof-pd", "--json")
+    files = list(tmp_path.rglob("*.json"))
+    assert len(files) == 1
+    _, second, _ = run(capsys, "check", "rigid-1dof-pd", "--json")
+    assert second == first
+    files[0].write_text("{ not json")
+    _, third, _ = run(capsys, "check", "rigid-1dof-pd", "--json")
+    assert third == first and json.loads(files[0].read_text())

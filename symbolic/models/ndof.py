@@ -21,15 +21,34 @@ import sympy as sp
 
 from ..model import Coord, Law, ModelSpec, Param, Reference, Reset
 
+
+def geometric_mean(a, b):
+    """The SPD geometric mean a # b = a^1/2 (a^-1/2 b a^-1/2)^1/2 a^1/2 (numpy arrays).
+
+    For multiples of I it is sqrt(a b) I: the 1-DOF rule K_d = 1.4 sqrt(K_p m) of
+    (2.33) generalises to K_d = 1.4 (M # K_p), symmetric positive definite.
+    """
+    import numpy as np
+
+    def power(m, p):
+        w, v = np.linalg.eigh((m + m.T) / 2)
+        return (v * w**p) @ v.T
+
+    ah, aih = power(a, 0.5), power(a, -0.5)
+    return ah @ power(aih @ b @ aih, 0.5) @ ah
+
+
 MATRIX_DOC = {
     "M": ("kg", "spd", "mass matrix (4.1)", 1.0),
     "C": ("N s/m", "symmetric", "linear damping matrix of the plant (4.1)", 0.0),
     "G": ("N/m", "real", "linear stiffness matrix of the plant (4.1)", 0.0),
     "M_theta": ("kg", "spd", "desired inertia (4.2)", 1.0),
-    "D_theta": ("N s/m", "spd", "desired damping (4.2)", 28.0),
+    "D_theta": ("N s/m", "spd", "desired damping (4.2), default 1.4 (M_theta # K_theta)",
+                None),
     "K_theta": ("N/m", "spd", "desired stiffness (4.2)", 100.0),
     "K_p": ("N/m", "spd", "position gain (4.5)", 1e6),
-    "K_d": ("N s/m", "spd", "velocity gain (4.5)", 1400.0),
+    "K_d": ("N s/m", "spd", "velocity gain (4.5), default 1.4 (M # K_p) (4.1: M_d # K_p)",
+            None),
     "M_d": ("kg", "spd", "inertia of the tracking-error dynamics (4.40)", 1.0),
     "k_e": ("N/m", "psd", "environment stiffness matrix (4.10)", 100.0),
 }
@@ -49,13 +68,19 @@ def vec(name: str, n: int) -> sp.Matrix:
     return sp.Matrix([sp.Symbol(f"{name}_{i + 1}", real=True) for i in range(n)])
 
 
+DERIVED = {
+    "D_theta": lambda p: 1.4 * geometric_mean(p["M_theta"], p["K_theta"]),
+    "K_d": lambda p: 1.4 * geometric_mean(p["M_d"] if "M_d" in p else p["M"], p["K_p"]),
+}
+
+
 def _params(names: list[str], n: int) -> tuple[list[Param], dict[str, sp.Matrix]]:
     mats, params = {}, []
     for name in names:
         unit, rule, doc, default = MATRIX_DOC[name]
         mats[name] = sym_matrix(name, n, symmetric=rule != "real")
         params.append(Param(name, mats[name], unit, rule, doc + " (scalar = multiple of I)",
-                            default))
+                            default, DERIVED.get(name)))
     return params, mats
 
 
