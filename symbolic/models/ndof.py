@@ -84,8 +84,9 @@ def _params(names: list[str], n: int) -> tuple[list[Param], dict[str, sp.Matrix]
     return params, mats
 
 
-def _coords(name: str, n: int) -> list[Coord]:
-    q, qd, qdd = vec(name, n), vec(f"{name}dot", n), vec(f"{name}ddot", n)
+def _coords(name: str, n: int, sub: str = "") -> list[Coord]:
+    """Coordinates ``q_i`` (or ``q_d_i``) with velocities ``qdot_i`` (``qdot_d_i``) ..."""
+    q, qd, qdd = vec(name + sub, n), vec(f"{name}dot{sub}", n), vec(f"{name}ddot{sub}", n)
     return [Coord(q[i], qd[i], qdd[i]) for i in range(n)]
 
 
@@ -104,7 +105,7 @@ def rigid_ndof_linear(dof: int = 2) -> ModelSpec:
     """Linear N-DOF rigid joints (4.1)-(4.30)."""
     n = dof
     params, P = _params(["M", "C", "G", "M_theta", "D_theta", "K_theta", "K_p", "K_d", "k_e"], n)
-    plant, ref = _coords("q", n), _coords("q_d", n)
+    plant, ref = _coords("q", n), _coords("q", n, "_d")
     q = sp.Matrix([c.pos for c in plant])
     qd = sp.Matrix([c.vel for c in plant])
     qdd = sp.Matrix([c.acc for c in plant])
@@ -146,7 +147,7 @@ def rigid_ndof_nonlinear(dof: int = 2) -> ModelSpec:
     """Nonlinear N-DOF rigid joints with computed-torque laws (4.35)-(4.66)."""
     n = dof
     params, P = _params(["M_theta", "D_theta", "K_theta", "K_p", "K_d", "M_d", "k_e"], n)
-    plant, ref = _coords("q", n), _coords("q_d", n)
+    plant, ref = _coords("q", n), _coords("q", n, "_d")
     q = sp.Matrix([c.pos for c in plant])
     qd = sp.Matrix([c.vel for c in plant])
     qdd = sp.Matrix([c.acc for c in plant])
