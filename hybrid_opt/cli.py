@@ -75,10 +75,12 @@ def cmd_models(args) -> None:
     rows = []
     for model_id in MODELS:
         spec = get_spec(model_id)
-        derived_states = {
-            "impedance": [str(x) for x, _ in spec.states_i],
-            "admittance": [str(x) for x, _ in spec.states_a],
-        }
+        derived_states = (
+            {"convex": [str(x) for x, _ in spec.states_a]} if spec.convex else {
+                "impedance": [str(x) for x, _ in spec.states_i],
+                "admittance": [str(x) for x, _ in spec.states_a],
+            }
+        )
         defaults = resolve(spec)
         rows.append({
             "id": model_id,
@@ -98,8 +100,8 @@ def cmd_models(args) -> None:
         return
     for r in rows:
         print(f"{r['id']:<24} thesis {r['section']:<8} {r['title']}")
-        print(f"    states impedance:  {', '.join(r['states']['impedance'])}")
-        print(f"    states admittance: {', '.join(r['states']['admittance'])}")
+        for mode, states in r["states"].items():
+            print(f"    states {mode + ':':<11} {', '.join(states)}")
         params = ", ".join(
             f"{p['name']}={'I*' if r['id'] in NDOF else ''}{p['default']:g} {p['unit']}"
             if not isinstance(p["default"], list) else f"{p['name']} {p['unit']}"

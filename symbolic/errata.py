@@ -180,7 +180,11 @@ def ledger(models: tuple[str, ...] | None = None) -> tuple[LedgerRow, ...]:
     for (model, eq, entry), (matrix, r, c, verdict, reason) in MISSING.items():
         if not models or model in models:
             derived = str(get_derived(model).matrices[matrix][r - 1, c - 1])
-            rows.append(LedgerRow(model, eq, entry, "(not printed)", derived, verdict, reason))
+            row = LedgerRow(model, eq, entry, "(not printed)", derived, verdict, reason)
+            # beside the printed rows of the same equation
+            last = max((i for i, x in enumerate(rows) if (x.model, x.equation) == (model, eq)),
+                       default=len(rows) - 1)
+            rows.insert(last + 1, row)
     return tuple(rows)
 
 

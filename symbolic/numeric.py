@@ -38,7 +38,8 @@ def _check_rule(p: Param, value: Value) -> None:
             raise ParameterError(f"{p.name} {RULES[rule]} (it is not symmetric)")
         if rule in ("spd", "psd"):
             low = float(np.linalg.eigvalsh((a + a.T) / 2).min())
-            if (rule == "spd" and low <= 0) or (rule == "psd" and low < 0):
+            tol = 1e-12 * max(1.0, float(np.abs(a).max()))  # round-off of a float k k^T
+            if (rule == "spd" and low <= 0) or (rule == "psd" and low < -tol):
                 raise ParameterError(f"{p.name} {RULES[rule]} (smallest eigenvalue {low:g})")
         return
     v = float(value)
