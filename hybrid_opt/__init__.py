@@ -7,5 +7,7 @@ matrix exponential, code generation) and the command line.
 from symbolic.errors import HybridOptError
 from symbolic.numeric import mode_stability, numeric_model, resolve
 
-__all__ = ["HybridOptError", "mode_stability", "numeric_model", "resolve"]
+from . import simulate  # the subpackage, callable as hybrid_opt.simulate(model, ...)
+
+__all__ = ["HybridOptError", "mode_stability", "numeric_model", "resolve", "simulate"]
 __version__ = "0.1.0"

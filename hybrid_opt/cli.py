@@ -211,6 +211,108 @@ def cmd_check(args) -> None:
     print("\n" + ", ".join(f"{k}: {v}" for k, v in sorted(c.items())) + f" ({len(rows)} entries)")
 
 
+def _add_simulate_parser(sub) -> None:
+    """The ``simulate`` subcommand's arguments (DESIGN §4)."""
+    s = sub.add_parser("simulate", help="time simulation of the actual control laws on the plant")
+    s.add_argument("model")
+    s.add_argument("--controller", default="hybrid",
+                   choices=["hybrid", "impedance", "admittance", "ideal", "all"])
+    s.add_argument("--n", type=float, default=0.5, help="admittance fraction (2.13)")
+    s.add_argument("--delta", type=float, default=0.05, help="switching period (s)")
+    s.add_argument("--ke", type=float, default=100.0, help="environment stiffness")
+    s.add_argument("--duration", type=float, default=1.0)
+    s.add_argument("--dt", type=float, default=0.001, help="output / integration step (s)")
+    s.add_argument("--sample-time", type=float, default=0.001,
+                   help="controller period with ZOH (s); 0: laws inside the integrator")
+    s.add_argument("--preset")
+    s.add_argument("--set", action="append", metavar="NAME=VALUE")
+    s.add_argument("--m-hat", type=float, help="controller's mass estimate")
+    s.add_argument("--delay", type=float, default=0.0, help="sensor delay (s)")
+    s.add_argument("--noise", type=float, default=0.0, help="sigma of the F_ext noise")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--friction", metavar="VISCOUS,COULOMB")
+    s.add_argument("--saturation", type=float, help="bound on |command|")
+    s.add_argument("--k-h", metavar="G1,G2,...", help="reset gain edot_d = K_h X_i (3.5, 5.2)")
+    s.add_argument("--x0", type=float, help="equilibrium x_0 (default 1)")
+    s.add_argument("--x-init", type=float, default=0.0)
+    env = s.add_mutually_exclusive_group()
+    env.add_argument("--env-rest", type=float, help="spring F_ext = -k_e (x - REST) (default 0)")
+    env.add_argument("--surface", type=float, help="unilateral spring surface at Q")
+    env.add_argument("--free", action="store_true", help="no environment")
+    s.add_argument("--json", nargs="?", const="-", metavar="F")
+    s.add_argument("--csv", metavar="F")
+    s.add_argument("--plot", metavar="F")
+    s.set_defaults(func=cmd_simulate)
+
+
+def _numbers(text: str | None, flag: str, count: int | None = None) -> tuple[float, ...]:
+    if text is None:
+        return ()
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise UsageError(f"{flag} expects comma-separated numbers, got {text!r}") from None
+    if count is not None and len(vals) != count:
+        raise UsageError(f"{flag} expects {count} comma-separated numbers, got {text!r}")
+    return vals
+
+
+def cmd_simulate(args) -> None:
+    from hybrid_opt.simulate import simulate
+    from hybrid_opt.simulate.output import plot, to_csv, to_json
+
+    check_model_id(args.model)
+    overrides = parse_set(args.set)
+    options: dict[str, object] = {
+        "sample_time": args.sample_time, "delay": args.delay, "noise": args.noise,
+        "seed": args.seed, "x0": args.x0, "x_init": args.x_init, "m_hat": args.m_hat,
+    }
+    if args.friction is not None:
+        options["friction"] = _numbers(args.friction, "--friction", 2)
+    if args.saturation is not None:
+        options["saturation"] = args.saturation
+    if args.k_h is not None:
+        options["k_h"] = _numbers(args.k_h, "--k-h")
+    if args.free:
+        options["environment"] = "free"
+    elif args.surface is not None:
+        options |= {"environment": "surface", "surface": args.surface}
+    elif args.env_rest is not None:
+        options["env_rest"] = args.env_rest
+    for flag, path in (("--json", args.json), ("--csv", args.csv), ("--plot", args.plot)):
+        if path not in (None, "-") and not Path(path).resolve().parent.is_dir():
+            raise UsageError(f"{flag}: folder of {path!r} does not exist")
+    if args.plot and Path(args.plot).suffix.lower() not in (".png", ".pdf", ".svg", ".eps"):
+        raise UsageError("--plot: file must end in .png, .pdf, .svg or .eps")
+    controllers = (["hybrid", "impedance", "admittance", "ideal"] if args.controller == "all"
+                   else [args.controller])
+    runs = []
+    for c in controllers:  # every run first: nothing is written on an error
+        runs.append(simulate(args.model, controller=c, n=args.n, delta=args.delta, k_e=args.ke,
+                             duration=args.duration, dt=args.dt, preset=args.preset,
+                             overrides=overrides,
+                             on_diverge="truncate" if len(controllers) > 1 else "raise",
+                             **options))
+    for r in runs:
+        if r.diverged_at is not None:
+            print(f"hybrid-opt: note: {r.controller} diverged at t = {r.diverged_at:.6g} s; "
+                  "its run is truncated there", file=sys.stderr)
+    if args.json is not None:
+        _emit(to_json(runs, single=len(runs) == 1), None if args.json == "-" else args.json)
+    if args.csv:
+        atomic_write_text(args.csv, to_csv(runs))
+    if args.plot:
+        plot(runs, args.plot)
+    if args.json is None:
+        for r in runs:
+            m = r.metrics
+            print(f"{r.controller:<11} final {m['final_position']:.6g}  ss error vs ideal "
+                  f"{m['steady_state_error']:.3g}  overshoot {m['overshoot_percent']:.3g} %  "
+                  f"settling {m['settling_time']:.4g} s  rms vs ideal {m['rms_vs_ideal']:.3g}  "
+                  f"peak force {m['peak_force']:.4g}  max switch jump "
+                  f"{m['max_switch_jump']:.4g}")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="hybrid-opt", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
@@ -232,6 +334,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("models", nargs="*")
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=cmd_check)
+    _add_simulate_parser(sub)
     return p
 
 

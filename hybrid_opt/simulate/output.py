@@ -1,0 +1,65 @@
+"""Writing simulation results: JSON documents, CSV tables and plots (files written atomically)."""
+
+from __future__ import annotations
+
+import io
+import json
+from pathlib import Path
+
+from hybrid_opt.cache import atomic_write_bytes, atomic_write_text
+
+from .run import SimulationResult
+
+
+def to_json(results: list[SimulationResult], *, single: bool) -> str:
+    """The CLI's JSON: one document, or a list of them for ``--controller all``."""
+    docs = [r.as_dict() for r in results]
+    return json.dumps(docs[0] if single else docs)
+
+
+def to_csv(results: list[SimulationResult]) -> str:
+    """One row per time: ``t``, then ``<controller>_<signal>`` columns, force and command.
+
+    Runs of different lengths (a truncated diverging run) leave their cells empty.
+    """
+    cols: list[tuple[str, object]] = []
+    for r in results:
+        for name, arr in r.states.items():
+            cols.append((f"{r.controller}_{name}", arr))
+        cols.append((f"{r.controller}_force", r.force))
+        cols.append((f"{r.controller}_control", r.control))
+    longest = max(results, key=lambda r: len(r.t))
+    lines = [",".join(["t"] + [c for c, _ in cols])]
+    for i, t in enumerate(longest.t):
+        row = [repr(float(t))]
+        row += [repr(float(a[i])) if i < len(a) else "" for _, a in cols]
+        lines.append(",".join(row))
+    return "\n".join(lines) + "\n"
+
+
+def plot(results: list[SimulationResult], path: str | Path, title: str | None = None) -> None:
+    """Link position of every run against time, saved atomically (format from the suffix)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    link = next(iter(results[0].states))
+    for r in results:
+        style = "--" if r.controller == "ideal" else "-"
+        ax.plot(r.t, r.states[link], style, label=r.controller)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(f"{link}")
+    ax.set_title(title or f"{results[0].model}")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    buf = io.BytesIO()
+    suffix = Path(path).suffix.lstrip(".") or "png"
+    fig.savefig(buf, format=suffix)
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def write_text(path: str | Path, text: str) -> None:
+    atomic_write_text(path, text)

@@ -1,0 +1,398 @@
+"""``simulate``: one run of a controller on a model's plant, and its result.
+
+The hybrid controller (2.13) runs impedance for ``(1 - n) delta`` then admittance for
+``n delta`` each period; at every impedance -> admittance switch (also at ``n = 1``) the
+reference is reset by the model's continuity conditions on the actual laws
+(:mod:`hybrid_opt.simulate.laws`); at admittance -> impedance nothing jumps (``S_ia``
+keeps the plant states). In impedance phases the reference states are held.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+
+import casadi as ca
+import numpy as np
+import scipy.linalg
+
+from symbolic.numeric import resolve
+
+from .laws import ModelLaws, model_laws
+from .metrics import run_metrics
+from .options import Options, SimulationDivergedError, SimulationInputError, whole
+from .steps import (
+    N_ENV,
+    closed_loop_jacobians,
+    continuous_step,
+    env_force,
+    ideal_step,
+    n_sim,
+    plant_linearisation,
+    sampled_step,
+)
+
+#: |state| beyond this multiple of the problem's length scale counts as divergence
+DIVERGENCE_FACTOR = 1e6
+#: target |lambda_max| h of the automatic substep choice
+STEP_TARGET = 0.05
+
+
+@dataclass
+class SimulationResult:
+    """One run: time grid, states by name, contact force, command and metrics.
+
+    Attributes
+    ----------
+    model, controller : str
+    params : dict
+        Model parameters (resolved) and run options, echoed in full.
+    t : numpy.ndarray
+        Times t_0 .. t_N (s).
+    states : dict of str to numpy.ndarray
+        Plant signals (``x, xdot`` / ``x, y, xdot, ydot`` / ``q, theta, qdot, thetadot``)
+        and, for the admittance and hybrid controllers, the reference ``x_d, xdot_d``
+        (``q_d, qdot_d``); the ideal run has the link signals only.
+    force : numpy.ndarray
+        True external (contact) force F_ext at each time.
+    control : numpy.ndarray
+        Command applied from each time on (the last value repeated at t_N).
+    mode : numpy.ndarray
+        1 where the admittance law acts, 0 for impedance.
+    metrics : dict
+        See :func:`hybrid_opt.simulate.metrics.run_metrics`.
+    diverged_at : float or None
+        Time of blow-up of a truncated run (``on_diverge="truncate"``).
+    """
+
+    model: str
+    controller: str
+    params: dict
+    t: np.ndarray
+    states: dict[str, np.ndarray]
+    force: np.ndarray
+    control: np.ndarray
+    mode: np.ndarray
+    metrics: dict = field(default_factory=dict)
+    diverged_at: float | None = None
+
+    def as_dict(self) -> dict:
+        """The JSON document of the CLI (DESIGN §4: snake_case keys, floats)."""
+        return {
+            "model": self.model,
+            "params": {k: _plain(v) for k, v in self.params.items()},
+            "controller": self.controller,
+            "t": self.t.tolist(),
+            "states": {k: v.tolist() for k, v in self.states.items()},
+            "force": self.force.tolist(),
+            "control": self.control.tolist(),
+            "metrics": {k: float(v) for k, v in self.metrics.items()},
+            "diverged_at": self.diverged_at,
+        }
+
+
+def _plain(v):
+    if isinstance(v, bool | str) or v is None:
+        return v
+    if isinstance(v, tuple | list):
+        return [float(a) for a in v]
+    return float(v)
+
+
+def _options(controller: str, n: float, delta: float, k_e: float, duration: float, dt: float,
+             opts: dict) -> Options:
+    known = {f.name for f in fields(Options)}
+    bad = sorted(set(opts) - known)
+    if bad:
+        raise SimulationInputError(f"unknown simulate option(s) {', '.join(bad)}; "
+                                   f"options: {', '.join(sorted(known))}")
+    kw = dict(opts)
+    for name in ("friction", "k_h"):
+        if name in kw and kw[name] is not None:
+            try:
+                kw[name] = tuple(float(a) for a in kw[name])
+            except (TypeError, ValueError):
+                raise SimulationInputError(f"{name} must be a sequence of numbers") from None
+    if "friction" in kw and len(kw["friction"]) != 2:
+        raise SimulationInputError("friction must be (viscous, coulomb)")
+    numbers = dict(n=n, delta=delta, k_e=k_e, duration=duration, dt=dt)
+    for name, value in list(numbers.items()) + [(k, kw[k]) for k in kw if k in (
+            "sample_time", "x0", "x_init", "env_rest", "surface", "delay", "noise",
+            "noise_states", "saturation", "k_pa") and kw[k] is not None]:
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise SimulationInputError(f"{name} must be a number, got {value!r}") from None
+        if name in numbers:
+            numbers[name] = v
+        else:
+            kw[name] = v
+    o = Options(controller=controller, **numbers, **kw)
+    o.validate()
+    return o
+
+
+def _grid(o: Options, laws: ModelLaws) -> dict:
+    """Step counts and schedules; every inconsistency is a one-line error."""
+    steps = whole(o.duration, o.dt, "duration", "dt")
+    sample = 1 if o.continuous else whole(o.sample_time, o.dt, "sample_time", "dt")
+    ts = o.dt * sample
+    delay = 0 if o.continuous else whole(o.delay, ts, "delay", "sample_time")
+    idx = np.arange(steps)
+    update = (idx % sample == 0)
+    j = idx // sample
+    mode = np.zeros(steps)
+    reset = np.zeros(steps)
+    if o.controller == "admittance":
+        mode[:] = 1
+    elif o.controller == "hybrid":
+        step_name = "dt" if o.continuous else "sample_time"
+        period = whole(o.delta, ts, "delta", step_name)
+        n_adm = whole(o.n * o.delta, ts, "n*delta", step_name)
+        n_imp = period - n_adm
+        phase = j % period
+        mode = (phase >= n_imp).astype(float)
+        if n_adm > 0:
+            reset = ((phase == n_imp) & update).astype(float)
+    return {"steps": steps, "sample": sample, "delay": delay, "update": update.astype(float),
+            "mode": mode, "reset": reset}
+
+
+def _values(laws: ModelLaws, model: str, o: Options, preset: str | None,
+            overrides: dict | None) -> tuple[dict, np.ndarray, float]:
+    spec = laws.spec
+    over = dict(overrides or {})
+    names = [p.name for p in spec.params]
+    if "k_e" in names:
+        over["k_e"] = o.k_e
+    if laws.x0_name in names and (o.x0 is not None or laws.x0_name not in over):
+        over[laws.x0_name] = 1.0 if o.x0 is None else o.x0  # DESIGN: x_0 = 1 by default
+    values = resolve(spec, preset, over)
+    x0 = values[laws.x0_name] if laws.x0_name in values else (1.0 if o.x0 is None else o.x0)
+    p = np.array([values[nm] if nm in values else x0 for nm in laws.param_names], dtype=float)
+    return values, p, float(x0)
+
+
+def _sim_vector(laws: ModelLaws, o: Options) -> np.ndarray:
+    s = np.zeros(n_sim(laws))
+    s[0] = 0.0 if o.environment == "free" else o.k_e
+    s[1] = o.surface if o.environment == "surface" else o.env_rest
+    s[2] = 1.0 if o.environment == "surface" else 0.0
+    s[3] = 1.0 if o.surface >= o.x_init else -1.0
+    s[4], s[5] = o.friction
+    s[6] = o.saturation
+    s[7] = o.k_pa
+    if o.k_h:
+        if len(o.k_h) != laws.ni:
+            raise SimulationInputError(
+                f"k_h must have {laws.ni} entries (one per impedance state), got {len(o.k_h)}")
+        if laws.n_free == 0:
+            raise SimulationInputError(f"{laws.model_id} has no free reset input; k_h applies "
+                                       "to the PD models and lwr-joint")
+        s[N_ENV:] = o.k_h
+    return s
+
+
+def _initial_plant(laws: ModelLaws, p: np.ndarray, x_init: float) -> np.ndarray:
+    """Rest at x_init: the other positions solve the link's static balance (F_ext = 0)."""
+    half = laws.nz // 2
+    z = np.zeros(laws.nz)
+    z[:half] = x_init
+    if half == 1:
+        return z
+    zs = ca.SX.sym("zs", half - 1)
+    full = ca.vertcat(x_init, zs, ca.DM.zeros(half))
+    acc = laws.plant(full, 0.0, 0.0, p)[half]
+    newton = ca.Function("rest", [zs], [zs - acc / ca.jacobian(acc, zs)])
+    guess = np.full(half - 1, x_init)
+    for _ in range(30):
+        guess = np.array(newton(guess)).ravel()
+    z[1:half] = guess
+    return z
+
+
+def _substeps(o: Options, rho: float) -> int:
+    if o.substeps is not None:
+        return int(o.substeps)
+    return max(1, math.ceil(rho * o.dt / STEP_TARGET))
+
+
+def _rho(mats) -> float:
+    return max(float(np.max(np.abs(np.linalg.eigvals(np.array(m))))) for m in mats)
+
+
+def _check_divergence(t: np.ndarray, states: np.ndarray, scale: float) -> int | None:
+    bad = ~np.isfinite(states) | (np.abs(states) > DIVERGENCE_FACTOR * scale)
+    rows = np.nonzero(bad.any(axis=0))[0]
+    return int(rows[0]) if rows.size else None
+
+
+def _run_ideal(model: str, laws: ModelLaws, o: Options, p, s, steps: int) -> np.ndarray:
+    x = ca.SX.sym("x", 2)
+    f, _ = env_force(x[0], ca.DM(s))
+    rho = _rho([np.array(ca.Function("ji", [x], [ca.jacobian(laws.reference(x, f, p), x)])(
+        [o.x_init, 0.0]))])
+    sub = _substeps(o, rho)
+    step = ideal_step(model, o.dt, sub, o.method)
+    X, _ = step.mapaccum("ideal", steps)([o.x_init, 0.0], p, s)
+    return np.hstack([np.array([[o.x_init], [0.0]]), np.array(X)])
+
+
+def simulate(model: str, *, controller: str = "hybrid", n: float = 0.5, delta: float = 0.05,
+             k_e: float = 100.0, duration: float = 1.0, dt: float = 0.001,
+             preset: str | None = None, overrides: dict | None = None,
+             **options) -> SimulationResult:
+    """Simulate ``controller`` on ``model``'s plant (thesis 2.8, 3.4, 5.1.6, chapter 6).
+
+    Parameters
+    ----------
+    model : str
+        Model id: rigid-1dof, rigid-1dof-pd, flexible-1dof, flexible-1dof-pd, lwr-joint
+        (and the -measured variants, simulated with the same laws).
+    controller : {"hybrid", "impedance", "admittance", "ideal"}
+        The switched controller (2.13) with admittance fraction ``n`` and period ``delta``;
+        either law alone; or the desired impedance (2.2), (5.4), (6.12) itself.
+    n, delta : float
+        Admittance fraction and switching period (s) of the hybrid controller.
+    k_e : float
+        Environment stiffness (2.35).
+    duration, dt : float
+        Length of the run and the output / integration step (s).
+    preset : str, optional
+        Parameter preset (``2.33``, ``2.34``, ``5.58``, ``6.5`` ...).
+    overrides : dict, optional
+        Parameter values (``--set``).
+    **options
+        See :class:`hybrid_opt.simulate.options.Options`; also ``m_hat`` (the controller's
+        mass estimate, a model parameter) accepted directly.
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    SimulationInputError
+        Bad options (one-line message naming the option).
+    SimulationDivergedError
+        The run blew up (with ``on_diverge="raise"``, the default); the message gives the
+        time.
+    """
+    overrides = dict(overrides or {})
+    if "m_hat" in options:
+        m_hat = options.pop("m_hat")
+        if m_hat is not None:
+            overrides["m_hat"] = m_hat
+    o = _options(controller, n, delta, k_e, duration, dt, options)
+    laws = model_laws(model)
+    values, p, x0 = _values(laws, model, o, preset, overrides)
+    s = _sim_vector(laws, o)
+    grid = _grid(o, laws)
+    steps = grid["steps"]
+    t = np.arange(steps + 1) * o.dt
+    ideal = _run_ideal(model, laws, o, p, s, steps)
+    scale = max(1.0, abs(x0), abs(o.x_init), abs(o.env_rest), abs(o.surface))
+    link, link_v = laws.coord_names[0], laws.coord_names[laws.nz // 2]
+    params = dict(values) | {laws.x0_name: x0} | {
+        f.name: getattr(o, f.name) for f in fields(Options) if f.name not in ("controller",)}
+    params["x0"] = x0
+
+    def env_np(x: np.ndarray) -> np.ndarray:
+        if o.environment == "free":
+            return np.zeros_like(x)
+        if o.environment == "surface":
+            side = s[3]
+            return -o.k_e * side * np.maximum(side * (x - o.surface), 0.0)
+        return -o.k_e * (x - o.env_rest)
+
+    if o.controller == "ideal":
+        div = _check_divergence(t, ideal, scale)
+        x_arr, states = ideal[0], {link: ideal[0], link_v: ideal[1]}
+        u = np.zeros(steps + 1)
+        res_mode = np.zeros(steps + 1)
+        jumps_ai = jumps_ia = np.zeros(0)
+        X = ideal
+    else:
+        z0 = _initial_plant(laws, p, o.x_init)
+        w0 = np.array([o.x_init, 0.0])
+        if o.continuous:
+            X0 = np.concatenate([z0, w0])
+            jf = closed_loop_jacobians(model)
+            sub = _substeps(o, _rho(jf(X0, p, s)))
+            step = continuous_step(model, o.dt, sub, o.method)
+            c = np.vstack([grid["mode"], grid["reset"]])
+            Xs, Y = step.mapaccum("sim", steps)(X0, c, p, s)
+        else:
+            nm = laws.nz + 1
+            f_init = float(env_np(np.array([z0[0]]))[0])
+            meas0 = np.concatenate([z0, [f_init]])
+            X0 = np.concatenate([z0, w0, [0.0, f_init], np.tile(meas0, grid["delay"])])
+            a, b, c0 = plant_linearisation(model)(z0, 0.0, p, s)
+            exact = o.plant == "exact" or (
+                o.plant == "auto" and laws.linear and o.environment != "surface"
+                and o.friction[1] == 0)
+            sub = _substeps(o, _rho([a]))
+            e = np.zeros(laws.nz * (laws.nz + 2))
+            if exact:
+                aug = np.zeros((laws.nz + 2, laws.nz + 2))
+                aug[:laws.nz, :laws.nz] = np.array(a)
+                aug[:laws.nz, laws.nz] = np.array(b).ravel()
+                aug[:laws.nz, laws.nz + 1] = np.array(c0).ravel()
+                phi = scipy.linalg.expm(aug * o.dt)[:laws.nz]
+                e = np.concatenate([phi[:, :laws.nz].ravel(order="F"),
+                                    phi[:, laws.nz:].ravel(order="F")])
+            rng = np.random.default_rng(o.seed)
+            noise = rng.standard_normal((nm, steps))
+            noise[:laws.nz] *= o.noise_states
+            noise[laws.nz] *= o.noise
+            noise[:, grid["update"] == 0] = 0.0
+            c = np.vstack([grid["mode"], grid["reset"], grid["update"], noise])
+            step = sampled_step(model, o.dt, sub, o.method, grid["delay"], exact)
+            Xs, Y = step.mapaccum("sim", steps)(X0, c, p, s, e)
+        X = np.hstack([X0[:, None], np.array(Xs)])
+        Y = np.array(Y)
+        nz = laws.nz
+        X = X[:nz + laws.nw]
+        div = _check_divergence(t, X, scale)
+        states = {name: X[i] for i, name in enumerate(laws.coord_names)}
+        if o.controller != "impedance":
+            states |= {name: X[nz + i] for i, name in enumerate(laws.ref_names)}
+        x_arr = X[0]
+        u = np.append(Y[0], Y[0, -1])
+        res_mode = np.append(grid["mode"], grid["mode"][-1])
+        mode = grid["mode"]
+        prev = np.concatenate([[mode[0]], mode[:-1]])
+        switch = ((mode != prev) | (grid["reset"] > 0)) & (np.arange(steps) > 0)
+        with np.errstate(invalid="ignore", over="ignore"):
+            if o.continuous:
+                before = np.where(prev > 0.5, Y[3], Y[1])  # law of the ending mode at t_k
+                jump = Y[0] - before
+            else:
+                jump = Y[0] - np.concatenate([[Y[0, 0]], Y[0, :-1]])
+        to_adm = switch & (mode > 0.5)
+        jumps_ai, jumps_ia = jump[to_adm], jump[switch & ~to_adm]
+    force = env_np(x_arr)
+    diverged_at = None
+    if div is not None:
+        when = float(t[div])
+        if o.on_diverge == "raise":
+            raise SimulationDivergedError(
+                f"{o.controller} run of {model} diverged at t = {when:.6g} s "
+                f"(state beyond {DIVERGENCE_FACTOR * scale:g} or not finite)")
+        diverged_at = when
+        keep = slice(0, max(div, 1))
+        t, x_arr, force, u, res_mode = t[keep], x_arr[keep], force[keep], u[keep], res_mode[keep]
+        states = {k: v[keep] for k, v in states.items()}
+        ideal = ideal[:, keep]
+        jumps_ai, jumps_ia = np.zeros(0), np.zeros(0)
+    ideal_ok = np.where(np.isfinite(ideal[0]), ideal[0], 0.0)
+    metrics = run_metrics(t, x_arr, ideal_ok, force, x0=x0, x_init=o.x_init,
+                          jumps_ai=jumps_ai, jumps_ia=jumps_ia)
+    return SimulationResult(model=model, controller=o.controller, params=params, t=t,
+                            states=states, force=force, control=u, mode=res_mode,
+                            metrics=metrics, diverged_at=diverged_at)
+
+
+def replace_options(result: SimulationResult, **kw) -> SimulationResult:
+    """A copy of ``result`` with fields replaced (convenience for callers)."""
+    return replace(result, **kw)

@@ -1,0 +1,191 @@
+"""One output step of each simulation mode as a CasADi function (mapped by ``mapaccum``).
+
+Environment and simulation parameters travel in a vector ``s``:
+``[k_e, rest, unilateral, side, b, c, u_max, K_pa, K_h (n_i entries)]``.
+
+* ``continuous_step(X, c, p, s)``: ``X = [z; w]``, ``c = [mode, reset]``. At a reset the
+  reference jumps to the solution of the continuity conditions on the true signals; the
+  laws are then evaluated inside the integrator (no hold).
+* ``sampled_step(X, c, p, s, e)``: ``X = [z; w; u_held; F_held; buffer]``,
+  ``c = [mode, reset, update, noise (nz + 1)]``. At an update the controller samples the
+  (delayed, noisy) measurements, resets the reference if asked, and holds its command and
+  force reading for the sample (ZOH); the plant is advanced by ``e = [Phi, Gamma]``
+  (exact discretisation of a linear plant) or by Runge-Kutta substeps.
+* ``ideal_step(X, p, s)``: the desired impedance (2.2), (5.4), (6.12) on the link states.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+import casadi as ca
+
+from .integrators import integrate
+from .laws import ModelLaws, model_laws
+
+N_ENV = 8  # entries of s before K_h
+
+
+def n_sim(laws: ModelLaws) -> int:
+    return N_ENV + laws.ni
+
+
+def env_force(x: ca.SX, s: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """(F_ext, local stiffness) at link position ``x``: spring (2.35) or unilateral surface."""
+    k_e, rest, uni, side = s[0], s[1], s[2], s[3]
+    pen = side * (x - rest)
+    spring = -k_e * (x - rest)
+    surf = -k_e * side * ca.fmax(pen, 0)
+    force = ca.if_else(uni > 0.5, surf, spring)
+    k_loc = ca.if_else(uni > 0.5, ca.if_else(pen > 0, k_e, 0), k_e)
+    return force, k_loc
+
+
+def _friction(v: ca.SX, s: ca.SX) -> ca.SX:
+    return -s[4] * v - s[5] * ca.sign(v)
+
+
+def _sat(u: ca.SX, s: ca.SX) -> ca.SX:
+    return ca.fmin(ca.fmax(u, -s[6]), s[6])
+
+
+def _free_input(laws: ModelLaws, z: ca.SX, f: ca.SX, p: ca.SX, s: ca.SX) -> ca.SX:
+    if laws.n_free == 0:
+        return ca.SX(0, 1)
+    xi = laws.states_i(z, p)
+    kh = s[N_ENV:N_ENV + laws.ni]
+    return ca.repmat(ca.dot(kh, xi) + s[7] * f, laws.n_free, 1)
+
+
+def _link(laws: ModelLaws, z: ca.SX) -> tuple[ca.SX, ca.SX]:
+    half = laws.nz // 2
+    return z[0], z[half]
+
+
+@cache
+def continuous_step(model_id: str, dt: float, substeps: int, method: str) -> ca.Function:
+    laws = model_laws(model_id)
+    nz, nw = laws.nz, laws.nw
+    X = ca.SX.sym("X", nz + nw)
+    c = ca.SX.sym("c", 2)
+    p = ca.SX.sym("p", len(laws.param_names))
+    s = ca.SX.sym("s", n_sim(laws))
+    mode, reset = c[0], c[1]
+    z, w = X[:nz], X[nz:]
+    f0, k0 = env_force(z[0], s)
+    v = _free_input(laws, z, f0, p, s)
+    w0 = ca.if_else(reset > 0.5, laws.reset(z, f0, v, k0, p), w)
+    ui0 = _sat(laws.law_i(z, f0, p), s)
+    ua0 = _sat(laws.law_a(z, w0, f0, p), s)
+
+    def rhs(Y: ca.SX) -> ca.SX:
+        zz, ww = Y[:nz], Y[nz:]
+        x, xd = _link(laws, zz)
+        f, _ = env_force(x, s)
+        u = ca.if_else(mode > 0.5, laws.law_a(zz, ww, f, p), laws.law_i(zz, f, p))
+        zdot = laws.plant(zz, _sat(u, s), f + _friction(xd, s), p)
+        return ca.vertcat(zdot, mode * laws.reference(ww, f, p))
+
+    X1 = integrate(rhs, ca.vertcat(z, w0), dt, substeps, method)
+    ua_pre = _sat(laws.law_a(z, w, f0, p), s)
+    y = ca.vertcat(ca.if_else(mode > 0.5, ua0, ui0), ui0, ua0, ua_pre, f0)
+    return ca.Function("continuous_step", [X, c, p, s], [X1, y], ["X", "c", "p", "s"], ["X1", "y"])
+
+
+@cache
+def sampled_step(model_id: str, dt: float, substeps: int, method: str, delay: int,
+                 exact: bool) -> ca.Function:
+    laws = model_laws(model_id)
+    nz, nw = laws.nz, laws.nw
+    nm = nz + 1
+    X = ca.SX.sym("X", nz + nw + 2 + delay * nm)
+    c = ca.SX.sym("c", 3 + nm)
+    p = ca.SX.sym("p", len(laws.param_names))
+    s = ca.SX.sym("s", n_sim(laws))
+    e = ca.SX.sym("e", nz * (nz + 2))
+    mode, reset, update, noise = c[0], c[1], c[2], c[3:]
+    z, w = X[:nz], X[nz:nz + nw]
+    u_held, f_held = X[nz + nw], X[nz + nw + 1]
+    buf = X[nz + nw + 2:]
+    f_true, _ = env_force(z[0], s)
+    now = ca.vertcat(z, f_true) + noise
+    if delay:
+        meas = buf[:nm]
+        buf1 = ca.if_else(update > 0.5, ca.vertcat(buf[nm:], now), buf)
+    else:
+        meas, buf1 = now, buf
+    zm, fm = meas[:nz], meas[nz]
+    _, km = env_force(zm[0], s)
+    v = _free_input(laws, zm, fm, p, s)
+    w0 = ca.if_else(reset * update > 0.5, laws.reset(zm, fm, v, km, p), w)
+    u_new = _sat(ca.if_else(mode > 0.5, laws.law_a(zm, w0, fm, p), laws.law_i(zm, fm, p)), s)
+    u1 = ca.if_else(update > 0.5, u_new, u_held)
+    f1 = ca.if_else(update > 0.5, fm, f_held)
+    if exact:
+        phi = ca.reshape(e[:nz * nz], nz, nz)
+        gam = ca.reshape(e[nz * nz:], nz, 2)
+        z1 = phi @ z + gam @ ca.vertcat(u1, 1)
+    else:
+        def plant(zz: ca.SX) -> ca.SX:
+            x, xd = _link(laws, zz)
+            f, _ = env_force(x, s)
+            return laws.plant(zz, u1, f + _friction(xd, s), p)
+
+        z1 = integrate(plant, z, dt, substeps, method)
+    w1 = integrate(lambda ww: mode * laws.reference(ww, f1, p), w0, dt, substeps, method)
+    X1 = ca.vertcat(z1, w1, u1, f1, buf1)
+    y = ca.vertcat(u1, f_true)
+    return ca.Function("sampled_step", [X, c, p, s, e], [X1, y],
+                       ["X", "c", "p", "s", "e"], ["X1", "y"])
+
+
+@cache
+def ideal_step(model_id: str, dt: float, substeps: int, method: str) -> ca.Function:
+    laws = model_laws(model_id)
+    X = ca.SX.sym("X", 2)
+    p = ca.SX.sym("p", len(laws.param_names))
+    s = ca.SX.sym("s", n_sim(laws))
+
+    def rhs(Y: ca.SX) -> ca.SX:
+        f, _ = env_force(Y[0], s)
+        return laws.reference(Y, f, p)
+
+    f0, _ = env_force(X[0], s)
+    X1 = integrate(rhs, X, dt, substeps, method)
+    return ca.Function("ideal_step", [X, p, s], [X1, f0], ["X", "p", "s"], ["X1", "y"])
+
+
+def plant_linearisation(model_id: str) -> ca.Function:
+    """``(A, B, c)(z, u)`` of the plant with the spring environment and viscous friction:
+    ``zdot = A z + B u + c`` at ``(z, u)`` (constant, and exact, for the linear models)."""
+    laws = model_laws(model_id)
+    z = ca.SX.sym("z", laws.nz)
+    u = ca.SX.sym("u")
+    p = ca.SX.sym("p", len(laws.param_names))
+    s = ca.SX.sym("s", n_sim(laws))
+    x, xd = _link(laws, z)
+    f = -s[0] * (x - s[1]) - s[4] * xd
+    rhs = laws.plant(z, u, f, p)
+    a = ca.jacobian(rhs, z)
+    b = ca.jacobian(rhs, u)
+    c0 = rhs - a @ z - b * u  # the affine offset (constant for the linear models)
+    return ca.Function("plant_lin", [z, u, p, s], [a, b, c0])
+
+
+def closed_loop_jacobians(model_id: str) -> ca.Function:
+    """Jacobians of the continuous closed loop (impedance, admittance) at a state."""
+    laws = model_laws(model_id)
+    nz, nw = laws.nz, laws.nw
+    X = ca.SX.sym("X", nz + nw)
+    p = ca.SX.sym("p", len(laws.param_names))
+    s = ca.SX.sym("s", n_sim(laws))
+    z, w = X[:nz], X[nz:]
+    x, xd = _link(laws, z)
+    f, _ = env_force(x, s)
+    outs = []
+    for mode in (0, 1):
+        u = laws.law_a(z, w, f, p) if mode else laws.law_i(z, f, p)
+        rhs = ca.vertcat(laws.plant(z, u, f + _friction(xd, s), p),
+                         mode * laws.reference(w, f, p))
+        outs.append(ca.jacobian(rhs, X))
+    return ca.Function("cl_jac", [X, p, s], outs)
