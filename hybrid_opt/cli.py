@@ -335,6 +335,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=cmd_check)
     _add_simulate_parser(sub)
+    from hybrid_opt.cli_stability import add_parsers as _add_stability_parsers
+
+    _add_stability_parsers(sub)
     return p
 
 
@@ -343,7 +346,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = parser.parse_args(argv)
         if not getattr(args, "command", None):
-            raise UsageError("missing command; choose one of: models, derive, check")
+            raise UsageError("missing command; choose one of: models, derive, check, stability, "
+                             "boundary, simulate")
         if getattr(args, "preset", None) is not None:
             get_preset(args.preset, getattr(args, "model", None))
         args.func(args)

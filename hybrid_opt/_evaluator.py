@@ -1,0 +1,159 @@
+"""Fast batched evaluation of one-period maps: mapped, compiled CasADi fed by numpy buffers.
+
+Two kernels per model, both built once per process (and compiled to C once per machine by
+:func:`hybrid_opt.codegen.compiled`, with a VM fallback):
+
+* ``point``: ``(p, delta, n) -> r`` per point, mapped over chunks of :data:`CHUNK` points;
+  ``r`` is the spectral radius (closed form for 2 x 2 maps) or ``vec(A_dis)``.
+* ``grid``: on a uniform, increasing n grid ``n_j = n_0 + j dn`` (j < N) one k_e column
+  costs four exponentials, ``e^{A_a n_0 delta}``, ``e^{A_a dn delta}``,
+  ``e^{A_i (1 - n_{N-1}) delta}``, ``e^{A_i dn delta}``, and repeated products
+  ``V_{j+1} = e^{A_a dn delta} V_j`` (``V_0 = e^{A_a n_0 delta} S_ai``) and
+  ``W_j = W_{j+1} e^{A_i dn delta}``; then ``A_dis_j = S_ia V_j W_j`` (2.28).
+  Every product advances time forward, so nothing is inverted.
+"""
+
+from __future__ import annotations
+
+import functools
+import warnings
+
+import casadi as ca
+import numpy as np
+
+from hybrid_opt.bridge import ModelFunction
+from hybrid_opt.codegen import NoCompilerWarning, compiled
+from hybrid_opt.expm import expm
+from hybrid_opt.monodromy import closed_form_rho2, period_function
+
+CHUNK = 256
+GRID_KCHUNK = 4
+
+
+class Buffered:
+    """A CasADi function evaluated through fixed numpy buffers (``Function.buffer``)."""
+
+    def __init__(self, fun: ca.Function) -> None:
+        self.fun = fun
+        self.args = [np.zeros(fun.nnz_in(i)) for i in range(fun.n_in())]
+        self.res = [np.zeros(fun.nnz_out(i)) for i in range(fun.n_out())]
+        self._dense = all(fun.sparsity_in(i).is_dense() for i in range(fun.n_in())) and all(
+            fun.sparsity_out(i).is_dense() for i in range(fun.n_out()))
+        try:
+            buf, trig = fun.buffer()
+            for i, a in enumerate(self.args):
+                buf.set_arg(i, memoryview(a).cast("B"))
+            for i, r in enumerate(self.res):
+                buf.set_res(i, memoryview(r).cast("B"))
+            self._buf, self._trig = buf, trig
+        except (RuntimeError, NotImplementedError, TypeError):
+            self._buf = self._trig = None
+
+    def __call__(self) -> list[np.ndarray]:
+        if self._trig is not None and self._dense:
+            self._trig()
+            return self.res
+        out = self.fun(*[ca.DM(a) for a in self._shaped_args()])
+        out = out if isinstance(out, list | tuple) else [out]
+        for r, o in zip(self.res, out, strict=True):
+            r[:] = np.array(ca.densify(o), dtype=float).ravel(order="F")
+        return self.res
+
+    def _shaped_args(self):
+        return [a.reshape(self.fun.size1_in(i), self.fun.size2_in(i), order="F")
+                for i, a in enumerate(self.args)]
+
+
+def _compile(fun: ca.Function, compile_c: bool) -> ca.Function:
+    if not compile_c:
+        return fun
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", NoCompilerWarning)
+        out = compiled(fun)
+    for w in caught:  # re-emit once per kernel, attributed to the caller
+        warnings.warn(str(w.message), NoCompilerWarning, stacklevel=3)
+    return out
+
+
+def _named(F: ca.Function, name: str) -> ca.Function:
+    """``F`` (a serial map) re-wrapped under ``name``; its C code is a loop over the kernel."""
+    ins = F.mx_in()
+    return ca.Function(name, ins, F.call(ins))
+
+
+def _rho_or_vec(A: ca.SX) -> ca.SX:
+    if A.shape == (2, 2):
+        return closed_form_rho2(A[0, 0], A[0, 1], A[1, 0], A[1, 1])
+    return ca.vec(A)
+
+
+@functools.lru_cache(maxsize=32)
+def point_kernel(mf: ModelFunction, compile_c: bool = True) -> tuple[Buffered, int]:
+    """Mapped ``(p, delta, n) -> rho or vec(A_dis)`` over :data:`CHUNK` points.
+
+    Returns
+    -------
+    (Buffered, int)
+        The buffered function and the output size per point (1 for 2 x 2 maps).
+    """
+    per = period_function(mf)
+    p = ca.SX.sym("p", per.size1_in(0))
+    d = ca.SX.sym("d")
+    n = ca.SX.sym("n")
+    A_dis, _ = per(p, d, n)
+    out = _rho_or_vec(A_dis)
+    f = ca.Function(per.name() + "_pt", [p, d, n], [out])
+    F = f.map(CHUNK, "serial")
+    F = _named(F, per.name() + f"_pt{CHUNK}")
+    return Buffered(_compile(F, compile_c)), out.numel()
+
+
+def lti_kernel(mf: ModelFunction) -> ca.Function:
+    """``p -> vec(A)`` of the convex model (3.23), mapped over :data:`CHUNK` points (VM)."""
+    return _lti(mf)
+
+
+@functools.lru_cache(maxsize=8)
+def _lti(mf: ModelFunction) -> Buffered:
+    p = ca.SX.sym("p", mf.fun.size1_in(0))
+    A = mf.call(p)["A"]
+    f = ca.Function("lti_" + mf.model_id.replace("-", "_"), [p], [ca.vec(A)])
+    return Buffered(_named(f.map(CHUNK, "serial"), f.name() + f"_{CHUNK}"))
+
+
+@functools.lru_cache(maxsize=32)
+def grid_kernel(mf: ModelFunction, N: int, compile_c: bool = True) -> tuple[Buffered, int]:
+    """Mapped ``(p, delta, n0, dn) -> rho_j or vec(A_dis_j)``, j < N, over GRID_KCHUNK columns.
+
+    Returns
+    -------
+    (Buffered, int)
+        The buffered function and the output rows per n value (1 for 2 x 2 maps).
+    """
+    p = ca.SX.sym("p", mf.fun.size1_in(0))
+    d, n0, dn = ca.SX.sym("d"), ca.SX.sym("n0"), ca.SX.sym("dn")
+    M = mf.call(p)
+    Ha = expm(M["A_a"] * (dn * d))
+    Hi = expm(M["A_i"] * (dn * d))
+    V = expm(M["A_a"] * (n0 * d)) @ M["S_ai"]
+    W = [None] * N
+    W[N - 1] = expm(M["A_i"] * ((1 - (n0 + (N - 1) * dn)) * d))
+    for j in range(N - 2, -1, -1):
+        W[j] = W[j + 1] @ Hi
+    outs = []
+    for j in range(N):
+        if j:
+            V = Ha @ V
+        outs.append(_rho_or_vec(M["S_ia"] @ V @ W[j]))
+    per = ca.horzcat(*outs)
+    name = "grid_" + mf.model_id.replace("-", "_") + f"_{N}"
+    f = ca.Function(name, [p, d, n0, dn], [per])
+    F = f.map(GRID_KCHUNK, "serial")
+    F = _named(F, name + f"_k{GRID_KCHUNK}")
+    return Buffered(_compile(F, compile_c)), per.shape[0]
+
+
+def rho_from_vec(vecs: np.ndarray, k: int) -> np.ndarray:
+    """Spectral radii of matrices given as columns of ``vec(A)`` (column-major), batched."""
+    mats = vecs.T.reshape(-1, k, k).transpose(0, 2, 1)
+    return np.abs(np.linalg.eigvals(mats)).max(axis=1)

@@ -1,0 +1,259 @@
+"""The ``stability`` and ``boundary`` sub-commands (DESIGN.md section 4).
+
+Everything is validated (SPECs, ranges, grid size, output folders) before any computation,
+and files are written atomically after it, so an error leaves nothing behind.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from hybrid_opt.cache import atomic_write_bytes, atomic_write_text
+from hybrid_opt.monodromy import validate_inputs
+from hybrid_opt.spec import SpecError, parse_range, parse_spec
+from hybrid_opt.stability import analyse_point, boundary, stability_map
+from symbolic.errors import HybridOptError
+
+#: bytes per grid point held at once (parameters, A_dis of up to 4 x 4, eigenvalues, JSON)
+_BYTES_PER_POINT = 600
+
+
+def _memory_limit() -> int:
+    try:
+        avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        avail = 8 << 30
+    return max(int(avail) // 2, 64 << 20)
+
+
+def _check_outputs(args) -> None:
+    for flag in ("json", "csv", "plot"):
+        path = getattr(args, flag, None)
+        if path in (None, "-"):
+            continue
+        if not Path(path).resolve().parent.is_dir():
+            raise SpecError(f"--{flag}: folder of {path!r} does not exist")
+    plot = getattr(args, "plot", None)
+    if plot and Path(plot).suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise SpecError("--plot: file must end in .png, .pdf or .svg")
+
+
+def _params(args):
+    from hybrid_opt.cli import parse_set
+
+    return parse_set(args.set)
+
+
+def _float(v):
+    return [_float(x) for x in v] if isinstance(v, list | tuple) else float(v)
+
+
+def _echo(values: dict) -> dict:
+    return {k: (np.asarray(v).tolist() if isinstance(v, np.ndarray) else float(v))
+            for k, v in values.items()}
+
+
+def _pairs(z) -> list | None:
+    if z is None:
+        return None
+    return [None if not np.isfinite(c) else [float(c.real), float(c.imag)] for c in z]
+
+
+def _save_plot(fig, path: str) -> None:
+    buf = io.BytesIO()
+    fig.savefig(buf, format=Path(path).suffix.lstrip(".").lower())
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def cmd_stability(args) -> None:
+    """``hybrid-opt stability``: spectral radius on an (n, k_e) grid."""
+    from hybrid_opt.stability import _context
+
+    if not args.delta > 0:
+        raise SpecError(f"--delta must be > 0 (the period in s), got {args.delta:g}")
+    ns = parse_spec(args.n, "--n")
+    kes = parse_spec(args.ke, "--ke")
+    validate_inputs(delta=args.delta, n=ns, k_e=kes)
+    points = ns.size * kes.size
+    need = points * _BYTES_PER_POINT
+    limit = _memory_limit()
+    if need > limit:
+        raise SpecError(f"grid of {ns.size} x {kes.size} = {points} points would need about "
+                        f"{need / 2**30:.1f} GiB; the limit is {limit / 2**30:.1f} GiB")
+    _check_outputs(args)
+    params = _params(args)
+    ctx = _context(args.model, args.preset, params)
+    single = points == 1
+    rows = []
+    if single:
+        pa = analyse_point(args.model, delta=args.delta, n=float(ns[0]), k_e=float(kes[0]),
+                           preset=args.preset, **params)
+        row = {"n": float(ns[0]), "k_e": float(kes[0]), "spectral_radius": pa.spectral_radius,
+               "stable": bool(pa.stable)}
+        if pa.des is not None:
+            row["eig_A_dis"] = _pairs(pa.des.eig_A_dis)
+            row["eig_A_eq"] = _pairs(pa.des.eig_A_eq)
+            row["des_note"] = pa.des.reason
+        else:
+            row["eig_A_dis"] = _pairs(np.linalg.eigvals(pa.A_dis))
+            row["eig_A_eq"] = None
+            row["max_real_part"] = pa.max_real_part
+        rows.append(row)
+        R = np.array([[pa.spectral_radius]])
+    else:
+        R = stability_map(args.model, delta=args.delta, n=ns, k_e=kes, preset=args.preset,
+                          **params)
+        for i, nv in enumerate(ns):
+            for j, kv in enumerate(kes):
+                r = float(R[i, j])
+                rows.append({"n": float(nv), "k_e": float(kv), "spectral_radius": r,
+                             "stable": bool(r < 1)})
+    doc = {"model": args.model, "params": _echo(ctx.values), "delta": float(args.delta),
+           "points": rows}
+    outputs = []
+    if args.json is not None:
+        outputs.append(("json", json.dumps(doc, indent=1, allow_nan=False)))
+    if args.csv:
+        s = io.StringIO()
+        w = csv.writer(s)
+        w.writerow(["n", "k_e", "spectral_radius", "stable"])
+        for r in rows:
+            w.writerow([repr(r["n"]), repr(r["k_e"]), repr(r["spectral_radius"]), r["stable"]])
+        outputs.append(("csv", s.getvalue()))
+    fig = _map_figure(args.model, ns, kes, R, args.delta) if args.plot else None
+    for kind, text in outputs:  # all computed: now write
+        if kind == "json":
+            if args.json == "-":
+                print(text)
+            else:
+                atomic_write_text(args.json, text + "\n")
+        else:
+            atomic_write_text(args.csv, text)
+    if fig is not None:
+        _save_plot(fig, args.plot)
+    if args.json is None:
+        for r in rows[:50]:
+            print(f"n={r['n']:<8.4g} k_e={r['k_e']:<12.6g} rho={r['spectral_radius']:.12g} "
+                  f"{'stable' if r['stable'] else 'UNSTABLE'}")
+        if len(rows) > 50:
+            stable = sum(r["stable"] for r in rows)
+            print(f"... {len(rows)} points, {stable} stable (use --json/--csv for all)")
+
+
+def _map_figure(model, ns, kes, R, delta):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    if ns.size > 1 and kes.size > 1:
+        im = ax.pcolormesh(ns, kes, np.log10(R.T), shading="nearest", cmap="coolwarm",
+                           vmin=-1, vmax=1)
+        ax.contour(ns, kes, R.T, levels=[1.0], colors="k")
+        fig.colorbar(im, ax=ax, label="log10 spectral radius")
+        ax.set_xlabel("n")
+    else:
+        x = kes if kes.size > 1 else ns
+        ax.plot(x, R.ravel())
+        ax.axhline(1.0, color="k", lw=0.8)
+        ax.set_xlabel("k_e [N/m]" if kes.size > 1 else "n")
+    if kes.size > 1 and np.all(kes > 0):
+        if ns.size > 1:
+            ax.set_yscale("log")
+            ax.set_ylabel("k_e [N/m]")
+        else:
+            ax.set_xscale("log")
+    ax.set_title(f"{model}: stability, delta = {delta:g} s")
+    return fig
+
+
+def cmd_boundary(args) -> None:
+    """``hybrid-opt boundary``: every rho = 1 crossing in k_e, per n."""
+    from hybrid_opt.stability import _context
+
+    if not args.delta > 0:
+        raise SpecError(f"--delta must be > 0 (the period in s), got {args.delta:g}")
+    ns = parse_spec(args.n, "--n")
+    lo, hi = parse_range(args.ke_range)
+    validate_inputs(delta=args.delta, n=ns, k_e=np.array([lo, hi]))
+    if ns.size > 10000:
+        raise SpecError(f"--n: {ns.size} values; at most 10000 per boundary run")
+    _check_outputs(args)
+    params = _params(args)
+    ctx = _context(args.model, args.preset, params)
+    res = boundary(args.model, delta=args.delta, n=ns, ke_range=(lo, hi), preset=args.preset,
+                   **params)
+    doc = {"model": args.model, "params": _echo(ctx.values), "delta": float(args.delta),
+           "ke_range": [lo, hi],
+           "results": [{"n": b.n, "critical_ke": b.critical_ke, "crossings": b.crossings,
+                        "stable_intervals": b.stable_intervals} for b in res]}
+    text = json.dumps(doc, indent=1, allow_nan=False)
+    fig = _boundary_figure(args.model, res, lo, hi, args.delta) if args.plot else None
+    if args.json is not None:
+        if args.json == "-":
+            print(text)
+        else:
+            atomic_write_text(args.json, text + "\n")
+    if fig is not None:
+        _save_plot(fig, args.plot)
+    if args.json is None:
+        for b in res:
+            crit = "none" if b.critical_ke is None else f"{b.critical_ke:.10g}"
+            iv = ", ".join(f"[{a:.6g}, {c:.6g}]" for a, c in b.stable_intervals) or "none"
+            print(f"n={b.n:<8.4g} critical k_e={crit:<16} {len(b.crossings)} crossings; "
+                  f"stable: {iv}")
+
+
+def _boundary_figure(model, res, lo, hi, delta):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for b in res:
+        for a, c in b.stable_intervals:
+            ax.plot([b.n, b.n], [max(a, lo if lo > 0 else 1e-12), c], color="tab:green", lw=2)
+        if b.crossings:
+            ax.plot([b.n] * len(b.crossings), b.crossings, "k.", ms=3)
+    ax.set_yscale("log")
+    ax.set_xlabel("n")
+    ax.set_ylabel("k_e [N/m]")
+    ax.set_title(f"{model}: stable k_e (green), delta = {delta:g} s")
+    return fig
+
+
+def add_parsers(sub) -> None:
+    """Register ``stability`` and ``boundary`` on the CLI's sub-parser group."""
+    s = sub.add_parser("stability", help="spectral radius of the one-period map on an n x k_e grid")
+    s.add_argument("model")
+    s.add_argument("--delta", type=float, required=True, help="period in s (> 0)")
+    s.add_argument("--n", required=True, help="SPEC: x, a,b,c or start:stop:count[:log]")
+    s.add_argument("--ke", required=True, help="SPEC of k_e values (N/m)")
+    s.add_argument("--preset")
+    s.add_argument("--set", action="append", metavar="NAME=VALUE")
+    s.add_argument("--json", nargs="?", const="-", default=None, metavar="F")
+    s.add_argument("--csv", metavar="F")
+    s.add_argument("--plot", metavar="F")
+    s.set_defaults(func=cmd_stability)
+
+    b = sub.add_parser("boundary", help="every stability crossing in k_e, per n")
+    b.add_argument("model")
+    b.add_argument("--delta", type=float, required=True, help="period in s (> 0)")
+    b.add_argument("--n", required=True, help="SPEC of n values")
+    b.add_argument("--ke-range", default="1:1e7", help="LO:HI (default 1:1e7)")
+    b.add_argument("--preset")
+    b.add_argument("--set", action="append", metavar="NAME=VALUE")
+    b.add_argument("--json", nargs="?", const="-", default=None, metavar="F")
+    b.add_argument("--plot", metavar="F")
+    b.set_defaults(func=cmd_boundary)
+
+
+__all__ = ["add_parsers", "cmd_stability", "cmd_boundary", "HybridOptError"]
