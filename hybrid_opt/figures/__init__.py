@@ -1,0 +1,1 @@
+"""Figures of the thesis reproduced with the project's tools."""
