@@ -8,8 +8,10 @@ from symbolic.errors import HybridOptError
 from symbolic.numeric import mode_stability, numeric_model, resolve
 
 from . import simulate  # the subpackage, callable as hybrid_opt.simulate(model, ...)
+from .design import eigen_match_gain, moore_penrose_gain
 from .stability import analyse_point, boundary, max_real_part, spectral_radius, stability_map
 
 __all__ = ["HybridOptError", "mode_stability", "numeric_model", "resolve", "simulate",
-           "spectral_radius", "stability_map", "boundary", "analyse_point", "max_real_part"]
+           "spectral_radius", "stability_map", "boundary", "analyse_point", "max_real_part",
+           "moore_penrose_gain", "eigen_match_gain"]
 __version__ = "0.1.0"

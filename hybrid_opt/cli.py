@@ -313,6 +313,12 @@ def cmd_simulate(args) -> None:
                   f"{m['max_switch_jump']:.4g}")
 
 
+def _add_design_parser(sub) -> None:
+    from hybrid_opt.design.cli import add_parser
+
+    add_parser(sub)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="hybrid-opt", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
@@ -338,6 +344,7 @@ def build_parser() -> argparse.ArgumentParser:
     from hybrid_opt.cli_stability import add_parsers as _add_stability_parsers
 
     _add_stability_parsers(sub)
+    _add_design_parser(sub)
     return p
 
 

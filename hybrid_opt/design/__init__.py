@@ -1,0 +1,18 @@
+"""Switching-gain design: the reset input ``edot_d`` as state feedback (thesis 3.5, 5.2).
+
+* :func:`moore_penrose_gain` - ``K_h`` minimising the one-period difference to a desired
+  behaviour (3.56)-(3.60), (5.94)-(5.111);
+* :func:`eigen_match_gain` - ``K_ei`` placing ``eig(A_dis + B_dis K)`` at ``eig(A_d)``
+  (3.55), (5.88), by Ackermann's formula or a CasADi/IPOPT NLP.
+"""
+
+from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.eigen_match import EigenMatchError, EigenMatchGain, eigen_match_gain
+from hybrid_opt.design.moore_penrose import (
+    MoorePenroseGain,
+    UnboundedGainError,
+    moore_penrose_gain,
+)
+
+__all__ = ["DesignError", "EigenMatchError", "EigenMatchGain", "MoorePenroseGain",
+           "UnboundedGainError", "eigen_match_gain", "moore_penrose_gain"]

@@ -1,0 +1,159 @@
+"""Shared set-up of the switching-gain designs: model context, desired behaviour, CasADi maps.
+
+The one-period map of the switched loop with a free reset input ``edot_d`` is (3.45)-(3.48),
+(5.82)-(5.85)::
+
+    X_i(t_k + delta) = A_dis X_i(t_k) + B_dis edot_d
+
+with ``A_dis``, ``B_dis`` from :func:`hybrid_opt.monodromy.period_function`.  The desired
+one-period map ``A_d`` is
+
+* ``rigid-1dof-pd``: ``A_d = expm(A_des delta)`` with ``A_des`` of (3.51), (3.53);
+* ``flexible-1dof-pd``, ``desired="passive"``: ``A_d = expm(A_des_passive delta)``,
+  (5.89)-(5.92);
+* ``flexible-1dof-pd``, ``desired="rigid"``: ``A_d = diag(A_d1, 0)`` with
+  ``A_d1 = expm(A_des_rigid_block delta)`` (5.99)-(5.103); only the rows ``C = [I 0]``
+  (5.105) are matched.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from hybrid_opt.bridge import ModelFunction, model_function
+from hybrid_opt.expm import expm
+from hybrid_opt.monodromy import period_function, validate_inputs
+from symbolic.errors import HybridOptError
+from symbolic.models import check_model_id, get_derived
+from symbolic.numeric import resolve
+
+__all__ = ["DesignError", "SUPPORTED", "DESIRED_CHOICES", "Context", "context",
+           "resolve_desired", "design_function", "point_matrices"]
+
+
+class DesignError(HybridOptError):
+    """An invalid design request (model, desired behaviour, gamma) or a gain that does not exist."""
+
+
+#: model id -> (default desired, allowed desired behaviours)
+SUPPORTED: dict[str, tuple[str, tuple[str, ...]]] = {
+    "rigid-1dof-pd": ("rigid", ("rigid",)),
+    "flexible-1dof-pd": ("passive", ("passive", "rigid", "combined")),
+}
+DESIRED_CHOICES = ("passive", "rigid", "combined")
+
+
+@dataclass(frozen=True)
+class Context:
+    """A resolved model: its CasADi matrices and the parameter vector (``k_e`` slot free)."""
+
+    model_id: str
+    mf: ModelFunction
+    p0: np.ndarray
+    values: dict
+    ke_index: int
+
+    def p(self, k_e: float) -> np.ndarray:
+        """Parameter vector with ``k_e`` set."""
+        out = self.p0.copy()
+        out[self.ke_index] = float(k_e)
+        return out
+
+
+def _model_id(model) -> str:
+    model_id = model.id if hasattr(model, "spec") else str(model)
+    check_model_id(model_id)
+    if model_id not in SUPPORTED:
+        raise DesignError(f"switching-gain design is implemented for {', '.join(SUPPORTED)}; "
+                          f"not for {model_id}")
+    return model_id
+
+
+def context(model, preset: str | None, params: dict) -> Context:
+    """Resolve ``model`` at ``preset`` and ``params`` (``k_e``, ``n``, ``delta`` excluded)."""
+    model_id = _model_id(model)
+    for name in ("n", "k_e", "delta", "desired", "gamma"):
+        if name in params:
+            raise DesignError(f"{name} is an argument of its own, not a model parameter")
+    spec = get_derived(model_id).spec
+    values = resolve(spec, preset, dict(params))
+    mf = model_function(model_id)
+    p0 = np.array([float(values[p.name]) for p in spec.params])
+    ke = list(mf.param_names).index("k_e")
+    values = {k: float(v) for k, v in values.items() if k != "k_e"}
+    return Context(model_id, mf, p0, values, ke)
+
+
+def resolve_desired(model, desired: str | None) -> str:
+    """The desired behaviour for ``model`` (None -> the model default), or a one-line error."""
+    model_id = _model_id(model)
+    default, allowed = SUPPORTED[model_id]
+    if desired is None:
+        return default
+    if not isinstance(desired, str) or desired not in DESIRED_CHOICES:
+        raise DesignError(f"desired must be one of {', '.join(DESIRED_CHOICES)} (or None for "
+                          f"the model default), got {desired!r}")
+    if desired not in allowed:
+        raise DesignError(f"desired={desired!r} is not defined for {model_id}; choose "
+                          f"{' or '.join(allowed)} (default {default}, A_des of (3.51))")
+    return desired
+
+
+@functools.lru_cache(maxsize=16)
+def design_function(mf: ModelFunction, desired: str) -> ca.Function:
+    """CasADi function ``(p, delta, n) -> (A_dis, B_dis, A_d, W)``.
+
+    ``W`` selects the matched rows (``I``, or ``C`` of (5.105)), so that the design equation
+    is ``W B_dis edot_d = W (A_d - A_dis) X_i`` (3.56), (5.94), (5.106); for
+    ``desired="rigid"`` on the flexible model ``A_d = diag(A_d1, 0)`` (5.102) and
+    ``W A_d = [A_d1 0]`` (the printed ``A_d1 - C A_dis`` of (5.109) is read this way).
+
+    Parameters
+    ----------
+    mf : ModelFunction
+        Matrices of ``rigid-1dof-pd`` or ``flexible-1dof-pd``.
+    desired : {"rigid", "passive"}
+        Desired behaviour (``"combined"`` is built from the two by the caller).
+
+    Returns
+    -------
+    casadi.Function
+        SX function with outputs ``A_dis, B_dis, A_d, W``.
+    """
+    p = ca.SX.sym("p", mf.fun.size1_in(0))
+    delta = ca.SX.sym("delta")
+    n = ca.SX.sym("n")
+    A_dis, B_dis = period_function(mf)(p, delta, n)
+    M = mf.call(p)
+    nx = A_dis.size1()
+    if mf.model_id == "rigid-1dof-pd":
+        A_d = expm(M["A_des"] * delta)  # (3.53)
+        W = ca.SX.eye(nx)
+    elif desired == "passive":
+        A_d = expm(M["A_des_passive"] * delta)  # (5.92)
+        W = ca.SX.eye(nx)
+    else:
+        A_d1 = expm(M["A_des_rigid_block"] * delta)  # (5.103)
+        k = A_d1.size1()
+        A_d = ca.diagcat(A_d1, ca.SX.zeros(nx - k, nx - k))  # (5.102)
+        W = M["C"]  # (5.105)
+    name = f"design_{mf.model_id.replace('-', '_')}_{desired}"
+    return ca.Function(name, [p, delta, n], [A_dis, B_dis, A_d, W],
+                       ["p", "delta", "n"], ["A_dis", "B_dis", "A_d", "W"])
+
+
+def point_matrices(ctx: Context, desired: str, *, delta: float, n: float,
+                   k_e: float) -> dict[str, np.ndarray]:
+    """Float ``A_dis, B_dis, A_d, W`` at one point (inputs validated)."""
+    validate_inputs(delta=delta, n=n, k_e=k_e)
+    for name, v in (("delta", delta), ("n", n), ("k_e", k_e)):
+        if np.ndim(v) != 0:
+            raise DesignError(f"{name} must be a scalar for one design point")
+    f = design_function(ctx.mf, desired)
+    out = f(ca.DM(ctx.p(k_e)), float(delta), float(n))
+    names = ("A_dis", "B_dis", "A_d", "W")
+    return {k: np.array(v, dtype=float) for k, v in zip(names, out, strict=True)}

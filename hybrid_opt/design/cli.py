@@ -1,0 +1,130 @@
+"""The ``hybrid-opt design`` sub-command: switching gains on an ``(n, k_e)`` grid.
+
+All inputs are checked (method, SPECs, ranges, desired, gamma, output folder) before any
+computation; the JSON file is written atomically after all points are computed.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from hybrid_opt.cache import atomic_write_text
+from hybrid_opt.design._common import DesignError, context, resolve_desired
+from hybrid_opt.monodromy import validate_inputs
+from hybrid_opt.spec import SpecError, parse_spec
+
+IMPLEMENTED = ("moore-penrose", "eigen-match")
+PLANNED = ("gamma", "kpa", "robust", "bounded", "lyapunov", "montecarlo")
+#: largest number of design points per run
+MAX_POINTS = 100_000
+
+
+def add_parser(sub) -> None:
+    """Register ``design`` on the sub-parsers ``sub`` of :func:`hybrid_opt.cli.build_parser`."""
+    d = sub.add_parser("design", help="switching gains K_h (Moore-Penrose) or K_ei (eigenvalues)")
+    d.add_argument("model")
+    d.add_argument("--method", required=True, metavar="METHOD",
+                   help=f"one of {', '.join(IMPLEMENTED)}")
+    d.add_argument("--delta", type=float, default=0.05, help="period in s (default 0.05)")
+    d.add_argument("--n", default="1", help="admittance fraction SPEC (default 1)")
+    d.add_argument("--ke", default="100", help="environment stiffness SPEC in N/m (default 100)")
+    d.add_argument("--preset")
+    d.add_argument("--set", action="append", metavar="NAME=VALUE")
+    d.add_argument("--desired", help="passive, rigid or combined (default: the model's)")
+    d.add_argument("--gamma", type=float, help="weight of K_h1 for --desired combined (5.111); "
+                                               "default (1 - n)^2 (6.21)")
+    d.add_argument("--json", nargs="?", const="-", default=None, metavar="FILE")
+    d.set_defaults(func=cmd_design)
+
+
+def _mat(a) -> list:
+    return np.asarray(a, dtype=float).tolist()
+
+
+def _row_mp(r) -> dict:
+    return {"n": r.n, "k_e": r.k_e, "K_h": _mat(r.K_h.reshape(-1)),
+            "B_dis": _mat(r.B_dis.reshape(-1)), "A_dis": _mat(r.A_dis), "A_d": _mat(r.A_d),
+            "spectral_radius_closed": r.spectral_radius_closed,
+            "spectral_radius_desired": r.spectral_radius_desired,
+            "spectral_radius_open": r.spectral_radius_open, "gamma": r.gamma, "limit": r.limit}
+
+
+def _row_em(r) -> dict:
+    pairs = [[float(z.real), float(z.imag)] for z in r.eig_closed]
+    want = [[float(z.real), float(z.imag)] for z in r.eig_desired]
+    return {"n": r.n, "k_e": r.k_e, "K_ei": _mat(r.K_ei.reshape(-1)),
+            "B_dis": _mat(r.B_dis.reshape(-1)), "A_dis": _mat(r.A_dis), "A_d": _mat(r.A_d),
+            "spectral_radius_closed": r.spectral_radius_closed,
+            "spectral_radius_desired": r.spectral_radius_desired,
+            "spectral_radius_open": r.spectral_radius_open, "solver": r.method,
+            "exact": r.exact, "controllable": r.controllable, "residual": r.residual,
+            "eig_closed": pairs, "eig_desired": want}
+
+
+def cmd_design(args) -> None:
+    """``hybrid-opt design``: K_h or K_ei at each point of the ``--n`` x ``--ke`` grid."""
+    from hybrid_opt.cli import parse_set
+    from hybrid_opt.design import eigen_match_gain, moore_penrose_gain
+
+    if args.method not in IMPLEMENTED:
+        planned = " (planned, not implemented)" if args.method in PLANNED else ""
+        raise DesignError(f"--method {args.method!r}{planned}: implemented methods are "
+                          f"{', '.join(IMPLEMENTED)}")
+    if not args.delta > 0 or not np.isfinite(args.delta):
+        raise SpecError(f"--delta must be a finite number > 0 (the period in s), got "
+                        f"{args.delta:g}")
+    ns = parse_spec(args.n, "--n")
+    kes = parse_spec(args.ke, "--ke")
+    validate_inputs(delta=args.delta, n=ns, k_e=kes)
+    if ns.size * kes.size > MAX_POINTS:
+        raise SpecError(f"grid of {ns.size} x {kes.size} points; at most {MAX_POINTS} per run")
+    desired = resolve_desired(args.model, args.desired)
+    if args.gamma is not None:
+        if desired != "combined":
+            raise DesignError("--gamma is only used with --desired combined (5.111)")
+        if not 0.0 <= args.gamma <= 1.0:
+            raise DesignError(f"--gamma must lie in [0, 1] (5.111), got {args.gamma:g}")
+    if args.method == "eigen-match" and desired == "combined":
+        raise DesignError("--desired combined defines no A_d for eigen-match; choose passive "
+                          "or rigid")
+    if args.json not in (None, "-") and not Path(args.json).resolve().parent.is_dir():
+        raise SpecError(f"--json: folder of {args.json!r} does not exist")
+    params = parse_set(args.set)
+    ctx = context(args.model, args.preset, params)
+    rows = []
+    for nv in ns:
+        for kv in kes:
+            if args.method == "moore-penrose":
+                extra = {"gamma": args.gamma} if args.gamma is not None else {}
+                r = moore_penrose_gain(args.model, delta=args.delta, n=float(nv), k_e=float(kv),
+                                       desired=args.desired, preset=args.preset, **extra,
+                                       **params)
+                rows.append(_row_mp(r))
+            else:
+                r = eigen_match_gain(args.model, delta=args.delta, n=float(nv), k_e=float(kv),
+                                     desired=args.desired, preset=args.preset, **params)
+                rows.append(_row_em(r))
+    head = {"model": ctx.model_id, "method": args.method, "desired": desired,
+            "params": ctx.values, "delta": float(args.delta)}
+    if len(rows) == 1:
+        doc = {**head, **rows[0]}
+    else:
+        doc = [{**head, **row} for row in rows]
+    if args.json is not None:
+        text = json.dumps(doc, indent=1, allow_nan=False)
+        if args.json == "-":
+            print(text)
+        else:
+            atomic_write_text(args.json, text + "\n")
+        return
+    gain = "K_h" if args.method == "moore-penrose" else "K_ei"
+    for row in rows[:50]:
+        k = ", ".join(f"{v:.6g}" for v in row[gain])
+        print(f"n={row['n']:<8.4g} k_e={row['k_e']:<10.6g} {gain}=[{k}]  rho closed "
+              f"{row['spectral_radius_closed']:.6g}  desired {row['spectral_radius_desired']:.6g}"
+              f"  open {row['spectral_radius_open']:.6g}")
+    if len(rows) > 50:
+        print(f"... {len(rows)} points (use --json for all)")
