@@ -1,6 +1,5 @@
 """SymPy -> CasADi bridge and the one-period map against a scipy.linalg.expm reference."""
 
-import warnings
 
 import casadi as ca
 import numpy as np
@@ -13,12 +12,8 @@ from hybrid_opt.bridge import BridgeError, model_function, sympy_to_casadi
 from hybrid_opt.monodromy import period_function
 from symbolic.numeric import numeric_model
 
-
-@pytest.fixture(autouse=True)
-def _env(monkeypatch, tmp_path):
-    monkeypatch.setenv("HYBRID_OPT_CACHE", str(tmp_path / "cache"))
-    monkeypatch.setenv("HYBRID_OPT_NO_COMPILE", "1")
-    warnings.simplefilter("ignore")
+pytestmark = [pytest.mark.usefixtures("vm_env"),
+              pytest.mark.filterwarnings("ignore::RuntimeWarning")]
 
 
 def test_walk_translates_supported_nodes_exactly():

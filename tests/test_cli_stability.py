@@ -1,7 +1,6 @@
 """`hybrid-opt stability` / `boundary`: schemas, SPEC parsing, one-line errors, nothing written."""
 
 import json
-import warnings
 
 import numpy as np
 import pytest
@@ -9,12 +8,8 @@ import pytest
 from hybrid_opt.cli import main
 from hybrid_opt.spec import SpecError, parse_range, parse_spec
 
-
-@pytest.fixture(autouse=True)
-def _env(monkeypatch, tmp_path):
-    monkeypatch.setenv("HYBRID_OPT_CACHE", str(tmp_path / "cache"))
-    monkeypatch.setenv("HYBRID_OPT_NO_COMPILE", "1")
-    warnings.simplefilter("ignore")
+pytestmark = [pytest.mark.usefixtures("vm_env"),
+              pytest.mark.filterwarnings("ignore::RuntimeWarning")]
 
 
 def run(capsys, *argv):

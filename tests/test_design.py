@@ -1,7 +1,6 @@
 """Switching-gain design (thesis 3.5.1-3.5.2, 5.2-5.2.2.3): K_h, K_ei, n -> 0, the CLI."""
 
 import json
-import warnings
 
 import numpy as np
 import pytest
@@ -19,12 +18,8 @@ from hybrid_opt.design.eigen_match import ackermann, faddeev_leverrier, nlp_matc
 from hybrid_opt.monodromy import StabilityInputError
 from symbolic.numeric import numeric_model
 
-
-@pytest.fixture(autouse=True)
-def _env(monkeypatch, tmp_path):
-    monkeypatch.setenv("HYBRID_OPT_CACHE", str(tmp_path / "cache"))
-    monkeypatch.setenv("HYBRID_OPT_NO_COMPILE", "1")
-    warnings.simplefilter("ignore")
+pytestmark = [pytest.mark.usefixtures("vm_env"),
+              pytest.mark.filterwarnings("ignore::RuntimeWarning")]
 
 
 def reference(model, desired, *, delta, n, k_e, preset=None, **params):

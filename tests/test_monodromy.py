@@ -1,6 +1,5 @@
 """One-period map: special cases, the DES relation (2.32), an mpmath spectral radius."""
 
-import warnings
 
 import mpmath as mp
 import numpy as np
@@ -18,12 +17,8 @@ from hybrid_opt.monodromy import (
 from hybrid_opt.stability import analyse_point, spectral_radius
 from symbolic.numeric import numeric_model
 
-
-@pytest.fixture(autouse=True)
-def _env(monkeypatch, tmp_path):
-    monkeypatch.setenv("HYBRID_OPT_CACHE", str(tmp_path / "cache"))
-    monkeypatch.setenv("HYBRID_OPT_NO_COMPILE", "1")
-    warnings.simplefilter("ignore")
+pytestmark = [pytest.mark.usefixtures("vm_env"),
+              pytest.mark.filterwarnings("ignore::RuntimeWarning")]
 
 
 def _vec(model, values):

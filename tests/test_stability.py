@@ -1,6 +1,5 @@
 """Stability maps (both evaluation paths) and boundaries (every crossing, tightly bisected)."""
 
-import warnings
 
 import numpy as np
 import pytest
@@ -8,12 +7,8 @@ import scipy.optimize
 
 from hybrid_opt.stability import boundary, max_real_part, spectral_radius, stability_map
 
-
-@pytest.fixture(autouse=True)
-def _env(monkeypatch, tmp_path):
-    monkeypatch.setenv("HYBRID_OPT_CACHE", str(tmp_path / "cache"))
-    monkeypatch.setenv("HYBRID_OPT_NO_COMPILE", "1")
-    warnings.simplefilter("ignore")
+pytestmark = [pytest.mark.usefixtures("vm_env"),
+              pytest.mark.filterwarnings("ignore::RuntimeWarning")]
 
 
 @pytest.mark.parametrize("model,preset", [("rigid-1dof", "2.33"), ("flexible-1dof", "5.58")])

@@ -5,7 +5,6 @@ independently of the map and boundary code the figure used.
 """
 
 import math
-import warnings
 
 import numpy as np
 import pytest
@@ -16,11 +15,8 @@ from hybrid_opt.figures import stability_figures as sf
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
-@pytest.fixture(autouse=True)
-def _env(monkeypatch, tmp_path):
-    monkeypatch.setenv("HYBRID_OPT_CACHE", str(tmp_path / "cache"))
-    monkeypatch.setenv("HYBRID_OPT_NO_COMPILE", "1")
-    warnings.simplefilter("ignore")
+pytestmark = [pytest.mark.usefixtures("vm_env"),
+              pytest.mark.filterwarnings("ignore::RuntimeWarning")]
 
 
 def _draw(num, tmp_path):
