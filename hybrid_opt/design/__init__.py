@@ -4,10 +4,13 @@
   behaviour (3.56)-(3.60), (5.94)-(5.111);
 * :func:`eigen_match_gain` - ``K_ei`` placing ``eig(A_dis + B_dis K)`` at ``eig(A_d)``
   (3.55), (5.88), by Ackermann's formula or a CasADi/IPOPT NLP.
+* :func:`optimal_gamma` - the weight ``gamma(n)`` of (5.111) by IPOPT, per ``n`` and as a
+  smooth law.
 """
 
 from hybrid_opt.design._common import DesignError
 from hybrid_opt.design.eigen_match import EigenMatchError, EigenMatchGain, eigen_match_gain
+from hybrid_opt.design.gamma import GammaSolveError, OptimalGamma, optimal_gamma
 from hybrid_opt.design.moore_penrose import (
     MoorePenroseGain,
     UnboundedGainError,
@@ -15,4 +18,5 @@ from hybrid_opt.design.moore_penrose import (
 )
 
 __all__ = ["DesignError", "EigenMatchError", "EigenMatchGain", "MoorePenroseGain",
-           "UnboundedGainError", "eigen_match_gain", "moore_penrose_gain"]
+           "UnboundedGainError", "eigen_match_gain", "moore_penrose_gain",
+           "GammaSolveError", "OptimalGamma", "optimal_gamma"]

@@ -16,8 +16,8 @@ from hybrid_opt.design._common import DesignError, context, resolve_desired
 from hybrid_opt.monodromy import validate_inputs
 from hybrid_opt.spec import SpecError, parse_spec
 
-IMPLEMENTED = ("moore-penrose", "eigen-match")
-PLANNED = ("gamma", "kpa", "robust", "bounded", "lyapunov", "montecarlo")
+IMPLEMENTED = ("moore-penrose", "eigen-match", "gamma")
+PLANNED = ("kpa", "robust", "bounded", "lyapunov", "montecarlo")
 #: largest number of design points per run
 MAX_POINTS = 100_000
 
@@ -28,9 +28,12 @@ def add_parser(sub) -> None:
     d.add_argument("model")
     d.add_argument("--method", required=True, metavar="METHOD",
                    help=f"one of {', '.join(IMPLEMENTED)}")
-    d.add_argument("--delta", type=float, default=0.05, help="period in s (default 0.05)")
-    d.add_argument("--n", default="1", help="admittance fraction SPEC (default 1)")
-    d.add_argument("--ke", default="100", help="environment stiffness SPEC in N/m (default 100)")
+    d.add_argument("--delta", type=float, default=None,
+                   help="period in s (default 0.05; 0.025 for gamma)")
+    d.add_argument("--n", default=None,
+                   help="admittance fraction SPEC (default 1; 0.1:0.9:9 for gamma)")
+    d.add_argument("--ke", default=None,
+                   help="environment stiffness SPEC in N/m (default 100; 0,100,1000 for gamma)")
     d.add_argument("--preset")
     d.add_argument("--set", action="append", metavar="NAME=VALUE")
     d.add_argument("--desired", help="passive, rigid or combined (default: the model's)")
@@ -73,6 +76,11 @@ def cmd_design(args) -> None:
         planned = " (planned, not implemented)" if args.method in PLANNED else ""
         raise DesignError(f"--method {args.method!r}{planned}: implemented methods are "
                           f"{', '.join(IMPLEMENTED)}")
+    gamma = args.method == "gamma"
+    defaults = ((0.025, "0.1:0.9:9", "0,100,1000") if gamma else (0.05, "1", "100"))
+    for name, value in zip(("delta", "n", "ke"), defaults, strict=True):
+        if getattr(args, name) is None:
+            setattr(args, name, value)
     if not args.delta > 0 or not np.isfinite(args.delta):
         raise SpecError(f"--delta must be a finite number > 0 (the period in s), got "
                         f"{args.delta:g}")
@@ -94,6 +102,10 @@ def cmd_design(args) -> None:
         raise SpecError(f"--json: folder of {args.json!r} does not exist")
     params = parse_set(args.set)
     ctx = context(args.model, args.preset, params)
+    if gamma:
+        from hybrid_opt.design.gamma import cmd_gamma
+
+        return cmd_gamma(args, ns, kes, params)
     rows = []
     for nv in ns:
         for kv in kes:
