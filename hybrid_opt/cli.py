@@ -319,6 +319,33 @@ def _add_design_parser(sub) -> None:
     add_parser(sub)
 
 
+def _add_reproduce_parser(sub) -> None:
+    """``reproduce``: every figure, the ledger, boundaries and designs as one report."""
+    r = sub.add_parser("reproduce", help="regenerate the thesis figures and write a report "
+                                         "(index.html, report.md)")
+    r.add_argument("--figure", action="append", metavar="ID",
+                   help="figure number, e.g. 5.3 (repeatable; default: every figure)")
+    r.add_argument("--out", default="hybrid-opt-report", metavar="DIR",
+                   help="output folder (default ./hybrid-opt-report; created if missing)")
+    r.add_argument("--fast", action="store_true", help="coarser grids and shorter runs")
+    r.set_defaults(func=cmd_reproduce)
+
+
+def cmd_reproduce(args) -> None:
+    from hybrid_opt.report import ReproduceError, reproduce
+
+    data = reproduce(args.figure, args.out, fast=args.fast)
+    bad = [f for f in data["figures"] if f["status"] != "ok"]
+    for f in bad:
+        print(f"hybrid-opt: note: figure {f['number']} {f['status']}: {f['reason']}",
+              file=sys.stderr)
+    print(f"wrote {Path(args.out) / 'index.html'} and {Path(args.out) / 'report.md'} "
+          f"({len(data['figures']) - len(bad)} figure(s), {data['seconds']:.0f} s)")
+    failed = [f["number"] for f in bad if f["status"] == "failed"]
+    if failed:
+        raise ReproduceError(f"figure(s) {', '.join(failed)} failed; the report lists why")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="hybrid-opt", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
@@ -345,6 +372,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     _add_stability_parsers(sub)
     _add_design_parser(sub)
+    _add_reproduce_parser(sub)
     return p
 
 
@@ -354,7 +382,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
         if not getattr(args, "command", None):
             raise UsageError("missing command; choose one of: models, derive, check, stability, "
-                             "boundary, simulate")
+                             "boundary, simulate, design, reproduce")
         if getattr(args, "preset", None) is not None:
             get_preset(args.preset, getattr(args, "model", None))
         args.func(args)

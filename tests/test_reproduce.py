@@ -1,0 +1,179 @@
+"""``hybrid-opt reproduce``: figures, index.html and report.md in one folder; bad figure ids
+are one line, exit 2 and nothing written."""
+
+import io
+import sys
+from html.parser import HTMLParser
+
+import pytest
+
+import hybrid_opt.report as report
+from hybrid_opt.cli import cached_ledger, main
+from symbolic.errata import counts
+from symbolic.numeric import mode_stability, numeric_model
+
+try:
+    from hybrid_opt.figures.stability_figures import FIGURES as _STAB
+
+    STABILITY = "2.3" in _STAB
+except ImportError:
+    STABILITY = False
+
+_VOID = {"meta", "img", "br", "hr", "link", "input"}
+
+
+class _Balance(HTMLParser):
+    """Tag nesting check: every non-void element is closed in order."""
+
+    def __init__(self):
+        super().__init__(convert_charrefs=True)
+        self.stack, self.errors, self.imgs = [], [], []
+
+    def handle_starttag(self, tag, attrs):
+        if tag == "img":
+            self.imgs.append(dict(attrs))
+        if tag not in _VOID:
+            self.stack.append(tag)
+
+    def handle_endtag(self, tag):
+        if not self.stack or self.stack[-1] != tag:
+            self.errors.append(f"</{tag}> closes {self.stack[-1:] or 'nothing'}")
+        else:
+            self.stack.pop()
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report") / "new" / "dir"  # created if missing
+    capture = pytest.MonkeyPatch()
+    err = io.StringIO()
+    capture.setattr(sys, "stderr", err)
+    try:
+        rc = main(["reproduce", "--fast", "--out", str(out), "--figure", "3.5",
+                   "--figure", "2.3"])
+    finally:
+        capture.undo()
+    return rc, out, err.getvalue()
+
+
+def test_writes_figures_and_reports(run):
+    rc, out, err = run
+    assert rc == 0
+    png = (out / "fig-3.5.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 1000
+    assert (out / "index.html").is_file() and (out / "report.md").is_file()
+    assert "\r" not in err  # no progress line when stderr is not a TTY
+    assert not [p.name for p in out.iterdir() if p.name.startswith(".")]  # no temp files left
+    md = (out / "report.md").read_text()
+    if STABILITY:
+        assert (out / "fig-2.3.png").read_bytes()[:4] == b"\x89PNG"
+        assert "![Figure 2.3](fig-2.3.png)" in md
+    else:
+        assert not (out / "fig-2.3.png").exists()
+        assert "not available" in md and "Figure 2.3" in md
+    assert sorted(p.name for p in out.iterdir() if p.suffix == ".png") == (
+        ["fig-2.3.png", "fig-3.5.png"] if STABILITY else ["fig-3.5.png"])
+
+
+def test_index_references_every_figure_and_is_well_formed(run):
+    _, out, _ = run
+    page = (out / "index.html").read_text()
+    assert page.startswith("<!DOCTYPE html>") and '<meta charset="utf-8">' in page
+    parser = _Balance()
+    parser.feed(page)
+    parser.close()
+    assert parser.errors == [] and parser.stack == []
+    srcs = {img["src"] for img in parser.imgs}
+    written = {p.name for p in out.glob("fig-*.png")}
+    assert written and srcs == written
+    assert all(img.get("alt") for img in parser.imgs)
+    assert "http" not in " ".join(srcs) and "<style>" in page  # self-contained
+
+
+def test_ledger_counts_and_disagreeing_rows(run):
+    _, out, _ = run
+    page = (out / "index.html").read_text()
+    md = (out / "report.md").read_text()
+    rows = cached_ledger(None)
+    for verdict, n in counts(rows).items():
+        assert f"{verdict}: {n}" in page and f"{verdict}: {n}" in md
+    agreeing = sum(r.verdict == "agrees" for r in rows)
+    assert f"{agreeing} entries agree" in page
+    bad = [r for r in rows if r.verdict != "agrees"]
+    assert md.count("| thesis-typo |") + md.count("| ocr-artefact |") + md.count(
+        "| unexplained |") == len(bad)
+
+
+def test_report_has_disagreement_section_from_computed_facts(run):
+    _, out, _ = run
+    md = (out / "report.md").read_text()
+    assert "## Where the toolkit disagrees with the thesis" in md
+    adm = mode_stability(numeric_model("flexible-1dof", preset="5.58")[2])["admittance"]
+    assert not adm["stable"]
+    assert f"largest real part {adm['max_real_part']:.6g}" in md
+    assert "Figure 3.5" in md.split("## Where the toolkit disagrees")[1]
+    for section in ("## Errata ledger", "## Stability boundaries", "### delta = 50 ms",
+                    "## Design: Moore-Penrose", "rigid-1dof-pd, preset 3.26",
+                    "flexible-1dof-pd, default parameters, desired passive"):
+        assert section in md
+
+
+def test_boundary_table_matches_api(run):
+    import hybrid_opt
+
+    _, out, _ = run
+    (b,) = hybrid_opt.boundary("rigid-1dof", delta=0.05, n=[0.5], ke_range=(1, 1e7),
+                               preset="2.33")
+    md = (out / "report.md").read_text()
+    table = md.split("### delta = 50 ms")[1].split("###")[0]
+    assert f"| 0.5 | {b.critical_ke:.6g} | {len(b.crossings)} | {len(b.stable_intervals)} |" \
+        in table
+
+
+@pytest.mark.parametrize("existing", [False, True])
+def test_unknown_figure_is_one_line_exit_2_nothing_written(tmp_path, capsys, existing):
+    out = tmp_path / "out"
+    if existing:
+        out.mkdir()
+    rc = main(["reproduce", "--fast", "--out", str(out), "--figure", "5.3", "--figure", "9.9"])
+    cap = capsys.readouterr()
+    assert rc == 2 and cap.out == ""
+    lines = cap.err.strip().splitlines()
+    assert len(lines) == 1 and "9.9" in lines[0] and "valid ids" in lines[0]
+    assert "5.3" in lines[0] and "2.5" in lines[0] and "2.3" in lines[0]
+    assert (list(out.iterdir()) == []) if existing else not out.exists()
+
+
+def test_out_that_is_a_file_is_an_error(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert main(["reproduce", "--out", str(f), "--figure", "3.5"]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+    assert f.read_text() == "x"
+
+
+def test_stability_figures_missing_are_not_available(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "hybrid_opt.figures.stability_figures", None)
+    reg = report.registries()
+    assert set(report.STABILITY_IDS) <= set(reg.ids) and set(reg.unavailable) == set(
+        report.STABILITY_IDS)
+    data = report.reproduce(["2.4"], tmp_path, fast=True, progress=False)
+    assert data["figures"][0]["status"] == "not available"
+    assert not (tmp_path / "fig-2.4.png").exists()
+    assert "not available" in (tmp_path / "report.md").read_text()
+    assert "not available" in (tmp_path / "index.html").read_text()
+
+
+def test_failing_figure_is_reported_and_exits_2(tmp_path, monkeypatch, capsys):
+    def broken(out_path, *, fast=False):
+        raise RuntimeError("boom <b>")
+
+    reg = report.Registry(figures={"2.5": broken}, captions={"2.5": "c"},
+                          kinds={"2.5": "simulation"})
+    monkeypatch.setattr(report, "registries", lambda: reg)
+    assert main(["reproduce", "--fast", "--out", str(tmp_path), "--figure", "2.5"]) == 2
+    assert "2.5" in capsys.readouterr().err
+    page = (tmp_path / "index.html").read_text()
+    assert "boom &lt;b&gt;" in page and "boom <b>" not in page
+    assert [p.name for p in tmp_path.iterdir()] and not list(tmp_path.glob("*.png"))
+    assert not [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]
