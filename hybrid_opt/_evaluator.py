@@ -4,7 +4,10 @@ Two kernels per model, both built once per process (and compiled to C once per m
 :func:`hybrid_opt.codegen.compiled`, with a VM fallback):
 
 * ``point``: ``(p, delta, n) -> r`` per point, mapped over chunks of :data:`CHUNK` points;
-  ``r`` is the spectral radius (closed form for 2 x 2 maps) or ``vec(A_dis)``.
+  ``r`` is the spectral radius (closed form for 2 x 2 maps), ``(rho, estimate, vec(A_dis))``
+  for 4 x 4 maps (:func:`hybrid_opt.spectral.rho4` in the kernel, presented as rho by
+  :class:`RhoChecked`, which falls back to ``numpy.linalg.eigvals`` where the estimate
+  fails), or ``vec(A_dis)``.
 * ``grid``: on a uniform, increasing n grid ``n_j = n_0 + j dn`` (j < N) one k_e column
   costs four exponentials, ``e^{A_a n_0 delta}``, ``e^{A_a dn delta}``,
   ``e^{A_i (1 - n_{N-1}) delta}``, ``e^{A_i dn delta}``, and repeated products
@@ -25,6 +28,10 @@ from hybrid_opt.bridge import ModelFunction
 from hybrid_opt.codegen import NoCompilerWarning, compiled
 from hybrid_opt.expm import expm
 from hybrid_opt.monodromy import closed_form_rho2, period_function
+from hybrid_opt.spectral import rho4, rho4_numpy
+
+#: relative error estimate below which the in-kernel 4 x 4 spectral radius is used as is
+RHO4_TOL = 1e-13
 
 CHUNK = 256
 GRID_KCHUNK = 4
@@ -81,10 +88,62 @@ def _named(F: ca.Function, name: str) -> ca.Function:
     return ca.Function(name, ins, F.call(ins))
 
 
+class RhoChecked:
+    """A kernel returning ``(rho, estimate, vec(A))`` per point, presented as ``rho`` only.
+
+    Where the relative error estimate of the in-kernel ``rho`` (:func:`hybrid_opt.spectral.rho4`)
+    is not below :data:`RHO4_TOL` (or is not finite) rho is recomputed from ``A`` by
+    ``numpy.linalg.eigvals``.  Same interface as :class:`Buffered` (``args``, call).
+    """
+
+    def __init__(self, inner: Buffered, k: int) -> None:
+        self.inner, self.k = inner, k
+        self.fun = inner.fun
+        self.args = inner.args
+        self.res = [np.zeros(inner.res[0].size // (2 + k * k))]
+        self.fallbacks = 0
+
+    def __call__(self) -> list[np.ndarray]:
+        raw = self.inner()[0].reshape(2 + self.k * self.k, -1, order="F")
+        out = self.res[0]
+        out[:] = raw[0]
+        bad = ~(raw[1] <= RHO4_TOL)
+        if bad.any():
+            out[bad] = rho_from_vec(raw[2:, bad], self.k, fast=False)
+            self.fallbacks += int(bad.sum())
+        return self.res
+
+
 def _rho_or_vec(A: ca.SX) -> ca.SX:
     if A.shape == (2, 2):
         return closed_form_rho2(A[0, 0], A[0, 1], A[1, 0], A[1, 1])
     return ca.vec(A)
+
+
+@functools.lru_cache(maxsize=1)
+def _rho4_fun() -> ca.Function:
+    """SX ``vec(A) -> (rho, estimate, vec(A))`` for 4 x 4 ``A`` (:func:`spectral.rho4`)."""
+    v = ca.SX.sym("v", 16)
+    rho, est = rho4(ca.reshape(v, 4, 4))
+    return ca.Function("rho4", [v], [ca.vertcat(rho, est, v)])
+
+
+def _with_rho4(f: ca.Function, cols: int) -> ca.Function:
+    """``f`` (outputs ``vec(A_j)`` as 16 x cols) followed by :func:`_rho4_fun` per column.
+
+    An MX wrapper, so the generated C calls one copy of the rho4 code in a loop.
+    """
+    if f.size1_out(0) != 16:
+        return f
+    ins = f.mx_in()
+    out = _rho4_fun().map(cols, "serial")(f.call(ins)[0])
+    return ca.Function(f.name(), ins, [out])
+
+
+def _wrap(buf: Buffered, rows: int) -> tuple[Buffered | RhoChecked, int]:
+    if rows == 18:
+        return RhoChecked(buf, 4), 1
+    return buf, rows
 
 
 @functools.lru_cache(maxsize=32)
@@ -103,9 +162,9 @@ def point_kernel(mf: ModelFunction, compile_c: bool = True) -> tuple[Buffered, i
     A_dis, _ = per(p, d, n)
     out = _rho_or_vec(A_dis)
     f = ca.Function(per.name() + "_pt", [p, d, n], [out])
-    F = f.map(CHUNK, "serial")
+    F = _with_rho4(f.map(CHUNK, "serial"), CHUNK)
     F = _named(F, per.name() + f"_pt{CHUNK}")
-    return Buffered(_compile(F, compile_c)), out.numel()
+    return _wrap(Buffered(_compile(F, compile_c)), F.size1_out(0))
 
 
 def lti_kernel(mf: ModelFunction) -> ca.Function:
@@ -147,13 +206,23 @@ def grid_kernel(mf: ModelFunction, N: int, compile_c: bool = True) -> tuple[Buff
         outs.append(_rho_or_vec(M["S_ia"] @ V @ W[j]))
     per = ca.horzcat(*outs)
     name = "grid_" + mf.model_id.replace("-", "_") + f"_{N}"
-    f = ca.Function(name, [p, d, n0, dn], [per])
+    f = _with_rho4(ca.Function(name, [p, d, n0, dn], [per]), N)
     F = f.map(GRID_KCHUNK, "serial")
     F = _named(F, name + f"_k{GRID_KCHUNK}")
-    return Buffered(_compile(F, compile_c)), per.shape[0]
+    return _wrap(Buffered(_compile(F, compile_c)), f.size1_out(0))
 
 
-def rho_from_vec(vecs: np.ndarray, k: int) -> np.ndarray:
-    """Spectral radii of matrices given as columns of ``vec(A)`` (column-major), batched."""
+def rho_from_vec(vecs: np.ndarray, k: int, fast: bool = True) -> np.ndarray:
+    """Spectral radii of matrices given as columns of ``vec(A)`` (column-major), batched.
+
+    For ``k = 4`` (and ``fast``) :func:`hybrid_opt.spectral.rho4_numpy` is used where its
+    error estimate is below :data:`RHO4_TOL`, ``numpy.linalg.eigvals`` elsewhere.
+    """
     mats = vecs.T.reshape(-1, k, k).transpose(0, 2, 1)
+    if k == 4 and fast and mats.shape[0]:
+        rho, est = rho4_numpy(mats)
+        bad = ~(est <= RHO4_TOL)
+        if bad.any():
+            rho[bad] = np.abs(np.linalg.eigvals(mats[bad])).max(axis=1)
+        return rho
     return np.abs(np.linalg.eigvals(mats)).max(axis=1)
