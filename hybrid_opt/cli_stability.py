@@ -17,7 +17,7 @@ import numpy as np
 from hybrid_opt.cache import atomic_write_bytes, atomic_write_text
 from hybrid_opt.monodromy import validate_inputs
 from hybrid_opt.spec import SpecError, parse_range, parse_spec
-from hybrid_opt.stability import analyse_point, boundary, stability_map
+from hybrid_opt.stability import analyse_point, boundary, spectral_radius, stability_map
 from symbolic.errors import HybridOptError
 
 #: bytes per grid point held at once (parameters, A_dis of up to 4 x 4, eigenvalues, JSON)
@@ -78,8 +78,11 @@ def cmd_stability(args) -> None:
     if not args.delta > 0:
         raise SpecError(f"--delta must be > 0 (the period in s), got {args.delta:g}")
     ns = parse_spec(args.n, "--n")
-    kes = parse_spec(args.ke, "--ke")
-    validate_inputs(delta=args.delta, n=ns, k_e=kes)
+    no_ke = args.ke is None  # models without an environment stiffness (lwr-joint)
+    kes = np.array([np.nan]) if no_ke else parse_spec(args.ke, "--ke")
+    validate_inputs(delta=args.delta, n=ns, k_e=None if no_ke else kes)
+    if no_ke and args.plot:
+        raise SpecError("--plot draws an (n, k_e) map and needs --ke")
     points = ns.size * kes.size
     need = points * _BYTES_PER_POINT
     limit = _memory_limit()
@@ -89,12 +92,15 @@ def cmd_stability(args) -> None:
     _check_outputs(args)
     params = _params(args)
     ctx = _context(args.model, args.preset, params)
+    if no_ke and ctx.ke_index is not None:
+        raise SpecError(f"--ke is required for {args.model} (SPEC of k_e values in N/m)")
+    ke0 = None if no_ke else float(kes[0])
     single = points == 1
     rows = []
     if single:
-        pa = analyse_point(args.model, delta=args.delta, n=float(ns[0]), k_e=float(kes[0]),
+        pa = analyse_point(args.model, delta=args.delta, n=float(ns[0]), k_e=ke0,
                            preset=args.preset, **params)
-        row = {"n": float(ns[0]), "k_e": float(kes[0]), "spectral_radius": pa.spectral_radius,
+        row = {"n": float(ns[0]), "k_e": ke0, "spectral_radius": pa.spectral_radius,
                "stable": bool(pa.stable)}
         if pa.des is not None:
             row["eig_A_dis"] = _pairs(pa.des.eig_A_dis)
@@ -106,6 +112,11 @@ def cmd_stability(args) -> None:
             row["max_real_part"] = pa.max_real_part
         rows.append(row)
         R = np.array([[pa.spectral_radius]])
+    elif no_ke:
+        R = np.array([[spectral_radius(args.model, delta=args.delta, n=float(nv), k_e=None,
+                                       preset=args.preset, **params)] for nv in ns])
+        rows = [{"n": float(nv), "k_e": None, "spectral_radius": float(r[0]),
+                 "stable": bool(r[0] < 1)} for nv, r in zip(ns, R, strict=True)]
     else:
         R = stability_map(args.model, delta=args.delta, n=ns, k_e=kes, preset=args.preset,
                           **params)
@@ -139,7 +150,8 @@ def cmd_stability(args) -> None:
         _save_plot(fig, args.plot)
     if args.json is None:
         for r in rows[:50]:
-            print(f"n={r['n']:<8.4g} k_e={r['k_e']:<12.6g} rho={r['spectral_radius']:.12g} "
+            ke = "-" if r["k_e"] is None else f"{r['k_e']:.6g}"
+            print(f"n={r['n']:<8.4g} k_e={ke:<12} rho={r['spectral_radius']:.12g} "
                   f"{'stable' if r['stable'] else 'UNSTABLE'}")
         if len(rows) > 50:
             stable = sum(r["stable"] for r in rows)
@@ -236,7 +248,7 @@ def add_parsers(sub) -> None:
     s.add_argument("model")
     s.add_argument("--delta", type=float, required=True, help="period in s (> 0)")
     s.add_argument("--n", required=True, help="SPEC: x, a,b,c or start:stop:count[:log]")
-    s.add_argument("--ke", required=True, help="SPEC of k_e values (N/m)")
+    s.add_argument("--ke", help="SPEC of k_e values (N/m); omit for lwr-joint")
     s.add_argument("--preset")
     s.add_argument("--set", action="append", metavar="NAME=VALUE")
     s.add_argument("--json", nargs="?", const="-", default=None, metavar="F")

@@ -85,3 +85,17 @@ def test_bad_input_one_line_exit_2_nothing_written(capsys, tmp_path, argv):
     assert len(err.strip().splitlines()) == 1 and err.startswith("hybrid-opt: error:")
     assert not out_file.exists()
     assert list(tmp_path.glob("*.tmp")) == [] and list(tmp_path.glob(".*")) == []
+
+
+def test_lwr_joint_needs_no_ke_and_others_do(capsys):
+    from hybrid_opt.cli import main
+    from hybrid_opt.stability import spectral_radius
+
+    assert main(["stability", "lwr-joint", "--delta", "0.025", "--n", "0,0.5", "--preset", "6.5",
+                 "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    rho = spectral_radius("lwr-joint", delta=0.025, n=0.5, k_e=None, preset="6.5")
+    assert [p["k_e"] for p in doc["points"]] == [None, None]
+    assert doc["points"][1]["spectral_radius"] == pytest.approx(rho, rel=1e-12)
+    assert main(["stability", "rigid-1dof", "--delta", "0.05", "--n", "0.5"]) == 2
+    assert "--ke is required" in capsys.readouterr().err
