@@ -224,7 +224,7 @@ def test_cli_grid_and_eigen(capsys):
 
 
 @pytest.mark.parametrize(("argv", "msg"), [
-    (["--method", "lyapunov"], "implemented methods are moore-penrose, eigen-match"),
+    (["--method", "kpa"], "implemented methods are"),
     (["--method", "nope"], "implemented methods"),
     (["--method", "moore-penrose", "--n", "2"], "n must lie in"),
     (["--method", "moore-penrose", "--n", "a"], "not a number"),

@@ -16,8 +16,8 @@ from hybrid_opt.design._common import DesignError, context, resolve_desired
 from hybrid_opt.monodromy import validate_inputs
 from hybrid_opt.spec import SpecError, parse_spec
 
-IMPLEMENTED = ("moore-penrose", "eigen-match", "gamma")
-PLANNED = ("kpa", "robust", "bounded", "lyapunov", "montecarlo")
+IMPLEMENTED = ("moore-penrose", "eigen-match", "gamma", "bounded", "lyapunov")
+PLANNED = ("kpa", "robust", "montecarlo")
 #: largest number of design points per run
 MAX_POINTS = 100_000
 
@@ -39,6 +39,12 @@ def add_parser(sub) -> None:
     d.add_argument("--desired", help="passive, rigid or combined (default: the model's)")
     d.add_argument("--gamma", type=float, help="weight of K_h1 for --desired combined (5.111); "
                                                "default (1 - n)^2 (6.21)")
+    d.add_argument("--u-max", type=float, default=None, metavar="U",
+                   help="bounded: bound on |edot_d| = |K x| over the unit vectors (|K_i| <= U)")
+    d.add_argument("--ke-range", default=None, metavar="LO:HI",
+                   help="lyapunov: one common P over a k_e grid in [LO, HI]")
+    d.add_argument("--gain", default=None, choices=("none", "moore-penrose"),
+                   help="lyapunov: certify A_dis (none, default) or A_dis + B_dis K_h")
     d.add_argument("--json", nargs="?", const="-", default=None, metavar="FILE")
     d.set_defaults(func=cmd_design)
 
@@ -53,6 +59,20 @@ def _row_mp(r) -> dict:
             "spectral_radius_closed": r.spectral_radius_closed,
             "spectral_radius_desired": r.spectral_radius_desired,
             "spectral_radius_open": r.spectral_radius_open, "gamma": r.gamma, "limit": r.limit}
+
+
+def _row_bd(r) -> dict:
+    return {"n": r.n, "k_e": r.k_e, "u_max": r.u_max, "K_h": _mat(r.K_h.reshape(-1)),
+            "K_mp": _mat(r.K_mp.reshape(-1)), "active": r.active,
+            "max_command": r.max_command, "residual": r.residual,
+            "residual_mp": r.residual_mp, "B_dis": _mat(r.B_dis), "A_dis": _mat(r.A_dis),
+            "A_d": _mat(r.A_d), "A_closed": _mat(r.A_closed),
+            "spectral_radius_closed": r.spectral_radius_closed,
+            "spectral_radius_mp": r.spectral_radius_mp,
+            "spectral_radius_desired": float(np.abs(np.linalg.eigvals(r.A_d)).max()),
+            "spectral_radius_open": float(np.abs(np.linalg.eigvals(r.A_dis)).max()),
+            "solver": r.solver,
+            "status": r.status}
 
 
 def _row_em(r) -> dict:
@@ -76,6 +96,19 @@ def cmd_design(args) -> None:
         planned = " (planned, not implemented)" if args.method in PLANNED else ""
         raise DesignError(f"--method {args.method!r}{planned}: implemented methods are "
                           f"{', '.join(IMPLEMENTED)}")
+    if args.method == "lyapunov":
+        from hybrid_opt.design.lyapunov import cmd_lyapunov
+
+        return cmd_lyapunov(args)
+    if args.method != "bounded" and (args.u_max is not None or args.ke_range is not None
+                                     or args.gain is not None):
+        raise DesignError("--u-max is for --method bounded; --ke-range and --gain for "
+                          "--method lyapunov")
+    if args.method == "bounded" and (args.u_max is None or not args.u_max > 0
+                                     or not np.isfinite(args.u_max)):
+        raise DesignError("--method bounded needs --u-max U, a finite number > 0")
+    if args.method == "bounded" and (args.ke_range is not None or args.gain is not None):
+        raise DesignError("--ke-range and --gain are for --method lyapunov")
     gamma = args.method == "gamma"
     defaults = ((0.025, "0.1:0.9:9", "0,100,1000") if gamma else (0.05, "1", "100"))
     for name, value in zip(("delta", "n", "ke"), defaults, strict=True):
@@ -115,6 +148,13 @@ def cmd_design(args) -> None:
                                        desired=args.desired, preset=args.preset, **extra,
                                        **params)
                 rows.append(_row_mp(r))
+            elif args.method == "bounded":
+                from hybrid_opt.design.bounded import bounded_gain
+
+                r = bounded_gain(args.model, delta=args.delta, n=float(nv), k_e=float(kv),
+                                 u_max=args.u_max, desired=args.desired, preset=args.preset,
+                                 **params)
+                rows.append(_row_bd(r))
             else:
                 r = eigen_match_gain(args.model, delta=args.delta, n=float(nv), k_e=float(kv),
                                      desired=args.desired, preset=args.preset, **params)
@@ -132,7 +172,7 @@ def cmd_design(args) -> None:
         else:
             atomic_write_text(args.json, text + "\n")
         return
-    gain = "K_h" if args.method == "moore-penrose" else "K_ei"
+    gain = "K_ei" if args.method == "eigen-match" else "K_h"
     for row in rows[:50]:
         k = ", ".join(f"{v:.6g}" for v in row[gain])
         print(f"n={row['n']:<8.4g} k_e={row['k_e']:<10.6g} {gain}=[{k}]  rho closed "
