@@ -6,6 +6,12 @@ its admittance mode is unstable at these gains, see the report); and 5 s of lwr-
 (6.5, hybrid, no delay). The baseline evaluates the same CasADi laws from Python and
 integrates plant + reference with ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-8) over
 every control step. Run: ``python benchmarks/bench_simulate.py``.
+
+``simulate`` is timed after one warm-up call (kernels built and compiled, or loaded from the
+disk cache, as every later call in a session reuses them): "repeat" is the same call again
+(parameter-dependent values memoised too), "new params" clears those memos before each
+call, as a parameter sweep would see (rest state, substep eigenvalues, exact
+discretisation and the ideal run recomputed; the compiled kernel reused).
 """
 
 from __future__ import annotations
@@ -17,7 +23,7 @@ from scipy.integrate import solve_ivp
 
 from hybrid_opt.simulate import model_laws, simulate
 from hybrid_opt.simulate.options import Options
-from hybrid_opt.simulate.run import _grid, _initial_plant, _values
+from hybrid_opt.simulate.run import _grid, _initial_plant, _values, clear_memos
 
 
 def baseline(model: str, controller: str, preset: str, overrides: dict, duration: float,
@@ -54,9 +60,11 @@ def baseline(model: str, controller: str, preset: str, overrides: dict, duration
     return time.perf_counter() - t0, float(z[0])
 
 
-def timed(fn, repeat: int = 3) -> tuple[float, object]:
+def timed(fn, repeat: int = 5, before=None) -> tuple[float, object]:
     best, out = np.inf, None
     for _ in range(repeat):
+        if before is not None:
+            before()
         t0 = time.perf_counter()
         out = fn()
         best = min(best, time.perf_counter() - t0)
@@ -72,17 +80,19 @@ def main() -> None:
                   preset=preset, delay=delay) | extra
         simulate(model, **kw)  # build once (as every later call in a session reuses it)
         fast, r = timed(lambda kw=kw, model=model: simulate(model, **kw))
+        cold, _ = timed(lambda kw=kw, model=model: simulate(model, **kw), before=clear_memos)
         slow, x_end = baseline(model, controller, preset, extra, 5.0, delay, n=0.5,
                                delta=0.05, k_e=100.0)
         print(f"{model:<14} {controller:<9} 5 s @ 1 ms, delay {delay * 1e3:g} ms: "
-              f"simulate {fast * 1e3:8.1f} ms,"
-              f" solve_ivp per step {slow:7.2f} s, ratio {slow / fast:7.0f}x"
-              f"  (final x {r.states['x'][-1]:.6f} vs {x_end:.6f})")
+              f"solve_ivp per step {slow:6.2f} s; simulate repeat {fast * 1e3:6.2f} ms "
+              f"(ratio {slow / fast:5.0f}x), new params {cold * 1e3:6.2f} ms "
+              f"(ratio {slow / cold:5.0f}x)  (final x {r.states['x'][-1]:.6f} vs {x_end:.6f})")
     kw = dict(controller="hybrid", n=0.5, delta=0.05, k_e=100.0, duration=5.0, preset="6.5")
     simulate("lwr-joint", **kw)
     fast, r = timed(lambda: simulate("lwr-joint", **kw))
-    print(f"lwr-joint      hybrid    5 s @ 1 ms: {fast * 1e3:.1f} ms "
-          f"(final q {r.states['q'][-1]:.6f})")
+    cold, _ = timed(lambda: simulate("lwr-joint", **kw), before=clear_memos)
+    print(f"lwr-joint      hybrid    5 s @ 1 ms: simulate repeat {fast * 1e3:.2f} ms, "
+          f"new params {cold * 1e3:.2f} ms (final q {r.states['q'][-1]:.6f})")
 
 
 if __name__ == "__main__":

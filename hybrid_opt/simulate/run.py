@@ -5,37 +5,44 @@ The hybrid controller (2.13) runs impedance for ``(1 - n) delta`` then admittanc
 reference is reset by the model's continuity conditions on the actual laws
 (:mod:`hybrid_opt.simulate.laws`); at admittance -> impedance nothing jumps (``S_ia``
 keeps the plant states). In impedance phases the reference states are held.
+
+Cost of a call: the step functions are built, accumulated and compiled once per model and
+parameter-independent configuration (:mod:`hybrid_opt.simulate.kernels`); what depends on
+the parameter values (the rest state, the eigenvalue-based substep count, the exact
+discretisation, the ideal run used by the metrics) is memoised on those values
+(:data:`MEMO_SIZE` entries each), so a repeated call only runs the compiled kernel.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields, replace
+from functools import lru_cache
 
-import casadi as ca
 import numpy as np
 import scipy.linalg
 
 from symbolic.numeric import resolve
 
+from .kernels import accumulator
 from .laws import ModelLaws, model_laws
 from .metrics import run_metrics
 from .options import Options, SimulationDivergedError, SimulationInputError, whole
 from .steps import (
     N_ENV,
     closed_loop_jacobians,
-    continuous_step,
-    env_force,
-    ideal_step,
+    ideal_jacobian,
     n_sim,
     plant_linearisation,
-    sampled_step,
+    rest_newton,
 )
 
 #: |state| beyond this multiple of the problem's length scale counts as divergence
 DIVERGENCE_FACTOR = 1e6
 #: target |lambda_max| h of the automatic substep choice
 STEP_TARGET = 0.05
+#: entries of each per-process memo of parameter-dependent quantities (module doc)
+MEMO_SIZE = 64
 
 
 @dataclass
@@ -193,22 +200,30 @@ def _sim_vector(laws: ModelLaws, o: Options) -> np.ndarray:
     return s
 
 
+def _bytes(a) -> bytes:
+    return np.ascontiguousarray(a, dtype=float).tobytes()
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
 def _initial_plant(laws: ModelLaws, p: np.ndarray, x_init: float) -> np.ndarray:
     """Rest at x_init: the other positions solve the link's static balance (F_ext = 0)."""
+    return _rest(laws.model_id, _bytes(p), float(x_init)).copy()
+
+
+@lru_cache(maxsize=MEMO_SIZE)
+def _rest(model: str, pk: bytes, x_init: float) -> np.ndarray:
+    laws = model_laws(model)
     half = laws.nz // 2
     z = np.zeros(laws.nz)
     z[:half] = x_init
     if half == 1:
-        return z
-    zs = ca.SX.sym("zs", half - 1)
-    full = ca.vertcat(x_init, zs, ca.DM.zeros(half))
-    acc = laws.plant(full, 0.0, 0.0, p)[half]
-    newton = ca.Function("rest", [zs], [zs - acc / ca.jacobian(acc, zs)])
-    guess = np.full(half - 1, x_init)
-    for _ in range(30):
-        guess = np.array(newton(guess)).ravel()
-    z[1:half] = guess
-    return z
+        return _frozen(z)
+    z[1:half] = np.array(rest_newton(model)(x_init, np.frombuffer(pk))).ravel()
+    return _frozen(z)
 
 
 def _substeps(o: Options, rho: float) -> int:
@@ -228,20 +243,62 @@ def _check_divergence(t: np.ndarray, states: np.ndarray, scale: float) -> int | 
 
 
 def _run_ideal(model: str, laws: ModelLaws, o: Options, p, s, steps: int) -> np.ndarray:
-    x = ca.SX.sym("x", 2)
-    f, _ = env_force(x[0], ca.DM(s))
-    rho = _rho([np.array(ca.Function("ji", [x], [ca.jacobian(laws.reference(x, f, p), x)])(
-        [o.x_init, 0.0]))])
-    sub = _substeps(o, rho)
-    step = ideal_step(model, o.dt, sub, o.method)
-    X, _ = step.mapaccum("ideal", steps)([o.x_init, 0.0], p, s)
-    return np.hstack([np.array([[o.x_init], [0.0]]), np.array(X)])
+    """The ideal response on the link states, ``(2, steps + 1)`` (read-only, memoised)."""
+    return _ideal(model, _bytes(p), _bytes(s), float(o.x_init), o.dt, steps, o.substeps,
+                  o.method)
+
+
+@lru_cache(maxsize=MEMO_SIZE)
+def _ideal(model: str, pk: bytes, sk: bytes, x_init: float, dt: float, steps: int,
+           substeps: int | None, method: str) -> np.ndarray:
+    p, s = np.frombuffer(pk), np.frombuffer(sk)
+    X0 = np.array([x_init, 0.0])
+    if substeps is None:
+        sub = max(1, math.ceil(_rho([ideal_jacobian(model)(X0, p, s)]) * dt / STEP_TARGET))
+    else:
+        sub = int(substeps)
+    Xs, _ = accumulator("ideal", model, dt, sub, method).run(X0, (p, s), n=steps)
+    out = np.empty((2, steps + 1))
+    out[:, 0] = X0
+    out[:, 1:] = Xs.T
+    return _frozen(out)
+
+
+@lru_cache(maxsize=MEMO_SIZE)
+def _continuous_rho(model: str, xk: bytes, pk: bytes, sk: bytes) -> float:
+    return _rho(closed_loop_jacobians(model)(np.frombuffer(xk), np.frombuffer(pk),
+                                             np.frombuffer(sk)))
+
+
+@lru_cache(maxsize=MEMO_SIZE)
+def _sampled_plant(model: str, zk: bytes, pk: bytes, sk: bytes, dt: float,
+                   exact: bool) -> tuple[float, np.ndarray]:
+    """(spectral radius of the linearised plant at z0, ``e`` = [Phi, Gamma] or zeros)."""
+    laws = model_laws(model)
+    nz = laws.nz
+    a, b, c0 = (np.array(m) for m in plant_linearisation(model)(
+        np.frombuffer(zk), 0.0, np.frombuffer(pk), np.frombuffer(sk)))
+    e = np.zeros(nz * (nz + 2))
+    if exact:
+        aug = np.zeros((nz + 2, nz + 2))
+        aug[:nz, :nz] = a
+        aug[:nz, nz] = b.ravel()
+        aug[:nz, nz + 1] = c0.ravel()
+        phi = scipy.linalg.expm(aug * dt)[:nz]
+        e = np.concatenate([phi[:, :nz].ravel(order="F"), phi[:, nz:].ravel(order="F")])
+    return _rho([a]), _frozen(e)
+
+
+def clear_memos() -> None:
+    """Forget the memoised parameter-dependent values (not the built or compiled kernels)."""
+    for memo in (_rest, _ideal, _continuous_rho, _sampled_plant):
+        memo.cache_clear()
 
 
 def simulate(model: str, *, controller: str = "hybrid", n: float = 0.5, delta: float = 0.05,
              k_e: float = 100.0, duration: float = 1.0, dt: float = 0.001,
              preset: str | None = None, overrides: dict | None = None,
-             **options) -> SimulationResult:
+             metrics: bool = True, **options) -> SimulationResult:
     """Simulate ``controller`` on ``model``'s plant (thesis 2.8, 3.4, 5.1.6, chapter 6).
 
     Parameters
@@ -262,6 +319,10 @@ def simulate(model: str, *, controller: str = "hybrid", n: float = 0.5, delta: f
         Parameter preset (``2.33``, ``2.34``, ``5.58``, ``6.5`` ...).
     overrides : dict, optional
         Parameter values (``--set``).
+    metrics : bool, optional
+        Compute :attr:`SimulationResult.metrics`, which needs the ideal run; with
+        ``False`` the ideal run is skipped (unless it is the controller) and ``metrics``
+        is empty.
     **options
         See :class:`hybrid_opt.simulate.options.Options`; also ``m_hat`` (the controller's
         mass estimate, a model parameter) accepted directly.
@@ -290,7 +351,8 @@ def simulate(model: str, *, controller: str = "hybrid", n: float = 0.5, delta: f
     grid = _grid(o, laws)
     steps = grid["steps"]
     t = np.arange(steps + 1) * o.dt
-    ideal = _run_ideal(model, laws, o, p, s, steps)
+    need_ideal = metrics or o.controller == "ideal"
+    ideal = _run_ideal(model, laws, o, p, s, steps) if need_ideal else None
     scale = max(1.0, abs(x0), abs(o.x_init), abs(o.env_rest), abs(o.surface))
     link, link_v = laws.coord_names[0], laws.coord_names[laws.nz // 2]
     params = dict(values) | {laws.x0_name: x0} | {
@@ -307,52 +369,46 @@ def simulate(model: str, *, controller: str = "hybrid", n: float = 0.5, delta: f
 
     if o.controller == "ideal":
         div = _check_divergence(t, ideal, scale)
-        x_arr, states = ideal[0], {link: ideal[0], link_v: ideal[1]}
+        x_arr, states = ideal[0].copy(), {link: ideal[0].copy(), link_v: ideal[1].copy()}
         u = np.zeros(steps + 1)
         res_mode = np.zeros(steps + 1)
         jumps_ai = jumps_ia = np.zeros(0)
-        X = ideal
     else:
         z0 = _initial_plant(laws, p, o.x_init)
         w0 = np.array([o.x_init, 0.0])
+        pk, sk = _bytes(p), _bytes(s)
         if o.continuous:
             X0 = np.concatenate([z0, w0])
-            jf = closed_loop_jacobians(model)
-            sub = _substeps(o, _rho(jf(X0, p, s)))
-            step = continuous_step(model, o.dt, sub, o.method)
-            c = np.vstack([grid["mode"], grid["reset"]])
-            Xs, Y = step.mapaccum("sim", steps)(X0, c, p, s)
+            rho = _continuous_rho(model, _bytes(X0), pk, sk)
+            kernel = accumulator("continuous", model, o.dt, _substeps(o, rho), o.method)
+            c = np.column_stack([grid["mode"], grid["reset"]])
+            Xs, Ys = kernel.run(X0, (p, s), c)
         else:
             nm = laws.nz + 1
             f_init = float(env_np(np.array([z0[0]]))[0])
             meas0 = np.concatenate([z0, [f_init]])
             X0 = np.concatenate([z0, w0, [0.0, f_init], np.tile(meas0, grid["delay"])])
-            a, b, c0 = plant_linearisation(model)(z0, 0.0, p, s)
             exact = o.plant == "exact" or (
                 o.plant == "auto" and laws.linear and o.environment != "surface"
                 and o.friction[1] == 0)
-            sub = _substeps(o, _rho([a]))
-            e = np.zeros(laws.nz * (laws.nz + 2))
-            if exact:
-                aug = np.zeros((laws.nz + 2, laws.nz + 2))
-                aug[:laws.nz, :laws.nz] = np.array(a)
-                aug[:laws.nz, laws.nz] = np.array(b).ravel()
-                aug[:laws.nz, laws.nz + 1] = np.array(c0).ravel()
-                phi = scipy.linalg.expm(aug * o.dt)[:laws.nz]
-                e = np.concatenate([phi[:, :laws.nz].ravel(order="F"),
-                                    phi[:, laws.nz:].ravel(order="F")])
-            rng = np.random.default_rng(o.seed)
-            noise = rng.standard_normal((nm, steps))
-            noise[:laws.nz] *= o.noise_states
-            noise[laws.nz] *= o.noise
-            noise[:, grid["update"] == 0] = 0.0
-            c = np.vstack([grid["mode"], grid["reset"], grid["update"], noise])
-            step = sampled_step(model, o.dt, sub, o.method, grid["delay"], exact)
-            Xs, Y = step.mapaccum("sim", steps)(X0, c, p, s, e)
-        X = np.hstack([X0[:, None], np.array(Xs)])
-        Y = np.array(Y)
+            rho, e = _sampled_plant(model, _bytes(z0), pk, sk, o.dt, exact)
+            sub = _substeps(o, rho)
+            c = np.zeros((steps, 3 + nm))
+            c[:, 0], c[:, 1], c[:, 2] = grid["mode"], grid["reset"], grid["update"]
+            if o.noise or o.noise_states:
+                rng = np.random.default_rng(o.seed)
+                noise = rng.standard_normal((nm, steps))
+                noise[:laws.nz] *= o.noise_states
+                noise[laws.nz] *= o.noise
+                noise[:, grid["update"] == 0] = 0.0
+                c[:, 3:] = noise.T
+            kernel = accumulator("sampled", model, o.dt, sub, o.method, grid["delay"], exact)
+            Xs, Ys = kernel.run(X0, (p, s, e), c)
+        X = np.empty((laws.nz + laws.nw, steps + 1))
+        X[:, 0] = X0[:laws.nz + laws.nw]
+        X[:, 1:] = Xs[:, :laws.nz + laws.nw].T
+        Y = np.ascontiguousarray(Ys.T)
         nz = laws.nz
-        X = X[:nz + laws.nw]
         div = _check_divergence(t, X, scale)
         states = {name: X[i] for i, name in enumerate(laws.coord_names)}
         if o.controller != "impedance":
@@ -383,14 +439,16 @@ def simulate(model: str, *, controller: str = "hybrid", n: float = 0.5, delta: f
         keep = slice(0, max(div, 1))
         t, x_arr, force, u, res_mode = t[keep], x_arr[keep], force[keep], u[keep], res_mode[keep]
         states = {k: v[keep] for k, v in states.items()}
-        ideal = ideal[:, keep]
+        ideal = None if ideal is None else ideal[:, keep]
         jumps_ai, jumps_ia = np.zeros(0), np.zeros(0)
-    ideal_ok = np.where(np.isfinite(ideal[0]), ideal[0], 0.0)
-    metrics = run_metrics(t, x_arr, ideal_ok, force, x0=x0, x_init=o.x_init,
-                          jumps_ai=jumps_ai, jumps_ia=jumps_ia)
+    found = {}
+    if metrics:
+        ideal_ok = np.where(np.isfinite(ideal[0]), ideal[0], 0.0)
+        found = run_metrics(t, x_arr, ideal_ok, force, x0=x0, x_init=o.x_init,
+                            jumps_ai=jumps_ai, jumps_ia=jumps_ia)
     return SimulationResult(model=model, controller=o.controller, params=params, t=t,
                             states=states, force=force, control=u, mode=res_mode,
-                            metrics=metrics, diverged_at=diverged_at)
+                            metrics=found, diverged_at=diverged_at)
 
 
 def replace_options(result: SimulationResult, **kw) -> SimulationResult:

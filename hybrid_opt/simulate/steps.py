@@ -1,4 +1,4 @@
-"""One output step of each simulation mode as a CasADi function (mapped by ``mapaccum``).
+"""One output step of each simulation mode as a CasADi function (accumulated by ``mapaccum``).
 
 Environment and simulation parameters travel in a vector ``s``:
 ``[k_e, rest, unilateral, side, b, c, u_max, K_pa, K_h (n_i entries)]``.
@@ -12,6 +12,11 @@ Environment and simulation parameters travel in a vector ``s``:
   force reading for the sample (ZOH); the plant is advanced by ``e = [Phi, Gamma]``
   (exact discretisation of a linear plant) or by Runge-Kutta substeps.
 * ``ideal_step(X, p, s)``: the desired impedance (2.2), (5.4), (6.12) on the link states.
+
+Every builder is memoised per process on its (parameter-independent) arguments: the
+parameters ``p``, ``s`` and ``e`` are function inputs, never constants, so one function
+serves every parameter value. :mod:`hybrid_opt.simulate.kernels` accumulates and compiles
+the steps.
 """
 
 from __future__ import annotations
@@ -155,6 +160,37 @@ def ideal_step(model_id: str, dt: float, substeps: int, method: str) -> ca.Funct
     return ca.Function("ideal_step", [X, p, s], [X1, f0], ["X", "p", "s"], ["X1", "y"])
 
 
+@cache
+def ideal_jacobian(model_id: str) -> ca.Function:
+    """Jacobian of the ideal (reference) dynamics with the environment, ``(X, p, s) -> J``."""
+    laws = model_laws(model_id)
+    X = ca.SX.sym("X", 2)
+    p = ca.SX.sym("p", len(laws.param_names))
+    s = ca.SX.sym("s", n_sim(laws))
+    f, _ = env_force(X[0], s)
+    return ca.Function("ideal_jac", [X, p, s], [ca.jacobian(laws.reference(X, f, p), X)])
+
+
+@cache
+def rest_newton(model_id: str, iterations: int = 30) -> ca.Function:
+    """The positions after the link at rest with ``F_ext = u = 0``, ``(x_init, p) -> zs``:
+    ``iterations`` Newton steps ``zs - acc / (d acc / d zs)`` from ``zs = x_init``."""
+    laws = model_laws(model_id)
+    half = laws.nz // 2
+    zs = ca.SX.sym("zs", half - 1)
+    x_init = ca.SX.sym("x_init")
+    p = ca.SX.sym("p", len(laws.param_names))
+    full = ca.vertcat(x_init, zs, ca.DM.zeros(half))
+    acc = laws.plant(full, 0.0, 0.0, p)[half]
+    step = ca.Function("rest_step", [zs, x_init, p], [zs - acc / ca.jacobian(acc, zs)])
+    xi = ca.MX.sym("x_init")
+    pm = ca.MX.sym("p", len(laws.param_names))
+    guess = ca.repmat(xi, half - 1, 1)
+    out = step.mapaccum("rest_steps", iterations)(guess, xi, pm)
+    return ca.Function("rest", [xi, pm], [out[:, -1]], ["x_init", "p"], ["zs"])
+
+
+@cache
 def plant_linearisation(model_id: str) -> ca.Function:
     """``(A, B, c)(z, u)`` of the plant with the spring environment and viscous friction:
     ``zdot = A z + B u + c`` at ``(z, u)`` (constant, and exact, for the linear models)."""
@@ -172,6 +208,7 @@ def plant_linearisation(model_id: str) -> ca.Function:
     return ca.Function("plant_lin", [z, u, p, s], [a, b, c0])
 
 
+@cache
 def closed_loop_jacobians(model_id: str) -> ca.Function:
     """Jacobians of the continuous closed loop (impedance, admittance) at a state."""
     laws = model_laws(model_id)
