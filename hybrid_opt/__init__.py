@@ -12,6 +12,7 @@ from .design import eigen_match_gain, moore_penrose_gain
 from .design.bounded import bounded_gain as bounded_gain  # re-export
 from .design.gamma import optimal_gamma as optimal_gamma  # re-export
 from .design.lyapunov import lyapunov_certificate as lyapunov_certificate  # re-export
+from .design.montecarlo import montecarlo_robustness as montecarlo_robustness  # re-export
 from .stability import analyse_point, boundary, max_real_part, spectral_radius, stability_map
 
 __all__ = ["HybridOptError", "mode_stability", "numeric_model", "resolve", "simulate",

@@ -9,6 +9,7 @@
 * :func:`bounded_gain` - ``K_h`` of (3.57) with a bound on ``|edot_d|`` (cvxpy QP);
 * :func:`lyapunov_certificate` - ``V = X^T P X`` of Theorem 2 by SDP, at one ``k_e`` or
   common to a ``k_e`` range (arbitrary switching of ``k_e``).
+* :func:`montecarlo_robustness` - ``rho(A_dis)`` under random relative parameter errors.
 """
 
 from hybrid_opt.design._common import DesignError
@@ -16,6 +17,7 @@ from hybrid_opt.design.bounded import BoundedGain, bounded_gain
 from hybrid_opt.design.eigen_match import EigenMatchError, EigenMatchGain, eigen_match_gain
 from hybrid_opt.design.gamma import GammaSolveError, OptimalGamma, optimal_gamma
 from hybrid_opt.design.lyapunov import lyapunov_certificate, verify_certificate
+from hybrid_opt.design.montecarlo import MonteCarloResult, montecarlo_robustness
 from hybrid_opt.design.moore_penrose import (
     MoorePenroseGain,
     UnboundedGainError,
@@ -25,4 +27,5 @@ from hybrid_opt.design.moore_penrose import (
 __all__ = ["DesignError", "EigenMatchError", "EigenMatchGain", "MoorePenroseGain",
            "UnboundedGainError", "eigen_match_gain", "moore_penrose_gain",
            "GammaSolveError", "OptimalGamma", "optimal_gamma", "BoundedGain", "bounded_gain",
-           "lyapunov_certificate", "verify_certificate"]
+           "lyapunov_certificate", "verify_certificate", "MonteCarloResult",
+           "montecarlo_robustness"]

@@ -16,8 +16,8 @@ from hybrid_opt.design._common import DesignError, context, resolve_desired
 from hybrid_opt.monodromy import validate_inputs
 from hybrid_opt.spec import SpecError, parse_spec
 
-IMPLEMENTED = ("moore-penrose", "eigen-match", "gamma", "bounded", "lyapunov")
-PLANNED = ("kpa", "robust", "montecarlo")
+IMPLEMENTED = ("moore-penrose", "eigen-match", "gamma", "bounded", "lyapunov", "montecarlo")
+PLANNED = ("kpa", "robust")
 #: largest number of design points per run
 MAX_POINTS = 100_000
 
@@ -45,6 +45,14 @@ def add_parser(sub) -> None:
                    help="lyapunov: one common P over a k_e grid in [LO, HI]")
     d.add_argument("--gain", default=None, choices=("none", "moore-penrose"),
                    help="lyapunov: certify A_dis (none, default) or A_dis + B_dis K_h")
+    d.add_argument("--samples", type=int, default=None, metavar="S",
+                   help="montecarlo: parameter draws (default 100)")
+    d.add_argument("--seed", type=int, default=None, metavar="I",
+                   help="montecarlo: root seed (default 0)")
+    d.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="montecarlo: run on this Dask scheduler (tcp://host:8786)")
+    d.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="montecarlo: local worker processes (1: in this process)")
     d.add_argument("--json", nargs="?", const="-", default=None, metavar="FILE")
     d.set_defaults(func=cmd_design)
 
@@ -96,6 +104,13 @@ def cmd_design(args) -> None:
         planned = " (planned, not implemented)" if args.method in PLANNED else ""
         raise DesignError(f"--method {args.method!r}{planned}: implemented methods are "
                           f"{', '.join(IMPLEMENTED)}")
+    if args.method == "montecarlo":
+        from hybrid_opt.design.montecarlo import cmd_montecarlo
+
+        return cmd_montecarlo(args)
+    if any(getattr(args, k) is not None for k in ("samples", "seed", "scheduler", "workers")):
+        raise DesignError("--samples, --seed, --scheduler and --workers are for "
+                          "--method montecarlo")
     if args.method == "lyapunov":
         from hybrid_opt.design.lyapunov import cmd_lyapunov
 
