@@ -78,12 +78,16 @@ class Registry:
 
 
 def registries() -> Registry:
-    """Both figure registries; the stability figures are "not available" if not importable."""
+    """The figure registries; the stability figures are "not available" if not importable."""
+    from hybrid_opt.figures import lwr_figures as lwrf
     from hybrid_opt.figures import simulation_figures as simf
 
     reg = Registry()
-    for k, f in simf.FIGURES.items():
-        reg.figures[k], reg.captions[k], reg.kinds[k] = f, simf.CAPTIONS.get(k, ""), "simulation"
+    for module in (simf, lwrf):  # chapters 2, 3, 5 and the chapter-6 joint in simulation
+        for k, f in module.FIGURES.items():
+            reg.figures[k], reg.kinds[k] = f, "simulation"
+            reg.captions[k] = module.CAPTIONS.get(k, "")
+    reg.unavailable.update(lwrf.UNAVAILABLE)
     try:
         stabf = importlib.import_module("hybrid_opt.figures.stability_figures")
     except (ImportError, SyntaxError) as exc:

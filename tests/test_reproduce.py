@@ -155,8 +155,10 @@ def test_out_that_is_a_file_is_an_error(tmp_path, capsys):
 def test_stability_figures_missing_are_not_available(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "hybrid_opt.figures.stability_figures", None)
     reg = report.registries()
+    from hybrid_opt.figures.lwr_figures import UNAVAILABLE  # 6.4, 6.11: no gravity-free law
+
     assert set(report.STABILITY_IDS) <= set(reg.ids) and set(reg.unavailable) == set(
-        report.STABILITY_IDS)
+        report.STABILITY_IDS) | set(UNAVAILABLE)
     data = report.reproduce(["2.4"], tmp_path, fast=True, progress=False)
     assert data["figures"][0]["status"] == "not available"
     assert not (tmp_path / "fig-2.4.png").exists()
