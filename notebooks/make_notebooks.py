@@ -1,4 +1,4 @@
-"""Write the chapter notebooks (ch2 ... ch5) of hybrid-opt with nbformat.
+"""Write the chapter notebooks (ch2 ... ch6) of hybrid-opt with nbformat.
 
 The notebooks are generated, so that they can be reviewed as Python: edit this file and
 run ``python notebooks/make_notebooks.py``; the ``.ipynb`` files are written next to it
@@ -164,6 +164,39 @@ def common(models: tuple[str, ...]) -> list:
     return [intro] + [code(h) for h in helpers] + [code(f"MODELS = {models!r}")]
 
 
+# ------------------------------------------------------------------ one figure per chapter
+FIGURE_ENV = """
+    import os
+    import tempfile
+
+    # The figures simulate through CasADi: use its virtual machine, no C compile (a VM
+    # without a compiler, and no compile time during the notebook tests).
+    os.environ["HYBRID_OPT_NO_COMPILE"] = "1"
+    # PNGs go to a temporary folder, so running the notebook leaves no files in the repo.
+    FIG_DIR = tempfile.mkdtemp()
+"""
+
+
+def figure_cells(module: str, number: str, intro: str) -> list:
+    """Reproduce Figure ``number`` through ``hybrid_opt.figures.<module>`` (fast grid)."""
+    png = f"fig-{number}.png"
+    return [
+        md(intro),
+        code(FIGURE_ENV),
+        code(
+            f"""
+            from IPython.display import Image
+
+            from hybrid_opt.figures.{module} import FIGURES
+
+            r = FIGURES["{number}"](os.path.join(FIG_DIR, "{png}"), fast=True)
+            display(Image(os.path.join(FIG_DIR, "{png}")))
+            print(r["caption"])
+            """
+        ),
+    ]
+
+
 # ------------------------------------------------------------------ chapter 2
 def ch2() -> list:
     return [
@@ -247,6 +280,13 @@ def ch2() -> list:
             assert st["impedance"]["stable"] and st["admittance"]["stable"]
             """
         ),
+        *figure_cells("stability_figures", "2.3", """
+            ## Figure 2.3
+
+            The stability boundaries $\\rho(A_{dis}) = 1$ (2.28) of the switched system in
+            the $(n, k_e)$ plane, through `hybrid_opt.figures.stability_figures` on the
+            coarse (`fast=True`) grid.
+            """),
     ]
 
 
@@ -361,6 +401,12 @@ def ch3() -> list:
             $10^4$-$10^5$ N/m yet Hurwitz again at $10^6$-$10^7$ N/m.
             """
         ),
+        *figure_cells("stability_figures", "3.1", """
+            ## Figure 3.1
+
+            Where the convex combination (3.20) is Hurwitz in the $(n, k_e)$ plane, through
+            `hybrid_opt.figures.stability_figures` on the coarse (`fast=True`) grid.
+            """),
     ]
 
 
@@ -518,6 +564,13 @@ def ch4() -> list:
             nonlinear); the `derived` column shows the $N = 1$ entry.
             """
         ),
+        md(
+            """
+            ## Figures
+
+            None: the thesis has no chapter-4 figures, so this notebook reproduces none.
+            """
+        ),
     ]
 
 
@@ -650,6 +703,108 @@ def ch5() -> list:
             assert mode_stability(no_ks)["admittance"]["stable"]
             """
         ),
+        *figure_cells("simulation_figures", "5.6", """
+            ## Figure 5.6
+
+            The stiff-contact position response at $\\delta = 50$ ms, $n = 0.1$, simulated
+            through `hybrid_opt.figures.simulation_figures` (`fast=True`: shorter runs).
+            """),
+    ]
+
+
+# ------------------------------------------------------------------ chapter 6
+def ch6() -> list:
+    return [
+        md(
+            """
+            # Chapter 6 — one joint of the KUKA-DLR lightweight arm (`lwr-joint`)
+
+            * **6.1 Joint model** — link $m\\ddot q + g(q) = \\tau + D_mK_m^{-1}\\dot\\tau +
+              \\tau_{ext}$ (6.1), motor $B\\ddot\\theta + \\tau + D_mK_m^{-1}\\dot\\tau = \\tau_m$
+              (6.2), spring $\\tau = K_m(\\theta - q)$ (6.3), gravity $g(q) = -g_0\\sin q$ and the
+              parameters (6.5), desired impedance (6.6);
+            * **controllers** — impedance (6.7) with the static link estimate
+              $\\bar q_l(\\theta) = h_l^{-1}(\\theta)$, $h_l(q) = q + K_m^{-1}l(q)$,
+              $l(q) = g(q) - K_\\theta(q - q_0)$ (6.8)-(6.10); admittance (6.11) with the
+              reference (6.12) and the gains (6.13);
+            * **switching** — reset by continuity of $\\tau_m$ (6.14) with $\\dot q_d$ free;
+              $\\dot q_d = u_h + u_p$ (6.15), $u_h = K_hX_i(t_k)$ designed on the linearised
+              joint (6.16), $u_p = K_{pa}\\tau_{ext}$ (6.20), $\\gamma = (1 - n)^2$ (6.21)
+              ((6.15)-(6.21)).
+
+            The model is nonlinear (gravity, $\\bar q_l$): its matrices are the linearisation
+            about the free-space equilibrium $q = q_d = q_0$, $\\theta = h_l(q_0)$. The
+            external torque is a measured input.
+            """
+        ),
+        *common(("lwr-joint",)),
+        md(
+            """
+            ## The declaration
+
+            `qbar_l` is $\\bar q_l$ (6.8), an inverse function: its derivative is
+            $1/h_l'(\\bar q_l(\\theta))$, its value at the equilibrium $q_0$.
+            """
+        ),
+        code('spec = get_spec("lwr-joint")\nshow_params(spec)'),
+        code("show_declaration(spec)"),
+        md("## The derived (linearised) matrices, at $q_0 = 0$"),
+        code(
+            """
+            d = get_derived("lwr-joint")
+            P = {p.name: p.symbol for p in d.spec.params}
+            print(f"{d.id}: states {d.states}; exact (not a linearisation): {d.exact}")
+            for name, mat in d.matrices.items():
+                display(Markdown(f"**{name}**"))
+                display(sp.simplify(mat.subs(P["q_0"], 0)))
+            """
+        ),
+        md(
+            """
+            ## Check against the thesis
+
+            The thesis prints no closed-loop matrices for chapter 6 (no $A_i$, $A_a$, $S_{ai}$,
+            $S_{ia}$, ...), so the errata ledger has no chapter-6 rows. One printed equation is
+            read differently: (6.2) prints $D_m^{-1}K_m\\dot\\tau$, while the model uses
+            $D_mK_m^{-1}\\dot\\tau$, the dimensionally consistent term that (6.1) has.
+            """
+        ),
+        code(
+            """
+            rows = ledger(MODELS)
+            print("ledger rows for lwr-joint:", len(rows), counts(rows))
+            assert len(rows) == 0
+            """
+        ),
+        md(
+            """
+            ## Stability of each mode at preset (6.5)
+
+            Each mode of the linearised joint on its own (not the switched system).
+            """
+        ),
+        code(
+            """
+            values, _, mats = numeric_model("lwr-joint", preset="6.5")
+            st = mode_stability(mats)
+            stability_table([("lwr-joint, 6.5", mats)])
+            assert st["impedance"]["stable"] and st["admittance"]["stable"]
+            """
+        ),
+        md(
+            """
+            Both modes are Hurwitz at (6.5): the slowest impedance eigenvalue has real part
+            about $-3.35$ 1/s, the slowest admittance eigenvalue about $-3.69$ 1/s.
+            """
+        ),
+        *figure_cells("lwr_figures", "6.5", """
+            ## Figure 6.5
+
+            Soft contact, $\\delta = 25$ ms, $n = 1$, a sweep of $K_{pa}$, with the passive
+            impedance as the desired behaviour: simulated through
+            `hybrid_opt.figures.lwr_figures` (`fast=True`: fewer $K_{pa}$ values, shorter
+            runs).
+            """),
     ]
 
 
@@ -658,6 +813,7 @@ NOTEBOOKS = {
     "ch3_preliminary.ipynb": ch3,
     "ch4_ndof.ipynb": ch4,
     "ch5_flexible.ipynb": ch5,
+    "ch6_lwr.ipynb": ch6,
 }
 
 

@@ -18,7 +18,7 @@ from nbclient import NotebookClient
 
 NB_DIR = Path(__file__).resolve().parents[1] / "notebooks"
 EXPECTED = ("ch2_rigid_1dof.ipynb", "ch3_preliminary.ipynb", "ch4_ndof.ipynb",
-            "ch5_flexible.ipynb")
+            "ch5_flexible.ipynb", "ch6_lwr.ipynb")
 NOTEBOOKS = sorted(set(EXPECTED) | {p.name for p in NB_DIR.glob("*.ipynb")})
 KERNEL = "python3"
 CELL_TIMEOUT = 300
