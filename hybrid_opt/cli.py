@@ -17,7 +17,7 @@ import numpy as np
 import sympy as sp
 
 import symbolic
-from hybrid_opt.cache import atomic_write_text, cache_dir, key
+from hybrid_opt.cache import atomic_write_text, cache_dir, emit_text, key
 from symbolic.errata import LedgerRow, counts, ledger
 from symbolic.errors import HybridOptError
 from symbolic.models import MODELS, NDOF, check_model_id, get_derived, get_spec
@@ -61,13 +61,6 @@ def _jsonable(v):
     if isinstance(v, float | int):
         return float(v)
     return v
-
-
-def _emit(text: str, path: str | None) -> None:
-    if path:
-        atomic_write_text(path, text + "\n")
-    else:
-        print(text)
 
 
 # ---------------------------------------------------------------- commands
@@ -298,7 +291,7 @@ def cmd_simulate(args) -> None:
             print(f"hybrid-opt: note: {r.controller} diverged at t = {r.diverged_at:.6g} s; "
                   "its run is truncated there", file=sys.stderr)
     if args.json is not None:
-        _emit(to_json(runs, single=len(runs) == 1), None if args.json == "-" else args.json)
+        emit_text(to_json(runs, single=len(runs) == 1), args.json)
     if args.csv:
         atomic_write_text(args.csv, to_csv(runs))
     if args.plot:

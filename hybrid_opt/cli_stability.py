@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hybrid_opt.cache import atomic_write_bytes, atomic_write_text
+from hybrid_opt.cache import atomic_write_bytes, atomic_write_text, emit_text
 from hybrid_opt.monodromy import validate_inputs
 from hybrid_opt.spec import SpecError, parse_range, parse_spec
 from hybrid_opt.stability import analyse_point, boundary, spectral_radius, stability_map
@@ -140,10 +140,7 @@ def cmd_stability(args) -> None:
     fig = _map_figure(args.model, ns, kes, R, args.delta) if args.plot else None
     for kind, text in outputs:  # all computed: now write
         if kind == "json":
-            if args.json == "-":
-                print(text)
-            else:
-                atomic_write_text(args.json, text + "\n")
+            emit_text(text, args.json)
         else:
             atomic_write_text(args.csv, text)
     if fig is not None:
@@ -209,10 +206,7 @@ def cmd_boundary(args) -> None:
     text = json.dumps(doc, indent=1, allow_nan=False)
     fig = _boundary_figure(args.model, res, lo, hi, args.delta) if args.plot else None
     if args.json is not None:
-        if args.json == "-":
-            print(text)
-        else:
-            atomic_write_text(args.json, text + "\n")
+        emit_text(text, args.json)
     if fig is not None:
         _save_plot(fig, args.plot)
     if args.json is None:

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hybrid_opt.cache import atomic_write_text
+from hybrid_opt.cache import emit_text
 from hybrid_opt.design._common import DesignError, context, resolve_desired
 from hybrid_opt.monodromy import validate_inputs
 from hybrid_opt.spec import SpecError, parse_spec
@@ -182,10 +182,7 @@ def cmd_design(args) -> None:
         doc = [{**head, **row} for row in rows]
     if args.json is not None:
         text = json.dumps(doc, indent=1, allow_nan=False)
-        if args.json == "-":
-            print(text)
-        else:
-            atomic_write_text(args.json, text + "\n")
+        emit_text(text, args.json)
         return
     gain = "K_ei" if args.method == "eigen-match" else "K_h"
     for row in rows[:50]:

@@ -400,7 +400,7 @@ def cmd_gamma(args, ns, kes, params) -> None:
     """``hybrid-opt design MODEL --method gamma``: the table or ``--json``."""
     import json
 
-    from hybrid_opt.cache import atomic_write_text
+    from hybrid_opt.cache import emit_text
 
     if args.gamma is not None or args.desired not in (None, "combined"):
         raise DesignError("--method gamma optimises gamma of --desired combined (5.111); "
@@ -409,10 +409,7 @@ def cmd_gamma(args, ns, kes, params) -> None:
                       **params)
     if args.json is not None:
         text = json.dumps(to_json(r), indent=1, allow_nan=False)
-        if args.json == "-":
-            print(text)
-        else:
-            atomic_write_text(args.json, text + "\n")
+        emit_text(text, args.json)
         return
     print(f"{'n':>6} {'gamma':>8} {'J':>10} {'rho':>8} {'|K_h|':>10}   {'(1-n)^2':>8} "
           f"{'J':>10} {'rho':>8} {'|K_h|':>10}")

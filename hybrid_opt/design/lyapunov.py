@@ -368,7 +368,7 @@ def cmd_lyapunov(args) -> None:
     import json
     from pathlib import Path
 
-    from hybrid_opt.cache import atomic_write_text
+    from hybrid_opt.cache import emit_text
     from hybrid_opt.cli import parse_set
     from hybrid_opt.spec import SpecError, parse_spec
 
@@ -401,10 +401,7 @@ def cmd_lyapunov(args) -> None:
     doc = _jsonable({"method": "lyapunov", **res})
     if args.json is not None:
         text = json.dumps(doc, indent=1, allow_nan=False)
-        if args.json == "-":
-            print(text)
-        else:
-            atomic_write_text(args.json, text + "\n")
+        emit_text(text, args.json)
         return
     where = (f"k_e={doc['k_e']:g}" if not isinstance(doc["k_e"], list) else
              f"k_e in [{doc['k_e'][0]:g}, {doc['k_e'][-1]:g}] ({len(doc['k_e'])} grid points, "

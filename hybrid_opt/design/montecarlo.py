@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hybrid_opt.cache import atomic_write_text
+from hybrid_opt.cache import emit_text
 from hybrid_opt.design._common import DesignError
 from hybrid_opt.executor import run_map
 from hybrid_opt.monodromy import validate_inputs
@@ -197,10 +197,7 @@ def cmd_montecarlo(args) -> None:
                               **parse_set(args.set))
     if args.json is not None:
         text = json.dumps(r.to_dict(), indent=1, allow_nan=False)
-        if args.json == "-":
-            print(text)
-        else:
-            atomic_write_text(args.json, text + "\n")
+        emit_text(text, args.json)
         return
     spread = ", ".join(f"{k} +-{100 * w:g} %" for k, w in r.spread.items())
     print(f"{r.model}  delta={r.delta:g}  {r.samples} samples, seed {r.seed}  ({spread})")
