@@ -43,6 +43,8 @@ from pathlib import Path
 
 import matplotlib
 
+from hybrid_opt.figures import figure_function
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
@@ -291,12 +293,7 @@ def _figure(number: str, out_path, *, fast: bool = False) -> dict:
 
 
 def _maker(number: str):
-    def make(out_path, *, fast: bool = False) -> dict:
-        return _figure(number, out_path, fast=fast)
-
-    make.__name__ = "fig_" + number.replace(".", "_")
-    make.__doc__ = f"Figure {number} of the thesis (see :data:`SETTINGS`); writes ``out_path``."
-    return make
+    return figure_function(_figure, number)
 
 
 fig_6_3 = _maker("6.3")
