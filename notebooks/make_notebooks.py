@@ -294,6 +294,28 @@ def ch2() -> list:
 CH3_MODELS = ("rigid-1dof-convex", "rigid-1dof-pd", "rigid-1dof-measured")
 
 
+def declarations_and_matrices() -> list:
+    """Cells showing every model's declaration, then its derived matrices (chapters 3, 5)."""
+    return [
+            code(
+                """
+                for model in MODELS:
+                    display(Markdown(f"### `{model}`"))
+                    show_declaration(get_spec(model))
+                """
+            ),
+            md("## The derived matrices"),
+            code(
+                """
+                derived = {model: get_derived(model) for model in MODELS}
+                for model, d in derived.items():
+                    display(Markdown(f"### `{model}`"))
+                    show_matrices(d)
+                """
+            ),
+    ]
+
+
 def ch3() -> list:
     return [
         md(
@@ -326,22 +348,7 @@ def ch3() -> list:
             """
         ),
         code('show_params(get_spec("rigid-1dof-convex"))'),
-        code(
-            """
-            for model in MODELS:
-                display(Markdown(f"### `{model}`"))
-                show_declaration(get_spec(model))
-            """
-        ),
-        md("## The derived matrices"),
-        code(
-            """
-            derived = {model: get_derived(model) for model in MODELS}
-            for model, d in derived.items():
-                display(Markdown(f"### `{model}`"))
-                show_matrices(d)
-            """
-        ),
+        *declarations_and_matrices(),
         *ledger_cells(3),
         md(
             """
@@ -604,22 +611,7 @@ def ch5() -> list:
         *common(FLEX),
         md("## The declarations"),
         code('show_params(get_spec("flexible-1dof"))'),
-        code(
-            """
-            for model in MODELS:
-                display(Markdown(f"### `{model}`"))
-                show_declaration(get_spec(model))
-            """
-        ),
-        md("## The derived matrices"),
-        code(
-            """
-            derived = {model: get_derived(model) for model in MODELS}
-            for model, d in derived.items():
-                display(Markdown(f"### `{model}`"))
-                show_matrices(d)
-            """
-        ),
+        *declarations_and_matrices(),
         md(
             """
             ## Passive stiffness and damping, desired behaviours
