@@ -292,8 +292,9 @@ def _stability_finding(fig: dict) -> dict | None:
     return {"figure": fig["number"], "thesis": claim, "toolkit": cap[j:].strip(), "why": None}
 
 
-def disagreements(figures: list[dict], ledger: dict, modes: list[dict]) -> dict:
-    """What the figure results, the mode checks and the ledger state against the thesis."""
+def disagreements(figures: list[dict], ledger: dict, modes: list[dict],
+                  studies: Sequence[dict] = ()) -> dict:
+    """What the figures, mode checks, design studies and ledger state against the thesis."""
     sim = [f for f in figures if f["status"] == "ok" and f["kind"] == "simulation"]
     stab = [f for f in figures if f["status"] == "ok" and f["kind"] != "simulation"]
     sim_find = [x for f in sim if (x := _simulation_finding(f))]
@@ -319,7 +320,9 @@ def disagreements(figures: list[dict], ledger: dict, modes: list[dict]) -> dict:
                    + ", ".join(f"{k}: {v}" for k, v in wrong.items()) + ")") if wrong else None
     return {"simulation": sim_find, "why": [{"text": w, "figures": fs} for w, fs in whys.items()],
             "stability": [x for f in stab if (x := _stability_finding(f))],
-            "modes": mode_find, "ledger": ledger_text}
+            "modes": mode_find, "ledger": ledger_text,
+            "design": [{"study": st["title"], "text": t} for st in studies
+                       for t in st.get("findings", [])]}
 
 
 # ---------------------------------------------------------------- driver
@@ -372,14 +375,15 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
     Returns
     -------
     dict
-        The report data (``figures``, ``ledger``, ``boundaries``, ``design``, ``modes``,
-        ``disagreements``, ``files``, ``seconds``).
+        The report data (``figures``, ``ledger``, ``boundaries``, ``design``, ``studies``,
+        ``modes``, ``disagreements``, ``files``, ``seconds``).
 
     Raises
     ------
     ReproduceError
         An unknown figure id or an unusable output folder (nothing is written).
     """
+    from hybrid_opt import report_studies
     from hybrid_opt.cache import atomic_write_text
     from hybrid_opt.report_html import render_html, render_markdown
 
@@ -390,22 +394,27 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
     _check_out(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     todo = sum(k not in reg.unavailable for k in ids)
-    bar = Progress(todo + len(BOUNDARY_DELTAS) + len(DESIGN_CASES) + 1, enabled=progress)
+    bar = Progress(todo + len(BOUNDARY_DELTAS) + len(DESIGN_CASES)
+                   + len(report_studies.STUDIES) + 1,
+                   enabled=progress)
     figs = figures_section(reg, ids, out_dir, fast, bar)
     bar.step("errata ledger")
     led = ledger_section()
     bounds = boundary_section(fast, bar)
     design = design_section(bar)
+    studies = report_studies.studies_section(out_dir, fast, bar, report_studies.STUDIES)
     bar.finish()
     modes = mode_section()
     data = {"fast": fast, "figures": figs, "ledger": led, "boundaries": bounds,
-            "design": design, "modes": modes, "disagreements": disagreements(figs, led, modes)}
+            "design": design, "studies": studies, "modes": modes,
+            "disagreements": disagreements(figs, led, modes, studies)}
     data["seconds"] = time.monotonic() - t0
     files = {"index.html": render_html(data), "report.md": render_markdown(data)}
     for name, text in files.items():
         atomic_write_text(out_dir / name, text)
-    _readable([out_dir / f["path"] for f in figs if f["status"] == "ok"]
+    study_files = [out_dir / st["figure"] for st in studies if st.get("figure")]
+    _readable([out_dir / f["path"] for f in figs if f["status"] == "ok"] + study_files
               + [out_dir / name for name in files])
     data["files"] = [str(out_dir / f["path"]) for f in figs if f["status"] == "ok"]
-    data["files"] += [str(out_dir / name) for name in files]
+    data["files"] += [str(p) for p in study_files] + [str(out_dir / name) for name in files]
     return data

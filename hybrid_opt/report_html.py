@@ -114,8 +114,24 @@ def render_markdown(data: dict) -> str:
               f"delta = {_ms(d['delta'])}, k_e = {d['k_e']:g} N/m", ""]
         L += _md_table(["n", "K_h", "rho closed loop", "rho open loop"],
                        [_design_cells(r) for r in d["rows"]])
+    L += _md_studies(data.get("studies", []))
     L += _md_disagreements(data["disagreements"])
     return "\n".join(L).rstrip() + "\n"
+
+
+def _md_studies(studies: list[dict]) -> list[str]:
+    L = ["## Design studies beyond the thesis's figures", ""] if studies else []
+    for st in studies:
+        L += [f"### {st['title']}", ""]
+        if st["status"] != "ok":
+            L += [f"**{st['status']}** - {_md(st['reason'])}", ""]
+            continue
+        L += [_md(st["text"]), ""]
+        if st.get("figure"):
+            L += [f"![{_md(st['title'])}]({st['figure']})", ""]
+        if st["rows"]:
+            L += _md_table(st["columns"], st["rows"])
+    return L
 
 
 def _md_disagreements(dis: dict) -> list[str]:
@@ -136,6 +152,9 @@ def _md_disagreements(dis: dict) -> list[str]:
         for x in dis["stability"]:
             L.append(f"- **Figure {x['figure']}.** {_md(x['thesis'])} {_md(x['toolkit'])}")
         L.append("")
+    if dis.get("design"):
+        L += ["### Design choices of the thesis", ""]
+        L += [f"- **{_md(x['study'])}.** {_md(x['text'])}" for x in dis["design"]] + [""]
     if dis["ledger"]:
         L += ["### Printed matrices", "", f"- {_md(dis['ledger'])} (see the errata ledger).", ""]
     return L
@@ -166,6 +185,7 @@ def render_html(data: dict) -> str:
          '<li><a href="#ledger">Errata ledger</a></li>',
          '<li><a href="#boundaries">Stability boundaries</a></li>',
          '<li><a href="#design">Design</a></li>',
+         '<li><a href="#studies">Design studies</a></li>',
          '<li><a href="#disagreements">Where the toolkit disagrees with the thesis</a></li>',
          "</ul></nav>", '<h2 id="figures">Figures</h2>']
     for f in data["figures"]:
@@ -207,9 +227,26 @@ def render_html(data: dict) -> str:
               f"{d['k_e']:g} N/m</h3>",
               _table(["n", "K_h", "rho closed loop", "rho open loop"],
                      [_design_cells(r) for r in d["rows"]], {0, 2, 3})]
+    H += _html_studies(data.get("studies", []))
     H += _html_disagreements(data["disagreements"])
     H += ["</body>", "</html>"]
     return "\n".join(H) + "\n"
+
+
+def _html_studies(studies: list[dict]) -> list[str]:
+    H = ['<h2 id="studies">Design studies beyond the thesis\'s figures</h2>'] if studies else []
+    for st in studies:
+        H.append(f'<h3 id="study-{_e(st["id"])}">{_e(st["title"])}</h3>')
+        if st["status"] != "ok":
+            H.append(f'<p><span class="na">{_e(st["status"])}</span> - {_e(st["reason"])}</p>')
+            continue
+        H.append(f"<p>{_e(st['text'])}</p>")
+        if st.get("figure"):
+            H += ["<figure>", f'<img src="{_e(st["figure"])}" alt="{_e(st["title"])}">',
+                  "</figure>"]
+        if st["rows"]:
+            H.append(_table(st["columns"], st["rows"]))
+    return H
 
 
 def _html_disagreements(dis: dict) -> list[str]:
@@ -229,6 +266,10 @@ def _html_disagreements(dis: dict) -> list[str]:
         H += [f'<li><a href="#fig-{_e(x["figure"])}"><strong>Figure {_e(x["figure"])}'
               f"</strong></a>. {_e(x['thesis'])} {_e(x['toolkit'])}</li>"
               for x in dis["stability"]] + ["</ul>"]
+    if dis.get("design"):
+        H += ["<h3>Design choices of the thesis</h3>", "<ul>"]
+        H += [f'<li><a href="#studies"><strong>{_e(x["study"])}</strong></a>. {_e(x["text"])}'
+              "</li>" for x in dis["design"]] + ["</ul>"]
     if dis["ledger"]:
         H += ["<h3>Printed matrices</h3>",
               f'<p>{_e(dis["ledger"])} (see the <a href="#ledger">errata ledger</a>).</p>']

@@ -42,6 +42,14 @@ class _Balance(HTMLParser):
             self.stack.pop()
 
 
+@pytest.fixture
+def no_studies(monkeypatch):
+    """Skip the design studies (they have their own test) in reproduce runs."""
+    from hybrid_opt import report_studies
+
+    monkeypatch.setattr(report_studies, "STUDIES", ())
+
+
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("report") / "new" / "dir"  # created if missing
@@ -71,7 +79,7 @@ def test_writes_figures_and_reports(run):
     else:
         assert not (out / "fig-2.3.png").exists()
         assert "not available" in md and "Figure 2.3" in md
-    assert sorted(p.name for p in out.iterdir() if p.suffix == ".png") == (
+    assert sorted(p.name for p in out.glob("fig-*.png")) == (
         ["fig-2.3.png", "fig-3.5.png"] if STABILITY else ["fig-3.5.png"])
 
 
@@ -84,7 +92,7 @@ def test_index_references_every_figure_and_is_well_formed(run):
     parser.close()
     assert parser.errors == [] and parser.stack == []
     srcs = {img["src"] for img in parser.imgs}
-    written = {p.name for p in out.glob("fig-*.png")}
+    written = {p.name for p in out.glob("*.png")}  # figures and design-study plots
     assert written and srcs == written
     assert all(img.get("alt") for img in parser.imgs)
     assert "http" not in " ".join(srcs) and "<style>" in page  # self-contained
@@ -152,7 +160,7 @@ def test_out_that_is_a_file_is_an_error(tmp_path, capsys):
     assert f.read_text() == "x"
 
 
-def test_stability_figures_missing_are_not_available(tmp_path, monkeypatch):
+def test_stability_figures_missing_are_not_available(tmp_path, monkeypatch, no_studies):
     monkeypatch.setitem(sys.modules, "hybrid_opt.figures.stability_figures", None)
     reg = report.registries()
     from hybrid_opt.figures.lwr_figures import UNAVAILABLE  # 6.4, 6.11: no gravity-free law
@@ -166,7 +174,7 @@ def test_stability_figures_missing_are_not_available(tmp_path, monkeypatch):
     assert "not available" in (tmp_path / "index.html").read_text()
 
 
-def test_failing_figure_is_reported_and_exits_2(tmp_path, monkeypatch, capsys):
+def test_failing_figure_is_reported_and_exits_2(tmp_path, monkeypatch, capsys, no_studies):
     def broken(out_path, *, fast=False):
         raise RuntimeError("boom <b>")
 
@@ -179,3 +187,34 @@ def test_failing_figure_is_reported_and_exits_2(tmp_path, monkeypatch, capsys):
     assert "boom &lt;b&gt;" in page and "boom <b>" not in page
     assert [p.name for p in tmp_path.iterdir()] and not list(tmp_path.glob("*.png"))
     assert not [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_design_studies_in_both_reports(run):
+    rc, out, _ = run
+    md, page = (out / "report.md").read_text(), (out / "index.html").read_text()
+    assert "## Design studies beyond the thesis's figures" in md
+    assert 'id="study-gamma"' in page and 'src="study-gamma.png"' in page
+    assert (out / "study-gamma.png").stat().st_size > 1000
+    # the thesis's gamma(1) = 0 is unstable at delta = 25 ms: a computed finding
+    assert "Design choices of the thesis" in md and "unstable at n = 1" in md
+
+
+def test_failing_study_is_reported_and_the_rest_runs(tmp_path):
+    from hybrid_opt import report_studies
+
+    def broken_study(out_dir, fast):
+        """A study that fails."""
+        raise RuntimeError("no <solve>")
+
+    def fine_study(out_dir, fast):
+        return {"id": "fine", "title": "Fine", "text": "t", "columns": ["a"], "rows": [["1"]],
+                "findings": ["f"]}
+
+    got = report_studies.studies_section(tmp_path, True, None, (broken_study, fine_study))
+    assert [s["status"] for s in got] == ["failed", "ok"]
+    assert got[0]["title"] == "A study that fails." and "no <solve>" in got[0]["reason"]
+    from hybrid_opt.report_html import _html_studies, _md_studies
+
+    page = "\n".join(_html_studies(got))
+    assert "no &lt;solve&gt;" in page and "no <solve>" not in page
+    assert "**failed** - RuntimeError: no <solve>" in "\n".join(_md_studies(got))
