@@ -226,16 +226,31 @@ def _add_simulate_parser(sub) -> None:
     s.add_argument("--friction", metavar="VISCOUS,COULOMB")
     s.add_argument("--saturation", type=float, help="bound on |command|")
     s.add_argument("--k-h", metavar="G1,G2,...", help="reset gain edot_d = K_h X_i (3.5, 5.2)")
-    s.add_argument("--x0", type=float, help="equilibrium x_0 (default 1)")
-    s.add_argument("--x-init", type=float, default=0.0)
+    s.add_argument("--dof", type=int, help="number of joints of the N-DOF models (default 2)")
+    s.add_argument("--x0", type=_number_or_list,
+                   help="equilibrium x_0 (default 1); N-DOF: one value or one per joint")
+    s.add_argument("--x-init", type=_number_or_list, default=0.0)
+    s.add_argument("--no-gravity-compensation", action="store_true",
+                   help="controller ignores gravity, plant keeps it (lwr-joint; Figs 6.4, 6.11)")
     env = s.add_mutually_exclusive_group()
-    env.add_argument("--env-rest", type=float, help="spring F_ext = -k_e (x - REST) (default 0)")
+    env.add_argument("--env-rest", type=_number_or_list,
+                     help="spring F_ext = -k_e (x - REST) (default 0)")
     env.add_argument("--surface", type=float, help="unilateral spring surface at Q")
     env.add_argument("--free", action="store_true", help="no environment")
     s.add_argument("--json", nargs="?", const="-", metavar="F")
     s.add_argument("--csv", metavar="F")
     s.add_argument("--plot", metavar="F")
     s.set_defaults(func=cmd_simulate)
+
+
+def _number_or_list(text: str) -> float | tuple[float, ...]:
+    """A number, or comma-separated numbers (one per joint of an N-DOF model)."""
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expects a number or comma-separated numbers, "
+                                         f"got {text!r}") from None
+    return vals[0] if len(vals) == 1 else vals
 
 
 def _numbers(text: str | None, flag: str, count: int | None = None) -> tuple[float, ...]:
@@ -259,7 +274,12 @@ def cmd_simulate(args) -> None:
     options: dict[str, object] = {
         "sample_time": args.sample_time, "delay": args.delay, "noise": args.noise,
         "seed": args.seed, "x0": args.x0, "x_init": args.x_init, "m_hat": args.m_hat,
+        "gravity_compensation": not args.no_gravity_compensation,
     }
+    if args.dof is not None:
+        if args.model not in NDOF:
+            raise UsageError(f"--dof applies to the N-DOF models only, not {args.model}")
+        options["dof"] = args.dof
     if args.friction is not None:
         options["friction"] = _numbers(args.friction, "--friction", 2)
     if args.saturation is not None:

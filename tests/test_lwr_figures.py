@@ -24,9 +24,31 @@ def test_figure_writes_png_and_caption_names_number(made, number):
     assert "Thesis:" in r["caption"] and "Simulation:" in r["caption"]
 
 
-def test_gravity_free_figures_are_declared_unavailable():
-    assert set(lf.UNAVAILABLE) == {"6.4", "6.11"}
-    assert not set(lf.UNAVAILABLE) & set(lf.FIGURES)
+def test_every_chapter6_figure_is_made():
+    assert lf.UNAVAILABLE == {}
+    assert set(lf.FIGURES) == {f"6.{k}" for k in range(3, 17)}
+
+
+@pytest.mark.parametrize("number", ["6.4", "6.11"])
+def test_gravity_free_figures_report_measured_sag(made, number):
+    """6.4, 6.11: controller without gravity terms; the caption gives the measured sag."""
+    r = made[number]
+    g = r["facts"]["gravity"]
+    step = float(np.rad2deg(lf.STEP))
+    assert "ignoring gravity" in r["caption"] and "Meaning taken" in r["caption"]
+    assert "g(qbar_l) in (6.7)" in r["caption"] and "(6.14)" in r["caption"]
+    imp, adm = g["q_final_deg"]["impedance"], g["q_final_deg"]["admittance"]
+    assert f"impedance {imp - step:.4g} deg simulated" in r["caption"]
+    assert f"admittance {adm - step:.4g} deg" in r["caption"]
+    # large sag of the passive impedance law, virtually none of the admittance law, as in
+    # the thesis; the hand-computed static equilibria agree
+    assert imp - step == pytest.approx(g["static_deg"]["impedance"] - step, abs=0.3)
+    assert imp - step > 20.0 and 0.0 < adm - step < 0.2
+    assert adm == pytest.approx(g["static_deg"]["admittance"], abs=0.01)
+    for c in ("impedance", "admittance"):
+        assert abs(g["compensated"][c]["q_final_deg"] - step) < 0.01
+    # the n = 0 hybrid run is the impedance run (no admittance phase)
+    assert g["hybrid_q_final_deg"]["0"] == pytest.approx(imp, abs=1e-9)
 
 
 def test_fact_matches_independent_simulation(made):

@@ -145,7 +145,7 @@ def test_divergence_reports_the_time():
 def test_errors_are_project_errors():
     assert issubclass(SimulationInputError, HybridOptError)
     with pytest.raises(HybridOptError):
-        simulate("rigid-ndof-nonlinear", controller="ideal", duration=0.1)
+        simulate("rigid-1dof-convex", controller="ideal", duration=0.1)
 
 
 def test_cli_simulate_json_and_all(capsys, tmp_path):

@@ -1,4 +1,4 @@
-"""The chapter-6 experiment figures of the thesis, in simulation: 6.3, 6.5-6.10, 6.12-6.16.
+"""The chapter-6 experiment figures of the thesis, in simulation: 6.3-6.16.
 
 The KUKA-DLR LWR joint ``lwr-joint`` at preset ``6.5`` ((6.1)-(6.14): flexible joint,
 motor damping, gravity ``g(q) = -73 sin q``) under the impedance (6.7), admittance (6.11)
@@ -22,16 +22,22 @@ experiment), the environment stiffnesses :data:`K_SOFT` and :data:`K_HARD` (unil
 surface), no sensor delay or noise, the run length :data:`DURATION` and the sample time
 :data:`DT` (0.5 ms so that ``n delta`` is a whole number of samples for n in steps of 0.1).
 
-Not made: Figs 6.4 and 6.11 ("ignoring gravity": controller gravity terms zero, plant
-gravity kept).  ``lwr-joint`` has one gravity amplitude ``g_0`` shared by plant and
-controller, so the simulator cannot do this without a change to its code
-(:data:`UNAVAILABLE`).
+Figs 6.4 and 6.11 ("ignoring gravity") repeat the free-space runs of 6.3 and 6.10 with
+``gravity_compensation=False``: the thesis applies "the gravity free control in the system
+with gravity" (section 6.2; "without gravity compensation", section 6.3), read as every
+gravity term of the controller set to zero -- ``g(qbar_l)`` of (6.7), ``g`` inside ``l(q)``
+and so inside ``qbar_l`` (6.8)-(6.10), ``(K_m + K_T + K_p) K_m^-1 g(q_d)`` of (6.11) and
+hence the reset (6.14) -- while the plant keeps ``g(q) = -73 sin q`` (6.1), (6.5).  Their
+captions compare the simulated final angles with the static equilibria of the two laws
+(:func:`static_equilibria`).  :data:`UNAVAILABLE` is empty.
 
 Each ``fig_6_X(out_path, *, fast=False)`` writes a PNG and returns ``{"path", "caption",
 "facts"}``; ``facts["runs"][label]`` holds the final angle ``q_final_deg``, the
 peak-to-peak amplitude over the last :data:`TAIL` s ``tail_pp_deg`` and ``diverged_at``
 (metrics of a diverged run are None), and for hybrid runs ``K_h`` and the spectral radius
-of the linear design's closed loop ``rho_design``.
+of the linear design's closed loop ``rho_design``; the gravity-free figures add
+``facts["gravity"]`` (hand-computed static angles, the same runs with compensation, the
+hybrid q(T) and mean q_d per settled n).
 """
 
 from __future__ import annotations
@@ -71,10 +77,20 @@ N_SWEEP = {False: tuple(round(1.0 - 0.1 * k, 1) for k in range(11)), True: (1.0,
 KPA_SWEEP = {False: (0.005, 0.0, -0.001, -0.002, -0.003, -0.004, -0.005),
              True: (0.005, 0.0, -0.005)}
 
-_NOGRAV = ("not made: 'ignoring gravity' needs the controller's gravity terms g(.) set to "
-           "zero while the plant keeps g(q) = -73 sin q; lwr-joint has one g_0 for plant "
-           "and controller, so the simulator cannot do this without a code change")
-UNAVAILABLE = {"6.4": _NOGRAV, "6.11": _NOGRAV}
+#: run length (s) of the gravity-free figures: the uncompensated impedance loop has the
+#: effective stiffness K_theta - g_0 cos q ~ 39 Nm/rad and settles with a ~0.5 s time constant
+DURATION_NOGRAV = {False: 6.0, True: 3.0}
+#: p-p amplitude (deg) over the last TAIL below which a gravity-free hybrid run counts as
+#: settled (its sag is reported)
+SETTLED_PP_DEG = 1.0
+#: figures that cannot be made (id -> why); none since ``gravity_compensation`` exists
+UNAVAILABLE: dict[str, str] = {}
+#: what "ignoring gravity" means in the simulation (captions of 6.4 and 6.11)
+_NOGRAV = ("ignoring gravity: every controller gravity term is zero -- g(qbar_l) in (6.7), "
+           "g in l(q) and so in qbar_l (6.8)-(6.10), (K_m + K_T + K_p) K_m^-1 g(q_d) in "
+           "(6.11) and so in the reset (6.14) -- while the plant keeps g(q) = -73 sin q "
+           "(the thesis's 'gravity free control in the system with gravity'; simulate "
+           "option gravity_compensation=False)")
 
 _PASSIVE = "using the passive impedance as the desired behavior"
 _COMBINED = ("using a combination of passive impedance and rigid impedance as the desired "
@@ -91,6 +107,7 @@ class LwrSetting:
     sweep: str  # "n" or "k_pa"
     fixed: float  # K_pa of an n sweep, n of a K_pa sweep
     thesis: str
+    gravity: bool = True  # the controller compensates gravity (False: "ignoring gravity")
 
     @property
     def k_e(self) -> float:
@@ -100,8 +117,10 @@ class LwrSetting:
     def title(self) -> str:
         what = _PASSIVE if self.desired == "passive" else _COMBINED
         if self.env == "free":
+            tail = "" if self.gravity else (" ignoring gravity" if self.desired == "passive"
+                                            else " while ignoring gravity")
             return (f"Free Space Hybrid Response for Different n values with delta = 25 ms, "
-                    f"and {what}")
+                    f"and {what}{tail}")
         kind = "Soft" if self.env == "soft" else "Hard"
         if self.sweep == "k_pa":
             return (f"{kind} contact position response for delta = 25 ms, n = "
@@ -115,6 +134,13 @@ SETTINGS: dict[str, LwrSetting] = {s.number: s for s in [
                "little deviation between the passive impedance controlled system and the "
                "hybrid system for all n (gravity feedback tuned for the impedance "
                "controller)."),
+    LwrSetting("6.4", "free", "passive", "n", 0.0,
+               "with gravity not considered, a large steady-state error under the passive "
+               "impedance controller and virtually none under the admittance controller; "
+               "the hybrid error lies between the two and decreases as n increases, but "
+               "the hybrid controller does not closely approximate the admittance one "
+               "(ascribed to position-gain limits from torque limits and noise).",
+               gravity=False),
     LwrSetting("6.5", "soft", "passive", "k_pa", 1.0,
                "a small change of the steady state as K_pa varies; as K_pa decreases the "
                "response converges faster."),
@@ -134,6 +160,11 @@ SETTINGS: dict[str, LwrSetting] = {s.number: s for s in [
                "the transient changes with n (small n close to passive impedance, large n "
                "close to admittance); the steady state of the hybrid controller hardly "
                "varies with n and differs from the admittance one."),
+    LwrSetting("6.11", "free", "combined", "n", 0.0,
+               "without gravity compensation a large change of the steady state with n: "
+               "equal to the passive impedance one at n = 0 and approaching the admittance "
+               "one as n -> 1, but never reaching it (ascribed to low position gains "
+               "constrained by the hardware).", gravity=False),
     LwrSetting("6.12", "soft", "combined", "k_pa", 1.0,
                "the steady state and the rate of convergence change with K_pa."),
     LwrSetting("6.13", "soft", "combined", "n", 0.005,
@@ -160,9 +191,20 @@ def design_gain(desired: str, n: float) -> tuple[tuple[float, ...], float]:
     return tuple(float(v) for v in g.K_h.ravel()), float(g.spectral_radius_closed)
 
 
+def duration(gravity: bool, fast: bool) -> float:
+    """Run length (s): :data:`DURATION`, or :data:`DURATION_NOGRAV` ignoring gravity."""
+    return (DURATION if gravity else DURATION_NOGRAV)[fast]
+
+
 def run(env: str, controller: str, *, n: float = 0.0, k_pa: float = 0.0,
-        desired: str = "passive", fast: bool = False):
-    """One simulated run of a figure (``controller`` "hybrid" uses :func:`design_gain`)."""
+        desired: str = "passive", fast: bool = False, gravity: bool = True,
+        length: float | None = None):
+    """One simulated run of a figure (``controller`` "hybrid" uses :func:`design_gain`).
+
+    ``gravity=False`` ignores gravity in the controller only (the simulate option
+    ``gravity_compensation``: no g(.) in (6.7)-(6.11), (6.14); the plant keeps (6.5)).
+    ``length`` overrides the run length of :func:`duration`.
+    """
     k_e = {"free": 0.0, "soft": K_SOFT, "hard": K_HARD}[env]
     where = {"environment": "free"} if env == "free" else {"environment": "surface",
                                                            "surface": 0.0}
@@ -170,9 +212,33 @@ def run(env: str, controller: str, *, n: float = 0.0, k_pa: float = 0.0,
     if controller == "hybrid":
         extra = {"k_h": design_gain(desired, n)[0], "k_pa": k_pa}
     return sim.simulate(MODEL, controller=controller, n=n, delta=DELTA, k_e=k_e,
-                        duration=DURATION[fast], dt=DT, sample_time=DT, preset=PRESET,
-                        x0=STEP, x_init=0.0, on_diverge="truncate", metrics=False,
-                        **where, **extra)
+                        duration=duration(gravity, fast) if length is None else length,
+                        dt=DT, sample_time=DT,
+                        preset=PRESET, x0=STEP, x_init=0.0, on_diverge="truncate",
+                        metrics=False, gravity_compensation=gravity, **where, **extra)
+
+
+def static_equilibria(params: dict, q_0: float = STEP) -> dict[str, float]:
+    """Free-space rest angles (rad) of the two laws without gravity compensation, by hand.
+
+    At rest (6.1)-(6.3) give ``tau = g(q)`` and ``tau_m = tau``.  Impedance (6.7) with
+    ``g = 0`` in the controller: ``h_l`` of (6.9)-(6.10) becomes ``q - K_theta (q -
+    q_0) / K_m`` and ``theta = q + tau / K_m``, so ``qbar_l(theta) = q`` (for ``m_hat =
+    M_theta``) and ``tau = -K_theta (q - q_0)``: ``K_theta (q - q_0) = g_0 sin q``, the
+    sag of the gravity torque against the desired stiffness.  Admittance (6.11) without
+    its ``g(q_d)`` term, ``q_d = q_0`` at rest (6.12): ``tau (1 + K_T / K_m) = -K_p (theta
+    - q_0)``, so ``q - q_0 = g_0 sin q ((1 + K_T/K_m) / K_p + 1 / K_m)``.  With gravity
+    compensation both rest at ``q = q_0``.
+    """
+    from scipy.optimize import brentq
+
+    g0, kt, km, kp, k_t = (float(params[k]) for k in ("g_0", "K_theta", "K_m", "K_p", "K_T"))
+    if params["m_hat"] != params["M_theta"]:
+        raise ValueError("static_equilibria assumes m_hat = M_theta (preset 6.5)")
+    c_a = (1.0 + k_t / km) / kp + 1.0 / km
+    imp = brentq(lambda q: kt * (q - q_0) - g0 * np.sin(q), q_0, q_0 + g0 / kt)
+    adm = brentq(lambda q: q - q_0 - c_a * g0 * np.sin(q), q_0 - 1.0, q_0 + 1.0)
+    return {"impedance": float(imp), "admittance": float(adm)}
 
 
 def _facts(r) -> dict:
@@ -211,7 +277,9 @@ def _case(s: LwrSetting, fast: bool) -> str:
             else "combined desired behaviour, gamma = (1 - n)^2")
     return (f"{MODEL}, preset {PRESET}, step q: 0 -> {np.rad2deg(STEP):g} deg, {env}, "
             f"{want}, delta = {DELTA * 1e3:g} ms, sample time {DT * 1e3:g} ms, no delay or "
-            f"noise, T = {DURATION[fast]:g} s")
+            f"noise, T = {duration(s.gravity, fast):g} s"
+            + ("" if s.gravity else "; controller gravity terms zero, plant keeps "
+               "g(q) = -73 sin q"))
 
 
 def _figure(number: str, out_path, *, fast: bool = False) -> dict:
@@ -220,7 +288,7 @@ def _figure(number: str, out_path, *, fast: bool = False) -> dict:
     runs = _runs(s, fast)
     results, facts = {}, {}
     for label, c, n, kpa in runs:
-        r = run(s.env, c, n=n, k_pa=kpa, desired=s.desired, fast=fast)
+        r = run(s.env, c, n=n, k_pa=kpa, desired=s.desired, fast=fast, gravity=s.gravity)
         results[label] = r
         facts[label] = _facts(r) | {"controller": c, "n": n, "k_pa": kpa}
         if c == "hybrid":
@@ -285,11 +353,89 @@ def _figure(number: str, out_path, *, fast: bool = False) -> dict:
     if unstable:
         design += (" The linear design's closed loop is unstable (rho >= 1) for "
                    + ", ".join(unstable) + ".")
+    out = {"runs": facts}
+    sag = ""
+    if not s.gravity:
+        sag, out["gravity"] = _gravity_text(s, results, facts, fast)
     parts = [f"Figure {number}: {title} ({_case(s, fast)}).",
              f"Thesis: {s.thesis}",
              "Simulation: " + "; ".join(_summary(k, v) for k, v in facts.items()) + "."
-             + trend + design]
-    return {"path": str(out_path), "caption": " ".join(parts), "facts": {"runs": facts}}
+             + trend + sag + design]
+    return {"path": str(out_path), "caption": " ".join(parts), "facts": out}
+
+
+def _gravity_text(s: LwrSetting, results: dict, facts: dict,
+                  fast: bool) -> tuple[str, dict]:
+    """Caption sentences and facts of a gravity-free figure (6.4, 6.11): static sag by hand
+    (:func:`static_equilibria`) against the simulated q(T), every run repeated with gravity
+    compensation (not drawn), the hybrid trend in n and where the reset puts q_d."""
+    hand = {k: float(np.rad2deg(v))
+            for k, v in static_equilibria(results["impedance"].params).items()}
+    step = float(np.rad2deg(STEP))
+    comp = {label: _facts(run(s.env, v["controller"], n=v["n"], k_pa=v["k_pa"],
+                              desired=s.desired, fast=fast, gravity=True,
+                              length=duration(s.gravity, fast)))
+            | {"controller": v["controller"]} for label, v in facts.items()}
+    sim_q = {k: facts[k]["q_final_deg"] for k in ("impedance", "admittance")}
+    settled = {k for k, v in facts.items() if v["controller"] == "hybrid"
+               and not v["unbounded"] and v["tail_pp_deg"] < SETTLED_PP_DEG}
+    hyb = {facts[k]["n"]: facts[k]["q_final_deg"] for k in settled}
+    qd = {}
+    for label, v in facts.items():
+        if label in settled:
+            r = results[label]
+            qd[v["n"]] = float(np.rad2deg(r.states["q_d"][r.t >= r.t[-1] - TAIL].mean()))
+    info = {"meaning": _NOGRAV, "static_deg": hand, "q_final_deg": sim_q,
+            "compensated": comp, "hybrid_q_final_deg": {f"{n:g}": hyb[n] for n in sorted(hyb)},
+            "hybrid_q_d_tail_mean_deg": {f"{n:g}": qd[n] for n in sorted(qd)}}
+    text = (f" Meaning taken: {_NOGRAV}. Steady-state sag q - q_0 (q_0 = {step:g} deg): "
+            f"impedance {_fmt(sim_q['impedance'], step)} simulated vs "
+            f"{hand['impedance'] - step:.4g} deg at its static equilibrium K_theta (q - q_0) "
+            f"= g_0 sin q; admittance {_fmt(sim_q['admittance'], step)} vs "
+            f"{hand['admittance'] - step:.3g} deg by hand (q - q_0 = g_0 sin q ((1 + "
+            "K_T/K_m)/K_p + 1/K_m)); the same runs with gravity compensation (not drawn) "
+            f"sag {_fmt(comp['impedance']['q_final_deg'], step)} (impedance) and "
+            f"{_fmt(comp['admittance']['q_final_deg'], step)} (admittance).")
+    bad = [k for k, v in facts.items() if v["controller"] == "hybrid" and v["unbounded"]]
+    if bad:
+        same = [k for k in bad if comp[k]["unbounded"]]
+        text += (f" Unbounded hybrid runs: {', '.join(bad)}; with gravity compensation "
+                 + (f"{', '.join(same)} are unbounded too (the K_h design, not the gravity "
+                    "option)" if same else "none of them is")
+                 + ("" if len(same) in (0, len(bad)) else
+                    f", {', '.join(k for k in bad if k not in same)} bounded") + ".")
+    if len(hyb) >= 2:
+        ns = sorted(hyb)
+        qs = [hyb[n] for n in ns]
+        mono = all(b <= a + 1e-6 for a, b in zip(qs, qs[1:], strict=False))
+        text += (f" Hybrid sag (runs settled to p-p < {SETTLED_PP_DEG:g} deg over the last "
+                 f"{TAIL:g} s): {hyb[ns[0]] - step:.3g} deg at n = {ns[0]:g} to "
+                 f"{hyb[ns[-1]] - step:.3g} deg at n = {ns[-1]:g}, "
+                 + ("decreasing monotonically as n increases" if mono else
+                    "not monotonic in n (" + ", ".join(f"n = {n:g}: {hyb[n] - step:.3g}"
+                                                       for n in ns) + " deg)")
+                 + ".")
+        ok = [abs(v["q_final_deg"] - step) for k, v in comp.items()
+              if v["controller"] == "hybrid" and not v["unbounded"]]
+        if ok:
+            text += (f" With compensation the bounded hybrid runs end within {max(ok):.2g} "
+                     "deg of q_0.")
+        info["hybrid_monotone_in_n"] = mono
+        top = ns[-1]
+        far = hyb[top] - step > 2.0 * abs(sim_q["admittance"] - step)
+        if far:
+            text += (" Unlike the thesis's explanation (position-gain limits), here the "
+                     "gains are those of (6.13) and the cause is the reset: at n = "
+                     f"{top:g} the reference sits at q_d = {qd[top]:.3g} deg (mean over the "
+                     f"last {TAIL:g} s), not at q_0, because each reset (6.14) makes the "
+                     "admittance command equal the gravity-free impedance command, and "
+                     "within n delta <= 25 ms the reference ODE (6.12) cannot relax back to "
+                     "q_0; so the hybrid sag stays well above the admittance's.")
+    return text, info
+
+
+def _fmt(q: float | None, step: float) -> str:
+    return "unbounded" if q is None else f"{q - step:.4g} deg"
 
 
 def _maker(number: str):
@@ -297,12 +443,14 @@ def _maker(number: str):
 
 
 fig_6_3 = _maker("6.3")
+fig_6_4 = _maker("6.4")
 fig_6_5 = _maker("6.5")
 fig_6_6 = _maker("6.6")
 fig_6_7 = _maker("6.7")
 fig_6_8 = _maker("6.8")
 fig_6_9 = _maker("6.9")
 fig_6_10 = _maker("6.10")
+fig_6_11 = _maker("6.11")
 fig_6_12 = _maker("6.12")
 fig_6_13 = _maker("6.13")
 fig_6_14 = _maker("6.14")
@@ -310,9 +458,9 @@ fig_6_15 = _maker("6.15")
 fig_6_16 = _maker("6.16")
 
 FIGURES = {
-    "6.3": fig_6_3, "6.5": fig_6_5, "6.6": fig_6_6, "6.7": fig_6_7, "6.8": fig_6_8,
-    "6.9": fig_6_9, "6.10": fig_6_10, "6.12": fig_6_12, "6.13": fig_6_13, "6.14": fig_6_14,
-    "6.15": fig_6_15, "6.16": fig_6_16,
+    "6.3": fig_6_3, "6.4": fig_6_4, "6.5": fig_6_5, "6.6": fig_6_6, "6.7": fig_6_7,
+    "6.8": fig_6_8, "6.9": fig_6_9, "6.10": fig_6_10, "6.11": fig_6_11, "6.12": fig_6_12,
+    "6.13": fig_6_13, "6.14": fig_6_14, "6.15": fig_6_15, "6.16": fig_6_16,
 }
 
 #: the thesis's caption and what it shows; the simulated numbers are in each result

@@ -22,7 +22,15 @@ external force ``f`` and the parameter vector ``p``:
 * ``states_i(z, p)``: the impedance-mode state X_i (2.17), (5.36) of the plant signals.
 
 ``p`` is ``spec``'s scalar parameters in order, then ``x_0`` where the equilibrium is not
-a model parameter.
+a model parameter, then, for a model with gravity (the parameter :data:`GRAVITY_PARAM`,
+``g(q) = -g_0 sin q`` of (6.5)), the controller's own gravity amplitude
+:data:`CONTROLLER_GRAVITY`. The plant uses the true ``g_0``; every controller function
+(``law_i``, ``law_a``, ``reset``, ``states_i``) uses the controller's one, in all its gravity
+terms: ``g(qbar_l)`` of (6.7), ``g`` inside ``l(q)`` and so inside ``qbar_l`` (6.8)-(6.10),
+``g(q_d)`` of (6.11), hence also the reset (6.14), and the equilibrium motor angle
+``theta* = q_0 + g(q_0)/K_m`` of X_i. The simulator sets it to ``g_0`` (gravity
+compensation, the default) or to 0: the gravity-free control applied to the plant with
+gravity, "ignoring gravity" of Figs 6.4 and 6.11.
 """
 
 from __future__ import annotations
@@ -40,9 +48,17 @@ from symbolic.models import get_spec
 
 from .inverses import convert
 
-#: models the simulator supports (1-DOF; the N-DOF ones are not implemented yet)
+#: 1-DOF models whose laws this module builds; the N-DOF ones (chapter 4) are simulated
+#: by :mod:`hybrid_opt.simulate.ndof`
+NDOF_SIMULATED = ("rigid-ndof-linear", "rigid-ndof-nonlinear")
 SUPPORTED = ("rigid-1dof", "rigid-1dof-pd", "rigid-1dof-measured", "flexible-1dof",
              "flexible-1dof-pd", "flexible-1dof-measured", "lwr-joint")
+
+
+#: name of the plant's gravity amplitude; a model with this parameter has gravity terms
+GRAVITY_PARAM = "g_0"
+#: entry of ``p`` for the controller's gravity amplitude (module doc)
+CONTROLLER_GRAVITY = "g_0_controller"
 
 
 class UnsupportedModelError(HybridOptError):
@@ -67,6 +83,8 @@ class ModelLaws:
     states_i: ca.Function
     n_free: int
     linear: bool  # plant accelerations affine in (z, u, f_tot)
+    #: (plant, controller) names of the gravity amplitude in ``param_names``; None: no gravity
+    gravity: tuple[str, str] | None = None
 
     @property
     def nz(self) -> int:
@@ -100,7 +118,8 @@ def model_laws(model_id: str) -> ModelLaws:
     """Build (once per process) the CasADi functions of a 1-DOF model (module doc)."""
     if model_id not in SUPPORTED:
         raise UnsupportedModelError(
-            f"simulate does not support {model_id!r} yet; supported: {', '.join(SUPPORTED)}"
+            f"simulate does not support {model_id!r} yet; supported: "
+            f"{', '.join(SUPPORTED + NDOF_SIMULATED)}"
         )
     spec = replace(get_spec(model_id), environment=None)  # the simulator applies F_ext
     f_sym = spec.f_ext[0]
@@ -121,6 +140,11 @@ def model_laws(model_id: str) -> ModelLaws:
         names.append(str(x0_sym))
         syms.append(x0_sym)
     x0_name = names[syms.index(x0_sym)]
+    g_plant = next((sm for nm, sm in zip(names, syms, strict=True) if nm == GRAVITY_PARAM),
+                   None)
+    if g_plant is not None:  # the controller's gravity amplitude, its own entry of p
+        names.append(CONTROLLER_GRAVITY)
+        syms.append(sp.Symbol(CONTROLLER_GRAVITY, nonnegative=True))
 
     z = ca.SX.sym("z", len(signals))
     w = ca.SX.sym("w", len(ref))
@@ -132,6 +156,8 @@ def model_laws(model_id: str) -> ModelLaws:
     k_sym = sp.Dummy("k_loc", nonnegative=True)
     table = {s: z[i] for i, s in enumerate(signals)} | {s: w[i] for i, s in enumerate(ref)}
     table |= {s: p[i] for i, s in enumerate(syms)} | {f_sym: f, u_sym: u, k_sym: k}
+    # the controller's view: its own gravity amplitude in place of the plant's (module doc)
+    ctable = table if g_plant is None else table | {g_plant: p[len(syms) - 1]}
 
     # plant: EOM (true parameters) solved for the accelerations, u free
     eqs = [signal_expr(spec, eq) for eq in spec.eom]
@@ -143,7 +169,7 @@ def model_laws(model_id: str) -> ModelLaws:
 
     law_i_expr = signal_expr(spec, spec.impedance.expr[0])
     law_a_expr = signal_expr(spec, spec.admittance.expr[0])
-    ui, ua = convert([law_i_expr, law_a_expr], table)
+    ui, ua = convert([law_i_expr, law_a_expr], ctable)
     law_i = ca.Function("law_i", [z, f, p], [ui], ["z", "f", "p"], ["u"])
     law_a = ca.Function("law_a", [z, w, f, p], [ua], ["z", "w", "f", "p"], ["u"])
 
@@ -171,7 +197,7 @@ def model_laws(model_id: str) -> ModelLaws:
         )
     v = ca.SX.sym("v", len(free_sig))
     wu = ca.SX.sym("wu", len(unknown))
-    rtable = dict(table) | {s: wu[i] for i, s in enumerate(unknown)}
+    rtable = dict(ctable) | {s: wu[i] for i, s in enumerate(unknown)}
     rtable |= {s: v[i] for i, s in enumerate(free_sig)}
     resid = ca.vertcat(*convert(conds, rtable))
     jac = ca.jacobian(resid, wu)
@@ -197,10 +223,11 @@ def model_laws(model_id: str) -> ModelLaws:
                         ["z", "f", "v", "k", "p"], ["w"])
 
     xi = [signal_expr(spec, d) for _, d in spec.states_i]
-    states_i = ca.Function("states_i", [z, p], [ca.vertcat(*convert(xi, table))])
+    states_i = ca.Function("states_i", [z, p], [ca.vertcat(*convert(xi, ctable))])
     return ModelLaws(
         model_id=model_id, spec=spec, param_names=tuple(names), x0_name=x0_name,
         coord_names=tuple(str(s) for s in signals), ref_names=tuple(str(s) for s in ref),
         plant=plant, law_i=law_i, law_a=law_a, reference=reference, reset=reset,
         states_i=states_i, n_free=len(free_sig), linear=linear,
+        gravity=None if g_plant is None else (GRAVITY_PARAM, CONTROLLER_GRAVITY),
     )

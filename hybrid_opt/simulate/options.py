@@ -73,6 +73,12 @@ class Options:
     plant : {"auto", "exact", "rk"}
         Sampled mode: ZOH plant by matrix exponential (linear plants) or by Runge-Kutta.
     on_diverge : {"raise", "truncate"}
+    gravity_compensation : bool
+        Whether the controller compensates gravity (models with gravity only, lwr-joint):
+        with ``False`` every gravity term of the controller is zero, ``g(qbar_l)`` of (6.7),
+        ``g`` in ``qbar_l`` (6.8)-(6.10), ``g(q_d)`` of (6.11) and so of the reset (6.14),
+        while the plant keeps ``g(q) = -g_0 sin q`` (6.1), (6.5): the "gravity free
+        control in the system with gravity" of Figs 6.4 and 6.11.
     """
 
     controller: str = "hybrid"
@@ -99,6 +105,7 @@ class Options:
     method: str = "dp5"
     plant: str = "auto"
     on_diverge: str = "raise"
+    gravity_compensation: bool = True
 
     def validate(self) -> None:
         """Raise :class:`SimulationInputError` on the first bad option."""
@@ -151,6 +158,9 @@ class Options:
                                        f"{self.on_diverge!r}")
         if self.sample_time == 0 and (self.delay > 0 or self.noise > 0 or self.noise_states > 0):
             raise SimulationInputError("delay and noise need the sampled mode (sample_time > 0)")
+        if not isinstance(self.gravity_compensation, bool):
+            raise SimulationInputError(f"gravity_compensation must be True or False, got "
+                                       f"{self.gravity_compensation!r}")
         if not all(math.isfinite(g) for g in self.k_h):
             raise SimulationInputError("k_h must be finite numbers")
 

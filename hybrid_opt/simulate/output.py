@@ -26,8 +26,11 @@ def to_csv(results: list[SimulationResult]) -> str:
     for r in results:
         for name, arr in r.states.items():
             cols.append((f"{r.controller}_{name}", arr))
-        cols.append((f"{r.controller}_force", r.force))
-        cols.append((f"{r.controller}_control", r.control))
+        for name, arr in (("force", r.force), ("control", r.control)):
+            if arr.ndim == 2:  # N-DOF: one column per joint, <signal>_<joint>
+                cols += [(f"{r.controller}_{name}_{j + 1}", a) for j, a in enumerate(arr)]
+            else:
+                cols.append((f"{r.controller}_{name}", arr))
     longest = max(results, key=lambda r: len(r.t))
     lines = [",".join(["t"] + [c for c, _ in cols])]
     for i, t in enumerate(longest.t):
@@ -38,19 +41,25 @@ def to_csv(results: list[SimulationResult]) -> str:
 
 
 def plot(results: list[SimulationResult], path: str | Path, title: str | None = None) -> None:
-    """Link position of every run against time, saved atomically (format from the suffix)."""
+    """Link position of every run against time, saved atomically (format from the suffix).
+
+    N-DOF runs (``force`` of shape ``(N, steps + 1)``) plot every joint position.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 4))
-    link = next(iter(results[0].states))
+    joints = results[0].force.shape[0] if results[0].force.ndim == 2 else 1
+    links = list(results[0].states)[:joints]
     for r in results:
         style = "--" if r.controller == "ideal" else "-"
-        ax.plot(r.t, r.states[link], style, label=r.controller)
+        for link in links:
+            label = r.controller if joints == 1 else f"{r.controller} {link}"
+            ax.plot(r.t, r.states[link], style, label=label)
     ax.set_xlabel("t (s)")
-    ax.set_ylabel(f"{link}")
+    ax.set_ylabel(", ".join(links))
     ax.set_title(title or f"{results[0].model}")
     ax.grid(True, alpha=0.3)
     ax.legend()

@@ -22,6 +22,7 @@ from functools import lru_cache
 import numpy as np
 import scipy.linalg
 
+from symbolic.models import NDOF
 from symbolic.numeric import resolve
 
 from .kernels import accumulator
@@ -61,9 +62,11 @@ class SimulationResult:
         and, for the admittance and hybrid controllers, the reference ``x_d, xdot_d``
         (``q_d, qdot_d``); the ideal run has the link signals only.
     force : numpy.ndarray
-        True external (contact) force F_ext at each time.
+        True external (contact) force F_ext at each time; ``(N, steps + 1)`` for the N-DOF
+        models (tau_ext per joint).
     control : numpy.ndarray
-        Command applied from each time on (the last value repeated at t_N).
+        Command applied from each time on (the last value repeated at t_N); ``(N, ...)``
+        for the N-DOF models.
     mode : numpy.ndarray
         1 where the admittance law acts, 0 for impedance.
     metrics : dict
@@ -101,8 +104,8 @@ class SimulationResult:
 def _plain(v):
     if isinstance(v, bool | str) or v is None:
         return v
-    if isinstance(v, tuple | list):
-        return [float(a) for a in v]
+    if isinstance(v, tuple | list | np.ndarray):  # vectors and (N-DOF) matrices
+        return np.asarray(v, dtype=float).tolist()
     return float(v)
 
 
@@ -176,7 +179,15 @@ def _values(laws: ModelLaws, model: str, o: Options, preset: str | None,
         over[laws.x0_name] = 1.0 if o.x0 is None else o.x0  # DESIGN: x_0 = 1 by default
     values = resolve(spec, preset, over)
     x0 = values[laws.x0_name] if laws.x0_name in values else (1.0 if o.x0 is None else o.x0)
-    p = np.array([values[nm] if nm in values else x0 for nm in laws.param_names], dtype=float)
+    extra = {laws.x0_name: x0}
+    if laws.gravity is not None:  # the controller's gravity amplitude: g_0, or 0 (laws doc)
+        plant_g, ctrl_g = laws.gravity
+        extra[ctrl_g] = values[plant_g] if o.gravity_compensation else 0.0
+    elif not o.gravity_compensation:
+        raise SimulationInputError(f"gravity_compensation=False needs a model with gravity "
+                                   f"(lwr-joint); {model} has none")
+    p = np.array([values[nm] if nm in values else extra[nm] for nm in laws.param_names],
+                 dtype=float)
     return values, p, float(x0)
 
 
@@ -305,7 +316,9 @@ def simulate(model: str, *, controller: str = "hybrid", n: float = 0.5, delta: f
     ----------
     model : str
         Model id: rigid-1dof, rigid-1dof-pd, flexible-1dof, flexible-1dof-pd, lwr-joint
-        (and the -measured variants, simulated with the same laws).
+        (and the -measured variants, simulated with the same laws); rigid-ndof-linear and
+        rigid-ndof-nonlinear (chapter 4, option ``dof``) by
+        :func:`hybrid_opt.simulate.ndof.simulate_ndof`.
     controller : {"hybrid", "impedance", "admittance", "ideal"}
         The switched controller (2.13) with admittance fraction ``n`` and period ``delta``;
         either law alone; or the desired impedance (2.2), (5.4), (6.12) itself.
@@ -339,6 +352,12 @@ def simulate(model: str, *, controller: str = "hybrid", n: float = 0.5, delta: f
         The run blew up (with ``on_diverge="raise"``, the default); the message gives the
         time.
     """
+    if model in NDOF:  # chapter 4: hybrid_opt.simulate.ndof (which imports this module)
+        from .ndof import simulate_ndof
+
+        return simulate_ndof(model, controller=controller, n=n, delta=delta, k_e=k_e,
+                             duration=duration, dt=dt, preset=preset, overrides=overrides,
+                             metrics=metrics, **options)
     overrides = dict(overrides or {})
     if "m_hat" in options:
         m_hat = options.pop("m_hat")
