@@ -171,3 +171,11 @@ def test_cli_simulate_errors_exit_2_and_write_nothing(capsys, tmp_path):
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and "delay" in err
     assert not out.exists()
+
+
+def test_too_stiff_for_dt_is_one_line_exit_2_before_any_build(capsys):
+    rc = main(["simulate", "rigid-1dof", "--controller", "admittance", "--ke", "1e9",
+               "--duration", "0.1", "--sample-time", "0.005"])
+    err = capsys.readouterr().err.strip().splitlines()
+    # refused (633 substeps needed), not a kernel of 633 unrolled substeps built for minutes
+    assert rc == 2 and len(err) == 1 and "too stiff for dt" in err[0] and "633" in err[0]

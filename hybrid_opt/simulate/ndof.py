@@ -61,7 +61,7 @@ from .integrators import integrate
 from .kernels import Accumulator, compile_disabled
 from .metrics import run_metrics, switch_jumps
 from .options import Options, SimulationDivergedError, SimulationInputError
-from .run import STEP_TARGET, SimulationResult, _check_divergence, _grid, _options
+from .run import SimulationResult, _check_divergence, _grid, _options, substeps_for
 
 #: the planar two-link arm of ``rigid-ndof-nonlinear`` (kg, m, m/s^2)
 ARM_DEFAULTS = {"m_1": 1.0, "m_2": 1.0, "l_1": 0.5, "l_2": 0.5, "g": 9.81}
@@ -467,13 +467,6 @@ def _parameters(laws: NdofLaws, k_e: float, preset: str | None, overrides: dict,
     return values, np.concatenate([np.asarray(a, dtype=float).ravel() for a in p])
 
 
-def _substeps(o: Options, rho: float) -> int:
-    """Integrator steps per ``dt`` from the fastest eigenvalue (as the 1-DOF runs)."""
-    if o.substeps is not None:
-        return int(o.substeps)
-    return max(1, math.ceil(rho * o.dt / STEP_TARGET))
-
-
 def _rho(mats) -> float:
     return max(float(np.max(np.abs(np.linalg.eigvals(np.array(m))))) for m in mats)
 
@@ -567,7 +560,7 @@ def simulate_ndof(model: str, *, controller: str, n: float, delta: float, k_e: f
     need_ideal = metrics or o.controller == "ideal"
     ideal = None
     if need_ideal:
-        sub = _substeps(o, _rho([jac[3]]))
+        sub = substeps_for(o, _rho([jac[3]]))
         Xs, _ = kernel("ideal", model, dof, o.dt, sub, o.method).run(z0, (p, s), n=steps)
         ideal = np.column_stack([z0, Xs.T])
     scale = max(1.0, *np.abs(q0), *np.abs(q_init), *np.abs(rest))
@@ -584,7 +577,7 @@ def simulate_ndof(model: str, *, controller: str, n: float, delta: float, k_e: f
     else:
         if o.continuous:
             X0 = np.concatenate([z0, w0])
-            kern = kernel("continuous", model, dof, o.dt, _substeps(o, _rho(jac[:2])),
+            kern = kernel("continuous", model, dof, o.dt, substeps_for(o, _rho(jac[:2])),
                           o.method)
             Xs, Ys = kern.run(X0, (p, s), np.column_stack([grid["mode"], grid["reset"]]))
         else:
@@ -592,7 +585,7 @@ def simulate_ndof(model: str, *, controller: str, n: float, delta: float, k_e: f
             meas0 = np.concatenate([z0, f_init])
             X0 = np.concatenate([z0, w0, np.zeros(dof), f_init,
                                  np.tile(meas0, grid["delay"])])
-            sub = _substeps(o, _rho(jac[2:]))
+            sub = substeps_for(o, _rho(jac[2:]))
             c = np.zeros((steps, 3 + 3 * dof))
             c[:, 0], c[:, 1], c[:, 2] = grid["mode"], grid["reset"], grid["update"]
             if o.noise or o.noise_states:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, fields, replace
 from functools import lru_cache
+from types import SimpleNamespace
 
 import numpy as np
 import scipy.linalg
@@ -42,6 +43,8 @@ from .steps import (
 DIVERGENCE_FACTOR = 1e6
 #: target |lambda_max| h of the automatic substep choice
 STEP_TARGET = 0.05
+#: most integrator substeps per output step (they are unrolled in the compiled kernel)
+MAX_SUBSTEPS = 256
 #: entries of each per-process memo of parameter-dependent quantities (module doc)
 MEMO_SIZE = 64
 
@@ -237,10 +240,23 @@ def _rest(model: str, pk: bytes, x_init: float) -> np.ndarray:
     return _frozen(z)
 
 
-def _substeps(o: Options, rho: float) -> int:
+def substeps_for(o: Options, rho: float) -> int:
+    """Integrator steps per ``dt``: ``o.substeps``, else from the fastest eigenvalue ``rho``.
+
+    The substeps are unrolled into the compiled step, so a loop too stiff for ``dt`` (more
+    than :data:`MAX_SUBSTEPS`) is a one-line error instead of a kernel that takes minutes
+    to build.
+    """
     if o.substeps is not None:
         return int(o.substeps)
-    return max(1, math.ceil(rho * o.dt / STEP_TARGET))
+    sub = max(1, math.ceil(rho * o.dt / STEP_TARGET))
+    if sub > MAX_SUBSTEPS:
+        raise SimulationInputError(
+            f"the loop is too stiff for dt = {o.dt:g} s: its fastest eigenvalue "
+            f"{rho:.3g} 1/s needs {sub} integrator substeps per step (at most "
+            f"{MAX_SUBSTEPS}); use dt <= {MAX_SUBSTEPS * STEP_TARGET / rho:.2g} s or a "
+            "smaller k_e")
+    return sub
 
 
 def _rho(mats) -> float:
@@ -264,10 +280,8 @@ def _ideal(model: str, pk: bytes, sk: bytes, x_init: float, dt: float, steps: in
            substeps: int | None, method: str) -> np.ndarray:
     p, s = np.frombuffer(pk), np.frombuffer(sk)
     X0 = np.array([x_init, 0.0])
-    if substeps is None:
-        sub = max(1, math.ceil(_rho([ideal_jacobian(model)(X0, p, s)]) * dt / STEP_TARGET))
-    else:
-        sub = int(substeps)
+    sub = substeps_for(SimpleNamespace(substeps=substeps, dt=dt),
+                       _rho([ideal_jacobian(model)(X0, p, s)]) if substeps is None else 0.0)
     Xs, _ = accumulator("ideal", model, dt, sub, method).run(X0, (p, s), n=steps)
     out = np.empty((2, steps + 1))
     out[:, 0] = X0
@@ -399,7 +413,7 @@ def simulate(model: str, *, controller: str = "hybrid", n: float = 0.5, delta: f
         if o.continuous:
             X0 = np.concatenate([z0, w0])
             rho = _continuous_rho(model, _bytes(X0), pk, sk)
-            kernel = accumulator("continuous", model, o.dt, _substeps(o, rho), o.method)
+            kernel = accumulator("continuous", model, o.dt, substeps_for(o, rho), o.method)
             c = np.column_stack([grid["mode"], grid["reset"]])
             Xs, Ys = kernel.run(X0, (p, s), c)
         else:
@@ -411,7 +425,7 @@ def simulate(model: str, *, controller: str = "hybrid", n: float = 0.5, delta: f
                 o.plant == "auto" and laws.linear and o.environment != "surface"
                 and o.friction[1] == 0)
             rho, e = _sampled_plant(model, _bytes(z0), pk, sk, o.dt, exact)
-            sub = _substeps(o, rho)
+            sub = substeps_for(o, rho)
             c = np.zeros((steps, 3 + nm))
             c[:, 0], c[:, 1], c[:, 2] = grid["mode"], grid["reset"], grid["update"]
             if o.noise or o.noise_states:
