@@ -224,7 +224,7 @@ def test_cli_grid_and_eigen(capsys):
 
 
 @pytest.mark.parametrize(("argv", "msg"), [
-    (["--method", "kpa"], "implemented methods are"),
+    (["--method", "kpa"], "designs K_pa (6.20) for lwr-joint"),
     (["--method", "nope"], "implemented methods"),
     (["--method", "moore-penrose", "--n", "2"], "n must lie in"),
     (["--method", "moore-penrose", "--n", "a"], "not a number"),

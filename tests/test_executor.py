@@ -94,3 +94,25 @@ def test_cli_json(vm_env, capsys):
     assert {"model", "params", "delta", "n", "k_e", "stable_fraction", "rho_mean", "rho_max",
             "samples", "seed"} <= set(doc)
     assert main(["design", "rigid-1dof", "--method", "moore-penrose", "--samples", "3"]) == 2
+
+
+def test_gamma_grid_and_robust_sweep_identical_serial_pool_dask(vm_env):
+    """The per-n NLPs of optimal_gamma and a robust sweep give the same numbers anywhere."""
+    distributed = pytest.importorskip("distributed")
+    from hybrid_opt.design import optimal_gamma, robust_range
+    from hybrid_opt.design.robust import to_json
+
+    kw = dict(delta=0.025, n=[0.3, 0.6], k_e=(0.0, 100.0), degree=1)
+    rk = dict(n=[0.4, 0.6], points=8, ke_cap=1e5, preset="2.33", delta=0.05)
+    serial = optimal_gamma(executor="serial", **kw)
+    pool = optimal_gamma(executor="pool", workers=2, **kw)
+    rr_serial = to_json(robust_range("rigid-1dof", executor="serial", **rk))
+    with distributed.LocalCluster(n_workers=1, processes=True, threads_per_worker=1,
+                                  dashboard_address=None) as cluster:
+        dask = optimal_gamma(executor="dask", scheduler=cluster.scheduler_address, **kw)
+        rr_dask = to_json(robust_range("rigid-1dof", executor="dask",
+                                       scheduler=cluster.scheduler_address, **rk))
+    for other in (pool, dask):
+        for name in ("gamma", "objective", "spectral_radius", "fit_coefficients"):
+            assert np.array_equal(getattr(serial, name), getattr(other, name)), name
+    assert rr_serial == rr_dask and len(rr_serial["starts"]) == 2

@@ -10,22 +10,47 @@
 * :func:`lyapunov_certificate` - ``V = X^T P X`` of Theorem 2 by SDP, at one ``k_e`` or
   common to a ``k_e`` range (arbitrary switching of ``k_e``).
 * :func:`montecarlo_robustness` - ``rho(A_dis)`` under random relative parameter errors.
+* :func:`robust_range`, :func:`robust_minimax` - one fixed ``K_h`` (and ``n``, ``delta``) for
+  the widest stable ``k_e`` range or the best worst-case tracking, IPOPT, dense-verified.
+* :func:`reset_kernels`, :func:`discrete_weights`, :func:`constant_kpa` - the measured-force
+  reset ``u_p`` (3.99)-(3.101), (5.151)-(5.154) and its constant-force limit (6.20);
+* :func:`optimal_kpa` - ``K_pa`` of (6.20) minimising soft/hard contact tracking in simulation;
+* :func:`export_reset_c` - the online reset ``u_h + u_p`` as standalone C (CasADi codegen).
 """
 
 from hybrid_opt.design._common import DesignError
 from hybrid_opt.design.bounded import BoundedGain, bounded_gain
 from hybrid_opt.design.eigen_match import EigenMatchError, EigenMatchGain, eigen_match_gain
+from hybrid_opt.design.export_c import ExportError, export_reset_c
 from hybrid_opt.design.gamma import GammaSolveError, OptimalGamma, optimal_gamma
+from hybrid_opt.design.kpa import KpaDesign, KpaSolveError, optimal_kpa
 from hybrid_opt.design.lyapunov import lyapunov_certificate, verify_certificate
+from hybrid_opt.design.measured_reset import (
+    ResetKernels,
+    constant_kpa,
+    discrete_weights,
+    reset_kernels,
+    u_p_continuous,
+)
 from hybrid_opt.design.montecarlo import MonteCarloResult, montecarlo_robustness
 from hybrid_opt.design.moore_penrose import (
     MoorePenroseGain,
     UnboundedGainError,
     moore_penrose_gain,
 )
+from hybrid_opt.design.robust import (
+    RobustMinimax,
+    RobustRange,
+    RobustSolveError,
+    robust_minimax,
+    robust_range,
+)
 
 __all__ = ["DesignError", "EigenMatchError", "EigenMatchGain", "MoorePenroseGain",
            "UnboundedGainError", "eigen_match_gain", "moore_penrose_gain",
            "GammaSolveError", "OptimalGamma", "optimal_gamma", "BoundedGain", "bounded_gain",
            "lyapunov_certificate", "verify_certificate", "MonteCarloResult",
-           "montecarlo_robustness"]
+           "montecarlo_robustness", "ResetKernels", "reset_kernels", "discrete_weights",
+           "constant_kpa", "u_p_continuous", "KpaDesign", "KpaSolveError", "optimal_kpa",
+           "ExportError", "export_reset_c", "RobustRange", "RobustMinimax", "RobustSolveError",
+           "robust_range", "robust_minimax"]

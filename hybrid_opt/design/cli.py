@@ -16,8 +16,11 @@ from hybrid_opt.design._common import DesignError, context, resolve_desired
 from hybrid_opt.monodromy import validate_inputs
 from hybrid_opt.spec import SpecError, parse_spec
 
-IMPLEMENTED = ("moore-penrose", "eigen-match", "gamma", "bounded", "lyapunov", "montecarlo")
-PLANNED = ("kpa", "robust")
+IMPLEMENTED = ("moore-penrose", "eigen-match", "gamma", "bounded", "lyapunov", "montecarlo",
+               "kpa", "robust")
+PLANNED: tuple[str, ...] = ()
+#: methods with an online reset that --export-c can write as C
+EXPORT_C = ("kpa",)
 #: largest number of design points per run
 MAX_POINTS = 100_000
 
@@ -50,9 +53,23 @@ def add_parser(sub) -> None:
     d.add_argument("--seed", type=int, default=None, metavar="I",
                    help="montecarlo: root seed (default 0)")
     d.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="montecarlo: run on this Dask scheduler (tcp://host:8786)")
+                   help="montecarlo, gamma, robust: run on this Dask scheduler "
+                        "(tcp://host:8786)")
+    d.add_argument("--objective", default=None, choices=("range", "minimax"),
+                   help="robust: widest stable k_e range (default) or minimax tracking")
+    d.add_argument("--n-bounds", default=None, metavar="LO:HI",
+                   help="robust: make n a decision variable in [LO, HI]")
     d.add_argument("--workers", type=int, default=None, metavar="N",
                    help="montecarlo: local worker processes (1: in this process)")
+    d.add_argument("--kpa-range", default=None, metavar="LO:HI",
+                   help="kpa: search interval of K_pa (default -0.02:0.02)")
+    d.add_argument("--dt", type=float, default=None, metavar="S",
+                   help="kpa: controller sample time of the exported reset (default 0.0005)")
+    d.add_argument("--plot", default=None, metavar="FILE",
+                   help="kpa: PNG of the objective vs K_pa; robust: before/after; "
+                        "lyapunov: certificate map over --n")
+    d.add_argument("--export-c", default=None, metavar="DIR",
+                   help="kpa: write the online reset u_h + u_p as standalone C + harness")
     d.add_argument("--json", nargs="?", const="-", default=None, metavar="FILE")
     d.set_defaults(func=cmd_design)
 
@@ -104,13 +121,33 @@ def cmd_design(args) -> None:
         planned = " (planned, not implemented)" if args.method in PLANNED else ""
         raise DesignError(f"--method {args.method!r}{planned}: implemented methods are "
                           f"{', '.join(IMPLEMENTED)}")
+    if getattr(args, "export_c", None) is not None and args.method not in EXPORT_C:
+        raise DesignError(f"--export-c is for --method {' or '.join(EXPORT_C)} (the methods "
+                          f"with an online measured-force reset), not {args.method}")
+    if args.method != "robust" and (getattr(args, "objective", None) is not None
+                                    or getattr(args, "n_bounds", None) is not None):
+        raise DesignError("--objective and --n-bounds are for --method robust")
+    if args.method == "robust" or (args.method == "lyapunov"
+                                   and getattr(args, "plot", None) is not None):
+        from hybrid_opt.design.robust import cmd_lyapunov_plot, cmd_robust
+
+        return cmd_robust(args) if args.method == "robust" else cmd_lyapunov_plot(args)
+    if args.method == "kpa":
+        from hybrid_opt.design.kpa import cmd_kpa
+
+        return cmd_kpa(args)
+    if any(getattr(args, k, None) is not None for k in ("kpa_range", "dt", "plot")):
+        raise DesignError("--kpa-range and --dt are for --method kpa; --plot for kpa, robust "
+                          "and lyapunov")
     if args.method == "montecarlo":
         from hybrid_opt.design.montecarlo import cmd_montecarlo
 
         return cmd_montecarlo(args)
-    if any(getattr(args, k) is not None for k in ("samples", "seed", "scheduler", "workers")):
-        raise DesignError("--samples, --seed, --scheduler and --workers are for "
-                          "--method montecarlo")
+    if any(getattr(args, k) is not None for k in ("samples", "seed")) or (
+            args.method != "gamma" and any(getattr(args, k) is not None
+                                           for k in ("scheduler", "workers"))):
+        raise DesignError("--samples and --seed are for --method montecarlo; --scheduler and "
+                          "--workers for montecarlo, gamma and robust")
     if args.method == "lyapunov":
         from hybrid_opt.design.lyapunov import cmd_lyapunov
 

@@ -62,10 +62,11 @@ import numpy as np
 
 from hybrid_opt.design._common import DesignError, context, point_matrices
 from hybrid_opt.design.moore_penrose import _single
+from hybrid_opt.executor import run_map
 from hybrid_opt.monodromy import validate_inputs
 
 __all__ = ["GammaSolveError", "OptimalGamma", "GammaProblem", "gamma_problem",
-           "optimal_gamma", "DEFAULT_N", "DEFAULT_KE"]
+           "optimal_gamma", "tracking_error", "DEFAULT_N", "DEFAULT_KE"]
 
 DEFAULT_N = tuple(round(0.1 * i, 10) for i in range(1, 10))
 DEFAULT_KE = (0.0, 100.0, 1000.0)
@@ -96,6 +97,44 @@ def _log_root_norm(A, squarings: int = SQUARINGS):
     return (L + 0.5 * ca.log(ca.sumsqr(M))) / 2 ** squarings
 
 
+def tracking_error(A, A_d1, x0: np.ndarray, periods: int):
+    """Tracking term of ``J`` (module doc): ``sum_x0 sum_k |C A^k x0 - A_d1^k C x0|^2 /
+    sum_k |A_d1^k C x0|^2``.
+
+    Parameters
+    ----------
+    A : casadi.SX, casadi.MX or casadi.DM
+        Closed one-period map ``A_dis + B_dis K_h`` (3.60), (5.110), ``nx x nx``.
+    A_d1 : numpy.ndarray or CasADi matrix
+        Desired one-period map of the matched states ``C X = X[:r]`` (``r x r``): ``A_d``
+        (3.53) for ``rigid-1dof-pd``, ``A_d1`` (5.103) or ``A_d`` (5.92) for
+        ``flexible-1dof-pd``.  A CasADi ``A_d1`` (depending on ``delta``) is allowed.
+    x0 : numpy.ndarray
+        Initial conditions as columns (``nx x m``).
+    periods : int
+        Number ``K`` of periods.
+
+    Returns
+    -------
+    CasADi expression
+        The sum over the columns of ``x0`` (not averaged).
+    """
+    r = A_d1.shape[0]
+    symbolic = not isinstance(A_d1, np.ndarray)
+    track = 0
+    for x0c in x0.T:
+        x = ca.DM(x0c)
+        y = ca.DM(x0c[:r]) if symbolic else x0c[:r] + 0.0  # C x0 with C = [I 0] (5.105)
+        num, den = 0, 0.0
+        for _ in range(periods):
+            x = A @ x
+            y = A_d1 @ y
+            num += ca.sumsqr(x[:r] - (y if symbolic else ca.DM(y)))
+            den += ca.sumsqr(y) if symbolic else float(y @ y)
+        track += num / den
+    return track
+
+
 @dataclass(frozen=True)
 class GammaProblem:
     """``J(gamma; n)`` and the surrogate at one ``n`` for all ``k_e`` (see module doc).
@@ -121,20 +160,10 @@ class GammaProblem:
     def expr(self, g):
         """``(J, [log r_P per k_e])`` as CasADi expressions of the scalar ``g``."""
         track, surr, pen = 0, [], 0
-        C = np.hstack([np.eye(2), np.zeros((2, self.x0.shape[0] - 2))])
         for A0, dA, K2, dK, k1, Ad1 in zip(self.A0, self.dA, self.K2, self.dK, self.K1norm2,
                                            self.A_d1, strict=True):
             A = ca.DM(A0) + g * ca.DM(dA)
-            for x0 in self.x0.T:
-                x = ca.DM(x0)
-                y = C @ x0
-                num, den = 0, 0.0
-                for _ in range(self.periods):
-                    x = A @ x
-                    y = Ad1 @ y
-                    num += ca.sumsqr(x[:2] - ca.DM(y))
-                    den += float(y @ y)
-                track += num / den
+            track += tracking_error(A, Ad1, self.x0, self.periods)
             pen += ca.sumsqr(ca.DM(K2) + g * ca.DM(dK)) / k1
             surr.append(_log_root_norm(A))
         nk = len(self.k_e)
@@ -218,6 +247,14 @@ def _optimise_one(prob: GammaProblem, bound: float, options) -> float:
     return float(np.clip(out[0], 0.0, 1.0))
 
 
+def _gamma_task(model_id: str, preset: str | None, params: dict, delta: float, n: float,
+                k_e: tuple, periods: int, weight: float, bound: float, ipopt) -> float:
+    """Worker task of :func:`optimal_gamma`: the optimal ``gamma`` at one ``n`` (IPOPT)."""
+    ctx = context(model_id, preset, dict(params))
+    prob = gamma_problem(ctx, delta=delta, n=n, k_e=k_e, periods=periods, weight=weight)
+    return 1.0 if prob.fixed else _optimise_one(prob, bound, ipopt)
+
+
 @dataclass(frozen=True)
 class OptimalGamma:
     """Result of :func:`optimal_gamma` (per-``n`` arrays; ``rho`` and ``|K_h|`` are the
@@ -297,7 +334,8 @@ def _fit(probs, gammas, degree, bound, options) -> np.ndarray:
 def optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=DEFAULT_N,
                   k_e=DEFAULT_KE, preset: str | None = None, periods: int = 20,
                   weight: float = 1e-4, margin: float = 0.01, degree: int = 3,
-                  ipopt: dict | None = None, **params) -> OptimalGamma:
+                  ipopt: dict | None = None, executor: str = "pool", scheduler=None,
+                  workers: int | None = None, **params) -> OptimalGamma:
     """Optimal ``gamma`` of (5.111) per ``n`` and a smooth ``gamma(n)`` fit (module doc).
 
     Parameters
@@ -322,6 +360,10 @@ def optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=DEFAULT_N
         Number ``d`` of coefficients of the smooth law (default 3).
     ipopt : dict, optional
         IPOPT options (e.g. ``{"max_iter": 0}``).
+    executor, scheduler, workers
+        Where the per-``n`` NLPs run (:func:`hybrid_opt.executor.run_map`; default a
+        process pool - IPOPT is not safe in threads; one ``n`` runs in this process).
+        The result does not depend on them.
     **params
         Model parameter overrides.
 
@@ -347,7 +389,12 @@ def optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=DEFAULT_N
     bound = 1.0 - margin
     probs = [gamma_problem(ctx, delta=delta, n=v, k_e=kes, periods=periods, weight=weight)
              for v in ns]
-    gam = np.array([1.0 if p.fixed else _optimise_one(p, bound, ipopt) for p in probs])
+    tasks = [(ctx.model_id, preset, dict(params), float(delta), float(v), kes, int(periods),
+              float(weight), bound, ipopt) for v in ns]
+    if len(tasks) == 1 and scheduler is None:
+        executor = "serial"
+    gam = np.array(run_map(_gamma_task, tasks, executor=executor, scheduler=scheduler,
+                           workers=workers), dtype=float)
     coef = _fit(probs, gam, degree, bound, ipopt)
     thesis = (1.0 - ns) ** 2
     gfit = np.clip(fit_law(coef, ns), 0.0, 1.0)
@@ -405,7 +452,12 @@ def cmd_gamma(args, ns, kes, params) -> None:
     if args.gamma is not None or args.desired not in (None, "combined"):
         raise DesignError("--method gamma optimises gamma of --desired combined (5.111); "
                           "drop --gamma/--desired")
+    if args.scheduler is not None:
+        executor = "dask"
+    else:
+        executor = "serial" if args.workers == 1 else "pool"
     r = optimal_gamma(args.model, delta=args.delta, n=ns, k_e=kes, preset=args.preset,
+                      executor=executor, scheduler=args.scheduler, workers=args.workers,
                       **params)
     if args.json is not None:
         text = json.dumps(to_json(r), indent=1, allow_nan=False)

@@ -1,0 +1,90 @@
+"""Time the generated C of the online reset ``u_h + u_p`` against a naive numpy baseline.
+
+Run on demand (not a test)::
+
+    python benchmarks/bench_reset_c.py [--calls 20000] [--runs 5] [--n 0.5]
+
+The reset of ``flexible-1dof-measured`` at preset 6.5 (``delta = 25 ms``, sample time
+0.5 ms: ``u_h = K_h . X_i(t_k)`` with 4 gains, ``u_p = w . F`` over the ``(1 - n) delta /
+dt + 1`` force samples of the impedance phase, (3.93), (5.151), (6.15)) is exported with
+:func:`hybrid_opt.design.export_c.export_reset_c` into a temporary folder, built with the
+system C compiler (``-O2``) and timed by its own harness (``main.c``: one
+``clock_gettime`` pair per call, real-time priority where allowed).  The baseline is
+:func:`hybrid_opt.design.measured_reset.online_reset` (two ``numpy.dot``) timed per call
+with ``time.perf_counter_ns`` in the same run.  Worst case is reported as the largest call
+time of each run (OS noise included) and as the smallest such maximum over the runs (a
+quiet run); the ratio is baseline / C.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from hybrid_opt.design.export_c import build_harness, export_reset_c, run_harness  # noqa: E402
+from hybrid_opt.design.measured_reset import (  # noqa: E402
+    discrete_weights,
+    homogeneous_gain,
+    online_reset,
+    reset_kernels,
+)
+
+
+def python_times(K_h: np.ndarray, w: np.ndarray, calls: int) -> np.ndarray:
+    """Per-call times (ns) of the numpy reset."""
+    x = np.linspace(0.01, 0.04, K_h.size)
+    f = -np.linspace(1.0, 2.0, w.size)
+    for _ in range(1000):
+        online_reset(K_h, w, x, f)
+    t = np.empty(calls, dtype=np.int64)
+    clock = time.perf_counter_ns
+    for i in range(calls):
+        a = clock()
+        online_reset(K_h, w, x, f)
+        t[i] = clock() - a
+    return t
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--calls", type=int, default=20_000)
+    ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--n", type=float, default=0.5)
+    a = ap.parse_args()
+    k = reset_kernels("flexible-1dof-measured", delta=0.025, n=a.n, preset="6.5")
+    K_h, w = homogeneous_gain(k).ravel(), discrete_weights(k, 0.0005)
+    with tempfile.TemporaryDirectory() as tmp:
+        export_reset_c(Path(tmp) / "c", K_h, w)
+        exe = build_harness(Path(tmp) / "c")
+        c_runs = [run_harness(exe, a.calls) for _ in range(a.runs)]
+    py_runs = [python_times(K_h, w, a.calls) for _ in range(a.runs)]
+    c_med = float(np.median([r["median_ns"] for r in c_runs]))
+    c_worst = max(r["worst_ns"] for r in c_runs)
+    c_quiet = min(r["worst_ns"] for r in c_runs)
+    c_p999 = max(r["p999_ns"] for r in c_runs)
+    py_med = float(np.median([np.median(t) for t in py_runs]))
+    py_worst = max(int(t.max()) for t in py_runs)
+    py_quiet = min(int(t.max()) for t in py_runs)
+    print(f"online reset: {K_h.size} gains + {w.size} force weights, n = {a.n:g}, "
+          f"{a.runs} runs x {a.calls} calls")
+    print(f"  C (CasADi codegen, -O2)  median {c_med:8.0f} ns   p99.9 {c_p999:8.0f} ns   "
+          f"worst {c_worst / 1e3:8.2f} us   quiet-run worst {c_quiet / 1e3:8.2f} us   "
+          f"(clock pair overhead ~{c_runs[0]['clock_overhead_ns']} ns included; "
+          f"realtime {bool(c_runs[0]['realtime'])})")
+    print(f"  numpy baseline           median {py_med:8.0f} ns   "
+          f"worst {py_worst / 1e3:8.2f} us   quiet-run worst {py_quiet / 1e3:8.2f} us")
+    print(f"  ratio numpy / C: median {py_med / c_med:.1f}x, quiet-run worst "
+          f"{py_quiet / c_quiet:.1f}x; target worst case < 10 us: "
+          f"{'met' if c_quiet < 10_000 else 'NOT met'} (quiet run), "
+          f"{'met' if c_worst < 10_000 else 'not met'} (all runs)")
+
+
+if __name__ == "__main__":
+    main()
