@@ -350,16 +350,20 @@ def _range_task(model, preset, params, desired, periods, delta, n_start, n_bound
     if m.gain:
         J_b, _ = m.evaluate_scheduled(baseline_n, delta, kn)
         J_ref = float(J_b.mean())
-        k_base = first_crossing(lambda k: m.evaluate_scheduled(baseline_n, delta, k)[1],
-                                0.0, ke_cap)
+
+        def rho_base(k):
+            return m.evaluate_scheduled(baseline_n, delta, k)[1]
+        k_base = first_crossing(rho_base, 0.0, ke_cap)
         K_fix = m.mp_gains(baseline_n, delta, kn[:1])[0]
         k_fix = first_crossing(lambda k: m.evaluate(K_fix, baseline_n, delta, k)[1],
                                0.0, ke_cap)
         K_start = m.mp_gains(n_start, delta, kn[:1])[0] if n_start > 0 else K_fix
     else:
         J_ref, K_fix, k_fix, K_start = None, None, None, None
-        k_base = first_crossing(lambda k: m.evaluate(None, baseline_n, delta, k)[1],
-                                0.0, ke_cap)
+
+        def rho_base(k):
+            return m.evaluate(None, baseline_n, delta, k)[1]
+        k_base = first_crossing(rho_base, 0.0, ke_cap)
     # --- decision vector z = [n, log delta, K]; levels L: stability on G[:L] -------------
     G = np.expm1(np.linspace(0.0, np.log1p(ke_cap), points))
     G[0], G[-1] = 0.0, ke_cap
@@ -516,7 +520,8 @@ def _range_task(model, preset, params, desired, periods, delta, n_start, n_bound
                   "gain": "moore-penrose scheduled" if m.gain else "none",
                   "tracking_nominal": J_ref,
                   "K_h_fixed": None if K_fix is None else [float(v) for v in K_fix],
-                  "k_max_fixed": k_fix, "k_max_scheduled_at_optimal_n": k_sched_opt},
+                  "k_max_fixed": k_fix, "k_max_scheduled_at_optimal_n": k_sched_opt,
+                  "rho_fine": [float(v) for v in rho_base(fine)]},
         widening=k_ver / k_base if k_base > 0 else float("inf"),
         widening_fixed=(k_ver / k_fix) if (k_fix is not None and k_fix > 0) else None,
         solver=status,

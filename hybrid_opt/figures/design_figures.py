@@ -162,6 +162,8 @@ def certificate_figure(cm: CertificateMap, *, ax=None, mark=None):
             label="first k_e with rho >= 1")
     if mark is not None:
         ax.plot([mark[0]], [mark[1]], "*", color="tab:green", ms=12, label="robust design")
+    ax.fill_between([], [], [], color=plt.get_cmap("Greys")(1 / 2.5),
+                    label="rho >= 1 on the map grid (unstable)")  # legend entry of the grey
     ax.set_yscale("log")
     ax.set_xlabel("admittance fraction n")
     ax.set_ylabel("k_e [N/m]")
@@ -188,12 +190,16 @@ def robust_figure(r):
         ax = axes[0, 0]
         ax.semilogx(x, r.rho_fine, "-", label=f"robust: n={r.n:.3g}, k_max={r.k_max:.3g}")
         b = r.baseline
+        if "rho_fine" in b:  # the thesis design on the same grid
+            ax.semilogx(x, b["rho_fine"], "-", color="tab:red", lw=0.9, alpha=0.8,
+                        label=f"thesis ({b['gain']}, n={b['n']:g})")
         ax.axvline(b["k_max"], color="tab:red", ls="--",
-                   label=f"thesis ({b['gain']}, n={b['n']:g}): k_max={b['k_max']:.3g}")
+                   label=f"thesis k_max={b['k_max']:.3g}")
         ax.axvline(r.k_max, color="tab:blue", ls=":")
         ax.axhline(1.0, color="k", lw=0.8)
         ax.axhline(1.0 - r.settings["margin"], color="k", lw=0.5, ls=":")
         ax.set_ylabel("rho(A_closed)")
+        ax.set_ylim(top=min(ax.get_ylim()[1], 3.0))
         ax.set_title(f"widest stable k_e range: {r.model} (x{r.widening:.3g})", fontsize=9)
     else:
         b = r.baseline
