@@ -133,8 +133,121 @@ def lyapunov_study(out_dir: Path, fast: bool) -> dict:
             "findings": []}
 
 
+# ---------------------------------------------------------------- K_pa, (6.20)
+def kpa_study(out_dir: Path, fast: bool) -> dict:
+    """K_pa of (6.20) by a bounded search on simulated soft and hard contact (lwr-joint)."""
+    from hybrid_opt.design.kpa import optimal_kpa, plot_kpa
+
+    rows, findings, figure = [], [], None
+    for desired in ("passive",) if fast else ("passive", "combined"):
+        r = optimal_kpa(desired=desired)
+        if figure is None:
+            figure = "study-kpa.png"
+            plot_kpa(r, out_dir / figure)
+
+        def row(label, d, desired=desired):
+            return [desired, label, _f(d["k_pa"], "+.4g"), _f(d["objective"]),
+                    _f(d["rms_deg"]["soft"]), _f(d["rms_deg"]["hard"])]
+
+        rows.append(row("optimum (bounded search)", {"k_pa": r.k_pa, "objective": r.objective,
+                                                     "rms_deg": r.rms_deg}))
+        rows.append(row("kernel constant-force gain (6.20)", r.model))
+        rows += [row("thesis sweep value", t) for t in r.thesis]
+        best = min(r.thesis, key=lambda t: t["objective"])
+        if r.objective < best["objective"]:
+            findings.append(
+                f"K_pa (desired {desired}): the optimum {r.k_pa:+.4g} gives J = "
+                f"{r.objective:.4g}, below the best value of the thesis's hand sweep "
+                f"({best['k_pa']:+.4g}, J = {best['objective']:.4g}) and far below its "
+                f"constant-force kernel gain ({r.model['k_pa']:+.4g}, J = "
+                f"{r.model['objective']:.4g}).")
+    env = ", ".join(f"{k} {v:g} Nm/rad" for k, v in r.environments.items())
+    text = ("lwr-joint, preset 6.5, n = 1, delta = 25 ms: a 10 degree step into a unilateral "
+            f"surface ({env}); J is the root mean square over the two contacts of the RMS "
+            "deviation of q from the desired impedance, relative to its static penetration. "
+            "Rerun: hybrid-opt design lwr-joint --method kpa --plot kpa.png "
+            "[--export-c DIR].")
+    return {"id": "kpa", "title": "Measured-force reset gain K_pa (6.20)", "text": text,
+            "figure": figure, "columns": ["desired", "K_pa from", "K_pa", "J", "RMS soft (deg)",
+                                          "RMS hard (deg)"], "rows": rows,
+            "findings": findings}
+
+
+# ---------------------------------------------------------------- robust design
+ROBUST_CASE = {"model": "rigid-1dof-pd", "preset": "3.26", "delta": 0.05}
+
+
+def robust_study(out_dir: Path, fast: bool) -> dict:
+    """Widest stable k_e range and minimax tracking with one fixed reset gain (beyond)."""
+    from hybrid_opt.design.robust import robust_minimax, robust_range
+    from hybrid_opt.figures.design_figures import robust_figure
+
+    c, ex = ROBUST_CASE, "serial" if fast else "pool"
+    r = robust_range(c["model"], delta=c["delta"], n=[0.5, 0.4, 0.3], preset=c["preset"],
+                     ke_cap=1e6, executor=ex)
+    b = r.baseline
+    rows = [["widest range", f"thesis: Moore-Penrose K_h (3.58) scheduled on k_e, n = "
+             f"{b['n']:g}", f"[0, {b['k_max']:.4g}]", "-"],
+            ["widest range", f"thesis gain fixed at k_e = 0, n = {b['n']:g}",
+             f"[0, {b['k_max_fixed']:.4g}]", "-"],
+            ["widest range", f"robust: n = {r.n:.3g}, K_h = [" + ", ".join(
+                f"{v:.4g}" for v in r.K_h) + "]", f"[0, {r.k_max:.4g}]"
+             + (" (search cap)" if r.at_cap else ""), f"x{r.widening:.3g}"]]
+    name = save_figure(robust_figure(r), out_dir, "study-robust.png")
+    findings = [f"{c['model']} (preset {c['preset']}): the thesis's Moore-Penrose gain at n = "
+                f"{b['n']:g} is stable only for k_e in [0, {b['k_max']:.4g}] N/m; one fixed gain "
+                f"with n = {r.n:.3g} is stable on [0, {r.k_max:.4g}] (x{r.widening:.3g}, "
+                f"verified on {len(r.k_e_fine)} points)."]
+    if not fast:
+        m = robust_minimax(c["model"], delta=c["delta"], n=[0.5, 0.9], preset=c["preset"],
+                           ke_range=(0.0, 1e4), n_bounds=(0.05, 1.0), executor=ex)
+        mb, obj = m.baseline, "minimax J, k_e in [0, 1e4]"
+        rows.append([obj, f"thesis K_h scheduled on the true k_e, n = {mb['n']:g}", "-",
+                     _f(mb["worst_fine"])])
+        rows.append([obj, "thesis K_h fixed (best single design k_e)", "-",
+                     _f(mb["worst_fixed_fine"])])
+        rows.append([obj, f"robust: n = {m.n:.3g}, K_h = ["
+                     + ", ".join(f"{v:.4g}" for v in m.K_h) + "]", "-", _f(m.worst_fine)])
+    text = (f"{c['model']}, preset {c['preset']}, delta = {c['delta'] * 1e3:g} ms. IPOPT "
+            "chooses n and one fixed K_h to maximise the stable interval [0, k_max] "
+            "(rho <= 0.99 on a k_e grid, free-space tracking kept), then the whole interval "
+            "is checked on a 10x finer grid; several starting n run through the executor "
+            "(process pool or --scheduler). Rerun: hybrid-opt design rigid-1dof-pd --preset "
+            "3.26 --method robust --n 0.5,0.4,0.3 --ke-range 0:1e6 --plot robust.png.")
+    return {"id": "robust", "title": "Robust design: widest stable k_e range", "text": text,
+            "figure": name, "columns": ["objective", "design", "stable k_e (N/m)",
+                                        "widening / worst J"], "rows": rows,
+            "findings": findings}
+
+
+def certificate_study(out_dir: Path, fast: bool) -> dict:
+    """Where one common quadratic Lyapunov function exists, against rho < 1, over n."""
+    from hybrid_opt.figures.design_figures import certificate_figure, certificate_map
+
+    c = LYAP_CASE
+    ns = [0.1, 0.3, 0.5, 0.7, 0.9] if fast else [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
+    cm = certificate_map(c["model"], delta=c["delta"], n=ns, preset=c["preset"],
+                         ke_range=(10.0, 1e6), executor="serial" if fast else "pool")
+    name = save_figure(certificate_figure(cm), out_dir, "study-certificate.png")
+    rows = [[_f(n, "g"), _f(kc), _f(kr)] for n, kc, kr in zip(cm.n, cm.k_cert, cm.k_rho,
+                                                             strict=True)]
+    text = (f"{c['model']}, preset {c['preset']}, delta = {c['delta'] * 1e3:g} ms, no reset "
+            "gain: per n, the largest k such that one P certifies every k_e in [0, k] (SDP, "
+            "bisection on k), against the first k_e where rho(A_dis) >= 1. A common "
+            "certificate also covers k_e switching between periods (free space, soft, hard "
+            "contact), which rho at a fixed k_e does not; where it is far below the rho line "
+            "the quadratic certificate is conservative, not the loop unstable. Rerun: "
+            "hybrid-opt design rigid-1dof-pd --preset 3.26 --method lyapunov --n 0.1:0.9:5 "
+            "--ke-range 10:1e6 --plot cert.png.")
+    return {"id": "certificate", "title": "Common Lyapunov certificate over k_e",
+            "text": text, "figure": name,
+            "columns": ["n", "certified on [0, k], k (N/m)", "first rho >= 1 (N/m)"],
+            "rows": rows, "findings": []}
+
+
 #: the studies in report order
-STUDIES: tuple[Callable[[Path, bool], dict], ...] = (gamma_study, lyapunov_study)
+STUDIES: tuple[Callable[[Path, bool], dict], ...] = (gamma_study, lyapunov_study, kpa_study,
+                                                     robust_study, certificate_study)
 
 
 def studies_section(out_dir: Path, fast: bool, progress=None,
