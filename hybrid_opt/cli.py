@@ -225,7 +225,12 @@ def _add_simulate_parser(sub) -> None:
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--friction", metavar="VISCOUS,COULOMB")
     s.add_argument("--saturation", type=float, help="bound on |command|")
-    s.add_argument("--k-h", metavar="G1,G2,...", help="reset gain edot_d = K_h X_i (3.5, 5.2)")
+    s.add_argument("--k-h", metavar="G1,G2,...",
+                   help="reset gain on the state AT THE SWITCH t_k + (1-n) delta: edot_d = "
+                        "k_h X_i(t_k + (1-n) delta) + K_pa F_ext, the (3.94) form; a K_h of "
+                        "(3.59)/(5.96) on X_i(t_k) must be passed as K_switch = K_h "
+                        "expm(-A_i (1-n) delta) (design moore-penrose result K_switch, "
+                        "hybrid_opt.design.switch_gain); equal at n = 1")
     s.add_argument("--dof", type=int, help="number of joints of the N-DOF models (default 2)")
     s.add_argument("--x0", type=_number_or_list,
                    help="equilibrium x_0 (default 1); N-DOF: one value or one per joint")

@@ -1,7 +1,8 @@
 """Switching-gain design: the reset input ``edot_d`` as state feedback (thesis 3.5, 5.2).
 
 * :func:`moore_penrose_gain` - ``K_h`` minimising the one-period difference to a desired
-  behaviour (3.56)-(3.60), (5.94)-(5.111);
+  behaviour (3.56)-(3.60), (5.94)-(5.111); :func:`switch_gain` - its form (3.94) on the
+  state at the switch, the ``k_h`` of the simulator;
 * :func:`eigen_match_gain` - ``K_ei`` placing ``eig(A_dis + B_dis K)`` at ``eig(A_d)``
   (3.55), (5.88), by Ackermann's formula or a CasADi/IPOPT NLP.
 * :func:`optimal_gamma` - the weight ``gamma(n)`` of (5.111) by IPOPT, per ``n`` and as a
@@ -37,6 +38,7 @@ from hybrid_opt.design.moore_penrose import (
     MoorePenroseGain,
     UnboundedGainError,
     moore_penrose_gain,
+    switch_gain,
 )
 from hybrid_opt.design.robust import (
     RobustMinimax,
@@ -47,7 +49,7 @@ from hybrid_opt.design.robust import (
 )
 
 __all__ = ["DesignError", "EigenMatchError", "EigenMatchGain", "MoorePenroseGain",
-           "UnboundedGainError", "eigen_match_gain", "moore_penrose_gain",
+           "UnboundedGainError", "eigen_match_gain", "moore_penrose_gain", "switch_gain",
            "GammaSolveError", "OptimalGamma", "optimal_gamma", "BoundedGain", "bounded_gain",
            "lyapunov_certificate", "verify_certificate", "MonteCarloResult",
            "montecarlo_robustness", "ResetKernels", "reset_kernels", "discrete_weights",

@@ -80,6 +80,7 @@ def _mat(a) -> list:
 
 def _row_mp(r) -> dict:
     return {"n": r.n, "k_e": r.k_e, "K_h": _mat(r.K_h.reshape(-1)),
+            "K_switch": _mat(r.K_switch.reshape(-1)),  # (3.94): the simulator's --k-h
             "B_dis": _mat(r.B_dis.reshape(-1)), "A_dis": _mat(r.A_dis), "A_d": _mat(r.A_d),
             "spectral_radius_closed": r.spectral_radius_closed,
             "spectral_radius_desired": r.spectral_radius_desired,

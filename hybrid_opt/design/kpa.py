@@ -33,8 +33,10 @@ Why a bounded scalar search on the simulation (and not IPOPT on a linear model)
     the limit (6.19)-(6.20) of (5.151)-(5.154) on ``flexible-1dof-measured``) and the thesis
     values are evaluated on the same ``J``.
 
-``u_h`` uses ``X_i`` at the switch in the simulator and ``X_i(t_k)`` in the design; the two
-coincide at the thesis's ``n = 1`` (the default).
+``u_h = K_h X_i(t_k)`` in the design; the simulator's ``k_h`` acts on ``X_i`` at the switch,
+so the runs get the thesis's switch form (3.94), (6.16) ``K_switch = K_h expm(-A_i (1 - n)
+delta)`` (``A_i`` of the linear design model; ``K_switch = K_h`` at the thesis's ``n = 1``,
+the default), and :func:`linear_rho` models that same reset.
 """
 
 from __future__ import annotations
@@ -58,9 +60,10 @@ from hybrid_opt.design.measured_reset import (
     homogeneous_gain,
     reset_kernels,
 )
+from hybrid_opt.design.moore_penrose import to_switch_gain
 
 __all__ = ["THESIS_KPA", "KpaSolveError", "KpaDesign", "KpaObjective", "optimal_kpa",
-           "linear_rho", "cmd_kpa"]
+           "linear_rho", "switch_kh", "cmd_kpa"]
 
 #: hand-picked values of the K_pa sweeps, Figs 6.5, 6.7, 6.12, 6.14 (n = 1, delta = 25 ms)
 THESIS_KPA = (0.005, 0.0, -0.001, -0.002, -0.003, -0.004, -0.005)
@@ -104,6 +107,9 @@ class KpaDesign:
     solver: dict
     scan: dict
     params: dict = field(default_factory=dict)
+    #: ``K_h expm(-A_i (1 - n) delta)`` (3.94): the gain on the state at the switch that the
+    #: simulated runs use (``K_h`` at ``n = 1``); ``K_h`` is the design's, on ``X_i(t_k)``
+    K_switch: list = field(default_factory=list)
 
 
 def _linear_matrices(desired: str, gamma: float | None, n: float, delta: float,
@@ -114,16 +120,24 @@ def _linear_matrices(desired: str, gamma: float | None, n: float, delta: float,
     return kern, homogeneous_gain(kern)
 
 
+def switch_kh(kern: ResetKernels, K_h: np.ndarray) -> np.ndarray:
+    """``K_switch = K_h expm(-A_i T_i)`` (3.94), (6.16): ``K_h`` on the state at the switch,
+    the simulator's ``k_h`` (``A_i`` of the linear model, force-free; ``K_h`` at ``n = 1``)."""
+    return to_switch_gain(K_h, kern.matrices["A_i"], delta=kern.delta, n=kern.n)
+
+
 def linear_rho(kern: ResetKernels, K_h: np.ndarray, k_e: float, k_pa: float) -> float:
     """``rho`` of the one-period map of the linear model with a bilateral contact ``k_e``
-    and ``u = K_h X_i(t_k) + K_pa F(t_k + T_i)`` (3.88), (6.15), (6.20)."""
+    and the reset the simulator applies, ``u = K_switch X_i(t_k + T_i) + K_pa F(t_k + T_i)``
+    with ``K_switch = K_h expm(-A_i T_i)`` (3.94), (6.15), (6.20) (:func:`switch_kh`; at
+    ``k_e = 0`` this is ``u = K_h X_i(t_k)`` (3.88), and at ``n = 1`` for every ``k_e``)."""
     M = kern.matrices
     nx = M["A_i"].shape[0]
     c_i, c_a = np.eye(1, nx), np.eye(1, M["A_a"].shape[0])
     Ei = scipy.linalg.expm((M["A_i"] - k_e * M["B_i"] @ c_i) * kern.T_i)
     Ea = scipy.linalg.expm((M["A_a"] - k_e * M["B_a"] @ c_a) * kern.n * kern.delta)
     f = -k_e * c_i @ Ei
-    reset = M["S_ai"] @ Ei + M["B_ai"] @ np.reshape(K_h, (1, -1)) + (
+    reset = M["S_ai"] @ Ei + M["B_ai"] @ switch_kh(kern, K_h) @ Ei + (
         M["B_ai"] * k_pa + M["K_ai"]) @ f
     return float(np.abs(np.linalg.eigvals(M["S_ia"] @ Ea @ reset)).max())
 
@@ -133,7 +147,9 @@ class KpaObjective:
 
     The runs are those of :func:`hybrid_opt.figures.lwr_figures.run` (unilateral surface at
     ``q = 0``, step to 10 deg, sampled controller ``dt = 0.5 ms``) with ``K_h`` and
-    ``u_p = K_pa tau_ext`` (6.20); the ideal runs are computed once.
+    ``u_p = K_pa tau_ext`` (6.20); the ideal runs are computed once.  ``K_h`` is passed to
+    the simulator as is, so it must be the switch-time gain (:func:`switch_kh`; equal to
+    the design's ``K_h`` at ``n = 1``).
     """
 
     def __init__(self, *, n: float, delta: float, environments: dict, K_h, duration: float,
@@ -277,8 +293,9 @@ def optimal_kpa(*, desired: str = "passive", gamma: float | None = None, n: floa
     if not isinstance(scan_points, int) or scan_points < 3:
         raise DesignError("scan_points must be an integer >= 3")
     kern, K_h = _linear_matrices(desired, gamma, n, delta, preset, params)
-    obj = KpaObjective(n=n, delta=delta, environments=environments, K_h=K_h,
-                       duration=duration, preset=preset, overrides=params)
+    obj = KpaObjective(n=n, delta=delta, environments=environments,
+                       K_h=switch_kh(kern, K_h), duration=duration, preset=preset,
+                       overrides=params)
     scale = obj.scale(kern.params)
     grid = np.linspace(lo, hi, scan_points)
     vals = np.array([obj(float(v), scale)[0] for v in grid])
@@ -302,7 +319,8 @@ def optimal_kpa(*, desired: str = "passive", gamma: float | None = None, n: floa
                      k_pa_model=k_model, model=entry(k_model),
                      thesis=[entry(v) for v in THESIS_KPA], solver=info,
                      scan={"k_pa": grid.tolist(), "objective": vals.tolist(), "dense": dense},
-                     params=dict(kern.params))
+                     params=dict(kern.params),
+                     K_switch=[float(v) for v in switch_kh(kern, K_h).ravel()])
 
 
 # ---------------------------------------------------------------- CLI

@@ -27,6 +27,22 @@ or c/0:
   :class:`UnboundedGainError` is raised (one line).  For ``n > 0`` the (possibly huge)
   finite gain is returned; below ``n ~ 1e-6`` it carries a relative rounding error of about
   ``1e-16 / n^k`` from the difference ``A_d - A_dis``.
+
+Gain at the switch (3.94)
+-------------------------
+``K_h`` multiplies the state at the *start* of the period, ``X_i(t_k)`` (3.93).  A
+controller resets at the switch ``t_k + (1 - n) delta`` and has the state of that instant;
+with ``F_ext = 0`` it is ``X_i(t_k + (1 - n) delta) = expm(A_i (1 - n) delta) X_i(t_k)``,
+so the same input is (3.94), (6.16)::
+
+    edot_d = K_switch X_i(t_k + (1 - n) delta),  K_switch = K_h expm(-A_i (1 - n) delta)
+
+This is the gain :func:`hybrid_opt.simulate.simulate` expects as ``k_h`` (it multiplies the
+state at the switch): :func:`switch_gain`, field ``K_switch`` of the result.  At ``n = 1``
+``K_switch = K_h``.  ``A_i`` is that of the design point (``k_e`` included); where the
+environment of a run differs from the design's ``k_e``, or ``F_ext != 0`` during the
+impedance phase, the forced part of the state differs and the conversion is the thesis's
+(3.94), not an identity of the two feedbacks.
 """
 
 from __future__ import annotations
@@ -38,8 +54,10 @@ import numpy as np
 import scipy.linalg
 
 from hybrid_opt.design._common import DesignError, context, point_matrices, resolve_desired
+from hybrid_opt.monodromy import validate_inputs
 
-__all__ = ["MoorePenroseGain", "UnboundedGainError", "moore_penrose_gain", "least_squares_gain"]
+__all__ = ["MoorePenroseGain", "UnboundedGainError", "moore_penrose_gain", "least_squares_gain",
+           "switch_gain", "to_switch_gain"]
 
 #: relative size of ``W (A_d - A_dis(0))`` below which the ``n -> 0`` limit is taken to exist
 ZERO_RESIDUAL_TOL = 1e-9
@@ -62,7 +80,7 @@ class MoorePenroseGain:
     gamma : float or None
         Weight of ``K_h1`` (passive) in (5.111); None unless ``desired="combined"``.
     K_h : numpy.ndarray
-        ``1 x nx`` gain (3.58), (5.96), (5.109) or (5.111).
+        ``1 x nx`` gain (3.58), (5.96), (5.109) or (5.111), on ``X_i(t_k)`` (3.93).
     B_dis : numpy.ndarray
         ``nx`` vector (3.47), (5.84).
     A_dis, A_d, A_closed : numpy.ndarray
@@ -75,6 +93,9 @@ class MoorePenroseGain:
         True where ``K_h`` is the ``n -> 0`` limit (``B_dis = 0`` exactly at ``n = 0``).
     params : dict
         Model parameter values used (without ``k_e``).
+    K_switch : numpy.ndarray
+        ``1 x nx`` gain on the state at the switch, ``K_h expm(-A_i (1 - n) delta)`` (3.94):
+        the ``k_h`` of :func:`hybrid_opt.simulate.simulate` (module docstring).
     """
 
     model: str
@@ -93,6 +114,55 @@ class MoorePenroseGain:
     spectral_radius_open: float
     limit: bool
     params: dict
+    K_switch: np.ndarray
+
+
+def to_switch_gain(K_h, A_i, *, delta: float, n: float) -> np.ndarray:
+    """``K_h expm(-A_i (1 - n) delta)`` (3.94): ``K_h`` of ``X_i(t_k)`` as the gain on
+    ``X_i(t_k + (1 - n) delta)``, for given matrices (``K_h`` ``m x nx``, ``A_i`` ``nx x nx``).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``m x nx`` (``K_h`` itself, as a float copy, at ``n = 1``).
+    """
+    K = np.atleast_2d(np.asarray(K_h, dtype=float))
+    A = np.asarray(A_i, dtype=float)
+    t = (1.0 - float(n)) * float(delta)
+    if K.shape[1] != A.shape[0]:
+        raise DesignError(f"K_h has {K.shape[1]} columns, A_i is {A.shape[0]} x {A.shape[1]}")
+    if t == 0.0:
+        return K.copy()
+    return K @ scipy.linalg.expm(-A * t)
+
+
+def switch_gain(model, K_h, *, delta: float, n: float, k_e: float, preset: str | None = None,
+                **params) -> np.ndarray:
+    """The switch-time form (3.94) of a gain ``K_h`` on ``X_i(t_k)``: ``K_h expm(-A_i (1 - n)
+    delta)``, the gain to pass as ``k_h`` to :func:`hybrid_opt.simulate.simulate`.
+
+    Parameters
+    ----------
+    model : str or model object
+        Model of the design (``"rigid-1dof-pd"``, ``"flexible-1dof-pd"``).
+    K_h : array_like
+        ``1 x nx`` gain of (3.59), (5.96), (5.109), (5.111) (e.g. ``moore_penrose_gain(...).K_h``).
+    delta, n, k_e : float
+        The design point (``A_i`` is taken at ``k_e``).
+    preset : str, optional
+        Parameter preset.
+    **params
+        Model parameter overrides.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``1 x nx`` ``K_switch`` (``K_h`` at ``n = 1``).
+    """
+    validate_inputs(delta=delta, n=n, k_e=k_e)
+    ctx = context(model, preset, params)
+    A_i = np.asarray(ctx.mf.matrices(ctx.p(k_e))["A_i"], dtype=float)
+    return to_switch_gain(K_h, A_i, delta=delta, n=n)
 
 
 def _rho(A: np.ndarray) -> float:
@@ -238,8 +308,10 @@ def moore_penrose_gain(model, *, delta: float, n: float, k_e: float, desired: st
     K = np.asarray(K, dtype=float).reshape(1, -1)
     A_dis, B_dis, A_d = m["A_dis"], m["B_dis"].reshape(-1), m["A_d"]
     A_cl = A_dis + np.outer(B_dis, K)  # (3.60), (5.98), (5.110)
+    A_i = np.asarray(ctx.mf.matrices(ctx.p(k_e))["A_i"], dtype=float)
     return MoorePenroseGain(
         model=ctx.model_id, desired=desired, delta=float(delta), n=float(n), k_e=float(k_e),
         gamma=g, K_h=K, B_dis=B_dis, A_dis=A_dis, A_d=A_d, A_closed=A_cl,
         spectral_radius_closed=_rho(A_cl), spectral_radius_desired=_rho(A_d),
-        spectral_radius_open=_rho(A_dis), limit=limit, params=dict(ctx.values))
+        spectral_radius_open=_rho(A_dis), limit=limit, params=dict(ctx.values),
+        K_switch=to_switch_gain(K, A_i, delta=delta, n=n))

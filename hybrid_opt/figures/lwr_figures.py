@@ -7,7 +7,11 @@ Every figure is one row of :data:`SETTINGS` drawn by :func:`_figure`: the joint 
 ``q(t)`` in degrees, for a sweep of ``n`` or of ``K_pa``.
 
 The hybrid reset (6.15) is ``qdot_d = u_h + u_p`` with ``u_h = K_h X_i(t_k)`` and
-``u_p = K_pa tau_ext`` (6.20).  As the thesis does for (6.16) by linearising about the
+``u_p = K_pa tau_ext`` (6.20).  The simulator's ``k_h`` multiplies the state at the switch
+``t_k + (1 - n) delta``, so ``u_h`` is applied in the thesis's switch form (3.94), (6.16):
+``k_h = K_switch = K_h expm(-A_i (1 - n) delta)`` with ``A_i`` of the same linear design
+model at ``k_e = 0`` (:func:`hybrid_opt.design.moore_penrose.switch_gain`; ``K_switch =
+K_h`` at ``n = 1``).  As the thesis does for (6.16) by linearising about the
 operating point, ``K_h`` is the Moore-Penrose gain of the *linear* flexible joint
 ``flexible-1dof-pd`` at the LWR parameters (preset ``6.5``, which ignores ``D_m`` and
 gravity), from :func:`hybrid_opt.design.moore_penrose.moore_penrose_gain` with
@@ -35,7 +39,8 @@ Each ``fig_6_X(out_path, *, fast=False)`` writes a PNG and returns ``{"path", "c
 "facts"}``; ``facts["runs"][label]`` holds the final angle ``q_final_deg``, the
 peak-to-peak amplitude over the last :data:`TAIL` s ``tail_pp_deg`` and ``diverged_at``
 (metrics of a diverged run are None), and for hybrid runs ``K_h`` and the spectral radius
-of the linear design's closed loop ``rho_design``; the gravity-free figures add
+of the linear design's closed loop ``rho_design`` and ``K_switch`` (the gain passed to the
+simulator); the gravity-free figures add
 ``facts["gravity"]`` (hand-computed static angles, the same runs with compensation, the
 hybrid q(T) and mean q_d per settled n).
 """
@@ -186,9 +191,21 @@ SETTINGS: dict[str, LwrSetting] = {s.number: s for s in [
 @lru_cache(maxsize=256)
 def design_gain(desired: str, n: float) -> tuple[tuple[float, ...], float]:
     """``(K_h, rho(A_closed))`` of the linear flexible joint at preset 6.5, ``k_e = 0``."""
-    g = moore_penrose_gain(DESIGN_MODEL, delta=DELTA, n=n, k_e=0.0, desired=desired,
-                           preset=PRESET)
+    g = _design(desired, n)
     return tuple(float(v) for v in g.K_h.ravel()), float(g.spectral_radius_closed)
+
+
+@lru_cache(maxsize=256)
+def switch_design_gain(desired: str, n: float) -> tuple[float, ...]:
+    """``K_switch = K_h expm(-A_i (1 - n) delta)`` (3.94), (6.16) of :func:`design_gain`:
+    the simulator's ``k_h`` (it acts on ``X_i`` at the switch)."""
+    return tuple(float(v) for v in _design(desired, n).K_switch.ravel())
+
+
+@lru_cache(maxsize=256)
+def _design(desired: str, n: float):
+    return moore_penrose_gain(DESIGN_MODEL, delta=DELTA, n=n, k_e=0.0, desired=desired,
+                              preset=PRESET)
 
 
 def duration(gravity: bool, fast: bool) -> float:
@@ -199,7 +216,8 @@ def duration(gravity: bool, fast: bool) -> float:
 def run(env: str, controller: str, *, n: float = 0.0, k_pa: float = 0.0,
         desired: str = "passive", fast: bool = False, gravity: bool = True,
         length: float | None = None):
-    """One simulated run of a figure (``controller`` "hybrid" uses :func:`design_gain`).
+    """One simulated run of a figure (``controller`` "hybrid" uses :func:`design_gain` in
+    its switch form :func:`switch_design_gain`).
 
     ``gravity=False`` ignores gravity in the controller only (the simulate option
     ``gravity_compensation``: no g(.) in (6.7)-(6.11), (6.14); the plant keeps (6.5)).
@@ -210,7 +228,7 @@ def run(env: str, controller: str, *, n: float = 0.0, k_pa: float = 0.0,
                                                            "surface": 0.0}
     extra = {}
     if controller == "hybrid":
-        extra = {"k_h": design_gain(desired, n)[0], "k_pa": k_pa}
+        extra = {"k_h": switch_design_gain(desired, n), "k_pa": k_pa}
     return sim.simulate(MODEL, controller=controller, n=n, delta=DELTA, k_e=k_e,
                         duration=duration(gravity, fast) if length is None else length,
                         dt=DT, sample_time=DT,
@@ -293,7 +311,8 @@ def _figure(number: str, out_path, *, fast: bool = False) -> dict:
         facts[label] = _facts(r) | {"controller": c, "n": n, "k_pa": kpa}
         if c == "hybrid":
             kh, rho = design_gain(s.desired, n)
-            facts[label] |= {"K_h": list(kh), "rho_design": rho}
+            facts[label] |= {"K_h": list(kh), "K_switch": list(switch_design_gain(s.desired, n)),
+                             "rho_design": rho}
 
     fig, ax = plt.subplots(figsize=(8, 5))
     good = [np.rad2deg(r.states["q"]) for k, r in results.items() if not facts[k]["unbounded"]]
@@ -349,10 +368,23 @@ def _figure(number: str, out_path, *, fast: bool = False) -> dict:
     design = (f" K_h: Moore-Penrose gain of the linear flexible joint {DESIGN_MODEL} at the "
               f"LWR parameters (preset {PRESET}, no D_m or gravity, k_e = 0), "
               f"desired='{s.desired}', used as the LWR's u_h gain about the operating point "
-              "as the thesis does in (6.16) by linearisation; u_p = K_pa tau_ext (6.20).")
+              "as the thesis does in (6.16) by linearisation, applied at the switch as "
+              "K_h expm(-A_i (1 - n) delta) X_i(t_k + (1 - n) delta) (3.94), (6.16); "
+              "u_p = K_pa tau_ext (6.20).")
     if unstable:
         design += (" The linear design's closed loop is unstable (rho >= 1) for "
                    + ", ".join(unstable) + ".")
+    if s.env == "free":  # the design's k_e = 0 is the environment: rho should predict
+        bad = {k for k, v in hybrid.items() if v["unbounded"]}
+        if bad == set(unstable):
+            design += (" In free space (the design's k_e = 0) the unbounded hybrid runs are "
+                       "exactly those with rho >= 1" + ("" if bad else " (none)") + ".")
+        else:
+            odd = [f"{k} unbounded with rho < 1" for k in hybrid if k in bad
+                   and k not in unstable]
+            odd += [f"{k} bounded with rho >= 1 (p-p {hybrid[k]['tail_pp_deg']:.2g} deg over "
+                    f"the last {TAIL:g} s)" for k in unstable if k not in bad]
+            design += " In free space (the design's k_e = 0): " + "; ".join(odd) + "."
     out = {"runs": facts}
     sag = ""
     if not s.gravity:

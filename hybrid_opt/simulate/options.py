@@ -64,8 +64,14 @@ class Options:
     saturation : float
         Bound on the magnitude of the command (inf: none).
     k_h : tuple of float
-        Reset gain of the free reference input, ``edot_d = K_h X_i(t_k) + K_pa F_ext``
-        (3.5, 5.2, (6.15), (6.20)); default 0.
+        Reset gain of the free reference input on the state *at the switch* ``t_s = t_k +
+        (1 - n) delta``: ``edot_d = k_h X_i(t_s) + K_pa F_ext(t_s)``, the form (3.94),
+        (6.16), (6.15), (6.20); default 0.  A gain ``K_h`` designed on the state at the
+        start of the period, ``edot_d = K_h X_i(t_k)`` (3.59), (5.96), (5.109), (5.111),
+        e.g. ``moore_penrose_gain(...).K_h``, must be converted to ``K_switch = K_h
+        expm(-A_i (1 - n) delta)`` (``moore_penrose_gain(...).K_switch``,
+        :func:`hybrid_opt.design.switch_gain`) for the run to follow ``A_dis + B_dis K_h``;
+        the two coincide only at ``n = 1``.
     k_pa : float
     substeps : int or None
         Integrator steps per ``dt`` (None: chosen from the fastest eigenvalue).
