@@ -16,7 +16,9 @@ so the results do not depend on the executor, the number of workers or the sched
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
+import sys
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from itertools import repeat
@@ -40,6 +42,31 @@ def _apply(func: Callable, task):
     if isinstance(task, tuple):
         return func(*task)
     return func(task)
+
+
+@contextlib.contextmanager
+def _script_not_rerun(func: Callable):
+    """Start spawn workers without re-running the user's ``__main__`` script.
+
+    A spawned worker imports the parent's main script (``__file__`` / ``__spec__`` of
+    ``__main__``) before it runs a task, so a plain script that calls a sweep at top level,
+    without an ``if __name__ == "__main__":`` guard, would start the sweep again in every
+    worker and fail.  The package's task functions do not live in ``__main__``, so while
+    the workers start the script is hidden from :mod:`multiprocessing`; a ``func`` defined
+    in ``__main__`` keeps the standard behaviour.
+    """
+    main = sys.modules.get("__main__")
+    if main is None or getattr(func, "__module__", None) == "__main__":
+        yield
+        return
+    saved = {a: main.__dict__[a] for a in ("__file__", "__spec__") if a in main.__dict__}
+    main.__dict__.pop("__file__", None)
+    main.__spec__ = None
+    try:
+        yield
+    finally:
+        main.__dict__.pop("__spec__", None)
+        main.__dict__.update(saved)
 
 
 def _dask_client(scheduler, workers: int | None, timeout: float):
@@ -101,7 +128,9 @@ def run_map(func: Callable, tasks: Sequence, *, executor: str = "pool", schedule
         size = min(workers or multiprocessing.cpu_count(), len(tasks))
         ctx = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=size, mp_context=ctx) as pool:
-            return list(pool.map(_apply, repeat(func), tasks))
+            with _script_not_rerun(func):  # every worker starts during the submission
+                results = pool.map(_apply, repeat(func), tasks)
+            return list(results)
     client, owned = _dask_client(scheduler, workers, timeout)
     try:
         futures = client.map(_apply, [func] * len(tasks), tasks, pure=False)

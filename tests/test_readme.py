@@ -13,3 +13,21 @@ def test_readme_commands_are_the_ci_commands():
     ci = (ROOT / ".ci" / "run").read_text().splitlines()
     tail = [line for line in ci if line and not line.startswith("#")][-2:]
     assert tail == block
+
+
+def test_readme_python_api_block_runs_as_a_plain_script(tmp_path):
+    """The guide's API block, run as a user would: a script without a __main__ guard (the
+    sweeps' process pool must not re-run it in its workers)."""
+    import subprocess
+    import sys
+
+    readme = (ROOT / "README.md").read_text()
+    section = readme[readme.index("## Python API"):]
+    code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    assert "if __name__" not in code and "ho.optimal_gamma(" in code
+    script = tmp_path / "api.py"
+    script.write_text(code)
+    done = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "True" in done.stdout  # the common certificate on [0, 500] holds

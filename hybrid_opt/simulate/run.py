@@ -123,7 +123,7 @@ def _options(controller: str, n: float, delta: float, k_e: float, duration: floa
     for name in ("friction", "k_h"):
         if name in kw and kw[name] is not None:
             try:
-                kw[name] = tuple(float(a) for a in kw[name])
+                kw[name] = tuple(float(a) for a in np.ravel(np.asarray(kw[name], float)))
             except (TypeError, ValueError):
                 raise SimulationInputError(f"{name} must be a sequence of numbers") from None
     if "friction" in kw and len(kw["friction"]) != 2:
