@@ -197,6 +197,36 @@ def figure_cells(module: str, number: str, intro: str) -> list:
     ]
 
 
+def chapter_figures_cells(chapter: str, shown: str) -> list:
+    """Every other figure of ``chapter`` the toolkit covers, through the report's registry."""
+    return [
+        md(f"""
+            ## The chapter's other figures
+
+            Every other Figure {chapter}.x the toolkit reproduces (the same functions as
+            `hybrid-opt reproduce --fast`), each with its measured caption: what the thesis
+            shows and what the computation shows.
+            """),
+        code(
+            f"""
+            from hybrid_opt.report import registries
+
+            reg = registries()
+            others = [k for k in reg.ids if k.split(".")[0] == "{chapter}" and k != "{shown}"]
+            for k in others:
+                if k in reg.unavailable:
+                    print(f"Figure {{k}}: {{reg.unavailable[k]}}")
+                    continue
+                png = os.path.join(FIG_DIR, f"fig-{{k}}.png")
+                r = reg.figures[k](png, fast=True)
+                display(Image(png))
+                print(f"Figure {{k}}. {{r['caption']}}")
+            assert others, "no other figures registered for chapter {chapter}"
+            """
+        ),
+    ]
+
+
 # ------------------------------------------------------------------ chapter 2
 def ch2() -> list:
     return [
@@ -287,6 +317,7 @@ def ch2() -> list:
             the $(n, k_e)$ plane, through `hybrid_opt.figures.stability_figures` on the
             coarse (`fast=True`) grid.
             """),
+        *chapter_figures_cells("2", "2.3"),
     ]
 
 
@@ -414,6 +445,7 @@ def ch3() -> list:
             Where the convex combination (3.20) is Hurwitz in the $(n, k_e)$ plane, through
             `hybrid_opt.figures.stability_figures` on the coarse (`fast=True`) grid.
             """),
+        *chapter_figures_cells("3", "3.1"),
     ]
 
 
@@ -573,9 +605,48 @@ def ch4() -> list:
         ),
         md(
             """
-            ## Figures
+            ## Simulation (the thesis has no chapter-4 figures)
 
-            None: the thesis has no chapter-4 figures, so this notebook reproduces none.
+            The hybrid controller on a planar two-link arm, `rigid-ndof-nonlinear` with
+            $M(q)$, $C(q, \\dot q)$, $G(q)$ of point masses at the link ends, through
+            `hybrid_opt.simulate`: by (4.45) the computed-torque laws cancel the arm's
+            dynamics, so with the laws evaluated continuously the joint trajectories do not
+            depend on the arm's masses and lengths; sampled with a zero-order hold (as on a
+            robot) the cancellation holds only at the samples.
+            """
+        ),
+        code(FIGURE_ENV),
+        code(
+            """
+            import matplotlib.pyplot as plt
+
+            from hybrid_opt import simulate
+
+            kw = dict(controller="hybrid", n=0.5, delta=0.05, k_e=100.0, duration=1.5,
+                      x0=(1.0, 0.5), dof=2)
+            heavier = {"m_1": 3.0, "l_2": 0.8}
+            for sample_time in (0.0, 0.001):  # laws in continuous time; sampled at 1 kHz
+                a = simulate("rigid-ndof-nonlinear", sample_time=sample_time, **kw)
+                b = simulate("rigid-ndof-nonlinear", sample_time=sample_time,
+                             overrides=heavier, **kw)
+                diff = max(abs(a.states[q] - b.states[q]).max() for q in ("q_1", "q_2"))
+                print(f"sample time {sample_time * 1e3:g} ms: largest difference between the "
+                      f"two arms {diff:.2e} rad")
+                if sample_time == 0.0:
+                    light = a
+                    assert diff < 1e-9  # exact cancellation (4.45)
+                else:
+                    assert 1e-6 < diff < 1e-2  # held torques: cancelled at the samples only
+            ideal = simulate("rigid-ndof-nonlinear", **{**kw, "controller": "ideal"})
+
+            fig, ax = plt.subplots(figsize=(7, 3.5))
+            for q in ("q_1", "q_2"):
+                ax.plot(light.t, light.states[q], label=f"hybrid {q}")
+                ax.plot(ideal.t, ideal.states[q], "--", label=f"ideal {q}")
+            ax.set(xlabel="t (s)", ylabel="joint angle (rad)",
+                   title="rigid-ndof-nonlinear, 2-link arm, n = 0.5, delta = 50 ms")
+            ax.legend(fontsize=8)
+            plt.show()
             """
         ),
     ]
@@ -701,6 +772,7 @@ def ch5() -> list:
             The stiff-contact position response at $\\delta = 50$ ms, $n = 0.1$, simulated
             through `hybrid_opt.figures.simulation_figures` (`fast=True`: shorter runs).
             """),
+        *chapter_figures_cells("5", "5.6"),
     ]
 
 
@@ -797,6 +869,7 @@ def ch6() -> list:
             `hybrid_opt.figures.lwr_figures` (`fast=True`: fewer $K_{pa}$ values, shorter
             runs).
             """),
+        *chapter_figures_cells("6", "6.5"),
     ]
 
 
