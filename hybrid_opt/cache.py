@@ -93,7 +93,15 @@ def cache_dir(sub: str = "") -> Path:
     return path
 
 
-def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
+def user_mode() -> int:
+    """The mode a new file of the user gets: ``0o666`` less the process umask."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes, *,
+                       shared: bool = False) -> Path:
     """Write ``data`` to ``path`` atomically.
 
     The data goes to a temporary file (mode ``0o600``) in the same folder, is
@@ -105,6 +113,9 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
         Destination; its folder must exist.
     data : bytes
         Content.
+    shared : bool, optional
+        Give the file the user's usual mode (:func:`user_mode`) instead of ``0o600``:
+        for outputs (figures, JSON, reports), not for the private cache.
 
     Returns
     -------
@@ -118,6 +129,8 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+        if shared:
+            os.chmod(tmp, user_mode())
         os.replace(tmp, dest)
     except BaseException:
         with contextlib.suppress(OSError):
@@ -126,7 +139,8 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     return dest
 
 
-def atomic_write_text(path: str | os.PathLike[str], text: str, encoding: str = "utf-8") -> Path:
+def atomic_write_text(path: str | os.PathLike[str], text: str, encoding: str = "utf-8", *,
+                      shared: bool = False) -> Path:
     """Write ``text`` to ``path`` atomically (see :func:`atomic_write_bytes`).
 
     Parameters
@@ -137,13 +151,15 @@ def atomic_write_text(path: str | os.PathLike[str], text: str, encoding: str = "
         Content.
     encoding : str, optional
         Text encoding, UTF-8 by default.
+    shared : bool, optional
+        See :func:`atomic_write_bytes`.
 
     Returns
     -------
     pathlib.Path
         ``path``.
     """
-    return atomic_write_bytes(path, text.encode(encoding))
+    return atomic_write_bytes(path, text.encode(encoding), shared=shared)
 
 
 def key(*parts: str | bytes) -> str:
@@ -184,4 +200,4 @@ def emit_text(text: str, dest: str | None) -> None:
     if dest is None or dest == "-":
         print(text)
     else:
-        atomic_write_text(dest, text + "\n")
+        atomic_write_text(dest, text + "\n", shared=True)

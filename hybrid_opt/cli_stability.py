@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hybrid_opt.cache import atomic_write_bytes, atomic_write_text, emit_text
+from hybrid_opt.cache import atomic_write_text, emit_text
 from hybrid_opt.monodromy import validate_inputs
 from hybrid_opt.spec import SpecError, parse_range, parse_spec
 from hybrid_opt.stability import analyse_point, boundary, spectral_radius, stability_map
@@ -66,9 +66,9 @@ def _pairs(z) -> list | None:
 
 
 def _save_plot(fig, path: str) -> None:
-    buf = io.BytesIO()
-    fig.savefig(buf, format=Path(path).suffix.lstrip(".").lower())
-    atomic_write_bytes(path, buf.getvalue())
+    from hybrid_opt.figures import save_figure
+
+    save_figure(fig, path, dpi=100)
 
 
 def cmd_stability(args) -> None:

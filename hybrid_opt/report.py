@@ -338,15 +338,6 @@ def _select(reg: Registry, figures: Iterable[str] | None) -> list[str]:
     return sorted(wanted, key=_key)
 
 
-def _readable(paths: Iterable[Path]) -> None:
-    """Give the written files the usual mode (0o666 less the umask; temp files are 0o600)."""
-    mask = os.umask(0o022)
-    os.umask(mask)
-    for p in paths:
-        with contextlib.suppress(OSError):
-            os.chmod(p, 0o666 & ~mask)
-
-
 def _check_out(out: Path) -> None:
     for p in (out, *out.parents):
         if p.exists():
@@ -411,10 +402,8 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
     data["seconds"] = time.monotonic() - t0
     files = {"index.html": render_html(data), "report.md": render_markdown(data)}
     for name, text in files.items():
-        atomic_write_text(out_dir / name, text)
+        atomic_write_text(out_dir / name, text, shared=True)
     study_files = [out_dir / st["figure"] for st in studies if st.get("figure")]
-    _readable([out_dir / f["path"] for f in figs if f["status"] == "ok"] + study_files
-              + [out_dir / name for name in files])
     data["files"] = [str(out_dir / f["path"]) for f in figs if f["status"] == "ok"]
     data["files"] += [str(p) for p in study_files] + [str(out_dir / name) for name in files]
     return data

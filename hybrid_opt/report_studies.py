@@ -11,30 +11,19 @@ Every number comes from a call of the package's API made here, never from the th
 
 from __future__ import annotations
 
-import contextlib
-import os
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["STUDIES", "studies_section", "save_figure"]
+from hybrid_opt.figures import save_figure
+
+__all__ = ["STUDIES", "studies_section"]
 
 
-def save_figure(fig, out_dir: Path, name: str) -> str:
-    """Write a matplotlib figure to ``out_dir/name`` through a temporary file; its name."""
-    import matplotlib.pyplot as plt
-
-    fd, tmp = tempfile.mkstemp(dir=out_dir, prefix=f".{name}.", suffix=".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=110)
-        os.replace(tmp, out_dir / name)
-    finally:
-        plt.close(fig)
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
+def _save(fig, out_dir: Path, name: str) -> str:
+    """Write a study's figure to ``out_dir/name``; its file name."""
+    save_figure(fig, out_dir / name)
     return name
 
 
@@ -49,12 +38,8 @@ GAMMA_N = {False: np.round(np.linspace(0.1, 1.0, 10), 10), True: np.array([0.1, 
 
 def gamma_study(out_dir: Path, fast: bool) -> dict:
     """Optimal weight gamma(n) of (5.111) against the thesis's (1 - n)^2 of (6.21)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from hybrid_opt.design import optimal_gamma
+    from hybrid_opt.figures.design_figures import gamma_figure
 
     r = optimal_gamma(n=GAMMA_N[fast])
     rows = [[_f(n, "g"), _f(g), _f(j), _f(r.spectral_radius[i]), _f(gt), _f(jt),
@@ -62,21 +47,7 @@ def gamma_study(out_dir: Path, fast: bool) -> dict:
             for i, (n, g, j, gt, jt) in enumerate(zip(r.n, r.gamma, r.objective,
                                                      r.gamma_thesis, r.objective_thesis_gamma,
                                                      strict=True))]
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.8))
-    nn = np.linspace(0, 1, 201)
-    from hybrid_opt.design.gamma import fit_law
-
-    a1.plot(r.n, r.gamma, "o", label="optimal gamma (IPOPT, per n)")
-    a1.plot(nn, np.clip(fit_law(r.fit_coefficients, nn), 0, 1), "-", label="smooth law fit")
-    a1.plot(nn, (1 - nn) ** 2, "--", label="thesis (1 - n)^2 (6.21)")
-    a1.set(xlabel="n", ylabel="gamma", title="weight gamma(n) of (5.111)")
-    a1.legend(fontsize=8)
-    a2.semilogy(r.n, r.objective, "o-", label="optimal gamma")
-    a2.semilogy(r.n, r.objective_thesis_gamma, "s--", label="gamma = (1 - n)^2")
-    a2.set(xlabel="n", ylabel="objective J", title="tracking objective (lower is better)")
-    a2.legend(fontsize=8)
-    fig.tight_layout()
-    name = save_figure(fig, out_dir, "study-gamma.png")
+    name = _save(gamma_figure(r), out_dir, "study-gamma.png")
     unstable = [f"n = {n:g} (rho = {rho:.3g})" for n, rho in zip(r.n, r.spectral_radius_thesis,
                                                                  strict=True) if rho >= 1]
     findings = []
@@ -85,15 +56,62 @@ def gamma_study(out_dir: Path, fast: bool) -> dict:
                         f"{r.model} (delta = {r.delta * 1e3:g} ms) is unstable at "
                         + ", ".join(unstable) + "; the optimal gamma keeps rho <= "
                         f"{1 - r.settings['margin']:g}.")
+    sim_rows = _gamma_simulations(r, GAMMA_SIM_N[fast])
     text = (f"{r.model}, default parameters, delta = {r.delta * 1e3:g} ms, J summed over k_e = "
             + ", ".join(f"{k:g}" for k in r.k_e) + f" N/m, {r.settings['periods']} periods, gain "
             f"penalty {r.settings['weight']:g}; constraint rho <= 1 - {r.settings['margin']:g}. "
-            "Rerun: hybrid-opt design flexible-1dof-pd --method gamma.")
+            "Rerun: hybrid-opt design flexible-1dof-pd --method gamma. The rows marked (sim) "
+            "simulate the hybrid loop (continuous-time laws, 1 s step from rest, the combined "
+            "gain as the switch-time gain of (3.94)) and give the RMS of x - x_ideal for the "
+            "optimal gamma (J opt column) and for (1 - n)^2 (J thesis column).")
     return {"id": "gamma", "title": "Optimal weight gamma(n) of (5.111) against (1 - n)^2",
             "text": text, "figure": name,
             "columns": ["n", "gamma opt", "J opt", "rho opt", "(1-n)^2", "J thesis",
                         "rho thesis", "J lower by %"],
-            "rows": rows, "findings": findings}
+            "rows": rows + sim_rows, "findings": findings}
+
+
+#: n of the simulated comparison of the gamma study (full report, --fast)
+GAMMA_SIM_N = {False: (0.3, 0.5, 0.7, 1.0), True: (0.5, 1.0)}
+GAMMA_SIM_KE = (0.0, 1000.0)
+
+
+def _gamma_simulations(r, ns) -> list[list[str]]:
+    """Rows: RMS of x - x_ideal in simulation, optimal gamma against (1 - n)^2.
+
+    The hybrid controller with the combined gain (5.111) as the switch-time gain (3.94),
+    laws evaluated in continuous time (``sample_time=0``): at the default parameters the
+    admittance loop's fastest eigenvalue (about -1e4 1/s) makes a 1-2 kHz zero-order hold
+    unstable by itself, whatever gamma.
+    """
+    from hybrid_opt.design import moore_penrose_gain
+    from hybrid_opt.simulate import simulate
+    from symbolic.errors import HybridOptError
+
+    rows = []
+    for n in ns:
+        i = int(np.argmin(np.abs(r.n - n)))
+        if abs(r.n[i] - n) > 1e-9:
+            continue
+        cells = {}
+        for label, g in (("opt", r.gamma[i]), ("thesis", r.gamma_thesis[i])):
+            for ke in GAMMA_SIM_KE:
+                mp = moore_penrose_gain(r.model, delta=r.delta, n=float(n), k_e=float(ke),
+                                        desired="combined", gamma=float(g))
+                try:
+                    run = simulate(r.model, controller="hybrid", n=float(n), delta=r.delta,
+                                   k_e=ke, duration=1.0, dt=0.0005, sample_time=0.0,
+                                   k_h=mp.K_switch)
+                    cells[label, ke] = _f(run.metrics["rms_vs_ideal"])
+                except HybridOptError as exc:
+                    at = str(exc).split(" at t = ")[-1].split(" ")[0] if " at t = " in str(
+                        exc) else "?"
+                    cells[label, ke] = f"diverges at {at} s"
+        rows.append([f"{n:g} (sim)", "RMS vs ideal, k_e = " + " / ".join(
+            f"{k:g}" for k in GAMMA_SIM_KE) + ":", " / ".join(cells["opt", k]
+                                                         for k in GAMMA_SIM_KE),
+                     "", "", "", " / ".join(cells["thesis", k] for k in GAMMA_SIM_KE), ""])
+    return rows
 
 
 # ---------------------------------------------------------------- Lyapunov certificates
@@ -193,7 +211,7 @@ def robust_study(out_dir: Path, fast: bool) -> dict:
             ["widest range", f"robust: n = {r.n:.3g}, K_h = [" + ", ".join(
                 f"{v:.4g}" for v in r.K_h) + "]", f"[0, {r.k_max:.4g}]"
              + (" (search cap)" if r.at_cap else ""), f"x{r.widening:.3g}"]]
-    name = save_figure(robust_figure(r), out_dir, "study-robust.png")
+    name = _save(robust_figure(r), out_dir, "study-robust.png")
     findings = [f"{c['model']} (preset {c['preset']}): the thesis's Moore-Penrose gain at n = "
                 f"{b['n']:g} is stable only for k_e in [0, {b['k_max']:.4g}] N/m; one fixed gain "
                 f"with n = {r.n:.3g} is stable on [0, {r.k_max:.4g}] (x{r.widening:.3g}, "
@@ -228,7 +246,7 @@ def certificate_study(out_dir: Path, fast: bool) -> dict:
     ns = [0.1, 0.3, 0.5, 0.7, 0.9] if fast else [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
     cm = certificate_map(c["model"], delta=c["delta"], n=ns, preset=c["preset"],
                          ke_range=(10.0, 1e6), executor="serial" if fast else "pool")
-    name = save_figure(certificate_figure(cm), out_dir, "study-certificate.png")
+    name = _save(certificate_figure(cm), out_dir, "study-certificate.png")
     rows = [[_f(n, "g"), _f(kc), _f(kr)] for n, kc, kr in zip(cm.n, cm.k_cert, cm.k_rho,
                                                              strict=True)]
     text = (f"{c['model']}, preset {c['preset']}, delta = {c['delta'] * 1e3:g} ms, no reset "

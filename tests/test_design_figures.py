@@ -64,3 +64,94 @@ def test_robust_figure(tmp_path, vm_env):
     path = tmp_path / "robust.png"
     save_figure(robust_figure(r), path)
     assert path.stat().st_size > 5000
+
+
+# ------------------------------------------------- --plot for the other design methods
+PLOT_CASES = {
+    "moore-penrose": ["rigid-1dof-pd", "--preset", "3.26", "--n", "0.3,0.9",
+                      "--ke", "0,100,1e4"],
+    "eigen-match": ["flexible-1dof-pd", "--n", "0.2,0.6", "--ke", "100"],
+    "bounded": ["flexible-1dof-pd", "--u-max", "50", "--n", "0.5", "--ke", "10,1000"],
+    "gamma": ["flexible-1dof-pd", "--n", "0.3,0.7", "--ke", "0,100", "--workers", "1"],
+    "montecarlo": ["rigid-1dof-pd", "--preset", "3.26", "--n", "0.5,0.9",
+                   "--ke", "10,1e3,1e5", "--samples", "3", "--workers", "1"],
+}
+
+
+def _design(method, *extra):
+    model, *rest = PLOT_CASES[method]
+    return main(["design", model, "--method", method, *rest, *extra])
+
+
+@pytest.mark.parametrize("method", list(PLOT_CASES))
+def test_plot_every_method(method, tmp_path, capsys, vm_env):
+    png, js = tmp_path / "fig.png", tmp_path / "out.json"
+    assert _design(method, "--plot", str(png), "--json", str(js)) == 0
+    data = png.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 1000
+    assert json.loads(js.read_text())  # the JSON is still written
+    assert sorted(p.name for p in tmp_path.iterdir() if p.is_file()) == ["fig.png", "out.json"]
+
+
+@pytest.mark.parametrize("method", list(PLOT_CASES))
+def test_plot_missing_folder(method, tmp_path, capsys, vm_env, monkeypatch):
+    from hybrid_opt.figures import design_figures
+
+    def boom(*a, **k):  # the check comes before any computation or drawing
+        raise AssertionError("computed before the --plot folder check")
+
+    monkeypatch.setattr(design_figures, "save_figure", boom)
+    for name in ("moore_penrose_gain", "eigen_match_gain"):
+        monkeypatch.setattr(f"hybrid_opt.design.{name}", boom)
+    monkeypatch.setattr("hybrid_opt.design.bounded.bounded_gain", boom)
+    monkeypatch.setattr("hybrid_opt.design.gamma.optimal_gamma", boom)
+    monkeypatch.setattr("hybrid_opt.design.montecarlo.montecarlo_robustness", boom)
+    bad = tmp_path / "missing" / "fig.png"
+    js = tmp_path / "out.json"
+    capsys.readouterr()
+    assert _design(method, "--plot", str(bad), "--json", str(js)) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--plot: folder of" in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == [] or [p.name for p in tmp_path.iterdir()] == ["cache"]
+
+
+def test_gain_figure_data_equals_json(tmp_path, capsys, vm_env, monkeypatch):
+    """The closed-loop rho lines of the moore-penrose figure are the JSON's numbers."""
+    from hybrid_opt.figures import design_figures
+
+    figs, real = [], design_figures.save_figure
+
+    def keep(fig, path):
+        figs.append(fig)
+        real(fig, path)
+
+    monkeypatch.setattr(design_figures, "save_figure", keep)
+    png, js = tmp_path / "mp.png", tmp_path / "mp.json"
+    assert _design("moore-penrose", "--plot", str(png), "--json", str(js)) == 0
+    doc = json.loads(js.read_text())
+    rho_ax, gain_ax = figs[0].axes
+    lines = [ln for ln in rho_ax.get_lines() if ln.get_gid() == "rho_closed"]
+    assert len(lines) == 2  # one per n
+    for ln, nv in zip(lines, (0.3, 0.9), strict=True):
+        want = sorted((d["k_e"], d["spectral_radius_closed"]) for d in doc if d["n"] == nv)
+        np.testing.assert_array_equal(ln.get_xdata(), [k for k, _ in want])
+        np.testing.assert_array_equal(ln.get_ydata(), [v for _, v in want])
+        assert ln.get_label() == f"closed loop, n={nv:g}"
+    k0 = [ln for ln in gain_ax.get_lines() if ln.get_gid() == "K_h[0]"][0]
+    np.testing.assert_array_equal(k0.get_ydata(), [d["K_h"][0] for d in doc if d["n"] == 0.3])
+    assert rho_ax.get_xscale() == "symlog"  # k_e = 0 with decades: symlog
+
+
+def test_figures_direct(tmp_path, vm_env):
+    """gamma_figure / montecarlo_figure on results (line plot for a single n)."""
+    from hybrid_opt.design.montecarlo import montecarlo_robustness
+    from hybrid_opt.figures.design_figures import montecarlo_figure
+
+    r = montecarlo_robustness("rigid-1dof-pd", delta=0.05, n=0.5, k_e=[10.0, 1e3, 1e5],
+                              samples=3, preset="3.26", executor="serial")
+    fig = montecarlo_figure(r)
+    ln = [x for x in fig.axes[1].get_lines() if x.get_gid() == "rho_max"][0]
+    np.testing.assert_array_equal(ln.get_ydata(), r.rho_max[0])
+    assert fig.axes[0].get_xscale() == "log"
+    save_figure(fig, tmp_path / "mc.png")
+    assert (tmp_path / "mc.png").stat().st_size > 1000

@@ -113,7 +113,8 @@ def test_cli_json_plot_and_export(capsys, tmp_path):
     (["lwr-joint", "--method", "kpa", "--export-c", "/nonexistent/dir/c"], "--export-c"),
     (["flexible-1dof-pd", "--method", "moore-penrose", "--export-c", "X"],
      "--export-c is for --method kpa"),
-    (["flexible-1dof-pd", "--method", "moore-penrose", "--plot", "X.png"], "--plot for kpa"),
+    (["flexible-1dof-pd", "--method", "moore-penrose", "--plot", "/nonexistent/dir/X.png"],
+     "--plot: folder of"),
 ])
 def test_cli_bad_input_one_line_exit_2(capsys, tmp_path, argv, msg):
     js = tmp_path / "out.json"

@@ -218,3 +218,13 @@ def test_failing_study_is_reported_and_the_rest_runs(tmp_path):
     page = "\n".join(_html_studies(got))
     assert "no &lt;solve&gt;" in page and "no <solve>" not in page
     assert "**failed** - RuntimeError: no <solve>" in "\n".join(_md_studies(got))
+
+
+def test_written_files_have_the_users_mode(run):
+    import stat
+
+    from hybrid_opt.cache import user_mode
+
+    _, out, _ = run
+    for p in [*out.glob("*.png"), out / "index.html", out / "report.md"]:
+        assert stat.S_IMODE(p.stat().st_mode) == user_mode(), p.name

@@ -66,8 +66,11 @@ def add_parser(sub) -> None:
     d.add_argument("--dt", type=float, default=None, metavar="S",
                    help="kpa: controller sample time of the exported reset (default 0.0005)")
     d.add_argument("--plot", default=None, metavar="FILE",
-                   help="kpa: PNG of the objective vs K_pa; robust: before/after; "
-                        "lyapunov: certificate map over --n")
+                   help="PNG figure. kpa: objective vs K_pa; robust: before/after; "
+                        "lyapunov: certificate map over --n; moore-penrose, eigen-match, "
+                        "bounded: rho and gain entries vs k_e (vs n for one k_e); gamma: "
+                        "gamma(n) and J; montecarlo: stable fraction and max rho over "
+                        "(n, k_e)")
     d.add_argument("--export-c", default=None, metavar="DIR",
                    help="kpa: write the online reset u_h + u_p as standalone C + harness")
     d.add_argument("--json", nargs="?", const="-", default=None, metavar="FILE")
@@ -76,6 +79,24 @@ def add_parser(sub) -> None:
 
 def _mat(a) -> list:
     return np.asarray(a, dtype=float).tolist()
+
+
+def check_plot(args) -> None:
+    """``--plot F``: the folder of ``F`` must exist (checked before any computation)."""
+    from hybrid_opt.figures import check_plot_path
+
+    if getattr(args, "plot", None) is not None:
+        check_plot_path(args.plot)
+
+
+def write_plot(args, name: str, *data) -> None:
+    """``--plot F``: draw ``hybrid_opt.figures.design_figures.<name>(*data)`` and write it
+    atomically (after the computation)."""
+    if getattr(args, "plot", None) is None:
+        return
+    from hybrid_opt.figures import design_figures
+
+    design_figures.save_figure(getattr(design_figures, name)(*data), args.plot)
 
 
 def _row_mp(r) -> dict:
@@ -137,9 +158,8 @@ def cmd_design(args) -> None:
         from hybrid_opt.design.kpa import cmd_kpa
 
         return cmd_kpa(args)
-    if any(getattr(args, k, None) is not None for k in ("kpa_range", "dt", "plot")):
-        raise DesignError("--kpa-range and --dt are for --method kpa; --plot for kpa, robust "
-                          "and lyapunov")
+    if any(getattr(args, k, None) is not None for k in ("kpa_range", "dt")):
+        raise DesignError("--kpa-range and --dt are for --method kpa")
     if args.method == "montecarlo":
         from hybrid_opt.design.montecarlo import cmd_montecarlo
 
@@ -186,6 +206,7 @@ def cmd_design(args) -> None:
                           "or rigid")
     if args.json not in (None, "-") and not Path(args.json).resolve().parent.is_dir():
         raise SpecError(f"--json: folder of {args.json!r} does not exist")
+    check_plot(args)
     params = parse_set(args.set)
     ctx = context(args.model, args.preset, params)
     if gamma:
@@ -218,8 +239,9 @@ def cmd_design(args) -> None:
         doc = {**head, **rows[0]}
     else:
         doc = [{**head, **row} for row in rows]
-    if args.json is not None:
-        text = json.dumps(doc, indent=1, allow_nan=False)
+    text = None if args.json is None else json.dumps(doc, indent=1, allow_nan=False)
+    write_plot(args, "gain_figure", rows, args.method)
+    if text is not None:
         emit_text(text, args.json)
         return
     gain = "K_ei" if args.method == "eigen-match" else "K_h"

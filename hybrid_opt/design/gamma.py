@@ -459,8 +459,11 @@ def cmd_gamma(args, ns, kes, params) -> None:
     r = optimal_gamma(args.model, delta=args.delta, n=ns, k_e=kes, preset=args.preset,
                       executor=executor, scheduler=args.scheduler, workers=args.workers,
                       **params)
-    if args.json is not None:
-        text = json.dumps(to_json(r), indent=1, allow_nan=False)
+    from hybrid_opt.design.cli import write_plot
+
+    text = None if args.json is None else json.dumps(to_json(r), indent=1, allow_nan=False)
+    write_plot(args, "gamma_figure", r)  # --plot's folder: checked in cmd_design
+    if text is not None:
         emit_text(text, args.json)
         return
     print(f"{'n':>6} {'gamma':>8} {'J':>10} {'rho':>8} {'|K_h|':>10}   {'(1-n)^2':>8} "

@@ -379,15 +379,9 @@ def plot_kpa(r: KpaDesign, path: str | Path) -> None:
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    try:
-        fig.savefig(tmp, dpi=110)
-        tmp.replace(path)
-    finally:
-        plt.close(fig)
-        if tmp.exists():
-            tmp.unlink()
+    from hybrid_opt.figures import save_figure
+
+    save_figure(fig, path)
 
 
 def _parse_range(text: str | None) -> tuple[float, float]:

@@ -186,6 +186,9 @@ def cmd_montecarlo(args) -> None:
     kes = parse_spec("100" if args.ke is None else args.ke, "--ke")
     if args.json not in (None, "-") and not Path(args.json).resolve().parent.is_dir():
         raise SpecError(f"--json: folder of {args.json!r} does not exist")
+    from hybrid_opt.design.cli import check_plot, write_plot
+
+    check_plot(args)
     if args.scheduler is not None:
         executor = "dask"
     else:
@@ -195,8 +198,9 @@ def cmd_montecarlo(args) -> None:
                               seed=0 if args.seed is None else args.seed, preset=args.preset,
                               executor=executor, scheduler=args.scheduler, workers=args.workers,
                               **parse_set(args.set))
-    if args.json is not None:
-        text = json.dumps(r.to_dict(), indent=1, allow_nan=False)
+    text = None if args.json is None else json.dumps(r.to_dict(), indent=1, allow_nan=False)
+    write_plot(args, "montecarlo_figure", r)
+    if text is not None:
         emit_text(text, args.json)
         return
     spread = ", ".join(f"{k} +-{100 * w:g} %" for k, w in r.spread.items())

@@ -1,4 +1,55 @@
-"""Figures of the thesis reproduced with the project's tools."""
+"""Figures of the thesis reproduced with the project's tools, and the one way they are saved."""
+
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+
+from symbolic.errors import HybridOptError
+
+
+class PlotPathError(HybridOptError):
+    """A plot destination whose folder does not exist or whose format is unknown."""
+
+
+def plot_formats() -> list[str]:
+    """File extensions matplotlib can write (``png``, ``pdf``, ``svg``, ...)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    return sorted(FigureCanvasAgg(Figure()).get_supported_filetypes())
+
+
+def check_plot_path(path: str | os.PathLike[str], flag: str = "--plot") -> None:
+    """Check a plot destination before any computation: folder exists, format known."""
+    p = Path(path)
+    if not p.resolve().parent.is_dir():
+        raise PlotPathError(f"{flag}: folder of {str(path)!r} does not exist")
+    fmt = p.suffix.lstrip(".").lower()
+    if fmt not in plot_formats():
+        raise PlotPathError(f"{flag}: unknown image format {p.suffix or '(none)'!r} of "
+                            f"{str(path)!r}; use one of {', '.join(plot_formats())}")
+
+
+def save_figure(fig, path: str | os.PathLike[str], *, dpi: int = 110, **savefig) -> str:
+    """Write a matplotlib figure to ``path`` atomically, with the user's file mode; close it.
+
+    The format follows the extension (checked by :func:`check_plot_path`).  Returns the
+    path as a string.
+    """
+    import matplotlib.pyplot as plt
+
+    from hybrid_opt.cache import atomic_write_bytes
+
+    check_plot_path(path, "figure path")
+    buf = io.BytesIO()
+    try:
+        fig.savefig(buf, format=Path(path).suffix.lstrip(".").lower(), dpi=dpi, **savefig)
+    finally:
+        plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue(), shared=True)
+    return str(path)
 
 
 def figure_function(figure, number: str):

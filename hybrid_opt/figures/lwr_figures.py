@@ -54,7 +54,7 @@ from pathlib import Path
 
 import matplotlib
 
-from hybrid_opt.figures import figure_function
+from hybrid_opt.figures import figure_function, save_figure
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -352,8 +352,7 @@ def _figure(number: str, out_path, *, fast: bool = False) -> dict:
     fig.tight_layout()
     out_path = Path(out_path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, out_path)
 
     hybrid = {k: v for k, v in facts.items() if v["controller"] == "hybrid"}
     alive = {k: v for k, v in hybrid.items() if not v["unbounded"]}

@@ -43,6 +43,7 @@ from matplotlib.colors import ListedColormap  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
+from hybrid_opt.figures import save_figure  # noqa: E402
 from hybrid_opt.stability import boundary, stability_map  # noqa: E402
 from symbolic.numeric import mode_stability, numeric_model  # noqa: E402
 
@@ -215,8 +216,7 @@ def _axes(ax, title: str) -> None:
 def _save(fig, out_path) -> str:
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=120, bbox_inches="tight")
-    plt.close(fig)
+    save_figure(fig, out, dpi=120, bbox_inches="tight")
     return str(out)
 
 

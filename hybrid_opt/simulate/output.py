@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import io
 import json
 from pathlib import Path
 
-from hybrid_opt.cache import atomic_write_bytes, atomic_write_text
+from hybrid_opt.cache import atomic_write_text
 
 from .run import SimulationResult
 
@@ -63,11 +62,9 @@ def plot(results: list[SimulationResult], path: str | Path, title: str | None = 
     ax.set_title(title or f"{results[0].model}")
     ax.grid(True, alpha=0.3)
     ax.legend()
-    buf = io.BytesIO()
-    suffix = Path(path).suffix.lstrip(".") or "png"
-    fig.savefig(buf, format=suffix)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue())
+    from hybrid_opt.figures import save_figure
+
+    save_figure(fig, path, dpi=100)
 
 
 def write_text(path: str | Path, text: str) -> None:
