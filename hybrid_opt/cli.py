@@ -300,8 +300,10 @@ def cmd_simulate(args) -> None:
     for flag, path in (("--json", args.json), ("--csv", args.csv), ("--plot", args.plot)):
         if path not in (None, "-") and not Path(path).resolve().parent.is_dir():
             raise UsageError(f"{flag}: folder of {path!r} does not exist")
-    if args.plot and Path(args.plot).suffix.lower() not in (".png", ".pdf", ".svg", ".eps"):
-        raise UsageError("--plot: file must end in .png, .pdf, .svg or .eps")
+    if args.plot:
+        from hybrid_opt.figures import check_plot_path
+
+        check_plot_path(args.plot)
     controllers = (["hybrid", "impedance", "admittance", "ideal"] if args.controller == "all"
                    else [args.controller])
     runs = []

@@ -40,8 +40,10 @@ def _check_outputs(args) -> None:
         if not Path(path).resolve().parent.is_dir():
             raise SpecError(f"--{flag}: folder of {path!r} does not exist")
     plot = getattr(args, "plot", None)
-    if plot and Path(plot).suffix.lower() not in (".png", ".pdf", ".svg"):
-        raise SpecError("--plot: file must end in .png, .pdf or .svg")
+    if plot:
+        from hybrid_opt.figures import check_plot_path
+
+        check_plot_path(plot)
 
 
 def _params(args):

@@ -155,3 +155,27 @@ def test_figures_direct(tmp_path, vm_env):
     assert fig.axes[0].get_xscale() == "log"
     save_figure(fig, tmp_path / "mc.png")
     assert (tmp_path / "mc.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("argv", [
+    ["simulate", "rigid-1dof"],
+    ["stability", "rigid-1dof", "--delta", "0.05", "--n", "0.5", "--ke", "100"],
+    ["design", "lwr-joint", "--method", "kpa"],
+    ["design", "rigid-1dof-pd", "--method", "robust"],
+    ["design", "rigid-1dof-pd", "--method", "moore-penrose"],
+])
+def test_unknown_plot_format_is_refused_before_computing(argv, tmp_path, capsys, monkeypatch):
+    import hybrid_opt.design.kpa as kpa
+    import hybrid_opt.design.robust as robust
+
+    def boom(*a, **k):
+        raise AssertionError("computed before checking --plot")
+
+    monkeypatch.setattr(kpa, "optimal_kpa", boom)
+    monkeypatch.setattr(robust, "robust_range", boom)
+    from hybrid_opt.cli import main
+
+    assert main(argv + ["--plot", str(tmp_path / "out.bad")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown image format '.bad'" in err[0] and "png" in err[0]
+    assert not list(tmp_path.iterdir())

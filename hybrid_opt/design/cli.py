@@ -143,6 +143,9 @@ def cmd_design(args) -> None:
         planned = " (planned, not implemented)" if args.method in PLANNED else ""
         raise DesignError(f"--method {args.method!r}{planned}: implemented methods are "
                           f"{', '.join(IMPLEMENTED)}")
+    if args.json not in (None, "-") and not Path(args.json).resolve().parent.is_dir():
+        raise SpecError(f"--json: folder of {args.json!r} does not exist")
+    check_plot(args)  # output paths first: nothing is computed for an unusable destination
     if getattr(args, "export_c", None) is not None and args.method not in EXPORT_C:
         raise DesignError(f"--export-c is for --method {' or '.join(EXPORT_C)} (the methods "
                           f"with an online measured-force reset), not {args.method}")
