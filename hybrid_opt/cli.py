@@ -231,6 +231,9 @@ def _add_simulate_parser(sub) -> None:
                         "(3.59)/(5.96) on X_i(t_k) must be passed as K_switch = K_h "
                         "expm(-A_i (1-n) delta) (design moore-penrose result K_switch, "
                         "hybrid_opt.design.switch_gain); equal at n = 1")
+    s.add_argument("--plant", choices=["auto", "exact", "rk"], default="auto",
+                   help="sampled plant: exact ZOH discretisation (linear plants; auto: "
+                        "where possible) or Runge-Kutta substeps")
     s.add_argument("--dof", type=int, help="number of joints of the N-DOF models (default 2)")
     s.add_argument("--x0", type=_number_or_list,
                    help="equilibrium x_0 (default 1); N-DOF: one value or one per joint")
@@ -279,7 +282,7 @@ def cmd_simulate(args) -> None:
     options: dict[str, object] = {
         "sample_time": args.sample_time, "delay": args.delay, "noise": args.noise,
         "seed": args.seed, "x0": args.x0, "x_init": args.x_init, "m_hat": args.m_hat,
-        "gravity_compensation": not args.no_gravity_compensation,
+        "gravity_compensation": not args.no_gravity_compensation, "plant": args.plant,
     }
     if args.dof is not None:
         if args.model not in NDOF:

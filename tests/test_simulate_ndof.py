@@ -133,6 +133,27 @@ def test_sampled_options_run_and_noise_is_seeded(vm_env):
     json.dumps(a.as_dict())
 
 
+@pytest.mark.parametrize("controller", ["hybrid", "admittance"])
+def test_sampled_exact_plant_matches_many_rk_substeps(vm_env, controller):
+    # M / 4 and k_e = 3e3: a plant stiff enough that one DP5 substep per 1 ms sample
+    # misses by ~1e-8, with both loops still stable sampled
+    over = LINEAR | {"M": [[0.5, 0.075], [0.075, 0.25]]}
+    kw = dict(dof=2, controller=controller, n=0.5, delta=0.05, k_e=3e3, duration=0.2,
+              overrides=over, x0=Q0, env_rest=[0.2, -0.3], x_init=[0.0, -0.2],
+              friction=(0.5, 0.0))
+    exact = _states(simulate("rigid-ndof-linear", plant="exact", substeps=1, **kw))
+    scale = np.max(np.abs(exact))
+    auto = _states(simulate("rigid-ndof-linear", substeps=1, **kw))
+    assert np.array_equal(auto, exact)  # auto: exact for the linear plant
+    rk = _states(simulate("rigid-ndof-linear", plant="rk", substeps=32, **kw))
+    assert np.max(np.abs(rk - exact)) / scale < 1e-9
+    coarse = _states(simulate("rigid-ndof-linear", plant="rk", substeps=1, **kw))
+    assert np.max(np.abs(coarse - exact)) / scale > 1e-9  # the check can fail
+    # the substeps serve the reference ODE only: the exact run does not depend on them
+    more = _states(simulate("rigid-ndof-linear", plant="exact", substeps=4, **kw))
+    assert np.max(np.abs(more - exact)) / scale < 1e-12
+
+
 def test_divergence_reports_the_time_and_truncates(vm_env):
     # K_p = 1e6 does not survive a 3-sample sensor delay
     kw = dict(dof=2, controller="admittance", duration=1.0, delay=0.003)
@@ -165,6 +186,9 @@ def test_controller_without_gravity_compensation_misses_the_ideal(vm_env):
     ("rigid-ndof-nonlinear", dict(overrides={"l_1": 0.0}), NdofInputError, "must be > 0"),
     ("rigid-ndof-linear", dict(n=0.33), HybridOptError, "n*delta"),
     ("rigid-ndof-linear", dict(gravity_compensation=False), NdofInputError, "with gravity"),
+    ("rigid-ndof-nonlinear", dict(plant="exact"), NdofInputError, "needs a linear plant"),
+    ("rigid-ndof-linear", dict(plant="exact", friction=(0.5, 0.2)), NdofInputError,
+     "Coulomb friction"),
 ])
 def test_bad_input_is_one_line_error(vm_env, model, kw, error, words):
     args = dict(controller="hybrid", n=0.5, delta=0.05, k_e=100.0, duration=0.1) | kw
@@ -176,6 +200,8 @@ def test_bad_input_is_one_line_error(vm_env, model, kw, error, words):
 
 @pytest.mark.parametrize("extra, words", [
     (["--dof", "9"], "dof"), (["--x0", "1,2,3"], "x0"), (["--x0", "a,b"], "--x0"),
+    (["--plant", "exact", "--friction", "0.5,0.2"], "needs a linear plant"),
+    (["--plant", "ode"], "--plant"),
 ])
 def test_cli_bad_input_exits_2_with_one_line(vm_env, capsys, tmp_path, extra, words):
     out = tmp_path / "r.json"
@@ -184,6 +210,16 @@ def test_cli_bad_input_exits_2_with_one_line(vm_env, capsys, tmp_path, extra, wo
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and words in err
     assert not out.exists()
+
+
+def test_cli_plant_option_reaches_the_simulator(vm_env, capsys, tmp_path):
+    out = tmp_path / "r.json"
+    assert main(["simulate", "rigid-ndof-linear", "--duration", "0.1", "--ke", "1e4",
+                 "--plant", "rk", "--json", str(out)]) == 0, capsys.readouterr().err
+    doc = json.loads(out.read_text())
+    assert doc["params"]["plant"] == "rk"
+    direct = simulate("rigid-ndof-linear", duration=0.1, k_e=1e4, plant="rk")
+    assert np.array_equal(np.array(doc["states"]["q_1"]), direct.states["q_1"])
 
 
 def test_cli_dof_on_a_1dof_model_is_an_error(vm_env, capsys):

@@ -34,6 +34,12 @@ default 0) and ``env_rest`` (default 0) are numbers (the same for every joint) o
 number per joint. Friction ``-b qdot_j - c sign(qdot_j)`` and the saturation
 ``|tau_j| <= u_max`` act per joint; delay and noise are on the sampled ``q, qdot, tau_ext``.
 
+Sampled (ZOH) runs advance the plant under the held command exactly where it is linear,
+``rigid-ndof-linear`` without Coulomb friction: ``z(t_k + dt) = Phi z + Gamma [tau; 1]``
+by the augmented matrix exponential of its ``(A, B, c)`` (:func:`plant_linearisation`,
+:func:`hybrid_opt.simulate.run.zoh_discretisation`); otherwise, or with ``plant="rk"``, by
+Runge-Kutta substeps (option ``plant``). The reference ODE is always integrated.
+
 Results name the states after the spec's symbols, ``q_1 .. q_N, qdot_1 .. qdot_N`` and
 ``q_d_1 .. q_d_N, qdot_d_1 .. qdot_d_N`` (as the 1-DOF results use ``x, xdot, x_d,
 xdot_d``); ``force`` and ``control`` are ``(N, steps + 1)`` arrays. Metrics
@@ -61,7 +67,15 @@ from .integrators import integrate
 from .kernels import Accumulator, compile_disabled
 from .metrics import run_metrics, switch_jumps
 from .options import Options, SimulationDivergedError, SimulationInputError
-from .run import SimulationResult, _check_divergence, _grid, _options, substeps_for
+from .run import (
+    SimulationResult,
+    _check_divergence,
+    _grid,
+    _options,
+    substeps_for,
+    zoh_discretisation,
+)
+from .steps import zoh_apply
 
 #: the planar two-link arm of ``rigid-ndof-nonlinear`` (kg, m, m/s^2)
 ARM_DEFAULTS = {"m_1": 1.0, "m_2": 1.0, "l_1": 0.5, "l_2": 0.5, "g": 9.81}
@@ -322,17 +336,19 @@ def continuous_step(model_id: str, dof: int, dt: float, substeps: int,
 
 @cache
 def sampled_step(model_id: str, dof: int, dt: float, substeps: int, method: str,
-                 delay: int) -> ca.Function:
-    """``(X = [z; w; tau_held; f_held; buffer], c = [mode, reset, update, noise], p, s)``.
+                 delay: int, exact: bool) -> ca.Function:
+    """``(X = [z; w; tau_held; f_held; buffer], c = [mode, reset, update, noise], p, s, e)``.
 
     At an update the controller samples the (delayed, noisy) ``q, qdot, tau_ext``, resets
     the reference if asked and holds its command and force reading (ZOH); the plant is
-    advanced by Runge-Kutta substeps under the held command. ``y = [tau, tau_ext]``.
+    advanced under the held command by ``e = [Phi, Gamma]`` (``exact``, a linear plant) or
+    by Runge-Kutta substeps (``e`` unused). ``y = [tau, tau_ext]``.
     """
     laws = ndof_laws(model_id, dof)
     n = dof
     nm = 3 * n
     X, c, p, s = _symbols(laws, 6 * n + delay * nm, 3 + nm)
+    e = ca.SX.sym("e", 2 * n * (3 * n + 1))
     mode, reset, update, noise = c[0], c[1], c[2], c[3:]
     z, w = X[:2 * n], X[2 * n:4 * n]
     u_held, f_held, buf = X[4 * n:5 * n], X[5 * n:6 * n], X[6 * n:]
@@ -354,11 +370,26 @@ def sampled_step(model_id: str, dof: int, dt: float, substeps: int, method: str,
         f = _env(zz[:n], s, n)
         return laws.plant(zz, u1, f + _friction(zz[n:], s, n), p)
 
-    z1 = integrate(plant, z, dt, substeps, method)
+    z1 = zoh_apply(e, z, u1) if exact else integrate(plant, z, dt, substeps, method)
     w1 = integrate(lambda ww: gate * laws.reference(ww, f1, p), w0, dt, substeps, method)
     X1 = ca.vertcat(z1, w1, u1, f1, buf1)
-    return ca.Function("ndof_sampled_step", [X, c, p, s], [X1, ca.vertcat(u1, f_true)],
-                       ["X", "c", "p", "s"], ["X1", "y"])
+    return ca.Function("ndof_sampled_step", [X, c, p, s, e], [X1, ca.vertcat(u1, f_true)],
+                       ["X", "c", "p", "s", "e"], ["X1", "y"])
+
+
+@cache
+def plant_linearisation(model_id: str, dof: int) -> ca.Function:
+    """``(z, p, s) -> (A, B, c)``: ``zdot = A z + B tau + c`` of the plant with the spring
+    environment and viscous friction (no Coulomb), at ``z`` (exact for the linear model)."""
+    laws = ndof_laws(model_id, dof)
+    n = dof
+    z, _, p, s = _symbols(laws, 2 * n, None)
+    u = ca.SX.sym("u", n)
+    ftot = _env(z[:n], s, n) - s[n * n + n] * z[n:]
+    rhs = laws.plant(z, u, ftot, p)
+    a, b = ca.jacobian(rhs, z), ca.jacobian(rhs, u)
+    c0 = ca.substitute(rhs - a @ z - b @ u, ca.vertcat(z, u), ca.DM.zeros(3 * n))
+    return ca.Function("ndof_plant_lin", [z, p, s], [a, b, c0])
 
 
 @cache
@@ -524,7 +555,9 @@ def simulate_ndof(model: str, *, controller: str, n: float, delta: float, k_e: f
     switched by (4.9) with the reset (4.21)-(4.22) / (4.61)-(4.64) (module doc). Extra
     options: ``dof`` (default 2), ``m_hat`` (scalar factor of the controller's mass
     matrix, default 1), and ``x0``, ``x_init``, ``env_rest`` per joint; the arm parameters
-    ``m_1, m_2, l_1, l_2, g`` of the nonlinear model go in ``overrides``.
+    ``m_1, m_2, l_1, l_2, g`` of the nonlinear model go in ``overrides``. ``plant``:
+    "auto" integrates a sampled run's plant exactly where it is linear (module doc),
+    "exact" insists on it (:class:`NdofInputError` otherwise), "rk" uses Runge-Kutta.
     """
     dof = _dof(options.pop("dof", None))
     laws = ndof_laws(model, dof)
@@ -543,10 +576,14 @@ def simulate_ndof(model: str, *, controller: str, n: float, delta: float, k_e: f
     if options.get("environment") == "surface":
         raise NdofInputError(f"environment 'surface' is not available for {model}; "
                              "use spring or free")
-    if options.get("plant") == "exact":
-        raise NdofInputError(f"plant = exact is not available for {model}; the sampled "
-                             "plant is integrated by Runge-Kutta")
     o = _options(controller, n, delta, k_e, duration, dt, options)
+    linear = model == "rigid-ndof-linear" and o.friction[1] == 0
+    if o.plant == "exact" and not linear:
+        why = ("has Coulomb friction" if model == "rigid-ndof-linear" else
+               "is the nonlinear two-link arm")
+        raise NdofInputError(f"plant = exact needs a linear plant, and {model} {why}; use "
+                             "plant = auto or rk")
+    exact = linear and o.plant != "rk"
     values, p = _parameters(laws, o.k_e, preset, dict(overrides or {}), q0, m_hat,
                             getattr(o, "gravity_compensation", True))
     kmat = np.zeros((dof, dof)) if o.environment == "free" else np.asarray(values["k_e"])
@@ -585,7 +622,13 @@ def simulate_ndof(model: str, *, controller: str, n: float, delta: float, k_e: f
             meas0 = np.concatenate([z0, f_init])
             X0 = np.concatenate([z0, w0, np.zeros(dof), f_init,
                                  np.tile(meas0, grid["delay"])])
-            sub = substeps_for(o, _rho(jac[2:]))
+            if exact:  # the plant's Phi, Gamma; the substeps serve the reference only
+                a, b, c0 = (np.array(m) for m in plant_linearisation(model, dof)(z0, p, s))
+                e = zoh_discretisation(a, b, c0, o.dt)
+                sub = substeps_for(o, _rho(jac[3:]))
+            else:
+                e = np.zeros(2 * dof * (3 * dof + 1))
+                sub = substeps_for(o, _rho(jac[2:]))
             c = np.zeros((steps, 3 + 3 * dof))
             c[:, 0], c[:, 1], c[:, 2] = grid["mode"], grid["reset"], grid["update"]
             if o.noise or o.noise_states:
@@ -595,8 +638,8 @@ def simulate_ndof(model: str, *, controller: str, n: float, delta: float, k_e: f
                 noise[2 * dof:] *= o.noise
                 noise[:, grid["update"] == 0] = 0.0
                 c[:, 3:] = noise.T
-            kern = kernel("sampled", model, dof, o.dt, sub, o.method, grid["delay"])
-            Xs, Ys = kern.run(X0, (p, s), c)
+            kern = kernel("sampled", model, dof, o.dt, sub, o.method, grid["delay"], exact)
+            Xs, Ys = kern.run(X0, (p, s, e), c)
         X = np.column_stack([X0[:4 * dof], Xs[:, :4 * dof].T])
         Y = np.ascontiguousarray(Ys.T)
         states = {name: X[i] for i, name in enumerate(laws.coord_names)}

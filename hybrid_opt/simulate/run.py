@@ -303,15 +303,22 @@ def _sampled_plant(model: str, zk: bytes, pk: bytes, sk: bytes, dt: float,
     nz = laws.nz
     a, b, c0 = (np.array(m) for m in plant_linearisation(model)(
         np.frombuffer(zk), 0.0, np.frombuffer(pk), np.frombuffer(sk)))
-    e = np.zeros(nz * (nz + 2))
-    if exact:
-        aug = np.zeros((nz + 2, nz + 2))
-        aug[:nz, :nz] = a
-        aug[:nz, nz] = b.ravel()
-        aug[:nz, nz + 1] = c0.ravel()
-        phi = scipy.linalg.expm(aug * dt)[:nz]
-        e = np.concatenate([phi[:, :nz].ravel(order="F"), phi[:, nz:].ravel(order="F")])
+    e = zoh_discretisation(a, b, c0, dt) if exact else np.zeros(nz * (nz + 2))
     return _rho([a]), _frozen(e)
+
+
+def zoh_discretisation(a: np.ndarray, b: np.ndarray, c0: np.ndarray, dt: float) -> np.ndarray:
+    """``e = [Phi, Gamma]`` (column-major) of ``zdot = a z + b u + c0`` with ``u`` held over
+    ``dt``: ``z(dt) = Phi z + Gamma [u; 1]``, from the augmented matrix exponential
+    ``expm([[a, b, c0], [0, 0, 0]] dt) = [[Phi, Gamma], [0, I]]`` (applied by
+    :func:`hybrid_opt.simulate.steps.zoh_apply`)."""
+    nz = a.shape[0]
+    gam = np.column_stack([np.reshape(b, (nz, -1)), np.reshape(c0, (nz, 1))])
+    aug = np.zeros((nz + gam.shape[1], nz + gam.shape[1]))
+    aug[:nz, :nz] = a
+    aug[:nz, nz:] = gam
+    phi = scipy.linalg.expm(aug * dt)[:nz]
+    return np.concatenate([phi[:, :nz].ravel(order="F"), phi[:, nz:].ravel(order="F")])
 
 
 def clear_memos() -> None:

@@ -62,6 +62,15 @@ def _free_input(laws: ModelLaws, z: ca.SX, f: ca.SX, p: ca.SX, s: ca.SX) -> ca.S
     return ca.repmat(ca.dot(kh, xi) + s[7] * f, laws.n_free, 1)
 
 
+def zoh_apply(e: ca.SX, z: ca.SX, u: ca.SX) -> ca.SX:
+    """``Phi z + Gamma [u; 1]``: the exact step of a linear plant under the held ``u``, with
+    ``e = [Phi, Gamma]`` column-major (:func:`hybrid_opt.simulate.run.zoh_discretisation`)."""
+    nz, nu = z.numel(), u.numel()
+    phi = ca.reshape(e[:nz * nz], nz, nz)
+    gam = ca.reshape(e[nz * nz:], nz, nu + 1)
+    return phi @ z + gam @ ca.vertcat(u, 1)
+
+
 def _link(laws: ModelLaws, z: ca.SX) -> tuple[ca.SX, ca.SX]:
     half = laws.nz // 2
     return z[0], z[half]
@@ -127,9 +136,7 @@ def sampled_step(model_id: str, dt: float, substeps: int, method: str, delay: in
     u1 = ca.if_else(update > 0.5, u_new, u_held)
     f1 = ca.if_else(update > 0.5, fm, f_held)
     if exact:
-        phi = ca.reshape(e[:nz * nz], nz, nz)
-        gam = ca.reshape(e[nz * nz:], nz, 2)
-        z1 = phi @ z + gam @ ca.vertcat(u1, 1)
+        z1 = zoh_apply(e, z, u1)
     else:
         def plant(zz: ca.SX) -> ca.SX:
             x, xd = _link(laws, zz)
