@@ -66,16 +66,17 @@ from symbolic.numeric import resolve
 from .integrators import integrate
 from .kernels import Accumulator, compile_disabled
 from .metrics import run_metrics, switch_jumps
-from .options import Options, SimulationDivergedError, SimulationInputError
+from .options import Options, SimulationInputError
 from .run import (
     SimulationResult,
     _check_divergence,
     _grid,
     _options,
+    divergence_time,
     substeps_for,
     zoh_discretisation,
 )
-from .steps import zoh_apply
+from .steps import delayed, zoh_apply
 
 #: the planar two-link arm of ``rigid-ndof-nonlinear`` (kg, m, m/s^2)
 ARM_DEFAULTS = {"m_1": 1.0, "m_2": 1.0, "l_1": 0.5, "l_2": 0.5, "g": 9.81}
@@ -354,11 +355,7 @@ def sampled_step(model_id: str, dof: int, dt: float, substeps: int, method: str,
     u_held, f_held, buf = X[4 * n:5 * n], X[5 * n:6 * n], X[6 * n:]
     f_true = _env(z[:n], s, n)
     now = ca.vertcat(z, f_true) + noise
-    if delay:
-        meas = buf[:nm]
-        buf1 = ca.if_else(update > 0.5, ca.vertcat(buf[nm:], now), buf)
-    else:
-        meas, buf1 = now, buf
+    meas, buf1 = delayed(now, buf, update, nm, delay)
     zm, fm = meas[:2 * n], meas[2 * n:]
     w0 = ca.if_else(reset * update > 0.5, laws.reset(zm, fm, s[:n * n], p), w)
     tau = ca.if_else(mode > 0.5, laws.law_a(zm, w0, fm, p), laws.law_i(zm, fm, p))
@@ -661,14 +658,8 @@ def simulate_ndof(model: str, *, controller: str, n: float, delta: float, k_e: f
     q = X[:dof]
     force = -kmat @ (q - rest[:, None])
     div = _check_divergence(t, X, scale)
-    diverged_at = None
-    if div is not None:
-        when = float(t[div])
-        if o.on_diverge == "raise":
-            raise SimulationDivergedError(
-                f"{o.controller} run of {model} (dof {dof}) diverged at t = {when:.6g} s "
-                f"(state beyond {1e6 * scale:g} or not finite)")
-        diverged_at = when
+    diverged_at = divergence_time(o, f"{model} (dof {dof})", t, div, scale)
+    if diverged_at is not None:
         keep = slice(0, max(div, 1))
         t, q, force, u, res_mode = t[keep], q[:, keep], force[:, keep], u[:, keep], \
             res_mode[keep]

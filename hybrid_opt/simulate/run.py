@@ -269,6 +269,20 @@ def _check_divergence(t: np.ndarray, states: np.ndarray, scale: float) -> int | 
     return int(rows[0]) if rows.size else None
 
 
+def divergence_time(o: Options, label: str, t: np.ndarray, div: int | None,
+                    scale: float) -> float | None:
+    """Time of the first divergent sample ``div`` (None if none); raises the plain-message
+    :class:`SimulationDivergedError` unless ``o.on_diverge == "truncate"``."""
+    if div is None:
+        return None
+    when = float(t[div])
+    if o.on_diverge == "raise":
+        raise SimulationDivergedError(
+            f"{o.controller} run of {label} diverged at t = {when:.6g} s "
+            f"(state beyond {DIVERGENCE_FACTOR * scale:g} or not finite)")
+    return when
+
+
 def _run_ideal(model: str, laws: ModelLaws, o: Options, p, s, steps: int) -> np.ndarray:
     """The ideal response on the link states, ``(2, steps + 1)`` (read-only, memoised)."""
     return _ideal(model, _bytes(p), _bytes(s), float(o.x_init), o.dt, steps, o.substeps,
@@ -468,14 +482,8 @@ def simulate(model: str, *, controller: str = "hybrid", n: float = 0.5, delta: f
         to_adm = switch & (mode > 0.5)
         jumps_ai, jumps_ia = jump[to_adm], jump[switch & ~to_adm]
     force = env_np(x_arr)
-    diverged_at = None
-    if div is not None:
-        when = float(t[div])
-        if o.on_diverge == "raise":
-            raise SimulationDivergedError(
-                f"{o.controller} run of {model} diverged at t = {when:.6g} s "
-                f"(state beyond {DIVERGENCE_FACTOR * scale:g} or not finite)")
-        diverged_at = when
+    diverged_at = divergence_time(o, model, t, div, scale)
+    if diverged_at is not None:
         keep = slice(0, max(div, 1))
         t, x_arr, force, u, res_mode = t[keep], x_arr[keep], force[keep], u[keep], res_mode[keep]
         states = {k: v[keep] for k, v in states.items()}

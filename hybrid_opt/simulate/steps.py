@@ -62,6 +62,18 @@ def _free_input(laws: ModelLaws, z: ca.SX, f: ca.SX, p: ca.SX, s: ca.SX) -> ca.S
     return ca.repmat(ca.dot(kh, xi) + s[7] * f, laws.n_free, 1)
 
 
+def delayed(now: ca.SX, buf: ca.SX, update: ca.SX, nm: int,
+            delay: int) -> tuple[ca.SX, ca.SX]:
+    """Sensor delay of ``delay`` samples: ``(measurement used now, next buffer)``.
+
+    ``buf`` holds the last ``delay`` measurement vectors of length ``nm``, oldest first;
+    it shifts only at a controller update.
+    """
+    if not delay:
+        return now, buf
+    return buf[:nm], ca.if_else(update > 0.5, ca.vertcat(buf[nm:], now), buf)
+
+
 def zoh_apply(e: ca.SX, z: ca.SX, u: ca.SX) -> ca.SX:
     """``Phi z + Gamma [u; 1]``: the exact step of a linear plant under the held ``u``, with
     ``e = [Phi, Gamma]`` column-major (:func:`hybrid_opt.simulate.run.zoh_discretisation`)."""
@@ -123,11 +135,7 @@ def sampled_step(model_id: str, dt: float, substeps: int, method: str, delay: in
     buf = X[nz + nw + 2:]
     f_true, _ = env_force(z[0], s)
     now = ca.vertcat(z, f_true) + noise
-    if delay:
-        meas = buf[:nm]
-        buf1 = ca.if_else(update > 0.5, ca.vertcat(buf[nm:], now), buf)
-    else:
-        meas, buf1 = now, buf
+    meas, buf1 = delayed(now, buf, update, nm, delay)
     zm, fm = meas[:nz], meas[nz]
     _, km = env_force(zm[0], s)
     v = _free_input(laws, zm, fm, p, s)
