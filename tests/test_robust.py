@@ -123,3 +123,62 @@ def test_cli_json_and_errors(tmp_path, capsys):
     assert not bad.exists()
     assert main(["design", "rigid-1dof-pd", "--method", "moore-penrose",
                  "--objective", "range"]) == 2
+
+
+def test_range_delta_free_confirmed_by_stability_map():
+    from hybrid_opt.stability import stability_map
+
+    kw = dict(n=0.5, points=5, ke_cap=1e5, preset="2.33", delta=0.05)
+    fixed = robust_range("rigid-1dof", executor="serial", **kw)
+    free = robust_range("rigid-1dof", delta_bounds=(0.01, 0.05), executor="pool", workers=2,
+                        **kw)
+    assert free.solver["success"] and free.verified and not free.shrunk
+    assert 0.01 <= free.delta <= 0.05 and free.settings["delta_bounds"] == [0.01, 0.05]
+    # starts: the given delta and both bounds (here the given delta is the upper bound)
+    assert sorted(s["delta_start"] for s in free.starts) == pytest.approx([0.01, 0.05])
+    # independent dense map at the returned (n, delta): stable on [0, k_max], not beyond
+    kes = np.expm1(np.linspace(0.0, np.log1p(free.k_max), 400))
+    rho = stability_map("rigid-1dof", delta=free.delta, n=[free.n], k_e=kes,
+                        preset="2.33")[0]
+    assert rho.max() < 1.0
+    assert stability_map("rigid-1dof", delta=free.delta, n=[free.n],
+                         k_e=[free.k_max * 1.01], preset="2.33")[0][0] >= 1.0
+    assert free.k_max >= fixed.k_max
+    assert free.k_max > 1.2 * fixed.k_max  # the period is a real lever here (2.33)
+
+
+def test_cli_delta_bounds(tmp_path, capsys, monkeypatch):
+    from hybrid_opt.design import robust
+
+    seen = {}
+
+    def small(*a, **k):  # the CLI has no --points: a small design grid keeps this quick
+        seen.update(k)
+        return orig(*a, **{**k, "points": 5})
+
+    orig = robust.robust_range
+    monkeypatch.setattr(robust, "robust_range", small)
+    out = tmp_path / "d.json"
+    code = main(["design", "rigid-1dof", "--preset", "2.33", "--method", "robust",
+                 "--n", "0.5", "--delta", "0.01", "--delta-bounds", "0.01:0.012",
+                 "--ke-range", "0:1e5", "--workers", "2", "--json", str(out)])
+    assert code == 0
+    doc = json.loads(out.read_text())
+    assert seen["delta_bounds"] == (0.01, 0.012) and seen["delta"] == 0.01
+    assert doc["settings"]["delta_bounds"] == [0.01, 0.012]
+    assert 0.01 <= doc["delta"] <= 0.012 and doc["verified"] and doc["k_max"] > 2.5e4
+    capsys.readouterr()
+    bad = tmp_path / "bad.json"
+    for argv in (["--delta-bounds", "0.2:0.01"], ["--delta-bounds", "0.1:0.1"],
+                 ["--delta-bounds", "0:0.1"], ["--delta-bounds", "-1:0.1"],
+                 ["--delta-bounds", "x"], ["--delta-bounds", "0.01:0.1:1"],
+                 ["--delta-bounds", "0.01:inf"]):
+        code = main(["design", "rigid-1dof-pd", "--preset", "3.26", "--method", "robust",
+                     "--json", str(bad), *argv])
+        err = capsys.readouterr().err
+        assert code == 2 and err.count("\n") == 1 and "Traceback" not in err, argv
+        assert "--delta-bounds" in err, argv
+    assert not bad.exists()
+    assert main(["design", "rigid-1dof-pd", "--method", "moore-penrose",
+                 "--delta-bounds", "0.01:0.1"]) == 2
+    assert "--delta-bounds" in capsys.readouterr().err

@@ -59,6 +59,9 @@ def add_parser(sub) -> None:
                    help="robust: widest stable k_e range (default) or minimax tracking")
     d.add_argument("--n-bounds", default=None, metavar="LO:HI",
                    help="robust: make n a decision variable in [LO, HI]")
+    d.add_argument("--delta-bounds", default=None, metavar="LO:HI",
+                   help="robust: make the period delta a decision variable in [LO, HI] s "
+                        "(started at --delta and at both bounds for the range)")
     d.add_argument("--workers", type=int, default=None, metavar="N",
                    help="montecarlo: local worker processes (1: in this process)")
     d.add_argument("--kpa-range", default=None, metavar="LO:HI",
@@ -150,8 +153,10 @@ def cmd_design(args) -> None:
         raise DesignError(f"--export-c is for --method {' or '.join(EXPORT_C)} (the methods "
                           f"with an online measured-force reset), not {args.method}")
     if args.method != "robust" and (getattr(args, "objective", None) is not None
-                                    or getattr(args, "n_bounds", None) is not None):
-        raise DesignError("--objective and --n-bounds are for --method robust")
+                                    or getattr(args, "n_bounds", None) is not None
+                                    or getattr(args, "delta_bounds", None) is not None):
+        raise DesignError("--objective, --n-bounds and --delta-bounds are for --method "
+                          "robust")
     if args.method == "robust" or (args.method == "lyapunov"
                                    and getattr(args, "plot", None) is not None):
         from hybrid_opt.design.robust import cmd_lyapunov_plot, cmd_robust

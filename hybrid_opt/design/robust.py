@@ -38,6 +38,18 @@ recomputed at every ``k_e`` (``scheduled``: it needs the stiffness), and the sam
 fixed at ``k_nominal[0]``.  The reported ``k_max`` is the end of the chosen design's first
 stable interval (``rho < 1``, bisected like the baseline's), verified on a 10x finer grid.
 
+Between the last feasible and the first infeasible level the upper end is refined by
+:data:`REFINE` bisection steps in ``log(1 + k_e)`` (stability on ``G[:L]`` and the trial end).
+
+With ``delta`` free (``delta_bounds``) each NLP is solved first with ``delta`` pinned at its
+start value, then free from that solution (the free problem alone often runs out of
+iterations); if the free solve fails the pinned solution is kept (``solver['delta']`` says
+which).  The range is neither monotone nor unimodal in ``delta`` (rigid-1dof, preset 2.33:
+first ``rho >= 1`` at about 3.0e4, 2.2e4, 1.8e4, 2.2e4 N/m for ``delta`` = 0.01, 0.05,
+0.07, 0.1 s at ``n = 0.5``) and IPOPT is local, so :func:`robust_range` starts ``delta`` at
+the given value and at both bounds, and a task keeps its optimum's ``n``, ``K`` with
+``delta`` at the start value if that is verified wider.
+
 Minimax tracking (:func:`robust_minimax`)
 -----------------------------------------
 Epigraph form over a grid ``k_j`` of ``[k_lo, k_hi]``::
@@ -95,6 +107,8 @@ POINTS = 25
 VERIFY_POINTS = 41
 #: floor of ``J`` inside the logarithm of the minimax epigraph
 TINY = 1e-30
+#: bisection steps (in log(1 + k_e)) refining the range between two design-grid levels
+REFINE = 5
 #: rounds adding the worst points of the 10x finer grid to the constraints (exchange)
 EXCHANGE_ROUNDS = 6
 #: default initial conditions: unit position error, unit velocity error (rest of X_i equal)
@@ -239,6 +253,38 @@ def _solve(x, f, g, x0, lbx, ubx, lbg, ubg, options, what: str) -> tuple[np.ndar
     return np.array(sol["x"], dtype=float).reshape(-1), status
 
 
+def _solve_delta(x, f, g, x0, lbx, ubx, lbg, ubg, options, what: str, di: int | None,
+                 log_d0: float) -> tuple[np.ndarray, dict]:
+    """:func:`_solve` with ``log delta`` (index ``di`` of ``x``) free, staged.
+
+    With ``delta`` free the NLP is much harder (IPOPT runs out of iterations where the
+    fixed-``delta`` problem converges), so it is first solved with ``delta`` pinned at the
+    start value ``exp(log_d0)``, then with ``delta`` free warm-started from that solution.
+    If the free solve fails the pinned solution (a successful solve of the same NLP with
+    the bound ``delta = delta_0``, which lies in the bounds) is returned; if the pinned
+    solve fails the free one is tried from ``x0``.  ``status['delta']`` tells which.  Every
+    returned point comes from a successful IPOPT solve; else :class:`RobustSolveError`.
+    """
+    if di is None:
+        return _solve(x, f, g, x0, lbx, ubx, lbg, ubg, options, what)
+    if len(lbx) == 1:  # delta is the only variable: nothing to solve with it pinned
+        z, st = _solve(x, f, g, x0, lbx, ubx, lbg, ubg, options, what)
+        return z, {**st, "delta": "free"}
+    lbp, ubp, xp = list(lbx), list(ubx), np.array(x0, dtype=float)
+    lbp[di] = ubp[di] = xp[di] = float(log_d0)
+    try:
+        zp, stp = _solve(x, f, g, xp, lbp, ubp, lbg, ubg, options, what + " (delta pinned)")
+    except RobustSolveError:
+        z, st = _solve(x, f, g, x0, lbx, ubx, lbg, ubg, options, what)
+        return z, {**st, "delta": "free"}
+    try:
+        z, st = _solve(x, f, g, zp, lbx, ubx, lbg, ubg, options, what)
+    except RobustSolveError as exc:
+        return zp, {**stp, "delta": "pinned at the start value (free solve: "
+                                    f"{str(exc).rsplit(': ', 1)[-1]})"}
+    return z, {**st, "delta": "free (warm-started with delta pinned)"}
+
+
 @dataclass(frozen=True)
 class RobustRange:
     """Result of :func:`robust_range` (widest stable ``k_e`` interval ``[0, k_max]``).
@@ -341,8 +387,10 @@ def _bounds(b, name: str, lo: float, hi: float) -> tuple[float, float] | None:
 
 def _range_task(model, preset, params, desired, periods, delta, n_start, n_bounds,
                 delta_bounds, ke_cap, points, margin, track_tol, k_nominal, baseline_n,
-                ipopt) -> RobustRange:
-    """One range NLP from ``n_start`` (a worker task of :func:`robust_range`)."""
+                ipopt, delta_start=None) -> RobustRange:
+    """One range NLP from ``n_start`` and ``delta_start`` (default ``delta``, the thesis
+    design's period) (a worker task of :func:`robust_range`)."""
+    d_start = float(delta if delta_start is None else delta_start)
     m = _Model(model, preset, params, desired, periods)
     nx = m._nx()
     kn = np.asarray(k_nominal, dtype=float)
@@ -381,10 +429,11 @@ def _range_task(model, preset, params, desired, periods, delta, n_start, n_bound
         zs.append(ld)
         lbx.append(np.log(delta_bounds[0]))
         ubx.append(np.log(delta_bounds[1]))
-        z0.append(float(np.log(np.clip(delta, *delta_bounds))))
+        di, log_d0 = len(z0), float(np.log(np.clip(d_start, *delta_bounds)))
+        z0.append(log_d0)
         dv = ca.exp(ld)
     else:
-        dv = float(delta)
+        dv, di, log_d0 = float(delta), None, 0.0
     if m.gain:
         Kv = ca.MX.sym("K", nx)
         zs.append(Kv)
@@ -420,17 +469,18 @@ def _range_task(model, preset, params, desired, periods, delta, n_start, n_bound
         n_o, d_o, K_o = decode(z)
         return m.evaluate(K_o, n_o, d_o, kes)[1]
 
-    def level(L: int, start):
-        """Level ``L`` (stability on ``G[:L]``, exchange points from the 10x finer grid):
-        ``(z, status)``, or ``(None, None)`` if no verified design was found."""
-        fine = (ke_grids((0.0, float(G[L - 1])), max(L, VERIFY_POINTS))[1] if L > 1
-                else G[:1])
+    def level(L: int, start, top: float | None = None):
+        """Level ``L`` (stability on ``G[:L]`` and ``top`` if given, exchange points from
+        the 10x finer grid of ``[0, top]``, ``top = G[L-1]`` by default): ``(z, status)``,
+        or ``(None, None)`` if no verified design was found."""
+        kt = float(G[L - 1]) if top is None else float(top)
+        fine = ke_grids((0.0, kt), max(L, VERIFY_POINTS))[1] if kt > 0 else G[:1]
         extra: list[float] = []
         z = np.asarray(start, dtype=float)
         st = {"solver": "none", "return_status": "no decision variables", "success": True,
               "iterations": 0}
         for rnd in range(EXCHANGE_ROUNDS + 1):
-            pts = np.unique(np.r_[G[:L], extra])
+            pts = np.unique(np.r_[G[:L], [kt], extra])
             if zs:
                 _, sL, _ = m.point.map(pts.size)(Kv, nv, dv, ca.DM(pts).T)
                 g, lbg, ubg = [sL.T], [-np.inf] * pts.size, [bound] * pts.size
@@ -439,20 +489,21 @@ def _range_task(model, preset, params, desired, periods, delta, n_start, n_bound
                     lbg.append(-np.inf)
                     ubg.append(J_cap)
                 try:
-                    z, st = _solve(ca.vertcat(*zs), f, ca.vertcat(*g), z, lbx, ubx, lbg, ubg,
-                                   ipopt, f"level {L}")
+                    z, st = _solve_delta(ca.vertcat(*zs), f, ca.vertcat(*g), z, lbx, ubx,
+                                         lbg, ubg, ipopt, f"level {L}", di, log_d0)
                 except RobustSolveError as exc:
-                    log.append({"k_max": float(G[L - 1]), "round": rnd,
+                    log.append({"k_max": kt, "round": rnd,
                                 "status": str(exc).rsplit(": ", 1)[-1], "feasible": False})
                     return None, None
             if rho_at(z, pts).max() > 1.0 - margin + 1e-9:
-                log.append({"k_max": float(G[L - 1]), "round": rnd,
+                log.append({"k_max": kt, "round": rnd,
                             "status": st["return_status"], "feasible": False})
                 return None, None
             rf = rho_at(z, fine)
             bad = rf > 1.0 - 0.5 * margin
-            log.append({"k_max": float(G[L - 1]), "round": rnd, "status": st["return_status"],
-                        "feasible": not bad.any(), "exchange_points": len(extra)})
+            log.append({"k_max": kt, "round": rnd, "status": st["return_status"],
+                        "feasible": not bad.any(), "exchange_points": len(extra),
+                        **({"delta": st["delta"]} if "delta" in st else {})})
             if not bad.any():
                 return z, st
             if not zs:
@@ -479,31 +530,65 @@ def _range_task(model, preset, params, desired, periods, delta, n_start, n_bound
         raise RobustSolveError(f"{m.model_id}: no design from n={n_start:g} keeps rho <= "
                                f"{1 - margin:g} even at k_e = 0 (every solve failed or was "
                                "infeasible)")
-    status = {**best_st, "levels": log}
     k_nlp = float(G[lo - 1])
-    n_opt, d_opt, K_opt = decode(best)
+    if zs and hi <= points:  # refine between the last feasible and first infeasible level
+        a, b = np.log1p(k_nlp), np.log1p(float(G[hi - 1]))
+        for _ in range(REFINE):
+            top = float(np.expm1(0.5 * (a + b)))
+            z, st = level(lo, best, top)
+            if z is not None:
+                a, best, best_st, k_nlp = np.log1p(top), z, st, top
+            else:
+                b = np.log1p(top)
     # --- the design's whole first stable interval, verified on a 10x finer grid ----------
+    def assess(z, k_level):
+        n_o, d_o, K_o = decode(z)
+        if m.gain:
+            def rho_of(k):
+                return m.evaluate(K_o, n_o, d_o, k)[1]
+        else:
+            from hybrid_opt.stability import stability_map
+
+            def rho_of(k):
+                return stability_map(m.model_id, delta=d_o, n=[n_o], k_e=k, preset=m.preset,
+                                     **m.params)[0]
+        if k_level is None:  # not an NLP optimum: the exact rho meets the margin on G[:j]
+            ok = rho_of(G) <= 1.0 - margin + 1e-9
+            k_level = float(G[np.argmin(ok) - 1]) if not ok.all() else float(G[-1])
+            if not ok[0]:
+                return None
+        k_c = max(k_level, first_crossing(rho_of, 0.0, ke_cap, points=10 * points))
+        if k_c > 0:
+            gr = ke_grids((0.0, k_c), points)[0]
+            fi = ke_grids((0.0, k_c), max(points, VERIFY_POINTS))[1]
+        else:
+            gr, fi = G[:1], G[:1]
+        r_g, r_f = rho_of(gr), rho_of(fi)
+        bd = np.flatnonzero(r_f >= 1.0)
+        k_v = float(fi[bd[0] - 1]) if bd.size else k_c
+        return {"z": z, "k_level": k_level, "grid": gr, "fine": fi, "rho": r_g, "rho_f": r_f,
+                "shrunk": bd.size > 0, "k_ver": k_v}
+
+    best_a = assess(best, k_nlp)
+    if di is not None and not np.isclose(best[di], log_d0, rtol=0.0, atol=1e-12):
+        # the NLP is local (the stable range is not monotone nor unimodal in delta): the
+        # same n, K with delta at its start value is kept if it is verified wider
+        zp = np.array(best, dtype=float)
+        zp[di] = log_d0
+        pin = assess(zp, None)
+        if pin is not None and pin["k_ver"] > best_a["k_ver"] and not pin["shrunk"]:
+            best_st = {**best_st, "delta": "start value kept: the NLP optimum's verified "
+                                           f"range was narrower ({best_a['k_ver']:.6g})"}
+            best_a = pin
+    status = {**best_st, "levels": log}
+    best, k_nlp = best_a["z"], best_a["k_level"]
+    n_opt, d_opt, K_opt = decode(best)
     if m.gain:
-        def rho_of(k):
-            return m.evaluate(K_opt, n_opt, d_opt, k)[1]
         Jn_opt = float(m.evaluate(K_opt, n_opt, d_opt, kn)[0].mean())
     else:
-        from hybrid_opt.stability import stability_map
-
-        def rho_of(k):
-            return stability_map(m.model_id, delta=d_opt, n=[n_opt], k_e=k, preset=m.preset,
-                                 **m.params)[0]
         Jn_opt = None
-    k_claim = max(k_nlp, first_crossing(rho_of, 0.0, ke_cap, points=10 * points))
-    if k_claim > 0:
-        grid = ke_grids((0.0, k_claim), points)[0]
-        fine = ke_grids((0.0, k_claim), max(points, VERIFY_POINTS))[1]
-    else:
-        grid, fine = G[:1], G[:1]
-    rho, rho_f = rho_of(grid), rho_of(fine)
-    bad = np.flatnonzero(rho_f >= 1.0)
-    shrunk = bad.size > 0
-    k_ver = float(fine[bad[0] - 1]) if shrunk else k_claim
+    grid, fine, rho, rho_f = best_a["grid"], best_a["fine"], best_a["rho"], best_a["rho_f"]
+    shrunk, k_ver = best_a["shrunk"], best_a["k_ver"]
     at_cap = k_ver >= ke_cap * (1 - 1e-6)
     k_sched_opt = None
     if m.gain and n_opt > 0:  # the thesis gain at the optimal n (is n or K the gain?)
@@ -527,6 +612,7 @@ def _range_task(model, preset, params, desired, periods, delta, n_start, n_bound
         solver=status,
         settings={"points": int(points), "fine_factor": FINE, "margin": float(margin),
                   "n_start": float(n_start), "ke_cap": float(ke_cap), "track_tol": float(track_tol),
+                  "delta_start": None if delta_bounds is None else float(np.exp(log_d0)),
                   "k_nominal": [float(v) for v in kn], "periods": int(m.periods),
                   "desired": m.desired, "surrogate_power": 2 ** SQUARINGS,
                   "n_bounds": None if n_bounds is None else list(n_bounds),
@@ -557,7 +643,8 @@ def robust_range(model="rigid-1dof-pd", *, delta: float = 0.05, n=0.5,
     preset : str, optional
         Parameter preset (``"3.26"``, ``"2.33"``, ``"5.58"``).
     n_bounds, delta_bounds : (float, float), optional
-        Make ``n`` / ``delta`` decision variables within these bounds.
+        Make ``n`` / ``delta`` decision variables within these bounds (``delta`` is started
+        at ``delta`` and at both bounds: one task per ``n`` start and ``delta`` start).
     ke_cap : float
         Largest ``k_max`` sought (N/m).
     points : int
@@ -604,14 +691,20 @@ def robust_range(model="rigid-1dof-pd", *, delta: float = 0.05, n=0.5,
     bn = float(ns[0]) if baseline_n is None else float(baseline_n)
     validate_inputs(n=bn)
     _Model(model, preset, params, desired, periods)  # validate before spawning workers
+    # delta free: the range is neither monotone nor unimodal in delta and IPOPT is local,
+    # so delta starts at delta and at both bounds (a tie keeps the start value ``delta``)
+    ds = [None] if delta_bounds is None else list(dict.fromkeys(
+        [float(np.clip(delta, *delta_bounds)), *map(float, delta_bounds)]))
     tasks = [(model if isinstance(model, str) else model.id, preset, dict(params), desired,
               int(periods), float(delta), float(v), n_bounds, delta_bounds, float(ke_cap),
-              int(points), float(margin), float(track_tol), tuple(kn.tolist()), bn, ipopt)
-             for v in ns]
-    results, failed = _run(_range_task, tasks, executor, scheduler, workers, ns)
+              int(points), float(margin), float(track_tol), tuple(kn.tolist()), bn, ipopt, d)
+             for v in ns for d in ds]
+    results, failed = _run(_range_task, tasks, executor, scheduler, workers,
+                           [v for v in ns for _ in ds])
     best = max(results, key=lambda r: r.k_max)
-    starts = [{"n_start": r.settings["n_start"], "n": r.n, "delta": r.delta,
-               "k_max": r.k_max, "status": r.solver["return_status"]} for r in results]
+    starts = [{"n_start": r.settings["n_start"], "delta_start": r.settings["delta_start"],
+               "n": r.n, "delta": r.delta, "k_max": r.k_max,
+               "status": r.solver["return_status"]} for r in results]
     starts += failed
     return RobustRange(**{**best.__dict__, "starts": starts})
 
@@ -682,10 +775,11 @@ def _minimax_task(model, preset, params, desired, periods, delta, n_start, n_bou
         zs.append(ld)
         lbx.append(np.log(delta_bounds[0]))
         ubx.append(np.log(delta_bounds[1]))
-        x0.append(float(np.log(np.clip(delta, *delta_bounds))))
+        di, log_d0 = len(x0), float(np.log(np.clip(delta, *delta_bounds)))
+        x0.append(log_d0)
         dv = ca.exp(ld)
     else:
-        dv = float(delta)
+        dv, di, log_d0 = float(delta), None, 0.0
     z = ca.vertcat(*zs)
     pts, zk, rounds = grid.copy(), np.array(x0, dtype=float), []
     for rnd in range(EXCHANGE_ROUNDS + 1):  # semi-infinite exchange on the fine grid
@@ -693,8 +787,9 @@ def _minimax_task(model, preset, params, desired, periods, delta, n_start, n_bou
         g = ca.vertcat((ca.log(J + TINY) - t).T, s.T)  # log epigraph: J spans decades
         lbg = [-np.inf] * (2 * pts.size)
         ubg = [0.0] * pts.size + [bound] * pts.size
-        zk, status = _solve(z, t, g, zk, lbx, ubx, lbg, ubg, ipopt,
-                            f"minimax tracking of {m.model_id} from n={n_start:g}")
+        zk, status = _solve_delta(z, t, g, zk, lbx, ubx, lbg, ubg, ipopt,
+                                  f"minimax tracking of {m.model_id} from n={n_start:g}",
+                                  di, log_d0)
         K_o = zk[1:1 + nx]
         i = 1 + nx
         n_o = float(zk[i]) if n_bounds is not None else float(n_start)
@@ -825,7 +920,9 @@ def cmd_robust(args) -> None:
     """``hybrid-opt design MODEL --method robust --objective range|minimax``.
 
     ``--n`` values are start values of a sweep (fixed, or free in ``--n-bounds``); the first
-    is the ``n`` of the thesis design compared with.  ``--ke-range`` is ``0:CAP`` for the
+    is the ``n`` of the thesis design compared with.  ``--delta`` is the period of that
+    design and the start value of ``delta`` when ``--delta-bounds LO:HI`` (``0 < LO < HI``)
+    makes it free.  ``--ke-range`` is ``0:CAP`` for the
     range, ``LO:HI`` for minimax.
     """
     from hybrid_opt.cache import emit_text
@@ -851,6 +948,10 @@ def cmd_robust(args) -> None:
         raise SpecError("--n: at most 64 start values for --method robust")
     nb = getattr(args, "n_bounds", None)
     n_bounds = None if nb is None else _pair(nb, "--n-bounds")
+    db = getattr(args, "delta_bounds", None)
+    delta_bounds = None if db is None else _pair(db, "--delta-bounds")
+    if delta_bounds is not None and delta_bounds[0] <= 0:
+        raise SpecError(f"--delta-bounds: the period must be > 0, got {db!r}")
     for path in (args.json, getattr(args, "plot", None)):
         if path not in (None, "-") and not Path(path).resolve().parent.is_dir():
             raise SpecError(f"folder of {path!r} does not exist")
@@ -864,11 +965,13 @@ def cmd_robust(args) -> None:
             raise SpecError("--ke-range for --objective range is 0:CAP (the interval starts "
                             "at k_e = 0)")
         r = robust_range(args.model, delta=delta, n=ns, preset=args.preset, n_bounds=n_bounds,
-                         ke_cap=cap, desired=args.desired, **run, **params)
+                         delta_bounds=delta_bounds, ke_cap=cap, desired=args.desired, **run,
+                         **params)
     else:
         kr = (0.0, 1e4) if args.ke_range is None else _pair(args.ke_range, "--ke-range")
         r = robust_minimax(args.model, delta=delta, n=ns, ke_range=kr, preset=args.preset,
-                           n_bounds=n_bounds, desired=args.desired, **run, **params)
+                           n_bounds=n_bounds, delta_bounds=delta_bounds,
+                           desired=args.desired, **run, **params)
     doc = to_json(r)
     text = json.dumps(doc, indent=1, allow_nan=False)  # fails before anything is written
     if getattr(args, "plot", None) is not None:
