@@ -130,6 +130,32 @@ def _x0(nx: int) -> np.ndarray:
     return np.eye(nx)[:, :2]
 
 
+def _period_variables(zs: list, lbx: list, ubx: list, z0: list, n_start: float, n_bounds,
+                      delta: float, d_start: float, delta_bounds):
+    """Append ``n`` and ``log delta`` to an NLP's decision vector where they are free.
+
+    ``(nv, dv, di, log_d0)``: ``n`` and ``delta`` as symbols (or the fixed numbers), the
+    index of ``log delta`` in ``z0`` (None if fixed) and its start value.
+    """
+    if n_bounds is not None:
+        nv = ca.MX.sym("n")
+        zs.append(nv)
+        lbx.append(n_bounds[0])
+        ubx.append(n_bounds[1])
+        z0.append(float(np.clip(n_start, *n_bounds)))
+    else:
+        nv = float(n_start)
+    if delta_bounds is None:
+        return nv, float(delta), None, 0.0
+    ld = ca.MX.sym("log_delta")
+    zs.append(ld)
+    lbx.append(np.log(delta_bounds[0]))
+    ubx.append(np.log(delta_bounds[1]))
+    di, log_d0 = len(z0), float(np.log(np.clip(d_start, *delta_bounds)))
+    z0.append(log_d0)
+    return nv, ca.exp(ld), di, log_d0
+
+
 class _Model:
     """Symbolic closed map ``A(K, n, delta; k_e)``, tracking ``J`` and surrogate."""
 
@@ -416,24 +442,8 @@ def _range_task(model, preset, params, desired, periods, delta, n_start, n_bound
     G = np.expm1(np.linspace(0.0, np.log1p(ke_cap), points))
     G[0], G[-1] = 0.0, ke_cap
     zs, lbx, ubx, z0 = [], [], [], []
-    if n_bounds is not None:
-        nv = ca.MX.sym("n")
-        zs.append(nv)
-        lbx.append(n_bounds[0])
-        ubx.append(n_bounds[1])
-        z0.append(float(np.clip(n_start, *n_bounds)))
-    else:
-        nv = float(n_start)
-    if delta_bounds is not None:
-        ld = ca.MX.sym("log_delta")
-        zs.append(ld)
-        lbx.append(np.log(delta_bounds[0]))
-        ubx.append(np.log(delta_bounds[1]))
-        di, log_d0 = len(z0), float(np.log(np.clip(d_start, *delta_bounds)))
-        z0.append(log_d0)
-        dv = ca.exp(ld)
-    else:
-        dv, di, log_d0 = float(delta), None, 0.0
+    nv, dv, di, log_d0 = _period_variables(zs, lbx, ubx, z0, n_start, n_bounds, delta,
+                                           d_start, delta_bounds)
     if m.gain:
         Kv = ca.MX.sym("K", nx)
         zs.append(Kv)
@@ -762,24 +772,8 @@ def _minimax_task(model, preset, params, desired, periods, delta, n_start, n_bou
     Kv = ca.MX.sym("K", nx)
     zs, lbx, ubx = [t, Kv], [-np.inf] * (nx + 1), [np.inf] * (nx + 1)
     x0 = [float(np.log(best_w * 1.01 + TINY))] + list(best_K)
-    if n_bounds is not None:
-        nv = ca.MX.sym("n")
-        zs.append(nv)
-        lbx.append(n_bounds[0])
-        ubx.append(n_bounds[1])
-        x0.append(float(np.clip(n_start, *n_bounds)))
-    else:
-        nv = float(n_start)
-    if delta_bounds is not None:
-        ld = ca.MX.sym("log_delta")
-        zs.append(ld)
-        lbx.append(np.log(delta_bounds[0]))
-        ubx.append(np.log(delta_bounds[1]))
-        di, log_d0 = len(x0), float(np.log(np.clip(delta, *delta_bounds)))
-        x0.append(log_d0)
-        dv = ca.exp(ld)
-    else:
-        dv, di, log_d0 = float(delta), None, 0.0
+    nv, dv, di, log_d0 = _period_variables(zs, lbx, ubx, x0, n_start, n_bounds, delta,
+                                           delta, delta_bounds)
     z = ca.vertcat(*zs)
     pts, zk, rounds = grid.copy(), np.array(x0, dtype=float), []
     for rnd in range(EXCHANGE_ROUNDS + 1):  # semi-infinite exchange on the fine grid
