@@ -74,6 +74,7 @@ from .run import (
     _options,
     divergence_time,
     substeps_for,
+    switch_schedule,
     zoh_discretisation,
 )
 from .steps import delayed, zoh_apply
@@ -643,10 +644,7 @@ def simulate_ndof(model: str, *, controller: str, n: float, delta: float, k_e: f
         if o.controller != "impedance":
             states |= {name: X[2 * dof + i] for i, name in enumerate(laws.ref_names)}
         u = np.column_stack([Y[:dof], Y[:dof, -1]])
-        res_mode = np.append(grid["mode"], grid["mode"][-1])
-        mode = grid["mode"]
-        prev = np.concatenate([[mode[0]], mode[:-1]])
-        switch = ((mode != prev) | (grid["reset"] > 0)) & (np.arange(steps) > 0)
+        mode, prev, switch, res_mode = switch_schedule(grid, steps)
         with np.errstate(invalid="ignore", over="ignore"):
             if o.continuous:
                 before = np.where(prev > 0.5, Y[3 * dof:4 * dof], Y[dof:2 * dof])

@@ -269,6 +269,16 @@ def _check_divergence(t: np.ndarray, states: np.ndarray, scale: float) -> int | 
     return int(rows[0]) if rows.size else None
 
 
+def switch_schedule(grid: dict, steps: int):
+    """``(mode, prev, switch, res_mode)`` of a run's schedule (:func:`_grid`): the mode per
+    step, the mode before it, where a switch (or a reset at n = 1) happens, and the mode
+    per output time (the last one repeated)."""
+    mode = grid["mode"]
+    prev = np.concatenate([[mode[0]], mode[:-1]])
+    switch = ((mode != prev) | (grid["reset"] > 0)) & (np.arange(steps) > 0)
+    return mode, prev, switch, np.append(mode, mode[-1])
+
+
 def divergence_time(o: Options, label: str, t: np.ndarray, div: int | None,
                     scale: float) -> float | None:
     """Time of the first divergent sample ``div`` (None if none); raises the plain-message
@@ -469,10 +479,7 @@ def simulate(model: str, *, controller: str = "hybrid", n: float = 0.5, delta: f
             states |= {name: X[nz + i] for i, name in enumerate(laws.ref_names)}
         x_arr = X[0]
         u = np.append(Y[0], Y[0, -1])
-        res_mode = np.append(grid["mode"], grid["mode"][-1])
-        mode = grid["mode"]
-        prev = np.concatenate([[mode[0]], mode[:-1]])
-        switch = ((mode != prev) | (grid["reset"] > 0)) & (np.arange(steps) > 0)
+        mode, prev, switch, res_mode = switch_schedule(grid, steps)
         with np.errstate(invalid="ignore", over="ignore"):
             if o.continuous:
                 before = np.where(prev > 0.5, Y[3], Y[1])  # law of the ending mode at t_k
