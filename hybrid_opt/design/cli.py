@@ -159,7 +159,7 @@ def cmd_design(args) -> None:
                           "robust")
     if args.method == "robust" or (args.method == "lyapunov"
                                    and getattr(args, "plot", None) is not None):
-        from hybrid_opt.design.robust import cmd_lyapunov_plot, cmd_robust
+        from hybrid_opt.design.robust_cli import cmd_lyapunov_plot, cmd_robust
 
         return cmd_robust(args) if args.method == "robust" else cmd_lyapunov_plot(args)
     if args.method == "kpa":
