@@ -31,6 +31,24 @@ def _pair(text: str, flag: str) -> tuple[float, float]:
     return lo, hi
 
 
+def _refuse(args, names: tuple[str, ...], what: str) -> None:
+    """One-line error for the first of the options ``names`` given but unused by ``what``."""
+    for name in names:
+        if getattr(args, name, None) is not None:
+            flag = "--" + name.replace("_", "-")
+            raise DesignError(f"{flag} is not used by {what}")
+
+
+def _delta(args) -> float:
+    """``--delta`` (default 0.05 s), a finite number > 0."""
+    from hybrid_opt.spec import SpecError
+
+    delta = 0.05 if args.delta is None else args.delta
+    if not (np.isfinite(delta) and delta > 0):
+        raise SpecError(f"--delta must be a finite number > 0 (the period in s), got {delta:g}")
+    return delta
+
+
 def cmd_robust(args) -> None:
     """``hybrid-opt design MODEL --method robust --objective range|minimax``.
 
@@ -44,20 +62,12 @@ def cmd_robust(args) -> None:
     from hybrid_opt.cli import parse_set
     from hybrid_opt.spec import SpecError, parse_spec
 
-    for flag, value in (("--gamma", args.gamma), ("--u-max", args.u_max),
-                        ("--gain", args.gain), ("--samples", args.samples),
-                        ("--seed", args.seed), ("--ke", args.ke),
-                        ("--kpa-range", getattr(args, "kpa_range", None)),
-                        ("--dt", getattr(args, "dt", None))):
-        if value is not None:
-            raise DesignError(f"{flag} is not used by --method robust (the k_e grid is "
-                              "--ke-range)")
+    _refuse(args, ("gamma", "u_max", "gain", "samples", "seed", "ke", "kpa_range", "dt"),
+            "--method robust (the k_e grid is --ke-range)")
     objective = getattr(args, "objective", None) or "range"
     if objective not in ("range", "minimax"):
         raise DesignError(f"--objective must be range or minimax, got {objective!r}")
-    delta = 0.05 if args.delta is None else args.delta
-    if not (np.isfinite(delta) and delta > 0):
-        raise SpecError(f"--delta must be a finite number > 0 (the period in s), got {delta:g}")
+    delta = _delta(args)
     ns = parse_spec("0.5" if args.n is None else args.n, "--n")
     if ns.size > 64:
         raise SpecError("--n: at most 64 start values for --method robust")
@@ -150,17 +160,9 @@ def cmd_lyapunov_plot(args) -> None:
     )
     from hybrid_opt.spec import SpecError, parse_spec
 
-    for flag, value in (("--desired", args.desired), ("--gamma", args.gamma),
-                        ("--u-max", args.u_max), ("--ke", args.ke),
-                        ("--samples", args.samples), ("--seed", args.seed),
-                        ("--kpa-range", getattr(args, "kpa_range", None)),
-                        ("--dt", getattr(args, "dt", None))):
-        if value is not None:
-            raise DesignError(f"{flag} is not used by --method lyapunov --plot (the k_e axis "
-                              "is --ke-range LO:HI)")
-    delta = 0.05 if args.delta is None else args.delta
-    if not (np.isfinite(delta) and delta > 0):
-        raise SpecError(f"--delta must be a finite number > 0 (the period in s), got {delta:g}")
+    _refuse(args, ("desired", "gamma", "u_max", "ke", "samples", "seed", "kpa_range", "dt"),
+            "--method lyapunov --plot (the k_e axis is --ke-range LO:HI)")
+    delta = _delta(args)
     ns = parse_spec("0.05:1:20" if args.n is None else args.n, "--n")
     if ns.size > 200:
         raise SpecError("--n: at most 200 values for the certificate map")
