@@ -24,18 +24,15 @@ import numpy as np
 import scipy.optimize
 
 from hybrid_opt import _evaluator as ev
-from hybrid_opt.bridge import ModelFunction, model_function, ndof_model_function
+from hybrid_opt.loop import Loop, loop
 from hybrid_opt.monodromy import (
     DES,
     StabilityInputError,
     discrete_equivalent,
     hurwitz_rho,
     period_function,
-    validate_inputs,
 )
 from symbolic.errors import HybridOptError
-from symbolic.models import NDOF, check_model_id, get_derived
-from symbolic.numeric import resolve
 
 __all__ = [
     "spectral_radius",
@@ -52,68 +49,24 @@ __all__ = [
 SCAN_POINTS_PER_DECADE = 2000
 
 
-@dataclass(frozen=True, eq=False)
-class _Ctx:
-    model_id: str
-    mf: ModelFunction
-    p0: np.ndarray
-    values: dict
-    ke_index: int | None
-    n_index: int | None
-
-    @property
-    def convex(self) -> bool:
-        return self.n_index is not None
-
-
 def _compile_wanted() -> bool:
     return os.environ.get("HYBRID_OPT_NO_COMPILE", "") in ("", "0")
 
 
-def _context(model, preset: str | None, params: dict) -> _Ctx:
-    model_id = model.id if hasattr(model, "spec") else str(model)
-    check_model_id(model_id)
-    params = dict(params)
-    dof = params.pop("dof", None)
-    for name in ("n", "k_e", "delta"):
-        if name in params:
-            raise StabilityInputError(f"{name} is an argument of its own, not a parameter")
-    if model_id in NDOF:
-        mf, values = ndof_model_function(model_id, preset=preset, overrides=params,
-                                         dof=None if dof is None else int(dof))
-        return _Ctx(model_id, mf, np.zeros(1), values, 0, None)
-    if dof not in (None, 1):
-        raise HybridOptError(f"model {model_id} has one degree of freedom; dof must be 1")
-    mf = model_function(model_id)
-    spec = get_derived(model_id).spec
-    values = resolve(spec, preset, params)
-    p0 = np.array([float(values[p.name]) for p in spec.params])
-    names = list(mf.param_names)
-    ke = names.index("k_e") if "k_e" in names else None
-    nn = names.index("n") if "n" in names else None
-    values = {k: v for k, v in values.items() if k not in ("k_e", "n")}
-    return _Ctx(model_id, mf, p0, values, ke, nn)
+def _context(model, preset: str | None, params: dict) -> Loop:
+    return loop(model, preset, **dict(params))
 
 
-def _check(ctx: _Ctx, delta, n, k_e) -> None:
-    validate_inputs(delta=delta, n=n, k_e=k_e)
-    if ctx.ke_index is None and k_e is not None:
-        raise StabilityInputError(f"{ctx.model_id} has no environment stiffness; omit k_e")
-    if ctx.ke_index is not None and k_e is None:
-        raise StabilityInputError(f"{ctx.model_id} needs k_e (>= 0, N/m)")
+def _check(ctx: Loop, delta, n, k_e) -> None:
+    ctx.check(delta, n, k_e)
 
 
-def _pmat(ctx: _Ctx, n: np.ndarray, k_e: np.ndarray | None) -> np.ndarray:
+def _pmat(ctx: Loop, n: np.ndarray, k_e: np.ndarray | None) -> np.ndarray:
     """Parameter columns (np x M) for points (n_m, k_e_m)."""
-    P = np.repeat(ctx.p0[:, None], n.size, axis=1)
-    if ctx.ke_index is not None and k_e is not None:
-        P[ctx.ke_index] = k_e
-    if ctx.n_index is not None:
-        P[ctx.n_index] = n
-    return P
+    return ctx.columns(n, k_e)
 
 
-def _rho_points(ctx: _Ctx, delta: float, n: np.ndarray, k_e: np.ndarray | None) -> np.ndarray:
+def _rho_points(ctx: Loop, delta: float, n: np.ndarray, k_e: np.ndarray | None) -> np.ndarray:
     """Spectral radius at points (n_m, k_e_m), chunked through the mapped kernel."""
     n = np.asarray(n, dtype=float).ravel()
     ke = None if k_e is None else np.broadcast_to(np.asarray(k_e, dtype=float), n.shape).ravel()
@@ -160,7 +113,7 @@ def _uniform(n: np.ndarray) -> tuple[float, float] | None:
     return float(n[0]), float(dn)
 
 
-def _rho_grid(ctx: _Ctx, delta: float, n: np.ndarray, ke: np.ndarray) -> np.ndarray:
+def _rho_grid(ctx: Loop, delta: float, n: np.ndarray, ke: np.ndarray) -> np.ndarray:
     """(len n, len k_e) map; the uniform-n fast path of :mod:`hybrid_opt._evaluator`."""
     uni = None if ctx.convex else _uniform(n)
     if uni is None or n.size > 1000:
@@ -403,7 +356,7 @@ def boundary(model, *, delta: float, n, ke_range: tuple[float, float] = (1.0, 1e
     return out
 
 
-def _boundary_one(ctx: _Ctx, delta: float, n: float, grid: np.ndarray, band: float,
+def _boundary_one(ctx: Loop, delta: float, n: float, grid: np.ndarray, band: float,
                   rtol: float) -> Boundary:
     nn = np.full(grid.size, n)
     rho = _rho_points(ctx, delta, nn, grid)

@@ -19,17 +19,16 @@ one-period map ``A_d`` is
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import replace
 
 import casadi as ca
 import numpy as np
 
-from hybrid_opt.bridge import ModelFunction, model_function
+from hybrid_opt.bridge import ModelFunction
 from hybrid_opt.expm import expm
+from hybrid_opt.loop import Loop, loop, model_id_of
 from hybrid_opt.monodromy import period_function, validate_inputs
 from symbolic.errors import HybridOptError
-from symbolic.models import check_model_id, get_derived
-from symbolic.numeric import resolve
 
 __all__ = ["DesignError", "SUPPORTED", "DESIRED_CHOICES", "Context", "context",
            "resolve_desired", "design_function", "point_matrices"]
@@ -47,45 +46,33 @@ SUPPORTED: dict[str, tuple[str, tuple[str, ...]]] = {
 DESIRED_CHOICES = ("passive", "rigid", "combined")
 
 
-@dataclass(frozen=True)
-class Context:
-    """A resolved model: its CasADi matrices and the parameter vector (``k_e`` slot free)."""
-
-    model_id: str
-    mf: ModelFunction
-    p0: np.ndarray
-    values: dict
-    ke_index: int
-
-    def p(self, k_e: float) -> np.ndarray:
-        """Parameter vector with ``k_e`` set."""
-        out = self.p0.copy()
-        out[self.ke_index] = float(k_e)
-        return out
+#: the resolved model of a design (:class:`hybrid_opt.loop.Loop`; its ``p(k_e)`` sets ``k_e``)
+Context = Loop
 
 
 def _model_id(model) -> str:
-    model_id = model.id if hasattr(model, "spec") else str(model)
-    check_model_id(model_id)
+    model_id = model_id_of(model)
     if model_id not in SUPPORTED:
         raise DesignError(f"switching-gain design is implemented for {', '.join(SUPPORTED)}; "
                           f"not for {model_id}")
     return model_id
 
 
-def context(model, preset: str | None, params: dict) -> Context:
-    """Resolve ``model`` at ``preset`` and ``params`` (``k_e``, ``n``, ``delta`` excluded)."""
+def context(model, preset: str | None, params: dict) -> Loop:
+    """Resolve ``model`` at ``preset`` and ``params`` (``k_e``, ``n``, ``delta`` excluded).
+
+    ``model`` may be a :class:`hybrid_opt.loop.Loop` already (then ``preset`` and
+    ``params`` must be empty).
+    """
     model_id = _model_id(model)
     for name in ("n", "k_e", "delta", "desired", "gamma"):
         if name in params:
             raise DesignError(f"{name} is an argument of its own, not a model parameter")
-    spec = get_derived(model_id).spec
-    values = resolve(spec, preset, dict(params))
-    mf = model_function(model_id)
-    p0 = np.array([float(values[p.name]) for p in spec.params])
-    ke = list(mf.param_names).index("k_e")
-    values = {k: float(v) for k, v in values.items() if k != "k_e"}
-    return Context(model_id, mf, p0, values, ke)
+    if isinstance(model, Loop):
+        lp = loop(model, preset, **dict(params))
+    else:
+        lp = Loop.resolve(model_id, preset, dict(params))
+    return replace(lp, values={k: float(v) for k, v in lp.values.items()})
 
 
 def resolve_desired(model, desired: str | None) -> str:
@@ -146,7 +133,7 @@ def design_function(mf: ModelFunction, desired: str) -> ca.Function:
                        ["p", "delta", "n"], ["A_dis", "B_dis", "A_d", "W"])
 
 
-def point_matrices(ctx: Context, desired: str, *, delta: float, n: float,
+def point_matrices(ctx: Loop, desired: str, *, delta: float, n: float,
                    k_e: float) -> dict[str, np.ndarray]:
     """Float ``A_dis, B_dis, A_d, W`` at one point (inputs validated)."""
     validate_inputs(delta=delta, n=n, k_e=k_e)

@@ -61,7 +61,14 @@ import casadi as ca
 import numpy as np
 
 from hybrid_opt.design._common import DesignError, context, point_matrices
-from hybrid_opt.design.moore_penrose import _single
+from hybrid_opt.design.moore_penrose import gain_at_point
+from hybrid_opt.design.nlp import (
+    GAMMA_IPOPT,
+    ipopt_options,
+    log_root_norm,
+    solve_checked,
+    tracking_error,
+)
 from hybrid_opt.executor import run_map
 from hybrid_opt.monodromy import validate_inputs
 
@@ -75,8 +82,6 @@ DEFAULT_X0 = ((1.0, 0.0, 1.0, 0.0), (0.0, 1.0, 0.0, 1.0))
 #: number of squarings of the surrogate ``|A^P|_F^(1/P)``, ``P = 2^SQUARINGS``
 SQUARINGS = 8
 SCAN_POINTS = 51
-_IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-          "ipopt.tol": 1e-12, "ipopt.constr_viol_tol": 1e-10}
 
 
 class GammaSolveError(DesignError):
@@ -85,54 +90,6 @@ class GammaSolveError(DesignError):
 
 def _rho(A: np.ndarray) -> float:
     return float(np.abs(np.linalg.eigvals(A)).max())
-
-
-def _log_root_norm(A, squarings: int = SQUARINGS):
-    """``log |A^P|_F / P`` with ``P = 2^squarings``, by renormalised squaring (smooth)."""
-    M, L = A, 0
-    for _ in range(squarings):
-        c = ca.sqrt(ca.sumsqr(M))
-        M, L = M / c, L + ca.log(c)
-        M, L = M @ M, 2 * L
-    return (L + 0.5 * ca.log(ca.sumsqr(M))) / 2 ** squarings
-
-
-def tracking_error(A, A_d1, x0: np.ndarray, periods: int):
-    """Tracking term of ``J`` (module doc): ``sum_x0 sum_k |C A^k x0 - A_d1^k C x0|^2 /
-    sum_k |A_d1^k C x0|^2``.
-
-    Parameters
-    ----------
-    A : casadi.SX, casadi.MX or casadi.DM
-        Closed one-period map ``A_dis + B_dis K_h`` (3.60), (5.110), ``nx x nx``.
-    A_d1 : numpy.ndarray or CasADi matrix
-        Desired one-period map of the matched states ``C X = X[:r]`` (``r x r``): ``A_d``
-        (3.53) for ``rigid-1dof-pd``, ``A_d1`` (5.103) or ``A_d`` (5.92) for
-        ``flexible-1dof-pd``.  A CasADi ``A_d1`` (depending on ``delta``) is allowed.
-    x0 : numpy.ndarray
-        Initial conditions as columns (``nx x m``).
-    periods : int
-        Number ``K`` of periods.
-
-    Returns
-    -------
-    CasADi expression
-        The sum over the columns of ``x0`` (not averaged).
-    """
-    r = A_d1.shape[0]
-    symbolic = not isinstance(A_d1, np.ndarray)
-    track = 0
-    for x0c in x0.T:
-        x = ca.DM(x0c)
-        y = ca.DM(x0c[:r]) if symbolic else x0c[:r] + 0.0  # C x0 with C = [I 0] (5.105)
-        num, den = 0, 0.0
-        for _ in range(periods):
-            x = A @ x
-            y = A_d1 @ y
-            num += ca.sumsqr(x[:r] - (y if symbolic else ca.DM(y)))
-            den += ca.sumsqr(y) if symbolic else float(y @ y)
-        track += num / den
-    return track
 
 
 @dataclass(frozen=True)
@@ -165,7 +122,7 @@ class GammaProblem:
             A = ca.DM(A0) + g * ca.DM(dA)
             track += tracking_error(A, Ad1, self.x0, self.periods)
             pen += ca.sumsqr(ca.DM(K2) + g * ca.DM(dK)) / k1
-            surr.append(_log_root_norm(A))
+            surr.append(log_root_norm(A, SQUARINGS))
         nk = len(self.k_e)
         J = track / (nk * self.x0.shape[1]) + self.weight * pen / nk
         return J, surr
@@ -200,8 +157,8 @@ def gamma_problem(ctx, *, delta: float, n: float, k_e, periods: int = 20,
     for ke in k_e:
         mp = point_matrices(ctx, "passive", delta=delta, n=n, k_e=ke)
         mr = point_matrices(ctx, "rigid", delta=delta, n=n, k_e=ke)
-        K1 = _single(mp, "passive", ctx, float(n), ke, delta)[0].reshape(-1)
-        K2 = K1 if fixed else _single(mr, "rigid", ctx, float(n), ke, delta)[0].reshape(-1)
+        K1 = gain_at_point(mp, "passive", ctx, float(n), ke, delta)[0].reshape(-1)
+        K2 = K1 if fixed else gain_at_point(mr, "rigid", ctx, float(n), ke, delta)[0].reshape(-1)
         B = mp["B_dis"].reshape(-1)
         A0s.append(mp["A_dis"] + np.outer(B, K2))
         dAs.append(np.outer(B, K1 - K2))
@@ -221,14 +178,9 @@ def gamma_problem(ctx, *, delta: float, n: float, k_e, periods: int = 20,
 
 
 def _solve(x, f, gcon, x0, lbx, ubx, lbg, ubg, options, what: str) -> np.ndarray:
-    opts = {**_IPOPT, **{(k if "." in k or k == "print_time" else f"ipopt.{k}"): v
-                         for k, v in (options or {}).items()}}
-    solver = ca.nlpsol("gamma_nlp", "ipopt", {"x": x, "f": f, "g": gcon}, opts)
-    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-    st = solver.stats()
-    if not st.get("success", False):
-        raise GammaSolveError(f"IPOPT failed for {what}: {st.get('return_status')}")
-    return np.array(sol["x"], dtype=float).reshape(-1)
+    return solve_checked(x, f, gcon, x0, lbx, ubx, lbg, ubg,
+                         ipopt_options(GAMMA_IPOPT, options), what, error=GammaSolveError,
+                         name="gamma_nlp")[0]
 
 
 def _optimise_one(prob: GammaProblem, bound: float, options) -> float:

@@ -41,12 +41,17 @@ on a 10x finer grid (the worst margin is reported; a failure there means
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 import scipy.linalg
 
 from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.moore_penrose import moore_penrose_gain
+from hybrid_opt.loop import as_loop
+from hybrid_opt.monodromy import period_function, validate_inputs
 
-__all__ = ["lyapunov_certificate", "verify_certificate", "ke_grids", "T_MAX", "MARGIN_TOL",
+__all__ = ["lyapunov_certificate", "verify_certificate", "ke_grids", "PeriodMaps", "T_MAX",
+           "MARGIN_TOL",
            "P_TOL"]
 
 #: largest condition number bound ``t`` of ``P`` allowed in the SDP
@@ -203,25 +208,24 @@ def ke_grids(k_e, points: int = KE_POINTS) -> tuple[np.ndarray, np.ndarray]:
     return grid, fine
 
 
-class _Maps:
-    """``A(k_e)`` for a fixed model, period and duty cycle, with or without a gain."""
+class PeriodMaps:
+    """``A(k_e)`` for a fixed model, period and duty cycle, with or without a gain.
+
+    ``ctx`` is the resolved :class:`hybrid_opt.loop.Loop`; calling the object with a
+    stiffness gives the closed one-period map (3.60) (or the open map (2.28) without a
+    gain) as a float array.
+    """
 
     def __init__(self, model, delta: float, n: float, preset, params: dict, gain):
-        import casadi as ca
-
-        from hybrid_opt.monodromy import period_function
-        from hybrid_opt.stability import _check, _context
-
-        self._ca = ca
         self.model, self.delta, self.n = model, float(delta), float(n)
         self.preset, self.params = preset, dict(params)
-        self.ctx = _context(model, preset, dict(params))
+        self.ctx = as_loop(model, preset, dict(params))
         if self.ctx.convex:
             raise DesignError(f"{self.ctx.model_id} is one LTI system (3.23): it has no "
                               "one-period map to certify")
         if self.ctx.ke_index is None:
             raise DesignError(f"{self.ctx.model_id} has no environment stiffness k_e")
-        _check(self.ctx, delta, n, 0.0)
+        self.ctx.check(delta, n, 0.0)
         self.per = period_function(self.ctx.mf)
         self.has_b = self.ctx.mf.has("B_ai")
         if gain is None or (isinstance(gain, str) and gain == "none"):
@@ -240,13 +244,9 @@ class _Maps:
 
     def __call__(self, k_e: float) -> np.ndarray:
         if self.kind == "moore-penrose":
-            from hybrid_opt.design.moore_penrose import moore_penrose_gain
-
             return moore_penrose_gain(self.model, delta=self.delta, n=self.n, k_e=k_e,
                                       preset=self.preset, **self.params).A_closed
-        p = self.ctx.p0.copy()
-        p[self.ctx.ke_index] = float(k_e)
-        A, B = self.per(self._ca.DM(p), self.delta, self.n)
+        A, B = self.per(ca.DM(self.ctx.p(k_e)), self.delta, self.n)
         A = np.array(A, dtype=float)
         if self.kind == "given":
             B = np.array(B, dtype=float).reshape(-1)
@@ -304,12 +304,10 @@ def lyapunov_certificate(model, *, delta: float, n: float, k_e, preset: str | No
     hybrid_opt.monodromy.StabilityInputError
         ``delta``, ``n`` or ``k_e`` out of range.
     """
-    from hybrid_opt.monodromy import validate_inputs
-
     for name, v in (("delta", delta), ("n", n)):
         if np.ndim(v) != 0:
             raise DesignError(f"{name} must be a scalar")
-    maps = _Maps(model, delta, n, preset, params, gain)
+    maps = PeriodMaps(model, delta, n, preset, params, gain)
     head = {"model": maps.ctx.model_id, "delta": float(delta), "n": float(n),
             "gain": maps.kind, "params": {k: float(v) for k, v in maps.ctx.values.items()}}
     if np.ndim(k_e) == 0 and not isinstance(k_e, tuple):

@@ -67,11 +67,10 @@ import numpy as np
 import scipy.integrate
 import scipy.linalg
 
-from hybrid_opt.bridge import model_function
 from hybrid_opt.design._common import DesignError
+from hybrid_opt.loop import Loop
 from hybrid_opt.monodromy import validate_inputs
-from symbolic.models import check_model_id, get_derived
-from symbolic.numeric import resolve
+from symbolic.models import check_model_id
 
 __all__ = ["MEASURED_MODELS", "ResetKernels", "reset_kernels", "u_p_continuous",
            "discrete_weights", "constant_kpa", "online_reset", "period_response",
@@ -178,12 +177,8 @@ def _resolve(model: str, desired: str | None, preset: str | None,
     for name in ("n", "delta", "desired", "gamma"):
         if name in params:
             raise DesignError(f"{name} is an argument of its own, not a model parameter")
-    spec = get_derived(model).spec
-    values = resolve(spec, preset, dict(params))
-    mf = model_function(model)
-    p = np.array([float(values[q.name]) for q in spec.params])
-    vals = {k: float(v) for k, v in values.items() if k != "k_e"}
-    return desired, mf.matrices(p), vals
+    lp = Loop.resolve(model, preset, dict(params))
+    return desired, lp.mf.matrices(lp.p0), {k: float(v) for k, v in lp.values.items()}
 
 
 def reset_kernels(model: str = "flexible-1dof-measured", *, delta: float, n: float,

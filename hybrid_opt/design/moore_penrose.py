@@ -57,7 +57,7 @@ from hybrid_opt.design._common import DesignError, context, point_matrices, reso
 from hybrid_opt.monodromy import validate_inputs
 
 __all__ = ["MoorePenroseGain", "UnboundedGainError", "moore_penrose_gain", "least_squares_gain",
-           "switch_gain", "to_switch_gain"]
+           "switch_gain", "to_switch_gain", "gain_at_point"]
 
 #: relative size of ``W (A_d - A_dis(0))`` below which the ``n -> 0`` limit is taken to exist
 ZERO_RESIDUAL_TOL = 1e-9
@@ -216,9 +216,11 @@ def _taylor(ctx, k_e: float, delta: float, order: int) -> tuple[list, list, list
     return dA, dB, sA, sB
 
 
-def _single(m: dict, desired: str, ctx, n: float, k_e: float,
+def gain_at_point(m: dict, desired: str, ctx, n: float, k_e: float,
             delta: float) -> tuple[np.ndarray, bool]:
-    """``K_h`` for a non-combined desired behaviour, with the ``n = 0`` limit rule."""
+    """``(K_h, limit)`` for a non-combined desired behaviour at one point (3.58), (5.96),
+    (5.109), with the ``n = 0`` limit rule; ``m`` holds ``A_dis, B_dis, A_d, W`` of
+    :func:`hybrid_opt.design._common.point_matrices` and ``ctx`` is the resolved loop."""
     W = m["W"]
     B = W @ m["B_dis"]
     D = W @ m["A_d"] - W @ m["A_dis"]
@@ -297,14 +299,14 @@ def moore_penrose_gain(model, *, delta: float, n: float, k_e: float, desired: st
             raise DesignError(f"gamma must lie in [0, 1] (5.111), got {g:g}")
         mp = point_matrices(ctx, "passive", delta=delta, n=n, k_e=k_e)
         mr = point_matrices(ctx, "rigid", delta=delta, n=n, k_e=k_e)
-        K1, l1 = _single(mp, "passive", ctx, float(n), k_e, delta) if g > 0 else (0.0, False)
-        K2, l2 = _single(mr, "rigid", ctx, float(n), k_e, delta) if g < 1 else (0.0, False)
+        K1, l1 = gain_at_point(mp, "passive", ctx, float(n), k_e, delta) if g > 0 else (0.0, False)
+        K2, l2 = gain_at_point(mr, "rigid", ctx, float(n), k_e, delta) if g < 1 else (0.0, False)
         K = g * K1 + (1.0 - g) * K2  # (5.111)
         m, limit = mr, l1 or l2
     else:
         g = None
         m = point_matrices(ctx, desired, delta=delta, n=n, k_e=k_e)
-        K, limit = _single(m, desired, ctx, float(n), k_e, delta)
+        K, limit = gain_at_point(m, desired, ctx, float(n), k_e, delta)
     K = np.asarray(K, dtype=float).reshape(1, -1)
     A_dis, B_dis, A_d = m["A_dis"], m["B_dis"].reshape(-1), m["A_d"]
     A_cl = A_dis + np.outer(B_dis, K)  # (3.60), (5.98), (5.110)

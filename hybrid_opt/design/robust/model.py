@@ -1,6 +1,7 @@
-"""Shared machinery of :mod:`hybrid_opt.design.robust`: the settings, the symbolic closed
-map ``A(K, n, delta; k_e)`` with its tracking objective and surrogate (:class:`_Model`), the
-first-crossing bisection and the IPOPT solves."""
+"""Shared machinery of :mod:`hybrid_opt.design.robust`: the symbolic closed map
+``A(K, n, delta; k_e)`` with its tracking objective and surrogate (:class:`RobustModel`),
+the decision variables ``n``, ``log delta``, the first-crossing bisection and the IPOPT
+solves."""
 
 from __future__ import annotations
 
@@ -14,12 +15,20 @@ from hybrid_opt.design._common import (
     design_function,
     resolve_desired,
 )
-from hybrid_opt.design.gamma import _log_root_norm, tracking_error
 from hybrid_opt.design.moore_penrose import least_squares_gain
+from hybrid_opt.design.nlp import (
+    ROBUST_IPOPT,
+    ipopt_options,
+    log_root_norm,
+    solve_checked,
+    tracking_error,
+)
+from hybrid_opt.loop import as_loop, model_id_of
 from hybrid_opt.monodromy import period_function
 
-__all__ = ["RobustSolveError", "first_crossing", "SQUARINGS", "POINTS", "VERIFY_POINTS", "TINY",
-           "REFINE", "EXCHANGE_ROUNDS"]
+__all__ = ["RobustSolveError", "RobustModel", "first_crossing", "period_variables",
+           "solve_delta", "SQUARINGS", "POINTS", "VERIFY_POINTS", "TINY", "REFINE",
+           "EXCHANGE_ROUNDS"]
 
 #: squarings of the surrogate ``|A^P|_F^(1/P)`` (``P = 1024``: excess ``c^(1/1024)``)
 SQUARINGS = 10
@@ -33,9 +42,6 @@ TINY = 1e-30
 REFINE = 5
 #: rounds adding the worst points of the 10x finer grid to the constraints (exchange)
 EXCHANGE_ROUNDS = 6
-#: default initial conditions: unit position error, unit velocity error (rest of X_i equal)
-_IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "expand": True,
-          "ipopt.tol": 1e-10, "ipopt.constr_viol_tol": 1e-10, "ipopt.max_iter": 500}
 
 
 class RobustSolveError(DesignError):
@@ -43,7 +49,8 @@ class RobustSolveError(DesignError):
 
 
 def _x0(nx: int) -> np.ndarray:
-    """Columns: unit ``e`` and unit ``edot`` (for the flexible joint with the motor states
+    """Default initial conditions: unit position error, unit velocity error (rest of X_i
+    equal).  Columns: unit ``e`` and unit ``edot`` (for the flexible joint with the motor states
     equal, the spring relaxed) - as :data:`hybrid_opt.design.gamma.DEFAULT_X0`."""
     if nx == 2:
         return np.eye(2)
@@ -52,7 +59,7 @@ def _x0(nx: int) -> np.ndarray:
     return np.eye(nx)[:, :2]
 
 
-def _period_variables(zs: list, lbx: list, ubx: list, z0: list, n_start: float, n_bounds,
+def period_variables(zs: list, lbx: list, ubx: list, z0: list, n_start: float, n_bounds,
                       delta: float, d_start: float, delta_bounds):
     """Append ``n`` and ``log delta`` to an NLP's decision vector where they are free.
 
@@ -78,28 +85,30 @@ def _period_variables(zs: list, lbx: list, ubx: list, z0: list, n_start: float, 
     return nv, ca.exp(ld), di, log_d0
 
 
-class _Model:
-    """Symbolic closed map ``A(K, n, delta; k_e)``, tracking ``J`` and surrogate."""
+class RobustModel:
+    """Symbolic closed map ``A(K, n, delta; k_e)``, tracking ``J`` and surrogate.
+
+    ``model`` is a model id or a :class:`hybrid_opt.loop.Loop` (then ``preset`` None and
+    ``params`` empty); ``nx`` is the size of the state ``X_i``.
+    """
 
     def __init__(self, model, preset: str | None, params: dict, desired: str | None,
                  periods: int):
-        from hybrid_opt.stability import _context
-
-        model_id = model.id if hasattr(model, "spec") else str(model)
+        model_id = model_id_of(model)
         self.gain = model_id in SUPPORTED
         if self.gain:
             self.desired = resolve_desired(model_id, desired)
             if self.desired == "combined":
                 raise DesignError("desired='combined' is a gain, not a target: choose rigid "
                                   "or passive for the robust design")
-            ctx = context(model_id, preset, dict(params))
+            ctx = context(model, preset, dict(params))
             self.mf, self.p0, self.ke_index = ctx.mf, ctx.p0, ctx.ke_index
             self.model_id, self.values = ctx.model_id, dict(ctx.values)
         else:
             if desired is not None:
                 raise DesignError(f"{model_id} has no reset input and no desired map: "
                                   "desired is not used")
-            c = _context(model, preset, dict(params))
+            c = as_loop(model, preset, dict(params))
             if c.convex or c.ke_index is None or not c.mf.has("S_ia"):
                 raise DesignError(f"{c.model_id}: the robust design needs a one-period map "
                                   "and a stiffness k_e")
@@ -108,7 +117,7 @@ class _Model:
             self.model_id = c.model_id
             self.values = {k: float(v) for k, v in c.values.items()}
         self.preset, self.params, self.periods = preset, dict(params), int(periods)
-        K = ca.SX.sym("K", self._nx())
+        K = ca.SX.sym("K", self.nx)
         n, d, ke = ca.SX.sym("n"), ca.SX.sym("delta"), ca.SX.sym("k_e")
         i = self.ke_index
         p = ca.vertcat(ca.DM(self.p0[:i]), ke, ca.DM(self.p0[i + 1:]))
@@ -117,22 +126,24 @@ class _Model:
             A = A_dis + B_dis @ K.T  # (3.60), (5.110)
             r = W.size1()
             A_d1 = (W @ A_d)[:, :r]  # A_d (3.53), (5.92) or A_d1 (5.103)
-            self.x0 = _x0(self._nx())
+            self.x0 = _x0(self.nx)
             J = tracking_error(A, A_d1, self.x0, self.periods) / self.x0.shape[1]
         else:
             A, _ = period_function(self.mf)(p, d, n)
             J = ca.SX(0)
-        s = _log_root_norm(A, SQUARINGS)
+        s = log_root_norm(A, SQUARINGS)
         self.point = ca.Function("robust_point", [K, n, d, ke], [J, s, A])
 
-    def _nx(self) -> int:
+    @property
+    def nx(self) -> int:
+        """Size of the state ``X_i`` (rows of the one-period map)."""
         return int(period_function(self.mf).size1_out(0))
 
     def evaluate(self, K, n: float, delta: float, kes) -> tuple[np.ndarray, np.ndarray]:
         """``(J, rho)`` at the stiffnesses ``kes`` (exact ``rho`` by ``eigvals``); ``K`` is
         one gain (``nx``) or one per stiffness (``N x nx``)."""
         kes = np.asarray(kes, dtype=float).reshape(-1)
-        nx = self._nx()
+        nx = self.nx
         K = np.zeros(nx) if K is None else np.asarray(K, dtype=float)
         Kc = K.reshape(-1, nx).T  # nx x 1 or nx x N
         f = self.point.map(kes.size)
@@ -145,7 +156,7 @@ class _Model:
         if not n > 0:
             raise DesignError("the Moore-Penrose baseline needs n > 0 (B_dis = 0 at n = 0)")
         kes = np.asarray(kes, dtype=float).reshape(-1)
-        nx = self._nx()
+        nx = self.nx
         P = np.repeat(self.p0[:, None], kes.size, axis=1)
         P[self.ke_index] = kes
         out = design_function(self.mf, self.desired).map(kes.size)(ca.DM(P), delta, n)
@@ -188,20 +199,12 @@ def first_crossing(rho_of, lo: float, hi: float, points: int = 400,
 
 
 def _solve(x, f, g, x0, lbx, ubx, lbg, ubg, options, what: str) -> tuple[np.ndarray, dict]:
-    opts = {**_IPOPT, **{(k if "." in k or k in ("print_time", "expand") else f"ipopt.{k}"): v
-                         for k, v in (options or {}).items()}}
-    solver = ca.nlpsol("robust_nlp", "ipopt", {"x": x, "f": f, "g": g}, opts)
-    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-    st = solver.stats()
-    status = {"solver": "ipopt", "return_status": str(st.get("return_status")),
-              "success": bool(st.get("success", False)),
-              "iterations": int(st.get("iter_count", -1))}
-    if not status["success"]:
-        raise RobustSolveError(f"IPOPT failed for {what}: {status['return_status']}")
-    return np.array(sol["x"], dtype=float).reshape(-1), status
+    return solve_checked(x, f, g, x0, lbx, ubx, lbg, ubg,
+                         ipopt_options(ROBUST_IPOPT, options, ("print_time", "expand")), what,
+                         error=RobustSolveError, name="robust_nlp")
 
 
-def _solve_delta(x, f, g, x0, lbx, ubx, lbg, ubg, options, what: str, di: int | None,
+def solve_delta(x, f, g, x0, lbx, ubx, lbg, ubg, options, what: str, di: int | None,
                  log_d0: float) -> tuple[np.ndarray, dict]:
     """:func:`_solve` with ``log delta`` (index ``di`` of ``x``) free, staged.
 

@@ -1,0 +1,343 @@
+"""The widest stable ``k_e`` range ``[0, k_max]`` over a fixed reset gain ``K`` (and ``n``,
+``delta``): :func:`robust_range` (method: :mod:`hybrid_opt.design.robust`)."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.lyapunov import FINE, ke_grids
+from hybrid_opt.design.robust.model import (
+    EXCHANGE_ROUNDS,
+    POINTS,
+    REFINE,
+    SQUARINGS,
+    VERIFY_POINTS,
+    RobustModel,
+    RobustSolveError,
+    first_crossing,
+    period_variables,
+    solve_delta,
+)
+from hybrid_opt.design.robust.results import RobustRange
+from hybrid_opt.design.robust.settings import RobustSettings, check_bounds, check_common
+from hybrid_opt.design.robust.starts import run_starts
+from hybrid_opt.monodromy import validate_inputs
+from hybrid_opt.stability import stability_map
+
+__all__ = ["robust_range", "range_task"]
+
+
+def range_task(s: RobustSettings, n_start: float,
+               delta_start: float | None = None) -> RobustRange:
+    """One range NLP from ``n_start`` and ``delta_start`` (default ``delta``, the thesis
+    design's period) (a worker task of :func:`robust_range`)."""
+    model, preset, params, desired, periods = s.model, s.preset, s.params, s.desired, s.periods
+    delta, n_bounds, delta_bounds, ke_cap = s.delta, s.n_bounds, s.delta_bounds, s.ke_cap
+    points, margin, track_tol, ipopt = s.points, s.margin, s.track_tol, s.ipopt
+    k_nominal, baseline_n = s.k_nominal, s.baseline_n
+    d_start = float(delta if delta_start is None else delta_start)
+    m = RobustModel(model, preset, params, desired, periods)
+    nx = m.nx
+    kn = np.asarray(k_nominal, dtype=float)
+    # --- baseline (thesis): scheduled Moore-Penrose gain at baseline_n; fixed gain --------
+    if m.gain:
+        J_b, _ = m.evaluate_scheduled(baseline_n, delta, kn)
+        J_ref = float(J_b.mean())
+
+        def rho_base(k):
+            return m.evaluate_scheduled(baseline_n, delta, k)[1]
+        k_base = first_crossing(rho_base, 0.0, ke_cap)
+        K_fix = m.mp_gains(baseline_n, delta, kn[:1])[0]
+        k_fix = first_crossing(lambda k: m.evaluate(K_fix, baseline_n, delta, k)[1],
+                               0.0, ke_cap)
+        K_start = m.mp_gains(n_start, delta, kn[:1])[0] if n_start > 0 else K_fix
+    else:
+        J_ref, K_fix, k_fix, K_start = None, None, None, None
+
+        def rho_base(k):
+            return m.evaluate(None, baseline_n, delta, k)[1]
+        k_base = first_crossing(rho_base, 0.0, ke_cap)
+    # --- decision vector z = [n, log delta, K]; levels L: stability on G[:L] -------------
+    G = np.expm1(np.linspace(0.0, np.log1p(ke_cap), points))
+    G[0], G[-1] = 0.0, ke_cap
+    zs, lbx, ubx, z0 = [], [], [], []
+    nv, dv, di, log_d0 = period_variables(zs, lbx, ubx, z0, n_start, n_bounds, delta,
+                                           d_start, delta_bounds)
+    if m.gain:
+        Kv = ca.MX.sym("K", nx)
+        zs.append(Kv)
+        lbx += [-np.inf] * nx
+        ubx += [np.inf] * nx
+        z0 += list(K_start)
+    else:
+        Kv = ca.DM.zeros(nx)
+    bound = np.log(1.0 - margin)
+    J_cap = None
+    if m.gain:
+        Jn, _, _ = m.point.map(kn.size)(Kv, nv, dv, ca.DM(kn).T)
+        J_nom = ca.sum2(Jn) / kn.size
+        J_cap = J_ref + track_tol
+        f = J_nom / J_cap
+    else:
+        f = 0
+    if n_bounds is not None:
+        f = f + 1e-3 * (nv - z0[0]) ** 2  # break ties towards the start value
+    log = []
+
+    def decode(z):
+        i = 0
+        n_o = float(z[i]) if n_bounds is not None else float(n_start)
+        i += n_bounds is not None
+        d_o = float(np.exp(z[i])) if delta_bounds is not None else float(delta)
+        i += delta_bounds is not None
+        return n_o, d_o, (np.asarray(z[i:i + nx], dtype=float) if m.gain else None)
+
+    def rho_at(z, kes):
+        if not zs:
+            return m.evaluate(None, n_start, delta, kes)[1]
+        n_o, d_o, K_o = decode(z)
+        return m.evaluate(K_o, n_o, d_o, kes)[1]
+
+    def level(L: int, start, top: float | None = None):
+        """Level ``L`` (stability on ``G[:L]`` and ``top`` if given, exchange points from
+        the 10x finer grid of ``[0, top]``, ``top = G[L-1]`` by default): ``(z, status)``,
+        or ``(None, None)`` if no verified design was found."""
+        kt = float(G[L - 1]) if top is None else float(top)
+        fine = ke_grids((0.0, kt), max(L, VERIFY_POINTS))[1] if kt > 0 else G[:1]
+        extra: list[float] = []
+        z = np.asarray(start, dtype=float)
+        st = {"solver": "none", "return_status": "no decision variables", "success": True,
+              "iterations": 0}
+        for rnd in range(EXCHANGE_ROUNDS + 1):
+            pts = np.unique(np.r_[G[:L], [kt], extra])
+            if zs:
+                _, sL, _ = m.point.map(pts.size)(Kv, nv, dv, ca.DM(pts).T)
+                g, lbg, ubg = [sL.T], [-np.inf] * pts.size, [bound] * pts.size
+                if m.gain:
+                    g.append(J_nom)
+                    lbg.append(-np.inf)
+                    ubg.append(J_cap)
+                try:
+                    z, st = solve_delta(ca.vertcat(*zs), f, ca.vertcat(*g), z, lbx, ubx,
+                                         lbg, ubg, ipopt, f"level {L}", di, log_d0)
+                except RobustSolveError as exc:
+                    log.append({"k_max": kt, "round": rnd,
+                                "status": str(exc).rsplit(": ", 1)[-1], "feasible": False})
+                    return None, None
+            if rho_at(z, pts).max() > 1.0 - margin + 1e-9:
+                log.append({"k_max": kt, "round": rnd,
+                            "status": st["return_status"], "feasible": False})
+                return None, None
+            rf = rho_at(z, fine)
+            bad = rf > 1.0 - 0.5 * margin
+            log.append({"k_max": kt, "round": rnd, "status": st["return_status"],
+                        "feasible": not bad.any(), "exchange_points": len(extra),
+                        **({"delta": st["delta"]} if "delta" in st else {})})
+            if not bad.any():
+                return z, st
+            if not zs:
+                return None, None
+            # add the local maxima of rho above the bound (semi-infinite exchange)
+            idx = [i for i in np.flatnonzero(bad)
+                   if rf[i] >= rf[max(i - 1, 0)] and rf[i] >= rf[min(i + 1, rf.size - 1)]]
+            extra += [float(fine[i]) for i in idx]
+        return None, None
+
+    lo, hi, best, best_st = 0, points + 1, None, None
+    z_lo = np.array(z0, dtype=float)
+    L = points
+    while True:  # bisection on the level: feasibility is monotone (nested constraint sets)
+        z, st = level(L, z_lo)
+        if z is not None:
+            lo, best, best_st, z_lo = L, z, st, z
+        else:
+            hi = L
+        if hi - lo <= 1:
+            break
+        L = (lo + hi) // 2
+    if best is None:
+        raise RobustSolveError(f"{m.model_id}: no design from n={n_start:g} keeps rho <= "
+                               f"{1 - margin:g} even at k_e = 0 (every solve failed or was "
+                               "infeasible)")
+    k_nlp = float(G[lo - 1])
+    if zs and hi <= points:  # refine between the last feasible and first infeasible level
+        a, b = np.log1p(k_nlp), np.log1p(float(G[hi - 1]))
+        for _ in range(REFINE):
+            top = float(np.expm1(0.5 * (a + b)))
+            z, st = level(lo, best, top)
+            if z is not None:
+                a, best, best_st, k_nlp = np.log1p(top), z, st, top
+            else:
+                b = np.log1p(top)
+    # --- the design's whole first stable interval, verified on a 10x finer grid ----------
+    def assess(z, k_level):
+        n_o, d_o, K_o = decode(z)
+        if m.gain:
+            def rho_of(k):
+                return m.evaluate(K_o, n_o, d_o, k)[1]
+        else:
+            def rho_of(k):
+                return stability_map(m.model_id, delta=d_o, n=[n_o], k_e=k, preset=m.preset,
+                                     **m.params)[0]
+        if k_level is None:  # not an NLP optimum: the exact rho meets the margin on G[:j]
+            ok = rho_of(G) <= 1.0 - margin + 1e-9
+            k_level = float(G[np.argmin(ok) - 1]) if not ok.all() else float(G[-1])
+            if not ok[0]:
+                return None
+        k_c = max(k_level, first_crossing(rho_of, 0.0, ke_cap, points=10 * points))
+        if k_c > 0:
+            gr = ke_grids((0.0, k_c), points)[0]
+            fi = ke_grids((0.0, k_c), max(points, VERIFY_POINTS))[1]
+        else:
+            gr, fi = G[:1], G[:1]
+        r_g, r_f = rho_of(gr), rho_of(fi)
+        bd = np.flatnonzero(r_f >= 1.0)
+        k_v = float(fi[bd[0] - 1]) if bd.size else k_c
+        return {"z": z, "k_level": k_level, "grid": gr, "fine": fi, "rho": r_g, "rho_f": r_f,
+                "shrunk": bd.size > 0, "k_ver": k_v}
+
+    best_a = assess(best, k_nlp)
+    if di is not None and not np.isclose(best[di], log_d0, rtol=0.0, atol=1e-12):
+        # the NLP is local (the stable range is not monotone nor unimodal in delta): the
+        # same n, K with delta at its start value is kept if it is verified wider
+        zp = np.array(best, dtype=float)
+        zp[di] = log_d0
+        pin = assess(zp, None)
+        if pin is not None and pin["k_ver"] > best_a["k_ver"] and not pin["shrunk"]:
+            best_st = {**best_st, "delta": "start value kept: the NLP optimum's verified "
+                                           f"range was narrower ({best_a['k_ver']:.6g})"}
+            best_a = pin
+    status = {**best_st, "levels": log}
+    best, k_nlp = best_a["z"], best_a["k_level"]
+    n_opt, d_opt, K_opt = decode(best)
+    if m.gain:
+        Jn_opt = float(m.evaluate(K_opt, n_opt, d_opt, kn)[0].mean())
+    else:
+        Jn_opt = None
+    grid, fine, rho, rho_f = best_a["grid"], best_a["fine"], best_a["rho"], best_a["rho_f"]
+    shrunk, k_ver = best_a["shrunk"], best_a["k_ver"]
+    at_cap = k_ver >= ke_cap * (1 - 1e-6)
+    k_sched_opt = None
+    if m.gain and n_opt > 0:  # the thesis gain at the optimal n (is n or K the gain?)
+        k_sched_opt = first_crossing(lambda k: m.evaluate_scheduled(n_opt, d_opt, k)[1],
+                                     0.0, ke_cap)
+    return RobustRange(
+        model=m.model_id, objective="range", delta=d_opt, n=n_opt,
+        K_h=None if K_opt is None else [float(v) for v in K_opt], k_max_nlp=k_nlp,
+        k_max=k_ver, shrunk=bool(shrunk), verified=bool(np.all(rho_f[fine <= k_ver] < 1.0)),
+        at_cap=bool(at_cap), k_e=grid.tolist(), rho=[float(v) for v in rho],
+        k_e_fine=fine.tolist(), rho_fine=[float(v) for v in rho_f],
+        tracking_nominal=Jn_opt, tracking_bound=J_cap,
+        baseline={"n": float(baseline_n), "delta": float(delta), "k_max": float(k_base),
+                  "gain": "moore-penrose scheduled" if m.gain else "none",
+                  "tracking_nominal": J_ref,
+                  "K_h_fixed": None if K_fix is None else [float(v) for v in K_fix],
+                  "k_max_fixed": k_fix, "k_max_scheduled_at_optimal_n": k_sched_opt,
+                  "rho_fine": [float(v) for v in rho_base(fine)]},
+        widening=k_ver / k_base if k_base > 0 else float("inf"),
+        widening_fixed=(k_ver / k_fix) if (k_fix is not None and k_fix > 0) else None,
+        solver=status,
+        settings={"points": int(points), "fine_factor": FINE, "margin": float(margin),
+                  "n_start": float(n_start), "ke_cap": float(ke_cap), "track_tol": float(track_tol),
+                  "delta_start": None if delta_bounds is None else float(np.exp(log_d0)),
+                  "k_nominal": [float(v) for v in kn], "periods": int(m.periods),
+                  "desired": m.desired, "surrogate_power": 2 ** SQUARINGS,
+                  "n_bounds": None if n_bounds is None else list(n_bounds),
+                  "delta_bounds": None if delta_bounds is None else list(delta_bounds)},
+        params=dict(m.values))
+
+
+def robust_range(model="rigid-1dof-pd", *, delta: float = 0.05, n=0.5,
+                 preset: str | None = None, n_bounds=None, delta_bounds=None,
+                 ke_cap: float = 1e6, points: int = POINTS, margin: float = 0.01,
+                 track_tol: float = 0.01, k_nominal=(0.0,), baseline_n: float | None = None,
+                 desired: str | None = None, periods: int = 20, ipopt: dict | None = None,
+                 executor: str = "pool", scheduler=None, workers: int | None = None,
+                 **params) -> RobustRange:
+    """Widest stable interval ``[0, k_max]`` over ``K`` (and ``n``, ``delta``): module doc.
+
+    Parameters
+    ----------
+    model : str
+        ``rigid-1dof-pd`` / ``flexible-1dof-pd`` (``K`` free, tracking constraint) or a model
+        without a reset input (``rigid-1dof``: ``n`` and ``delta`` only, (2.28)).
+    delta : float
+        Period in s (the start value if ``delta_bounds`` is given).
+    n : float or sequence
+        Admittance fraction(s) (2.13).  Several values are a sweep: one NLP each (fixed
+        ``n``, or a start value if ``n_bounds`` is given), run by ``executor``; the widest
+        verified range is returned (all in ``starts``).
+    preset : str, optional
+        Parameter preset (``"3.26"``, ``"2.33"``, ``"5.58"``).
+    n_bounds, delta_bounds : (float, float), optional
+        Make ``n`` / ``delta`` decision variables within these bounds (``delta`` is started
+        at ``delta`` and at both bounds: one task per ``n`` start and ``delta`` start).
+    ke_cap : float
+        Largest ``k_max`` sought (N/m).
+    points : int
+        Design-grid size ``M``; the verification grid is 10x finer.
+    margin : float
+        ``rho <= 1 - margin`` on the design grid.
+    track_tol : float
+        Allowed increase of the nominal tracking objective ``J`` (a relative squared
+        deviation from the desired response, dimensionless) over the thesis design.
+    k_nominal : sequence
+        Stiffnesses of the nominal tracking objective (the first also fixes the fixed
+        Moore-Penrose baseline gain).
+    baseline_n : float, optional
+        ``n`` of the thesis design compared with (default: the first ``n``).
+    desired : {None, "rigid", "passive"}
+        Target of the tracking objective (default: the model's).
+    periods : int
+        Periods of the tracking objective (default 20).
+    ipopt : dict, optional
+        IPOPT options.
+    executor, scheduler, workers
+        :func:`hybrid_opt.executor.run_map` (default: process pool; one task runs here).
+    **params
+        Model parameter overrides.
+
+    Raises
+    ------
+    RobustSolveError
+        IPOPT failed.
+    DesignError, hybrid_opt.monodromy.StabilityInputError
+        Invalid input.
+    """
+    ns = check_common(delta, n, margin, points, periods)
+    n_bounds = check_bounds(n_bounds, "n_bounds", 0.0, 1.0)
+    delta_bounds = check_bounds(delta_bounds, "delta_bounds", 1e-9, np.inf)
+    if not (np.isfinite(ke_cap) and ke_cap > 1.0):
+        raise DesignError(f"ke_cap must be a finite number > 1, got {ke_cap!r}")
+    if not (np.isfinite(track_tol) and track_tol >= 0):
+        raise DesignError(f"track_tol must be >= 0, got {track_tol!r}")
+    kn = np.atleast_1d(np.asarray(k_nominal, dtype=float)).reshape(-1)
+    if kn.size == 0:
+        raise DesignError("k_nominal must not be empty")
+    validate_inputs(k_e=kn)
+    bn = float(ns[0]) if baseline_n is None else float(baseline_n)
+    validate_inputs(n=bn)
+    RobustModel(model, preset, params, desired, periods)  # validate before spawning workers
+    # delta free: the range is neither monotone nor unimodal in delta and IPOPT is local,
+    # so delta starts at delta and at both bounds (a tie keeps the start value ``delta``)
+    ds = [None] if delta_bounds is None else list(dict.fromkeys(
+        [float(np.clip(delta, *delta_bounds)), *map(float, delta_bounds)]))
+    settings = RobustSettings(
+        model=model if isinstance(model, str) else model.id, preset=preset,
+        params=dict(params), desired=desired, periods=int(periods), delta=float(delta),
+        n_bounds=n_bounds, delta_bounds=delta_bounds, points=int(points),
+        margin=float(margin), ipopt=ipopt, ke_cap=float(ke_cap), track_tol=float(track_tol),
+        k_nominal=tuple(kn.tolist()), baseline_n=bn)
+    tasks = [(settings, float(v), d) for v in ns for d in ds]
+    results, failed = run_starts(range_task, tasks, executor, scheduler, workers,
+                                 [v for v in ns for _ in ds])
+    best = max(results, key=lambda r: r.k_max)
+    starts = [{"n_start": r.settings["n_start"], "delta_start": r.settings["delta_start"],
+               "n": r.n, "delta": r.delta, "k_max": r.k_max,
+               "status": r.solver["return_status"]} for r in results]
+    starts += failed
+    return RobustRange(**{**best.__dict__, "starts": starts})
+
+
