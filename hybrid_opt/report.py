@@ -150,7 +150,8 @@ def _make_figure(number: str, func: Callable, out_dir: Path, fast: bool) -> dict
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
     return {"path": dest.name, "caption": str(result.get("caption", "")),
-            "facts": result.get("facts", {}), "seconds": time.monotonic() - t0}
+            "facts": result.get("facts", {}), "findings": result.get("findings") or {},
+            "seconds": time.monotonic() - t0}
 
 
 def figures_section(reg: Registry, ids: Sequence[str], out_dir: Path, fast: bool,
@@ -245,21 +246,10 @@ def _run_text(label: str, f: dict) -> str | None:
     return None
 
 
-def _caption_part(caption: str, start: str) -> str | None:
-    """The sentence(s) of ``caption`` from ``start`` up to the next "X:" marker sentence."""
-    i = caption.find(start)
-    if i < 0:
-        return None
-    rest = caption[i + len(start):]
-    stops = [j for j in (rest.find(" Thesis:"), rest.find(" Simulation:"),
-                         rest.find(" Without the sensor delay:"),
-                         rest.find(" In continuous time"), rest.find(" Why they differ:"))
-             if j >= 0]
-    return (start + rest[:min(stops)] if stops else start + rest).strip()
-
-
 def _simulation_finding(fig: dict) -> dict | None:
-    facts, cap = fig.get("facts") or {}, fig.get("caption", "")
+    """The toolkit's finding of a simulation figure, from its structured ``findings``
+    (``thesis``, ``simulation``, ``why``) and ``facts``."""
+    facts, said = fig.get("facts") or {}, fig.get("findings") or {}
     runs = facts.get("runs", {})
     bad = [t for k, v in runs.items() if (t := _run_text(k, v))]
     still = [t for k, v in facts.get("no_delay", {}).items() if (t := _run_text(k, v))]
@@ -273,23 +263,21 @@ def _simulation_finding(fig: dict) -> dict | None:
         if facts.get("continuous_no_delay_no_noise"):
             parts.append("in continuous time without delay and noise: "
                          + ("; ".join(cont) if cont else "every run stays bounded"))
-    else:
-        sim = _caption_part(cap, "Simulation:")
-        if sim:
-            parts.append(sim[len("Simulation:"):].strip().rstrip("."))
+    elif said.get("simulation"):
+        parts.append(said["simulation"])
     if not parts:
         return None
-    return {"figure": fig["number"], "thesis": (_caption_part(cap, "Thesis:") or "")[7:].strip(),
-            "toolkit": "; ".join(parts) + ".", "why": _caption_part(cap, "Why they differ:")}
+    return {"figure": fig["number"], "thesis": said.get("thesis") or "",
+            "toolkit": "; ".join(parts) + ".", "why": said.get("why") or None}
 
 
 def _stability_finding(fig: dict) -> dict | None:
-    cap = fig.get("caption", "")
-    i, j = cap.find("The text claims"), cap.find("Measured")
-    if j < 0:
+    """The claim a stability figure tests and what it measured (its ``findings``)."""
+    said = fig.get("findings") or {}
+    if not said.get("measured"):
         return None
-    claim = cap[i:j].strip() if 0 <= i < j else ""
-    return {"figure": fig["number"], "thesis": claim, "toolkit": cap[j:].strip(), "why": None}
+    return {"figure": fig["number"], "thesis": said.get("claim") or "",
+            "toolkit": said["measured"], "why": None}
 
 
 def disagreements(figures: list[dict], ledger: dict, modes: list[dict],

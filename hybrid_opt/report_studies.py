@@ -154,7 +154,8 @@ def lyapunov_study(out_dir: Path, fast: bool) -> dict:
 # ---------------------------------------------------------------- K_pa, (6.20)
 def kpa_study(out_dir: Path, fast: bool) -> dict:
     """K_pa of (6.20) by a bounded search on simulated soft and hard contact (lwr-joint)."""
-    from hybrid_opt.design.kpa import optimal_kpa, plot_kpa
+    from hybrid_opt.design.kpa import optimal_kpa
+    from hybrid_opt.figures.design_figures import plot_kpa
 
     rows, findings, figure = [], [], None
     for desired in ("passive",) if fast else ("passive", "combined"):
@@ -240,7 +241,8 @@ def robust_study(out_dir: Path, fast: bool) -> dict:
 
 def certificate_study(out_dir: Path, fast: bool) -> dict:
     """Where one common quadratic Lyapunov function exists, against rho < 1, over n."""
-    from hybrid_opt.figures.design_figures import certificate_figure, certificate_map
+    from hybrid_opt.design.certificate_map import certificate_map
+    from hybrid_opt.figures.design_figures import certificate_figure
 
     c = LYAP_CASE
     ns = [0.1, 0.3, 0.5, 0.7, 0.9] if fast else [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]

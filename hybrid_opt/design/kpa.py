@@ -1,13 +1,13 @@
 """The constant measured-force gain ``K_pa`` of (6.20) by an NLP over soft and hard contact.
 
 The chapter-6 reset is ``qdot_d = u_h + u_p`` (6.15) with ``u_h = K_h X_i(t_k)`` (the
-Moore-Penrose gain, as in :mod:`hybrid_opt.figures.lwr_figures`) and ``u_p = K_pa
+Moore-Penrose gain, as in :mod:`hybrid_opt.design.lwr_experiment`) and ``u_p = K_pa
 tau_ext(t_k + (1 - n) delta)`` (6.20).  The thesis picks ``K_pa`` by hand from the sweeps
 of Figs 6.5, 6.7 (passive desired) and 6.12, 6.14 (combined desired), all at ``n = 1``,
 ``delta = 25 ms``: ``K_pa in {0.005, 0, -0.001, ..., -0.005}`` (:data:`THESIS_KPA`).
 
 Objective (stated, the same for every ``K_pa``)
-    The experiment of :mod:`hybrid_opt.figures.lwr_figures`: ``lwr-joint`` at preset
+    The experiment of :mod:`hybrid_opt.design.lwr_experiment`: ``lwr-joint`` at preset
     ``6.5`` at rest on a unilateral surface at ``q = 0`` (no force), setpoint ``q_0 = 10
     deg``, one run of ``T = 3 s`` (sampled controller, ``dt = 0.5 ms``) for each of a soft
     and a hard contact (default ``k_e`` = 500 and 5e4 Nm/rad), ``K_h`` the Moore-Penrose
@@ -53,7 +53,9 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
+import hybrid_opt.simulate as sim
 from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.lwr_experiment import DT, STEP
 from hybrid_opt.design.measured_reset import (
     ResetKernels,
     constant_kpa,
@@ -145,7 +147,7 @@ def linear_rho(kern: ResetKernels, K_h: np.ndarray, k_e: float, k_pa: float) -> 
 class KpaObjective:
     """``J(K_pa)`` of the module docstring on the nonlinear ``lwr-joint`` simulation.
 
-    The runs are those of :func:`hybrid_opt.figures.lwr_figures.run` (unilateral surface at
+    The runs are those of :func:`hybrid_opt.design.lwr_experiment.run` (unilateral surface at
     ``q = 0``, step to 10 deg, sampled controller ``dt = 0.5 ms``) with ``K_h`` and
     ``u_p = K_pa tau_ext`` (6.20); the ideal runs are computed once.  ``K_h`` is passed to
     the simulator as is, so it must be the switch-time gain (:func:`switch_kh`; equal to
@@ -154,17 +156,15 @@ class KpaObjective:
 
     def __init__(self, *, n: float, delta: float, environments: dict, K_h, duration: float,
                  preset: str, overrides: dict | None = None) -> None:
-        from hybrid_opt.figures import lwr_figures as L
-
         self.K_h = tuple(float(v) for v in np.ravel(K_h))
         self.environments = dict(environments)
         self.calls = 0
         self._common = {}
         self._ideal = {}
         for name, k_e in self.environments.items():
-            c = dict(n=n, delta=delta, k_e=float(k_e), duration=duration, dt=L.DT,
-                     sample_time=L.DT, preset=preset, overrides=overrides or None,
-                     x0=L.STEP, x_init=0.0, on_diverge="truncate", metrics=False,
+            c = dict(n=n, delta=delta, k_e=float(k_e), duration=duration, dt=DT,
+                     sample_time=DT, preset=preset, overrides=overrides or None,
+                     x0=STEP, x_init=0.0, on_diverge="truncate", metrics=False,
                      environment="surface", surface=0.0)
             self._common[name] = c
             ideal = self._run("ideal", c)
@@ -172,16 +172,12 @@ class KpaObjective:
 
     @staticmethod
     def _run(controller: str, common: dict, **extra: object) -> object:
-        import hybrid_opt.simulate as sim
-
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             return sim.simulate(SIM_MODEL, controller=controller, **common, **extra)
 
     def scale(self, params: dict) -> dict:
         """``S_env = q_0 K_theta / (K_theta + k_e)`` (rad): the ideal's static penetration."""
-        from hybrid_opt.figures.lwr_figures import STEP
-
         kt = params["K_theta"]
         return {k: STEP * kt / (kt + float(v)) for k, v in self.environments.items()}
 
@@ -347,41 +343,11 @@ def to_json(r: KpaDesign) -> dict:
 
 
 def plot_kpa(r: KpaDesign, path: str | Path) -> None:
-    """Objective vs ``K_pa`` (the scan), with the optimum, the kernel gain and the thesis
-    values marked; written atomically (matplotlib Agg)."""
-    import matplotlib
+    """Transitional: :func:`hybrid_opt.figures.design_figures.plot_kpa` (until the CLI calls
+    it)."""
+    from hybrid_opt.figures.design_figures import plot_kpa as draw
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7.5, 4.5))
-    ys = np.array([np.nan if not math.isfinite(v) else v for v in r.scan["objective"]])
-    ax.plot(r.scan["k_pa"], ys, "o-", ms=3, color="tab:blue", label="scan (lwr-joint)")
-    dense = r.scan.get("dense")
-    if dense:
-        yd = np.array([np.nan if not math.isfinite(v) else v for v in dense["objective"]])
-        ax.plot(dense["k_pa"], yd, ".", ms=2, color="tab:purple", label="dense scan")
-    ax.plot([r.k_pa], [r.objective], "*", color="tab:red", ms=14,
-            label=f"optimum K_pa = {r.k_pa:.4g}, J = {r.objective:.3g}")
-    tk = [t["k_pa"] for t in r.thesis]
-    tj = [t["objective"] if math.isfinite(t["objective"]) else np.nan for t in r.thesis]
-    ax.plot(tk, tj, "s", color="tab:orange", ms=6, label="thesis values (Figs "
-            + (", ".join(THESIS_FIGURES.get(r.desired, ())) or "-") + ")")
-    if math.isfinite(r.model["objective"]) and r.bounds[0] <= r.k_pa_model <= r.bounds[1]:
-        ax.plot([r.k_pa_model], [r.model["objective"]], "D", color="tab:green", ms=7,
-                label=f"kernel constant-force K_pa (6.20) = {r.k_pa_model:.4g}")
-    ax.set_yscale("log")
-    ax.set_xlabel("K_pa (rad/s per Nm)")
-    ax.set_ylabel("J (relative RMS of q - q_ideal, soft and hard)")
-    ax.set_title(f"K_pa objective: desired {r.desired}, n = {r.n:g}, delta = "
-                 f"{r.delta * 1e3:g} ms, k_e = "
-                 + ", ".join(f"{v:g}" for v in r.environments.values()), fontsize=9)
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    from hybrid_opt.figures import save_figure
-
-    save_figure(fig, path)
+    draw(r, path)
 
 
 def _parse_range(text: str | None) -> tuple[float, float]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import os
+import sys
 from pathlib import Path
 
 from symbolic.errors import HybridOptError
@@ -32,14 +33,29 @@ def check_plot_path(path: str | os.PathLike[str], flag: str = "--plot") -> None:
                             f"{str(path)!r}; use one of {', '.join(plot_formats())}")
 
 
+def subplots(nrows: int = 1, ncols: int = 1, **kw):
+    """``(figure, axes)`` like ``matplotlib.pyplot.subplots``, without pyplot.
+
+    The figure is a plain :class:`matplotlib.figure.Figure`: no backend is chosen and no
+    pyplot state is touched (a notebook's or an application's backend stays as it is);
+    :func:`save_figure` writes it in any format of :func:`plot_formats`.  ``figsize``,
+    ``dpi``, ``layout`` and ``constrained_layout`` go to the figure, the rest to
+    :meth:`matplotlib.figure.Figure.subplots`.
+    """
+    from matplotlib.figure import Figure
+
+    fig_kw = {k: kw.pop(k) for k in ("figsize", "dpi", "layout", "constrained_layout")
+              if k in kw}
+    fig = Figure(**fig_kw)
+    return fig, fig.subplots(nrows, ncols, **kw)
+
+
 def save_figure(fig, path: str | os.PathLike[str], *, dpi: int = 110, **savefig) -> str:
     """Write a matplotlib figure to ``path`` atomically, with the user's file mode; close it.
 
     The format follows the extension (checked by :func:`check_plot_path`).  Returns the
     path as a string.
     """
-    import matplotlib.pyplot as plt
-
     from hybrid_opt.cache import atomic_write_bytes
 
     check_plot_path(path, "figure path")
@@ -47,7 +63,9 @@ def save_figure(fig, path: str | os.PathLike[str], *, dpi: int = 110, **savefig)
     try:
         fig.savefig(buf, format=Path(path).suffix.lstrip(".").lower(), dpi=dpi, **savefig)
     finally:
-        plt.close(fig)
+        pyplot = sys.modules.get("matplotlib.pyplot")
+        if pyplot is not None:  # a figure made with pyplot (not by :func:`subplots`)
+            pyplot.close(fig)
     atomic_write_bytes(path, buf.getvalue(), shared=True)
     return str(path)
 

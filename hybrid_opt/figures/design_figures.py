@@ -1,139 +1,25 @@
-"""Figures of the robust designs: where a common Lyapunov certificate holds, and the
-before/after curves of :mod:`hybrid_opt.design.robust` (matplotlib, Agg-safe).
-
-:func:`certificate_map` computes, per admittance fraction ``n``, the largest ``k`` in
-``[lo, hi]`` such that one common quadratic ``V = X^T P X`` (Theorem 2, (3.4)-(3.18), SDP of
-:func:`hybrid_opt.design.lyapunov.lyapunov_certificate`) certifies every ``A(k_e)``,
-``k_e in [0, k]`` - stability even under arbitrary switching of ``k_e`` - by bisection in
-``log k`` (certifying ``[0, k]`` gets harder as ``k`` grows: the constraint set grows), and
-the spectral radius ``rho`` on the ``n x k_e`` grid (Theorem 2 per fixed ``k_e``).  The
-``n`` values run through :func:`hybrid_opt.executor.run_map`.
-"""
+"""Figures of the robust designs: where a common Lyapunov certificate holds
+(:func:`hybrid_opt.design.certificate_map.certificate_map`, drawn by
+:func:`certificate_figure`), and the before/after curves of
+:mod:`hybrid_opt.design.robust` (matplotlib, Agg-safe)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+import os
 
 import numpy as np
+from matplotlib import colormaps, rcParams
 
-from hybrid_opt.figures import save_figure  # noqa: F401 - re-exported for callers
+from hybrid_opt.design.certificate_map import CertificateMap, certificate_map
+from hybrid_opt.design.kpa import THESIS_FIGURES
+from hybrid_opt.figures import (
+    save_figure,  # noqa: F401 - re-exported for callers
+    subplots,
+)
 
 __all__ = ["CertificateMap", "certificate_map", "certificate_figure", "robust_figure",
-           "gain_figure", "gamma_figure", "montecarlo_figure", "save_figure"]
-
-
-@dataclass(frozen=True)
-class CertificateMap:
-    """``k_cert[i]``: largest certified upper end at ``n[i]`` (0 if even ``[0, lo]`` fails,
-    ``hi`` if ``[0, hi]`` holds); ``rho[i, j]`` at ``(n[i], k_e[j])``; ``k_rho[i]``: first
-    ``k_e`` with ``rho >= 1`` (bisected; ``hi`` if none)."""
-
-    model: str
-    delta: float
-    gain: str
-    n: np.ndarray
-    k_e: np.ndarray
-    rho: np.ndarray
-    k_cert: np.ndarray
-    k_rho: np.ndarray
-    params: dict
-
-
-def _rho_row(model, preset, params, delta, n, kes, gain, hi) -> tuple[np.ndarray, float]:
-    """``rho`` at ``kes`` and the first ``k_e`` in ``[0, hi]`` with ``rho >= 1`` (scan of
-    400 values uniform in ``log(1 + k_e)``, bisected: narrow windows are not missed by
-    the plotting grid)."""
-    from hybrid_opt.design.lyapunov import _Maps
-    from hybrid_opt.design.robust import first_crossing
-
-    maps = _Maps(model, delta, n, preset, dict(params), gain)
-
-    def rho(ks):
-        return np.array([float(np.abs(np.linalg.eigvals(maps(float(k)))).max()) for k in ks])
-
-    return rho(kes), first_crossing(rho, 0.0, hi, points=400)
-
-
-def _certificate_task(model, preset, params, delta, n, lo, hi, gain, ke_points, steps,
-                      kes) -> tuple[float, list, float]:
-    """Worker: (largest certified ``k``, ``rho`` row, first ``rho >= 1``) at one ``n``."""
-    from hybrid_opt.design.lyapunov import lyapunov_certificate
-
-    def ok(k: float) -> bool:
-        return bool(lyapunov_certificate(model, delta=delta, n=n, k_e=(0.0, k), preset=preset,
-                                         gain=gain, ke_points=ke_points,
-                                         **params)["certified"])
-
-    rho, k_rho = _rho_row(model, preset, params, delta, n, kes, gain, hi)
-    rho = rho.tolist()
-    if ok(hi):
-        return float(hi), rho, k_rho
-    if not ok(lo):
-        return 0.0, rho, k_rho
-    a, b = np.log(lo), np.log(hi)
-    for _ in range(int(steps)):
-        c = 0.5 * (a + b)
-        a, b = (c, b) if ok(float(np.exp(c))) else (a, c)
-    return float(np.exp(a)), rho, k_rho
-
-
-def certificate_map(model, *, delta: float, n, ke_range=(10.0, 1e6), preset: str | None = None,
-                    gain=None, ke_points: int = 11, steps: int = 8, ke_count: int = 120,
-                    executor: str = "pool", scheduler=None, workers: int | None = None,
-                    **params) -> CertificateMap:
-    """Common-certificate upper ends and the ``rho`` map over ``n`` (module doc).
-
-    Parameters
-    ----------
-    model : str
-        Any model with a one-period map and ``k_e``.
-    delta : float
-        Period in s.
-    n : sequence
-        Admittance fractions (2.13).
-    ke_range : (float, float)
-        ``(lo, hi)``, ``lo > 0``: the bisection interval of the upper end ``k`` and the
-        (log-spaced) ``k_e`` axis of the ``rho`` map.
-    gain : None, "none", "moore-penrose" or array_like
-        As for :func:`hybrid_opt.design.lyapunov.lyapunov_certificate` (a fixed array: e.g.
-        the robust gain ``RobustRange.K_h``).
-    ke_points, steps, ke_count : int
-        SDP grid per certificate (verified 10x finer), bisection steps, ``rho`` grid size.
-    executor, scheduler, workers
-        :func:`hybrid_opt.executor.run_map` (one task per ``n``).
-    """
-    from hybrid_opt.design._common import DesignError
-    from hybrid_opt.executor import run_map
-    from hybrid_opt.monodromy import validate_inputs
-
-    ns = np.atleast_1d(np.asarray(n, dtype=float)).reshape(-1)
-    validate_inputs(delta=delta, n=ns)
-    try:
-        lo, hi = (float(v) for v in ke_range)
-    except (TypeError, ValueError):
-        raise DesignError(f"ke_range must be a pair (lo, hi), got {ke_range!r}") from None
-    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
-        raise DesignError(f"ke_range must satisfy 0 < lo < hi (finite), got {ke_range!r}")
-    if ns.size == 0 or ns.size > 200:
-        raise DesignError("n: between 1 and 200 values")
-    g = gain if gain is None or isinstance(gain, str) else [float(v) for v in
-                                                             np.ravel(gain)]
-    kes = np.logspace(np.log10(lo), np.log10(hi), int(ke_count))
-    from hybrid_opt.design.lyapunov import _Maps
-
-    maps = _Maps(model, delta, float(ns[0]), preset, dict(params), g)  # validate here
-    tasks = [(model, preset, dict(params), float(delta), float(v), lo, hi, g, int(ke_points),
-              int(steps), kes) for v in ns]
-    if len(tasks) == 1 and scheduler is None:
-        executor = "serial"
-    out = run_map(_certificate_task, tasks, executor=executor, scheduler=scheduler,
-                  workers=workers)
-    rho = np.array([r for _, r, _ in out])
-    k_rho = np.array([k for _, _, k in out])
-    kind = maps.kind if maps.kind != "given" else "fixed"
-    return CertificateMap(model=maps.ctx.model_id, delta=float(delta), gain=kind, n=ns,
-                          k_e=kes, rho=rho, k_cert=np.array([k for k, _, _ in out]),
-                          k_rho=k_rho, params={k: float(v) for k, v in maps.ctx.values.items()})
+           "gain_figure", "gamma_figure", "montecarlo_figure", "plot_kpa", "save_figure"]
 
 
 def certificate_figure(cm: CertificateMap, *, ax=None, mark=None):
@@ -143,13 +29,8 @@ def certificate_figure(cm: CertificateMap, *, ax=None, mark=None):
     ``mark``: optional ``(n, k)`` point (e.g. a robust design) drawn as a star.
     Returns the matplotlib Figure.
     """
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
     if ax is None:
-        fig, ax = plt.subplots(figsize=(6.4, 4.4))
+        fig, ax = subplots(figsize=(6.4, 4.4))
     else:
         fig = ax.figure
     unstable = (cm.rho >= 1.0).astype(float).T
@@ -163,7 +44,7 @@ def certificate_figure(cm: CertificateMap, *, ax=None, mark=None):
             label="first k_e with rho >= 1")
     if mark is not None:
         ax.plot([mark[0]], [mark[1]], "*", color="tab:green", ms=12, label="robust design")
-    ax.fill_between([], [], [], color=plt.get_cmap("Greys")(1 / 2.5),
+    ax.fill_between([], [], [], color=colormaps["Greys"](1 / 2.5),
                     label="rho >= 1 on the map grid (unstable)")  # legend entry of the grey
     ax.set_yscale("log")
     ax.set_xlabel("admittance fraction n")
@@ -178,12 +59,7 @@ def certificate_figure(cm: CertificateMap, *, ax=None, mark=None):
 def robust_figure(r):
     """Before/after of a :class:`~hybrid_opt.design.robust.RobustRange` (``rho`` vs ``k_e``)
     or :class:`~hybrid_opt.design.robust.RobustMinimax` (``J`` and ``rho`` vs ``k_e``)."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2 if r.objective == "minimax" else 1, figsize=(9, 3.8),
+    fig, axes = subplots(1, 2 if r.objective == "minimax" else 1, figsize=(9, 3.8),
                              squeeze=False)
     k = np.asarray(r.k_e_fine)
     x = np.where(k > 0, k, np.nan)
@@ -224,15 +100,6 @@ def robust_figure(r):
     return fig
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def _set_scale(axis, values, name: str) -> None:
     """Log axis (``set_xscale``/``set_yscale`` of ``axis``, ``name`` "x" or "y") when the
     positive ``values`` span a decade or more; symlog (linear below the smallest positive
@@ -269,7 +136,6 @@ def gain_figure(rows, method: str):
     ``n`` if the grid has one ``k_e``).  Right: the gain entries on the same axis; bounded
     also the Moore-Penrose gain (thin dashed) and the bound ``+-u_max``.
     """
-    plt = _pyplot()
     if not rows:
         raise ValueError("gain_figure: no design points")
     gain = "K_ei" if method == "eigen-match" else "K_h"
@@ -283,8 +149,8 @@ def gain_figure(rows, method: str):
     else:
         groups = [(f"k_e={kes[0]:g}", None, sorted(rows, key=lambda r: r["n"]))]
         xkey, xlabel = "n", "admittance fraction n"
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10.5, 4.2))
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig, (a1, a2) = subplots(1, 2, figsize=(10.5, 4.2))
+    colors = rcParams["axes.prop_cycle"].by_key()["color"]
     markers = "osD^vP*X"
     styles = ("-", "--", "-.", ":")
     gains = []
@@ -350,8 +216,7 @@ def gamma_figure(r):
     """
     from hybrid_opt.design.gamma import fit_law
 
-    plt = _pyplot()
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 3.8))
+    fig, (a1, a2) = subplots(1, 2, figsize=(10, 3.8))
     nn = np.linspace(0, 1, 201)
     a1.plot(r.n, r.gamma, "o", label="optimal gamma (IPOPT, per n)")
     a1.plot(nn, np.clip(fit_law(r.fit_coefficients, nn), 0, 1), "-", label="smooth law fit")
@@ -389,12 +254,11 @@ def montecarlo_figure(r):
     grids.  One axis with a single value: line plots against the other axis (stable
     fraction; mean and max ``rho`` with ``rho = 1``).
     """
-    plt = _pyplot()
     n, ke = np.asarray(r.n, dtype=float), np.asarray(r.k_e, dtype=float)
     spread = ", ".join(f"{k} +-{100 * w:g} %" for k, w in r.spread.items())
     title = (f"{r.model}, delta={r.delta:g} s: {r.samples} samples, seed {r.seed} "
              f"({spread})")
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10.5, 4.2))
+    fig, (a1, a2) = subplots(1, 2, figsize=(10.5, 4.2))
     if n.size > 1 and ke.size > 1:
         for ax in (a1, a2):
             _set_scale(ax, ke, "y")
@@ -438,3 +302,34 @@ def montecarlo_figure(r):
     fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     return fig
+
+
+def plot_kpa(r, path: str | os.PathLike[str]) -> None:
+    """Objective vs ``K_pa`` (the scan), with the optimum, the kernel gain and the thesis
+    values marked; written atomically.  ``r`` is a :class:`hybrid_opt.design.kpa.KpaDesign`."""
+    fig, ax = subplots(figsize=(7.5, 4.5))
+    ys = np.array([np.nan if not math.isfinite(v) else v for v in r.scan["objective"]])
+    ax.plot(r.scan["k_pa"], ys, "o-", ms=3, color="tab:blue", label="scan (lwr-joint)")
+    dense = r.scan.get("dense")
+    if dense:
+        yd = np.array([np.nan if not math.isfinite(v) else v for v in dense["objective"]])
+        ax.plot(dense["k_pa"], yd, ".", ms=2, color="tab:purple", label="dense scan")
+    ax.plot([r.k_pa], [r.objective], "*", color="tab:red", ms=14,
+            label=f"optimum K_pa = {r.k_pa:.4g}, J = {r.objective:.3g}")
+    tk = [t["k_pa"] for t in r.thesis]
+    tj = [t["objective"] if math.isfinite(t["objective"]) else np.nan for t in r.thesis]
+    ax.plot(tk, tj, "s", color="tab:orange", ms=6, label="thesis values (Figs "
+            + (", ".join(THESIS_FIGURES.get(r.desired, ())) or "-") + ")")
+    if math.isfinite(r.model["objective"]) and r.bounds[0] <= r.k_pa_model <= r.bounds[1]:
+        ax.plot([r.k_pa_model], [r.model["objective"]], "D", color="tab:green", ms=7,
+                label=f"kernel constant-force K_pa (6.20) = {r.k_pa_model:.4g}")
+    ax.set_yscale("log")
+    ax.set_xlabel("K_pa (rad/s per Nm)")
+    ax.set_ylabel("J (relative RMS of q - q_ideal, soft and hard)")
+    ax.set_title(f"K_pa objective: desired {r.desired}, n = {r.n:g}, delta = "
+                 f"{r.delta * 1e3:g} ms, k_e = "
+                 + ", ".join(f"{v:g}" for v in r.environments.values()), fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    save_figure(fig, path)

@@ -49,30 +49,30 @@ from __future__ import annotations
 
 import textwrap
 from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib import colormaps
 
-from hybrid_opt.figures import figure_function, save_figure
+from hybrid_opt.design.lwr_experiment import (  # noqa: F401 - the experiment, re-exported
+    DELTA,
+    DESIGN_MODEL,
+    DT,
+    DURATION,
+    DURATION_NOGRAV,
+    K_HARD,
+    K_SOFT,
+    MODEL,
+    PRESET,
+    STEP,
+    design_gain,
+    duration,
+    run,
+    static_equilibria,
+    switch_design_gain,
+)
+from hybrid_opt.figures import figure_function, save_figure, subplots
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-import hybrid_opt.simulate as sim  # noqa: E402
-from hybrid_opt.design.moore_penrose import moore_penrose_gain  # noqa: E402
-
-MODEL, PRESET, DESIGN_MODEL = "lwr-joint", "6.5", "flexible-1dof-pd"
-DELTA = 0.025
-#: commanded step (rad): q_0 = 10 degrees from q = 0
-STEP = float(np.deg2rad(10.0))
-#: environment stiffness (Nm/rad) of the padded ("soft") and bare ("hard") surface
-K_SOFT, K_HARD = 500.0, 5.0e4
-#: controller sample time = integration step (s)
-DT = 0.0005
-#: run length (s): default and fast
-DURATION = {False: 3.0, True: 2.0}
 #: window (s) at the end of a run over which the steady-state amplitude is measured
 TAIL = 0.5
 #: a run whose |q| exceeds this (deg) without blowing up counts as unbounded
@@ -82,9 +82,6 @@ N_SWEEP = {False: tuple(round(1.0 - 0.1 * k, 1) for k in range(11)), True: (1.0,
 KPA_SWEEP = {False: (0.005, 0.0, -0.001, -0.002, -0.003, -0.004, -0.005),
              True: (0.005, 0.0, -0.005)}
 
-#: run length (s) of the gravity-free figures: the uncompensated impedance loop has the
-#: effective stiffness K_theta - g_0 cos q ~ 39 Nm/rad and settles with a ~0.5 s time constant
-DURATION_NOGRAV = {False: 6.0, True: 3.0}
 #: p-p amplitude (deg) over the last TAIL below which a gravity-free hybrid run counts as
 #: settled (its sag is reported)
 SETTLED_PP_DEG = 1.0
@@ -188,77 +185,6 @@ SETTINGS: dict[str, LwrSetting] = {s.number: s for s in [
 ]}
 
 
-@lru_cache(maxsize=256)
-def design_gain(desired: str, n: float) -> tuple[tuple[float, ...], float]:
-    """``(K_h, rho(A_closed))`` of the linear flexible joint at preset 6.5, ``k_e = 0``."""
-    g = _design(desired, n)
-    return tuple(float(v) for v in g.K_h.ravel()), float(g.spectral_radius_closed)
-
-
-@lru_cache(maxsize=256)
-def switch_design_gain(desired: str, n: float) -> tuple[float, ...]:
-    """``K_switch = K_h expm(-A_i (1 - n) delta)`` (3.94), (6.16) of :func:`design_gain`:
-    the simulator's ``k_h`` (it acts on ``X_i`` at the switch)."""
-    return tuple(float(v) for v in _design(desired, n).K_switch.ravel())
-
-
-@lru_cache(maxsize=256)
-def _design(desired: str, n: float):
-    return moore_penrose_gain(DESIGN_MODEL, delta=DELTA, n=n, k_e=0.0, desired=desired,
-                              preset=PRESET)
-
-
-def duration(gravity: bool, fast: bool) -> float:
-    """Run length (s): :data:`DURATION`, or :data:`DURATION_NOGRAV` ignoring gravity."""
-    return (DURATION if gravity else DURATION_NOGRAV)[fast]
-
-
-def run(env: str, controller: str, *, n: float = 0.0, k_pa: float = 0.0,
-        desired: str = "passive", fast: bool = False, gravity: bool = True,
-        length: float | None = None):
-    """One simulated run of a figure (``controller`` "hybrid" uses :func:`design_gain` in
-    its switch form :func:`switch_design_gain`).
-
-    ``gravity=False`` ignores gravity in the controller only (the simulate option
-    ``gravity_compensation``: no g(.) in (6.7)-(6.11), (6.14); the plant keeps (6.5)).
-    ``length`` overrides the run length of :func:`duration`.
-    """
-    k_e = {"free": 0.0, "soft": K_SOFT, "hard": K_HARD}[env]
-    where = {"environment": "free"} if env == "free" else {"environment": "surface",
-                                                           "surface": 0.0}
-    extra = {}
-    if controller == "hybrid":
-        extra = {"k_h": switch_design_gain(desired, n), "k_pa": k_pa}
-    return sim.simulate(MODEL, controller=controller, n=n, delta=DELTA, k_e=k_e,
-                        duration=duration(gravity, fast) if length is None else length,
-                        dt=DT, sample_time=DT,
-                        preset=PRESET, x0=STEP, x_init=0.0, on_diverge="truncate",
-                        metrics=False, gravity_compensation=gravity, **where, **extra)
-
-
-def static_equilibria(params: dict, q_0: float = STEP) -> dict[str, float]:
-    """Free-space rest angles (rad) of the two laws without gravity compensation, by hand.
-
-    At rest (6.1)-(6.3) give ``tau = g(q)`` and ``tau_m = tau``.  Impedance (6.7) with
-    ``g = 0`` in the controller: ``h_l`` of (6.9)-(6.10) becomes ``q - K_theta (q -
-    q_0) / K_m`` and ``theta = q + tau / K_m``, so ``qbar_l(theta) = q`` (for ``m_hat =
-    M_theta``) and ``tau = -K_theta (q - q_0)``: ``K_theta (q - q_0) = g_0 sin q``, the
-    sag of the gravity torque against the desired stiffness.  Admittance (6.11) without
-    its ``g(q_d)`` term, ``q_d = q_0`` at rest (6.12): ``tau (1 + K_T / K_m) = -K_p (theta
-    - q_0)``, so ``q - q_0 = g_0 sin q ((1 + K_T/K_m) / K_p + 1 / K_m)``.  With gravity
-    compensation both rest at ``q = q_0``.
-    """
-    from scipy.optimize import brentq
-
-    g0, kt, km, kp, k_t = (float(params[k]) for k in ("g_0", "K_theta", "K_m", "K_p", "K_T"))
-    if params["m_hat"] != params["M_theta"]:
-        raise ValueError("static_equilibria assumes m_hat = M_theta (preset 6.5)")
-    c_a = (1.0 + k_t / km) / kp + 1.0 / km
-    imp = brentq(lambda q: kt * (q - q_0) - g0 * np.sin(q), q_0, q_0 + g0 / kt)
-    adm = brentq(lambda q: q - q_0 - c_a * g0 * np.sin(q), q_0 - 1.0, q_0 + 1.0)
-    return {"impedance": float(imp), "admittance": float(adm)}
-
-
 def _facts(r) -> dict:
     if r.diverged_at is not None:
         return {"q_final_deg": None, "tail_pp_deg": None, "diverged_at": r.diverged_at,
@@ -314,7 +240,7 @@ def _figure(number: str, out_path, *, fast: bool = False) -> dict:
             facts[label] |= {"K_h": list(kh), "K_switch": list(switch_design_gain(s.desired, n)),
                              "rho_design": rho}
 
-    fig, ax = plt.subplots(figsize=(8, 5))
+    fig, ax = subplots(figsize=(8, 5))
     good = [np.rad2deg(r.states["q"]) for k, r in results.items() if not facts[k]["unbounded"]]
     allq = np.concatenate(good) if good else np.rad2deg(
         np.concatenate([r.states["q"] for r in results.values()]))
@@ -330,7 +256,7 @@ def _figure(number: str, out_path, *, fast: bool = False) -> dict:
         elif c == "admittance":
             style = {"color": "tab:orange", "linewidth": 2.0, "linestyle": "--"}
         else:
-            style = {"color": plt.cm.viridis(0.05 + 0.85 * (k - 2) / max(count - 1, 1)),
+            style = {"color": colormaps["viridis"](0.05 + 0.85 * (k - 2) / max(count - 1, 1)),
                      "linewidth": 1.1}
         name = label
         if r.diverged_at is not None:
@@ -388,11 +314,15 @@ def _figure(number: str, out_path, *, fast: bool = False) -> dict:
     sag = ""
     if not s.gravity:
         sag, out["gravity"] = _gravity_text(s, results, facts, fast)
+    simulated = ("; ".join(_summary(k, v) for k, v in facts.items()) + "." + trend + sag
+                 + design)
     parts = [f"Figure {number}: {title} ({_case(s, fast)}).",
              f"Thesis: {s.thesis}",
-             "Simulation: " + "; ".join(_summary(k, v) for k, v in facts.items()) + "."
-             + trend + sag + design]
-    return {"path": str(out_path), "caption": " ".join(parts), "facts": out}
+             "Simulation: " + simulated]
+    findings = {"thesis": s.thesis.strip(), "simulation": simulated.strip().rstrip("."),
+                "why": None}
+    return {"path": str(out_path), "caption": " ".join(parts), "facts": out,
+            "findings": findings}
 
 
 def _gravity_text(s: LwrSetting, results: dict, facts: dict,

@@ -25,15 +25,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib import colormaps
 
-from hybrid_opt.figures import figure_function, save_figure
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-import hybrid_opt.simulate as sim  # noqa: E402
+import hybrid_opt.simulate as sim
+from hybrid_opt.figures import figure_function, save_figure, subplots
 
 SEED = 0
 #: std (N) of the white noise on the measured external force ("input noise")
@@ -181,7 +177,7 @@ def _style(label: str, k: int, count: int) -> dict:
         return {"color": "tab:orange", "linewidth": 1.6}
     if count == 1:
         return {"color": "tab:green", "linewidth": 1.6}
-    return {"color": plt.cm.viridis(0.15 + 0.7 * k / max(count - 1, 1)), "linewidth": 1.3}
+    return {"color": colormaps["viridis"](0.15 + 0.7 * k / max(count - 1, 1)), "linewidth": 1.3}
 
 
 def _draw(ax, curves: list[tuple[str, object, dict]], title: str, ylabel: str) -> None:
@@ -243,7 +239,7 @@ def _figure(number: str, out_path, *, fast: bool = False) -> dict:
             f"noise {NOISE:g} N (seed {SEED})"
             + (f", friction {FRICTION[0]:g} N s/m + {FRICTION[1]:g} N" if flexible else ""))
 
-    fig, axes = plt.subplots(1, 2 if diverged else 1, figsize=(12, 4.6) if diverged
+    fig, axes = subplots(1, 2 if diverged else 1, figsize=(12, 4.6) if diverged
                              else (7, 4.6), squeeze=False)
     _draw(axes[0, 0], [(label, r, styles[label]) for label, r in main.items()],
           "(a) thesis setting (2 ms delay)" if diverged else "thesis setting", ylabel)
@@ -259,10 +255,10 @@ def _figure(number: str, out_path, *, fast: bool = False) -> dict:
     out_path.parent.mkdir(parents=True, exist_ok=True)
     save_figure(fig, out_path)
 
+    simulated = "; ".join(_summary(k, v) for k, v in facts["runs"].items() if k != "ideal")
     parts = [f"Figure {number}: {headline} ({case}).",
              f"Thesis: {s.thesis}",
-             "Simulation: " + "; ".join(_summary(k, v) for k, v in facts["runs"].items()
-                                         if k != "ideal") + "."]
+             "Simulation: " + simulated + "."]
     if diverged:
         parts.append("Without the sensor delay: " + "; ".join(
             _summary(k, v) for k, v in facts["no_delay"].items() if k != "ideal") + ".")
@@ -273,7 +269,10 @@ def _figure(number: str, out_path, *, fast: bool = False) -> dict:
         parts.append(s.why)
     elif s.why:
         parts.append(s.why)
-    return {"path": str(out_path), "caption": " ".join(parts), "facts": facts}
+    findings = {"thesis": s.thesis.strip(), "simulation": simulated.strip().rstrip("."),
+                "why": s.why.strip() or None}
+    return {"path": str(out_path), "caption": " ".join(parts), "facts": facts,
+            "findings": findings}
 
 
 def _maker(number: str):

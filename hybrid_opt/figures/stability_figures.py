@@ -15,9 +15,11 @@ map (2.28) comes from :func:`hybrid_opt.stability_map`; ``rho < 1`` is stable
   controller at (3.26) (``K_p = 1e4``) with delta = 10 ms and 60 ms.
 
 Each ``fig_X_Y(out_path, *, fast=False)`` writes a PNG and returns ``{"path", "caption",
-"facts"}``.  The caption is :data:`CAPTIONS` (what the figure shows, the thesis's claim
-it tests and the choices the thesis leaves open) followed by the numbers measured on the
-map; ``facts`` holds those numbers.  Nothing measured is typed in.
+"facts", "findings"}``.  The caption is :data:`CAPTIONS` (what the figure shows, the
+thesis's claim it tests and the choices the thesis leaves open) followed by the numbers
+measured on the map; ``facts`` holds those numbers, ``findings`` the claim
+(``"claim"``) and the measured sentence (``"measured"``) for the report.  Nothing
+measured is typed in.
 
 Grids: ``fast=False`` uses :data:`N_FINE` x :data:`KE_FINE` points, ``fast=True``
 :data:`N_FAST` x :data:`KE_FAST`; every figure uses the same n grid, so the compiled
@@ -31,21 +33,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.colors import ListedColormap
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
-matplotlib.use("Agg")
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import scipy.ndimage  # noqa: E402
-import scipy.optimize  # noqa: E402
-from matplotlib.colors import ListedColormap  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.patches import Patch  # noqa: E402
-
-from hybrid_opt.figures import save_figure  # noqa: E402
-from hybrid_opt.stability import boundary, stability_map  # noqa: E402
-from symbolic.numeric import mode_stability, numeric_model  # noqa: E402
+from hybrid_opt import regions
+from hybrid_opt.figures import save_figure, subplots
+from hybrid_opt.stability import boundary, stability_map
 
 __all__ = ["FIGURES", "CAPTIONS", "fig_2_3", "fig_2_4", "fig_3_1", "fig_3_2", "fig_3_3",
            "KE_LO", "KE_HI", "admittance_limit"]
@@ -122,82 +117,20 @@ def _grids(fast: bool) -> tuple[np.ndarray, np.ndarray, int]:
 
 def admittance_limit(preset: str, lo: float = KE_LO, hi: float = KE_HI,
                      **params) -> float | None:
-    """Smallest k_e in ``[lo, hi]`` at which the admittance mode ``A_a`` alone is not Hurwitz.
-
-    The admittance closed loop (2.9), (2.16) of ``rigid-1dof`` without switching: a
-    log-spaced scan of ``max Re eig A_a`` then ``brentq`` on the first sign change.
-
-    Parameters
-    ----------
-    preset : str
-        Parameter preset, ``"2.33"`` or ``"3.26"``.
-    lo, hi : float
-        Stiffness range in N/m.
-    **params
-        Parameter overrides.
-
-    Returns
-    -------
-    float or None
-        The stiffness in N/m, or None if ``A_a`` is Hurwitz on the whole range.
-    """
-    def x(k: float) -> float:
-        _, _, mats = numeric_model(_SWITCHED, preset=preset, overrides={**params, "k_e": k})
-        return mode_stability(mats)["admittance"]["max_real_part"]
-
-    ks = np.geomspace(lo, hi, 57)
-    xs = [x(float(k)) for k in ks]
-    for j in range(len(ks) - 1):
-        if xs[j] < 0 <= xs[j + 1]:
-            return float(scipy.optimize.brentq(x, ks[j], ks[j + 1], rtol=1e-12))
-    return None
-
-
-def _area(stable: np.ndarray) -> float:
-    """Stable fraction of the (n, log k_e) window (uniform in both on the grids)."""
-    return float(np.mean(stable))
-
-
-def _n_edge(stable: np.ndarray, n: np.ndarray) -> np.ndarray:
-    """Per k_e column: the largest grid n with ``[0, n]`` stable (-inf if n = 0 is not)."""
-    bad = ~stable
-    first_bad = np.where(bad.any(axis=0), bad.argmax(axis=0), n.size)
-    return np.where(first_bad > 0, n[np.maximum(first_bad - 1, 0)], -np.inf)
-
-
-def _components(mask: np.ndarray) -> int:
-    """Connected components of a grid set (8-neighbourhood)."""
-    return int(scipy.ndimage.label(mask, structure=np.ones((3, 3)))[1])
+    """:func:`hybrid_opt.regions.admittance_limit` of ``rigid-1dof`` on ``[KE_LO, KE_HI]``."""
+    return regions.admittance_limit(_SWITCHED, preset, lo, hi, **params)
 
 
 def _detached(unstable: np.ndarray, ke: np.ndarray) -> dict:
-    """Unstable components (8-neighbourhood): the largest, and where the others lie in k_e."""
-    lab, count = scipy.ndimage.label(unstable, structure=np.ones((3, 3)))
-    out = {"components": int(count), "main_ke": [None, None], "detached_min_ke": None,
-           "detached_above_split": 0,
-           "stable_components": _components(~unstable),
-           "stable_components_above_split": _components(~unstable[:, ke > KE_SPLIT_3_3])}
-    if count == 0:
-        return out
-    sizes = np.bincount(lab.ravel())[1:]
-    main = int(np.argmax(sizes)) + 1
-    cols = np.flatnonzero((lab == main).any(axis=0))
-    out["main_ke"] = [float(ke[cols[0]]), float(ke[cols[-1]])]
-    lows = []
-    for c in range(1, count + 1):
-        if c == main:
-            continue
-        lo = float(ke[np.flatnonzero((lab == c).any(axis=0))[0]])
-        lows.append(lo)
-        out["detached_above_split"] += int(lo > KE_SPLIT_3_3)
-    out["detached_min_ke"] = min(lows) if lows else None
-    return out
+    return regions.detached(unstable, ke, KE_SPLIT_3_3)
 
 
-def _crossings_per_n(rho: np.ndarray) -> np.ndarray:
-    """Per n row: sign changes of ``rho - 1`` along the k_e grid."""
-    s = rho < 1
-    return (s[:, 1:] != s[:, :-1]).sum(axis=1)
+def _findings(number: str, measured: str) -> dict:
+    """The structured fields of a figure's caption: the thesis's claim (the text of
+    :data:`CAPTIONS` from "The text claims") and the measured facts."""
+    cap = CAPTIONS[number]
+    i = cap.find("The text claims")
+    return {"claim": cap[i:].strip() if i >= 0 else "", "measured": measured.strip()}
 
 
 def _fmt(v: float | None) -> str:
@@ -225,7 +158,7 @@ def _boundary_figure(num: str, deltas, out_path, fast: bool):
     n, ke, _ = _grids(fast)
     maps = {d: stability_map(_SWITCHED, delta=d, n=n, k_e=ke, preset="2.33") for d in deltas}
     adm = admittance_limit("2.33")
-    fig, ax = plt.subplots(figsize=(7.0, 5.2))
+    fig, ax = subplots(figsize=(7.0, 5.2))
     handles = []
     for d, c in zip(deltas, _COLOURS, strict=False):
         ax.contour(n, ke, maps[d].T, levels=[1.0], colors=[c], linewidths=1.2)
@@ -242,7 +175,7 @@ def _boundary_figure(num: str, deltas, out_path, fast: bool):
 
 
 def _region_figure(num: str, rho: np.ndarray, n, ke, title: str, extra=None):
-    fig, ax = plt.subplots(figsize=(7.0, 5.2))
+    fig, ax = subplots(figsize=(7.0, 5.2))
     ax.pcolormesh(n, ke, (rho < 1).T.astype(int), cmap=_GREY, vmin=0, vmax=1,
                   shading="nearest", rasterized=True)
     handles = [Patch(facecolor="white", edgecolor="k", label="stable"),
@@ -275,12 +208,12 @@ def fig_2_3(out_path, *, fast: bool = False) -> dict:
     Returns
     -------
     dict
-        ``{"path", "caption", "facts"}``.
+        ``{"path", "caption", "facts", "findings"}``.
     """
     n, ke, maps, adm, fig = _boundary_figure("2.3", DELTAS_2_3, out_path, fast)
     _, _, ppd = _grids(fast)
     stable = {d: maps[d] < 1 for d in DELTAS_2_3}
-    area = {d: _area(stable[d]) for d in DELTAS_2_3}
+    area = {d: regions.area(stable[d]) for d in DELTAS_2_3}
     ds = sorted(DELTAS_2_3)
     grows = all(area[a] > area[b] for a, b in zip(ds, ds[1:], strict=False))
     # grid points stable at the larger delta but unstable at the next smaller one
@@ -303,8 +236,8 @@ def fig_2_3(out_path, *, fast: bool = False) -> dict:
     ratios = [crit_n1[d] / adm for d in DELTAS_2_3 if crit_n1[d] is not None and adm]
     fr = ", ".join(f"{d * 1e3:.0f} ms {area[d]:.3f}" for d in DELTAS_2_3)
     cr = ", ".join(f"{d * 1e3:.0f} ms {_fmt(crit_n1[d])}" for d in DELTAS_2_3)
-    caption = (
-        f"{CAPTIONS['2.3']} Measured: stable fraction of the window {fr} "
+    measured = (
+        f"Measured: stable fraction of the window {fr} "
         f"(grows monotonically as delta decreases: {'yes' if grows else 'no'}; grid points "
         f"stable at a larger delta but not at the next smaller: "
         f"{sum(not_nested.values())}, so the stable sets are "
@@ -314,7 +247,8 @@ def fig_2_3(out_path, *, fast: bool = False) -> dict:
         f"admittance limit at n = 1, as the text says."
     )
     facts["admittance_ratio_range"] = [min(ratios), max(ratios)] if ratios else None
-    return {"path": _save(fig, out_path), "caption": caption, "facts": facts}
+    return {"path": _save(fig, out_path), "caption": f"{CAPTIONS['2.3']} {measured}",
+            "facts": facts, "findings": _findings("2.3", measured)}
 
 
 def fig_2_4(out_path, *, fast: bool = False) -> dict:
@@ -334,11 +268,11 @@ def fig_2_4(out_path, *, fast: bool = False) -> dict:
     Returns
     -------
     dict
-        ``{"path", "caption", "facts"}``; ``facts["example"]`` is the k_e where the lead of
-        a larger delta over 10 ms is largest.
+        ``{"path", "caption", "facts", "findings"}``; ``facts["example"]`` is the k_e
+        where the lead of a larger delta over 10 ms is largest.
     """
     n, ke, maps, adm, fig = _boundary_figure("2.4", DELTAS_2_4, out_path, fast)
-    edges = np.array([_n_edge(maps[d] < 1, n) for d in DELTAS_2_4])  # (delta, k_e)
+    edges = np.array([regions.n_edge(maps[d] < 1, n) for d in DELTAS_2_4])  # (delta, k_e)
     # the other reading: the largest stable n at that k_e, windows included
     sups = np.array([np.where((maps[d] < 1).any(axis=0),
                               n[::-1][np.argmax((maps[d] < 1)[::-1], axis=0)], -np.inf)
@@ -384,10 +318,11 @@ def fig_2_4(out_path, *, fast: bool = False) -> dict:
                f"between {ke[sup_which].min():.4g} and {ke[sup_which].max():.4g} N/m.")
     else:
         sup = "Reading it as the largest stable n at all, 10 ms always wins on the grid."
-    caption = (f"{CAPTIONS['2.4']} Measured: {found}, {verdict}; below "
+    measured = (f"Measured: {found}, {verdict}; below "
                f"{ke[which].min() if which.any() else KE_HI:.4g} N/m the 10 ms boundary is "
                f"the outermost. {sup}")
-    return {"path": _save(fig, out_path), "caption": caption, "facts": facts}
+    return {"path": _save(fig, out_path), "caption": f"{CAPTIONS['2.4']} {measured}",
+            "facts": facts, "findings": _findings("2.4", measured)}
 
 
 def fig_3_1(out_path, *, fast: bool = False) -> dict:
@@ -407,7 +342,7 @@ def fig_3_1(out_path, *, fast: bool = False) -> dict:
     Returns
     -------
     dict
-        ``{"path", "caption", "facts"}``.
+        ``{"path", "caption", "facts", "findings"}``.
     """
     n, ke, ppd = _grids(fast)
     rho = stability_map(_CONVEX, delta=DELTA_CONVEX, n=n, k_e=ke, preset="2.33")
@@ -420,8 +355,8 @@ def fig_3_1(out_path, *, fast: bool = False) -> dict:
     (bs,) = boundary(_SWITCHED, delta=0.010, n=[n_probe], ke_range=(KE_LO, KE_HI),
                      preset="2.33", points_per_decade=ppd)
     facts = {
-        "stable_fraction_convex": _area(rho < 1),
-        "stable_fraction_switching_10ms": _area(sw < 1),
+        "stable_fraction_convex": regions.area(rho < 1),
+        "stable_fraction_switching_10ms": regions.area(sw < 1),
         "smallest_n_with_instability": n_min,
         "n_probe": n_probe,
         "critical_ke_convex_at_probe": bc.critical_ke,
@@ -430,8 +365,8 @@ def fig_3_1(out_path, *, fast: bool = False) -> dict:
         "grid": [int(n.size), int(ke.size)],
     }
     more = facts["stable_fraction_convex"] < facts["stable_fraction_switching_10ms"]
-    caption = (
-        f"{CAPTIONS['3.1']} Measured: stable fraction of the window "
+    measured = (
+        f"Measured: stable fraction of the window "
         f"{facts['stable_fraction_convex']:.3f} (convex) against "
         f"{facts['stable_fraction_switching_10ms']:.3f} (switching, 10 ms), so the convex "
         f"set is {'smaller' if more else 'not smaller'}; the smallest grid n with an "
@@ -442,7 +377,8 @@ def fig_3_1(out_path, *, fast: bool = False) -> dict:
     )
     return {"path": _save(_region_figure(
         "3.1", rho, n, ke, "convex combination (3.20), parameters (2.33)"), out_path),
-        "caption": caption, "facts": facts}
+        "caption": f"{CAPTIONS['3.1']} {measured}", "facts": facts,
+            "findings": _findings("3.1", measured)}
 
 
 def _switched_326(delta: float, fast: bool):
@@ -466,7 +402,7 @@ def fig_3_2(out_path, *, fast: bool = False) -> dict:
     Returns
     -------
     dict
-        ``{"path", "caption", "facts"}``.
+        ``{"path", "caption", "facts", "findings"}``.
     """
     n, ke, ppd, rho = _switched_326(0.010, fast)
     ref = stability_map(_SWITCHED, delta=0.010, n=n, k_e=ke, preset="2.33")
@@ -475,19 +411,19 @@ def fig_3_2(out_path, *, fast: bool = False) -> dict:
     (bref,) = boundary(_SWITCHED, delta=0.010, n=[1.0], ke_range=(KE_LO, KE_HI),
                        preset="2.33", points_per_decade=ppd)
     facts = {
-        "stable_fraction": _area(rho < 1),
-        "unstable_components": _components(rho >= 1),
-        "unstable_components_2_33": _components(ref >= 1),
-        "max_grid_crossings_per_n": int(_crossings_per_n(rho).max()),
-        "max_grid_crossings_per_n_2_33": int(_crossings_per_n(ref).max()),
+        "stable_fraction": regions.area(rho < 1),
+        "unstable_components": regions.components(rho >= 1),
+        "unstable_components_2_33": regions.components(ref >= 1),
+        "max_grid_crossings_per_n": int(regions.crossings_per_n(rho).max()),
+        "max_grid_crossings_per_n_2_33": int(regions.crossings_per_n(ref).max()),
         "crossings_n1": b.crossings,
         "crossings_n1_2_33": bref.crossings,
         "critical_ke_n1": b.critical_ke,
         "critical_ke_n1_2_33": bref.critical_ke,
         "grid": [int(n.size), int(ke.size)],
     }
-    caption = (
-        f"{CAPTIONS['3.2']} Measured: stable fraction {facts['stable_fraction']:.3f}; the "
+    measured = (
+        f"Measured: stable fraction {facts['stable_fraction']:.3f}; the "
         f"unstable set has {facts['unstable_components']} connected grid components "
         f"({facts['unstable_components_2_33']} at (2.33)); along k_e at one n the map "
         f"crosses rho = 1 up to {facts['max_grid_crossings_per_n']} times on the grid "
@@ -503,7 +439,8 @@ def fig_3_2(out_path, *, fast: bool = False) -> dict:
     )
     return {"path": _save(_region_figure(
         "3.2", rho, n, ke, "switching, (3.26) $K_p=10^4$ N/m, $\\delta$ = 10 ms"), out_path),
-        "caption": caption, "facts": facts}
+        "caption": f"{CAPTIONS['3.2']} {measured}", "facts": facts,
+            "findings": _findings("3.2", measured)}
 
 
 def fig_3_3(out_path, *, fast: bool = False) -> dict:
@@ -524,7 +461,7 @@ def fig_3_3(out_path, *, fast: bool = False) -> dict:
     Returns
     -------
     dict
-        ``{"path", "caption", "facts"}``.
+        ``{"path", "caption", "facts", "findings"}``.
     """
     n, ke, ppd, rho = _switched_326(DELTA_3_3, fast)
     _, _, _, rho_text = _switched_326(DELTA_3_3_TEXT, fast)
@@ -535,7 +472,7 @@ def fig_3_3(out_path, *, fast: bool = False) -> dict:
     facts = {
         "delta_s": DELTA_3_3,
         "delta_text_s": DELTA_3_3_TEXT,
-        "stable_fraction": _area(rho < 1),
+        "stable_fraction": regions.area(rho < 1),
         "at_60ms": m60,
         "at_50ms": m50,
         "n_probe": n_probe,
@@ -559,8 +496,8 @@ def fig_3_3(out_path, *, fast: bool = False) -> dict:
            else np.inf for d, m in ((DELTA_3_3, m60), (DELTA_3_3_TEXT, m50))}
     closer = min(gap, key=gap.get)
     facts["delta_whose_detachment_is_closer_to_35000_s"] = closer
-    caption = (
-        f"{CAPTIONS['3.3']} Measured at 60 ms: {say(m60)}. At 50 ms: {say(m50)}. At "
+    measured = (
+        f"Measured at 60 ms: {say(m60)}. At 50 ms: {say(m50)}. At "
         f"n = {n_probe} (60 ms) hybrid_opt.boundary gives {len(b.stable_intervals)} stable "
         f"k_e intervals: "
         + ", ".join(f"[{a:.4g}, {c:.4g}]" for a, c in b.stable_intervals)
@@ -580,7 +517,8 @@ def fig_3_3(out_path, *, fast: bool = False) -> dict:
 
     return {"path": _save(_region_figure(
         "3.3", rho, n, ke, "switching, (3.26) $K_p=10^4$ N/m, $\\delta$ = 60 ms", mark),
-        out_path), "caption": caption, "facts": facts}
+        out_path), "caption": f"{CAPTIONS['3.3']} {measured}", "facts": facts,
+            "findings": _findings("3.3", measured)}
 
 
 #: figure number -> function

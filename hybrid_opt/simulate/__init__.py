@@ -12,9 +12,10 @@ shadowing each other (``import hybrid_opt.simulate as sim`` still gives the pack
 import sys
 import types
 
+from .api import simulate
 from .laws import SUPPORTED, UnsupportedModelError, model_laws
 from .options import Options, SimulationDivergedError, SimulationInputError
-from .run import SimulationResult, simulate
+from .result import SimulationResult
 
 __all__ = [
     "SUPPORTED",

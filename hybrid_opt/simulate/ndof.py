@@ -68,16 +68,12 @@ from .ndof_laws import (
 )
 from .ndof_steps import jacobians, kernel, plant_linearisation
 from .options import Options
-from .run import (
-    SimulationResult,
-    _check_divergence,
-    _grid,
-    _options,
-    divergence_time,
-    substeps_for,
-    switch_schedule,
-    zoh_discretisation,
-)
+from .options import coerce_options as _options
+from .result import SimulationResult
+from .run import substeps_for, zoh_discretisation
+from .schedule import check_divergence as _check_divergence
+from .schedule import divergence_time, switch_schedule
+from .schedule import step_grid as _grid
 
 #: options of the 1-DOF simulator that have no meaning here
 _UNSUPPORTED = {"k_h": (), "k_pa": 0.0, "surface": 0.5}

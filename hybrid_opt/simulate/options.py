@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+
+import numpy as np
 
 from symbolic.errors import HybridOptError
 
@@ -173,3 +175,40 @@ class Options:
     @property
     def continuous(self) -> bool:
         return self.sample_time == 0
+
+
+def coerce_options(controller: str, n: float, delta: float, k_e: float, duration: float,
+                   dt: float,
+                   opts: dict) -> Options:
+    """:class:`Options` of a run from :func:`hybrid_opt.simulate.simulate`'s arguments:
+    unknown names refused, vectors and numbers coerced, then validated (one-line
+    :class:`SimulationInputError`)."""
+    known = {f.name for f in fields(Options)}
+    bad = sorted(set(opts) - known)
+    if bad:
+        raise SimulationInputError(f"unknown simulate option(s) {', '.join(bad)}; "
+                                   f"options: {', '.join(sorted(known))}")
+    kw = dict(opts)
+    for name in ("friction", "k_h"):
+        if name in kw and kw[name] is not None:
+            try:
+                kw[name] = tuple(float(a) for a in np.ravel(np.asarray(kw[name], float)))
+            except (TypeError, ValueError):
+                raise SimulationInputError(f"{name} must be a sequence of numbers") from None
+    if "friction" in kw and len(kw["friction"]) != 2:
+        raise SimulationInputError("friction must be (viscous, coulomb)")
+    numbers = dict(n=n, delta=delta, k_e=k_e, duration=duration, dt=dt)
+    for name, value in list(numbers.items()) + [(k, kw[k]) for k in kw if k in (
+            "sample_time", "x0", "x_init", "env_rest", "surface", "delay", "noise",
+            "noise_states", "saturation", "k_pa") and kw[k] is not None]:
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise SimulationInputError(f"{name} must be a number, got {value!r}") from None
+        if name in numbers:
+            numbers[name] = v
+        else:
+            kw[name] = v
+    o = Options(controller=controller, **numbers, **kw)
+    o.validate()
+    return o

@@ -1,4 +1,5 @@
-"""Writing simulation results: JSON documents, CSV tables and plots (files written atomically)."""
+"""Writing simulation results: JSON documents and CSV tables (the plot of a run is
+:func:`hybrid_opt.figures.runs.plot_runs`)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ from pathlib import Path
 
 from hybrid_opt.cache import atomic_write_text
 
-from .run import SimulationResult
+from .result import SimulationResult
 
 
 def to_json(results: list[SimulationResult], *, single: bool) -> str:
@@ -40,31 +41,10 @@ def to_csv(results: list[SimulationResult]) -> str:
 
 
 def plot(results: list[SimulationResult], path: str | Path, title: str | None = None) -> None:
-    """Link position of every run against time, saved atomically (format from the suffix).
+    """Transitional: :func:`hybrid_opt.figures.runs.plot_runs` (until the CLI calls it)."""
+    from hybrid_opt.figures.runs import plot_runs
 
-    N-DOF runs (``force`` of shape ``(N, steps + 1)``) plot every joint position.
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 4))
-    joints = results[0].force.shape[0] if results[0].force.ndim == 2 else 1
-    links = list(results[0].states)[:joints]
-    for r in results:
-        style = "--" if r.controller == "ideal" else "-"
-        for link in links:
-            label = r.controller if joints == 1 else f"{r.controller} {link}"
-            ax.plot(r.t, r.states[link], style, label=label)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel(", ".join(links))
-    ax.set_title(title or f"{results[0].model}")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    from hybrid_opt.figures import save_figure
-
-    save_figure(fig, path, dpi=100)
+    plot_runs(results, path, title)
 
 
 def write_text(path: str | Path, text: str) -> None:

@@ -16,20 +16,24 @@ discretisation, the ideal run used by the metrics) is memoised on those values
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import fields, replace
 from functools import lru_cache
 from types import SimpleNamespace
 
 import numpy as np
 import scipy.linalg
 
-from symbolic.models import NDOF
 from symbolic.numeric import resolve
 
 from .kernels import accumulator
 from .laws import ModelLaws, model_laws
 from .metrics import run_metrics
-from .options import Options, SimulationDivergedError, SimulationInputError, whole
+from .options import Options, SimulationInputError
+from .options import coerce_options as _options
+from .result import SimulationResult
+from .schedule import check_divergence as _check_divergence
+from .schedule import divergence_time, switch_schedule
+from .schedule import step_grid as _grid
 from .steps import (
     N_ENV,
     closed_loop_jacobians,
@@ -39,136 +43,12 @@ from .steps import (
     rest_newton,
 )
 
-#: |state| beyond this multiple of the problem's length scale counts as divergence
-DIVERGENCE_FACTOR = 1e6
 #: target |lambda_max| h of the automatic substep choice
 STEP_TARGET = 0.05
 #: most integrator substeps per output step (they are unrolled in the compiled kernel)
 MAX_SUBSTEPS = 256
 #: entries of each per-process memo of parameter-dependent quantities (module doc)
 MEMO_SIZE = 64
-
-
-@dataclass
-class SimulationResult:
-    """One run: time grid, states by name, contact force, command and metrics.
-
-    Attributes
-    ----------
-    model, controller : str
-    params : dict
-        Model parameters (resolved) and run options, echoed in full.
-    t : numpy.ndarray
-        Times t_0 .. t_N (s).
-    states : dict of str to numpy.ndarray
-        Plant signals (``x, xdot`` / ``x, y, xdot, ydot`` / ``q, theta, qdot, thetadot``)
-        and, for the admittance and hybrid controllers, the reference ``x_d, xdot_d``
-        (``q_d, qdot_d``); the ideal run has the link signals only.
-    force : numpy.ndarray
-        True external (contact) force F_ext at each time; ``(N, steps + 1)`` for the N-DOF
-        models (tau_ext per joint).
-    control : numpy.ndarray
-        Command applied from each time on (the last value repeated at t_N); ``(N, ...)``
-        for the N-DOF models.
-    mode : numpy.ndarray
-        1 where the admittance law acts, 0 for impedance.
-    metrics : dict
-        See :func:`hybrid_opt.simulate.metrics.run_metrics`.
-    diverged_at : float or None
-        Time of blow-up of a truncated run (``on_diverge="truncate"``).
-    """
-
-    model: str
-    controller: str
-    params: dict
-    t: np.ndarray
-    states: dict[str, np.ndarray]
-    force: np.ndarray
-    control: np.ndarray
-    mode: np.ndarray
-    metrics: dict = field(default_factory=dict)
-    diverged_at: float | None = None
-
-    def as_dict(self) -> dict:
-        """The JSON document of the CLI (DESIGN §4: snake_case keys, floats)."""
-        return {
-            "model": self.model,
-            "params": {k: _plain(v) for k, v in self.params.items()},
-            "controller": self.controller,
-            "t": self.t.tolist(),
-            "states": {k: v.tolist() for k, v in self.states.items()},
-            "force": self.force.tolist(),
-            "control": self.control.tolist(),
-            "metrics": {k: float(v) for k, v in self.metrics.items()},
-            "diverged_at": self.diverged_at,
-        }
-
-
-def _plain(v):
-    if isinstance(v, bool | str) or v is None:
-        return v
-    if isinstance(v, tuple | list | np.ndarray):  # vectors and (N-DOF) matrices
-        return np.asarray(v, dtype=float).tolist()
-    return float(v)
-
-
-def _options(controller: str, n: float, delta: float, k_e: float, duration: float, dt: float,
-             opts: dict) -> Options:
-    known = {f.name for f in fields(Options)}
-    bad = sorted(set(opts) - known)
-    if bad:
-        raise SimulationInputError(f"unknown simulate option(s) {', '.join(bad)}; "
-                                   f"options: {', '.join(sorted(known))}")
-    kw = dict(opts)
-    for name in ("friction", "k_h"):
-        if name in kw and kw[name] is not None:
-            try:
-                kw[name] = tuple(float(a) for a in np.ravel(np.asarray(kw[name], float)))
-            except (TypeError, ValueError):
-                raise SimulationInputError(f"{name} must be a sequence of numbers") from None
-    if "friction" in kw and len(kw["friction"]) != 2:
-        raise SimulationInputError("friction must be (viscous, coulomb)")
-    numbers = dict(n=n, delta=delta, k_e=k_e, duration=duration, dt=dt)
-    for name, value in list(numbers.items()) + [(k, kw[k]) for k in kw if k in (
-            "sample_time", "x0", "x_init", "env_rest", "surface", "delay", "noise",
-            "noise_states", "saturation", "k_pa") and kw[k] is not None]:
-        try:
-            v = float(value)
-        except (TypeError, ValueError):
-            raise SimulationInputError(f"{name} must be a number, got {value!r}") from None
-        if name in numbers:
-            numbers[name] = v
-        else:
-            kw[name] = v
-    o = Options(controller=controller, **numbers, **kw)
-    o.validate()
-    return o
-
-
-def _grid(o: Options, laws: ModelLaws) -> dict:
-    """Step counts and schedules; every inconsistency is a one-line error."""
-    steps = whole(o.duration, o.dt, "duration", "dt")
-    sample = 1 if o.continuous else whole(o.sample_time, o.dt, "sample_time", "dt")
-    ts = o.dt * sample
-    delay = 0 if o.continuous else whole(o.delay, ts, "delay", "sample_time")
-    idx = np.arange(steps)
-    update = (idx % sample == 0)
-    j = idx // sample
-    mode = np.zeros(steps)
-    reset = np.zeros(steps)
-    if o.controller == "admittance":
-        mode[:] = 1
-    elif o.controller == "hybrid":
-        step_name = "dt" if o.continuous else "sample_time"
-        period = whole(o.delta, ts, "delta", step_name)
-        n_adm = whole(o.n * o.delta, ts, "n*delta", step_name)
-        n_imp = period - n_adm
-        phase = j % period
-        mode = (phase >= n_imp).astype(float)
-        if n_adm > 0:
-            reset = ((phase == n_imp) & update).astype(float)
-    return {"steps": steps, "sample": sample, "delay": delay, "update": update.astype(float),
-            "mode": mode, "reset": reset}
 
 
 def _values(laws: ModelLaws, model: str, o: Options, preset: str | None,
@@ -263,36 +143,6 @@ def _rho(mats) -> float:
     return max(float(np.max(np.abs(np.linalg.eigvals(np.array(m))))) for m in mats)
 
 
-def _check_divergence(t: np.ndarray, states: np.ndarray, scale: float) -> int | None:
-    bad = ~np.isfinite(states) | (np.abs(states) > DIVERGENCE_FACTOR * scale)
-    rows = np.nonzero(bad.any(axis=0))[0]
-    return int(rows[0]) if rows.size else None
-
-
-def switch_schedule(grid: dict, steps: int):
-    """``(mode, prev, switch, res_mode)`` of a run's schedule (:func:`_grid`): the mode per
-    step, the mode before it, where a switch (or a reset at n = 1) happens, and the mode
-    per output time (the last one repeated)."""
-    mode = grid["mode"]
-    prev = np.concatenate([[mode[0]], mode[:-1]])
-    switch = ((mode != prev) | (grid["reset"] > 0)) & (np.arange(steps) > 0)
-    return mode, prev, switch, np.append(mode, mode[-1])
-
-
-def divergence_time(o: Options, label: str, t: np.ndarray, div: int | None,
-                    scale: float) -> float | None:
-    """Time of the first divergent sample ``div`` (None if none); raises the plain-message
-    :class:`SimulationDivergedError` unless ``o.on_diverge == "truncate"``."""
-    if div is None:
-        return None
-    when = float(t[div])
-    if o.on_diverge == "raise":
-        raise SimulationDivergedError(
-            f"{o.controller} run of {label} diverged at t = {when:.6g} s "
-            f"(state beyond {DIVERGENCE_FACTOR * scale:g} or not finite)")
-    return when
-
-
 def _run_ideal(model: str, laws: ModelLaws, o: Options, p, s, steps: int) -> np.ndarray:
     """The ideal response on the link states, ``(2, steps + 1)`` (read-only, memoised)."""
     return _ideal(model, _bytes(p), _bytes(s), float(o.x_init), o.dt, steps, o.substeps,
@@ -351,58 +201,11 @@ def clear_memos() -> None:
         memo.cache_clear()
 
 
-def simulate(model: str, *, controller: str = "hybrid", n: float = 0.5, delta: float = 0.05,
-             k_e: float = 100.0, duration: float = 1.0, dt: float = 0.001,
-             preset: str | None = None, overrides: dict | None = None,
-             metrics: bool = True, **options) -> SimulationResult:
-    """Simulate ``controller`` on ``model``'s plant (thesis 2.8, 3.4, 5.1.6, chapter 6).
-
-    Parameters
-    ----------
-    model : str
-        Model id: rigid-1dof, rigid-1dof-pd, flexible-1dof, flexible-1dof-pd, lwr-joint
-        (and the -measured variants, simulated with the same laws); rigid-ndof-linear and
-        rigid-ndof-nonlinear (chapter 4, option ``dof``) by
-        :func:`hybrid_opt.simulate.ndof.simulate_ndof`.
-    controller : {"hybrid", "impedance", "admittance", "ideal"}
-        The switched controller (2.13) with admittance fraction ``n`` and period ``delta``;
-        either law alone; or the desired impedance (2.2), (5.4), (6.12) itself.
-    n, delta : float
-        Admittance fraction and switching period (s) of the hybrid controller.
-    k_e : float
-        Environment stiffness (2.35).
-    duration, dt : float
-        Length of the run and the output / integration step (s).
-    preset : str, optional
-        Parameter preset (``2.33``, ``2.34``, ``5.58``, ``6.5`` ...).
-    overrides : dict, optional
-        Parameter values (``--set``).
-    metrics : bool, optional
-        Compute :attr:`SimulationResult.metrics`, which needs the ideal run; with
-        ``False`` the ideal run is skipped (unless it is the controller) and ``metrics``
-        is empty.
-    **options
-        See :class:`hybrid_opt.simulate.options.Options`; also ``m_hat`` (the controller's
-        mass estimate, a model parameter) accepted directly.
-
-    Returns
-    -------
-    SimulationResult
-
-    Raises
-    ------
-    SimulationInputError
-        Bad options (one-line message naming the option).
-    SimulationDivergedError
-        The run blew up (with ``on_diverge="raise"``, the default); the message gives the
-        time.
-    """
-    if model in NDOF:  # chapter 4: hybrid_opt.simulate.ndof (which imports this module)
-        from .ndof import simulate_ndof
-
-        return simulate_ndof(model, controller=controller, n=n, delta=delta, k_e=k_e,
-                             duration=duration, dt=dt, preset=preset, overrides=overrides,
-                             metrics=metrics, **options)
+def simulate_1dof(model: str, *, controller: str = "hybrid", n: float = 0.5,
+                  delta: float = 0.05, k_e: float = 100.0, duration: float = 1.0,
+                  dt: float = 0.001, preset: str | None = None, overrides: dict | None = None,
+                  metrics: bool = True, **options) -> SimulationResult:
+    """:func:`hybrid_opt.simulate.simulate` for the 1-DOF models (its docstring)."""
     overrides = dict(overrides or {})
     if "m_hat" in options:
         m_hat = options.pop("m_hat")

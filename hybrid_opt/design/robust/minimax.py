@@ -22,6 +22,7 @@ from hybrid_opt.design.robust.model import (
 from hybrid_opt.design.robust.results import RobustMinimax
 from hybrid_opt.design.robust.settings import RobustSettings, check_bounds, check_common
 from hybrid_opt.design.robust.starts import run_starts
+from hybrid_opt.loop import Loop
 
 __all__ = ["robust_minimax", "minimax_task"]
 
@@ -155,7 +156,7 @@ def robust_minimax(model="rigid-1dof-pd", *, delta: float = 0.05, n=0.5,
     delta_bounds = check_bounds(delta_bounds, "delta_bounds", 1e-9, np.inf)
     RobustModel(model, preset, params, desired, periods)
     settings = RobustSettings(
-        model=model if isinstance(model, str) else model.id, preset=preset,
+        model=model if isinstance(model, str | Loop) else model.id, preset=preset,
         params=dict(params), desired=desired, periods=int(periods), delta=float(delta),
         n_bounds=n_bounds, delta_bounds=delta_bounds, points=int(points),
         margin=float(margin), ipopt=ipopt, ke_range=(lo, hi))

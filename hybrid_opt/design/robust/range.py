@@ -23,6 +23,7 @@ from hybrid_opt.design.robust.model import (
 from hybrid_opt.design.robust.results import RobustRange
 from hybrid_opt.design.robust.settings import RobustSettings, check_bounds, check_common
 from hybrid_opt.design.robust.starts import run_starts
+from hybrid_opt.loop import Loop
 from hybrid_opt.monodromy import validate_inputs
 from hybrid_opt.stability import stability_map
 
@@ -260,7 +261,7 @@ def robust_range(model="rigid-1dof-pd", *, delta: float = 0.05, n=0.5,
 
     Parameters
     ----------
-    model : str
+    model : str or hybrid_opt.loop.Loop
         ``rigid-1dof-pd`` / ``flexible-1dof-pd`` (``K`` free, tracking constraint) or a model
         without a reset input (``rigid-1dof``: ``n`` and ``delta`` only, (2.28)).
     delta : float
@@ -325,7 +326,7 @@ def robust_range(model="rigid-1dof-pd", *, delta: float = 0.05, n=0.5,
     ds = [None] if delta_bounds is None else list(dict.fromkeys(
         [float(np.clip(delta, *delta_bounds)), *map(float, delta_bounds)]))
     settings = RobustSettings(
-        model=model if isinstance(model, str) else model.id, preset=preset,
+        model=model if isinstance(model, str | Loop) else model.id, preset=preset,
         params=dict(params), desired=desired, periods=int(periods), delta=float(delta),
         n_bounds=n_bounds, delta_bounds=delta_bounds, points=int(points),
         margin=float(margin), ipopt=ipopt, ke_cap=float(ke_cap), track_tol=float(track_tol),

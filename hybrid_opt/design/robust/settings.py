@@ -23,7 +23,7 @@ class RobustSettings:
     design, ``ke_range`` by the minimax design.
     """
 
-    model: str
+    model: object  # a model id or a resolved hybrid_opt.loop.Loop
     preset: str | None
     params: dict
     desired: str | None

@@ -1,0 +1,73 @@
+"""The step schedule of a run (mode, resets, sensor updates per output step) and the
+divergence check, shared by the 1-DOF and N-DOF simulators."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .laws import ModelLaws
+from .options import Options, SimulationDivergedError, whole
+
+__all__ = ["DIVERGENCE_FACTOR", "step_grid", "switch_schedule", "check_divergence",
+           "divergence_time"]
+
+#: |state| beyond this multiple of the problem's length scale counts as divergence
+DIVERGENCE_FACTOR = 1e6
+
+
+def step_grid(o: Options, laws: ModelLaws) -> dict:
+    """Step counts and schedules; every inconsistency is a one-line error."""
+    steps = whole(o.duration, o.dt, "duration", "dt")
+    sample = 1 if o.continuous else whole(o.sample_time, o.dt, "sample_time", "dt")
+    ts = o.dt * sample
+    delay = 0 if o.continuous else whole(o.delay, ts, "delay", "sample_time")
+    idx = np.arange(steps)
+    update = (idx % sample == 0)
+    j = idx // sample
+    mode = np.zeros(steps)
+    reset = np.zeros(steps)
+    if o.controller == "admittance":
+        mode[:] = 1
+    elif o.controller == "hybrid":
+        step_name = "dt" if o.continuous else "sample_time"
+        period = whole(o.delta, ts, "delta", step_name)
+        n_adm = whole(o.n * o.delta, ts, "n*delta", step_name)
+        n_imp = period - n_adm
+        phase = j % period
+        mode = (phase >= n_imp).astype(float)
+        if n_adm > 0:
+            reset = ((phase == n_imp) & update).astype(float)
+    return {"steps": steps, "sample": sample, "delay": delay, "update": update.astype(float),
+            "mode": mode, "reset": reset}
+
+
+def check_divergence(t: np.ndarray, states: np.ndarray, scale: float) -> int | None:
+    """Index of the first output sample with a state not finite or beyond
+    :data:`DIVERGENCE_FACTOR` ``* scale`` (None if none)."""
+    bad = ~np.isfinite(states) | (np.abs(states) > DIVERGENCE_FACTOR * scale)
+    rows = np.nonzero(bad.any(axis=0))[0]
+    return int(rows[0]) if rows.size else None
+
+
+def switch_schedule(grid: dict, steps: int):
+    """``(mode, prev, switch, res_mode)`` of a run's schedule (:func:`step_grid`): the mode per
+    step, the mode before it, where a switch (or a reset at n = 1) happens, and the mode
+    per output time (the last one repeated)."""
+    mode = grid["mode"]
+    prev = np.concatenate([[mode[0]], mode[:-1]])
+    switch = ((mode != prev) | (grid["reset"] > 0)) & (np.arange(steps) > 0)
+    return mode, prev, switch, np.append(mode, mode[-1])
+
+
+def divergence_time(o: Options, label: str, t: np.ndarray, div: int | None,
+                    scale: float) -> float | None:
+    """Time of the first divergent sample ``div`` (None if none); raises the plain-message
+    :class:`SimulationDivergedError` unless ``o.on_diverge == "truncate"``."""
+    if div is None:
+        return None
+    when = float(t[div])
+    if o.on_diverge == "raise":
+        raise SimulationDivergedError(
+            f"{o.controller} run of {label} diverged at t = {when:.6g} s "
+            f"(state beyond {DIVERGENCE_FACTOR * scale:g} or not finite)")
+    return when
