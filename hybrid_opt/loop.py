@@ -142,8 +142,8 @@ def loop(model, preset: str | None = None, **params) -> Loop:
     Examples
     --------
     >>> lp = loop("rigid-1dof-pd", preset="3.26")
-    >>> lp.id, lp.p(k_e=100.0)[lp.ke_index]
-    ('rigid-1dof-pd', 100.0)
+    >>> lp.id, float(lp.p(k_e=100.0)[lp.ke_index]), lp.n_index is None
+    ('rigid-1dof-pd', 100.0, True)
     """
     if isinstance(model, Loop):
         if preset is not None or params:
