@@ -16,6 +16,7 @@ from hybrid_opt.design.robust.model import (
     VERIFY_POINTS,
     RobustModel,
     RobustSolveError,
+    decode_period,
     period_variables,
     solve_delta,
 )
@@ -72,10 +73,7 @@ def minimax_task(s: RobustSettings, n_start: float) -> RobustMinimax:
                                   f"minimax tracking of {m.model_id} from n={n_start:g}",
                                   di, log_d0)
         K_o = zk[1:1 + nx]
-        i = 1 + nx
-        n_o = float(zk[i]) if n_bounds is not None else float(n_start)
-        i += n_bounds is not None
-        d_o = float(np.exp(zk[i])) if delta_bounds is not None else float(delta)
+        n_o, d_o, _ = decode_period(zk, 1 + nx, n_start, n_bounds, delta, delta_bounds)
         Jf, rf = m.evaluate(K_o, n_o, d_o, fine)
         over = Jf > np.exp(zk[0]) * (1 + 1e-3) + 1e-12
         rounds.append({"round": rnd, "points": int(pts.size), "worst": float(np.exp(zk[0])),
@@ -89,10 +87,7 @@ def minimax_task(s: RobustSettings, n_start: float) -> RobustMinimax:
     status = {**status, "rounds": rounds}
     zopt = zk
     K_opt = zopt[1:1 + nx]
-    i = 1 + nx
-    n_opt = float(zopt[i]) if n_bounds is not None else float(n_start)
-    i += n_bounds is not None
-    d_opt = float(np.exp(zopt[i])) if delta_bounds is not None else float(delta)
+    n_opt, d_opt, _ = decode_period(zopt, 1 + nx, n_start, n_bounds, delta, delta_bounds)
     Jg, rg = m.evaluate(K_opt, n_opt, d_opt, grid)
     Jf, rf = m.evaluate(K_opt, n_opt, d_opt, fine)
     worst = float(np.exp(zopt[0]))

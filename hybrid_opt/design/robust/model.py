@@ -27,7 +27,7 @@ from hybrid_opt.loop import as_loop, model_id_of
 from hybrid_opt.monodromy import period_function
 
 __all__ = ["RobustSolveError", "RobustModel", "first_crossing", "period_variables",
-           "solve_delta", "SQUARINGS", "POINTS", "VERIFY_POINTS", "TINY", "REFINE",
+           "decode_period", "solve_delta", "SQUARINGS", "POINTS", "VERIFY_POINTS", "TINY", "REFINE",
            "EXCHANGE_ROUNDS"]
 
 #: squarings of the surrogate ``|A^P|_F^(1/P)`` (``P = 1024``: excess ``c^(1/1024)``)
@@ -83,6 +83,18 @@ def period_variables(zs: list, lbx: list, ubx: list, z0: list, n_start: float, n
     di, log_d0 = len(z0), float(np.log(np.clip(d_start, *delta_bounds)))
     z0.append(log_d0)
     return nv, ca.exp(ld), di, log_d0
+
+
+def decode_period(z, i: int, n_start: float, n_bounds, delta: float,
+                  delta_bounds) -> tuple[float, float, int]:
+    """``(n, delta, j)`` read from ``z[i:]`` as :func:`period_variables` laid them out
+    (``n`` if free, then ``log delta`` if free; else the fixed values), and the index ``j``
+    after them."""
+    n_o = float(z[i]) if n_bounds is not None else float(n_start)
+    i += n_bounds is not None
+    d_o = float(np.exp(z[i])) if delta_bounds is not None else float(delta)
+    i += delta_bounds is not None
+    return n_o, d_o, i
 
 
 class RobustModel:

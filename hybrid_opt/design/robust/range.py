@@ -16,6 +16,7 @@ from hybrid_opt.design.robust.model import (
     VERIFY_POINTS,
     RobustModel,
     RobustSolveError,
+    decode_period,
     first_crossing,
     period_variables,
     solve_delta,
@@ -88,11 +89,7 @@ def range_task(s: RobustSettings, n_start: float,
     log = []
 
     def decode(z):
-        i = 0
-        n_o = float(z[i]) if n_bounds is not None else float(n_start)
-        i += n_bounds is not None
-        d_o = float(np.exp(z[i])) if delta_bounds is not None else float(delta)
-        i += delta_bounds is not None
+        n_o, d_o, i = decode_period(z, 0, n_start, n_bounds, delta, delta_bounds)
         return n_o, d_o, (np.asarray(z[i:i + nx], dtype=float) if m.gain else None)
 
     def rho_at(z, kes):
