@@ -193,11 +193,3 @@ def key(*parts: str | bytes) -> str:
             raise TypeError(f"key parts must be str or bytes, got {type(part).__name__}")
         h.update(tag + len(raw).to_bytes(8, "little") + raw)
     return h.hexdigest()
-
-
-def emit_text(text: str, dest: str | None) -> None:
-    """A command's output: printed when ``dest`` is None or ``-``, else written atomically."""
-    if dest is None or dest == "-":
-        print(text)
-    else:
-        atomic_write_text(dest, text + "\n", shared=True)

@@ -23,6 +23,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from itertools import repeat
 
+from hybrid_opt.progress import Progress
 from symbolic.errors import HybridOptError
 
 __all__ = ["EXECUTORS", "ExecutorError", "run_map"]
@@ -91,7 +92,8 @@ def _dask_client(scheduler, workers: int | None, timeout: float):
 
 
 def run_map(func: Callable, tasks: Sequence, *, executor: str = "pool", scheduler=None,
-            workers: int | None = None, timeout: float = CONNECT_TIMEOUT) -> list:
+            workers: int | None = None, timeout: float = CONNECT_TIMEOUT,
+            desc: str | None = None, progress: bool | None = None) -> list:
     """``[func(*task) for task in tasks]`` (``func(**task)`` for dicts), in task order.
 
     Parameters
@@ -108,6 +110,11 @@ def run_map(func: Callable, tasks: Sequence, *, executor: str = "pool", schedule
         Pool size (default: the CPU count) or the size of a temporary local Dask cluster.
     timeout : float
         Seconds to wait for the Dask scheduler.
+    desc : str, optional
+        Name of the computation on the progress bar (default: the function's name).
+    progress : bool, optional
+        A bar of finished tasks on stderr (:class:`hybrid_opt.progress.Progress`); default:
+        only when stderr is a terminal (and not inside :func:`hybrid_opt.progress.quiet`).
 
     Returns
     -------
@@ -122,18 +129,38 @@ def run_map(func: Callable, tasks: Sequence, *, executor: str = "pool", schedule
     if scheduler is not None and executor != "dask":
         raise ExecutorError("a scheduler is for executor='dask'")
     tasks = list(tasks)
+    name = desc or getattr(func, "__name__", "tasks").strip("_")
+    with Progress(len(tasks), name, enabled=progress, min_total=2) as bar:
+        return _run(func, tasks, executor, scheduler, workers, timeout, bar)
+
+
+def _run(func: Callable, tasks: list, executor: str, scheduler, workers: int | None,
+         timeout: float, bar: Progress) -> list:
     if executor == "serial" or not tasks:
-        return [_apply(func, t) for t in tasks]
+        out = []
+        for t in tasks:
+            out.append(_apply(func, t))
+            bar.step()
+        return out
     if executor == "pool":
         size = min(workers or multiprocessing.cpu_count(), len(tasks))
         ctx = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=size, mp_context=ctx) as pool:
             with _script_not_rerun(func):  # every worker starts during the submission
                 results = pool.map(_apply, repeat(func), tasks)
-            return list(results)
+            out = []
+            for r in results:  # in task order, as they finish
+                out.append(r)
+                bar.step()
+            return out
     client, owned = _dask_client(scheduler, workers, timeout)
     try:
         futures = client.map(_apply, [func] * len(tasks), tasks, pure=False)
+        if bar.enabled:
+            from distributed import as_completed
+
+            for _ in as_completed(futures):
+                bar.step()
         return client.gather(futures)
     finally:
         if owned:

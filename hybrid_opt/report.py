@@ -19,7 +19,6 @@ from __future__ import annotations
 import contextlib
 import importlib
 import os
-import sys
 import tempfile
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -28,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hybrid_opt.progress import Progress
 from symbolic.errors import HybridOptError
 
 __all__ = ["ReproduceError", "STABILITY_IDS", "DEFAULT_OUT", "registries", "valid_ids",
@@ -113,29 +113,6 @@ def valid_ids(reg: Registry | None = None) -> list[str]:
     return (reg or registries()).ids
 
 
-class Progress:
-    """A one-line ``[i/N] label`` indicator on stderr, shown only when stderr is a TTY."""
-
-    def __init__(self, total: int, stream=None, enabled: bool | None = None):
-        self.stream = stream or sys.stderr
-        self.enabled = self.stream.isatty() if enabled is None else enabled
-        self.total, self.done, self.t0 = total, 0, time.monotonic()
-
-    def step(self, label: str) -> None:
-        if not self.enabled:
-            return
-        self.done += 1
-        elapsed = time.monotonic() - self.t0
-        text = f"reproduce [{self.done}/{self.total}] {elapsed:5.0f} s  {label}"
-        self.stream.write("\r" + text[:78].ljust(78))
-        self.stream.flush()
-
-    def finish(self) -> None:
-        if self.enabled:
-            self.stream.write("\n")
-            self.stream.flush()
-
-
 # ---------------------------------------------------------------- sections
 def _make_figure(number: str, func: Callable, out_dir: Path, fast: bool) -> dict:
     """Render into a temporary file in ``out_dir`` and move it to ``fig-<number>.png``."""
@@ -173,7 +150,7 @@ def figures_section(reg: Registry, ids: Sequence[str], out_dir: Path, fast: bool
 
 
 def ledger_section() -> dict:
-    from hybrid_opt.cli import cached_ledger
+    from hybrid_opt.ledger import cached_ledger
     from symbolic.errata import counts
 
     rows = cached_ledger(None)
@@ -386,8 +363,7 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
     out_dir.mkdir(parents=True, exist_ok=True)
     todo = sum(k not in reg.unavailable for k in ids)
     bar = Progress(todo + len(BOUNDARY_DELTAS) + len(DESIGN_CASES)
-                   + len(report_studies.STUDIES) + 1,
-                   enabled=progress)
+                   + len(report_studies.STUDIES) + 1, "reproduce", enabled=progress)
     figs = figures_section(reg, ids, out_dir, fast, bar)
     bar.step("errata ledger")
     led = ledger_section()

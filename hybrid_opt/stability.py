@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -33,6 +32,7 @@ from hybrid_opt.monodromy import (
     period_function,
     validate_inputs,
 )
+from hybrid_opt.progress import track
 from symbolic.errors import HybridOptError
 from symbolic.models import NDOF, check_model_id, get_derived
 from symbolic.numeric import resolve
@@ -189,17 +189,6 @@ def _rho_grid(ctx: _Ctx, delta: float, n: np.ndarray, ke: np.ndarray) -> np.ndar
     return out
 
 
-def _progress(i: int, total: int, label: str) -> None:
-    if total < 2 or not sys.stderr.isatty():
-        return
-    width = 30
-    done = int(width * (i + 1) / total)
-    sys.stderr.write(f"\r{label} [{'#' * done}{'.' * (width - done)}] {i + 1}/{total}")
-    if i + 1 == total:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
-
-
 def spectral_radius(model, *, delta: float, n: float, k_e: float | None = None,
                     preset: str | None = None, **params) -> float:
     """Spectral radius of the one-period map ``A_dis`` (2.28); stable iff < 1 (Theorem 2).
@@ -350,7 +339,8 @@ def _scan_grid(lo: float, hi: float, per_decade: int) -> np.ndarray:
 
 def boundary(model, *, delta: float, n, ke_range: tuple[float, float] = (1.0, 1e7),
              preset: str | None = None, points_per_decade: int = SCAN_POINTS_PER_DECADE,
-             band: float = 0.05, rtol: float = 1e-12, **params) -> list[Boundary]:
+             band: float = 0.05, rtol: float = 1e-12, progress: bool | None = None,
+             **params) -> list[Boundary]:
     """Every crossing of ``rho(A_dis) = 1`` in ``k_e in [lo, hi]``, per n.
 
     The stable set in k_e is not an interval (DESIGN.md section 5): above the first
@@ -379,6 +369,9 @@ def boundary(model, *, delta: float, n, ke_range: tuple[float, float] = (1.0, 1e
         Admittance fractions.
     ke_range : (float, float)
         ``(lo, hi)`` with ``0 <= lo < hi``.
+    progress : bool, optional
+        A progress bar over ``n`` on stderr (:class:`hybrid_opt.progress.Progress`); default:
+        only when stderr is a terminal.
 
     Returns
     -------
@@ -397,9 +390,8 @@ def boundary(model, *, delta: float, n, ke_range: tuple[float, float] = (1.0, 1e
         raise StabilityInputError("points_per_decade must be >= 10")
     grid = _scan_grid(lo, hi, int(points_per_decade))
     out = []
-    for i, nv in enumerate(ns):
+    for nv in track(ns, "boundary", enabled=progress):
         out.append(_boundary_one(ctx, float(delta), float(nv), grid, band, rtol))
-        _progress(i, ns.size, "boundary")
     return out
 
 

@@ -5,8 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from hybrid_opt.cli import main
-from hybrid_opt.spec import SpecError, parse_range, parse_spec
+from hybrid_opt.cli import SpecError, main, parse_range, parse_spec
 
 pytestmark = [pytest.mark.usefixtures("vm_env"),
               pytest.mark.filterwarnings("ignore::RuntimeWarning")]

@@ -8,7 +8,8 @@ from html.parser import HTMLParser
 import pytest
 
 import hybrid_opt.report as report
-from hybrid_opt.cli import cached_ledger, main
+from hybrid_opt.cli import main
+from hybrid_opt.ledger import cached_ledger
 from symbolic.errata import counts
 from symbolic.numeric import mode_stability, numeric_model
 

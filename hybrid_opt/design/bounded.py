@@ -44,6 +44,7 @@ import numpy as np
 
 from hybrid_opt.design._common import DesignError, context, point_matrices, resolve_desired
 from hybrid_opt.design.moore_penrose import moore_penrose_gain
+from hybrid_opt.jsonable import float_list
 
 __all__ = ["BoundedGain", "bounded_gain", "solve_bounded_ls"]
 
@@ -111,6 +112,20 @@ class BoundedGain:
     status: str
     solver_deviation: float | None
     params: dict
+
+    def to_dict(self) -> dict:
+        """The JSON row of ``hybrid-opt design --method bounded`` (lists of floats)."""
+        return {"n": self.n, "k_e": self.k_e, "u_max": self.u_max,
+                "K_h": float_list(self.K_h.reshape(-1)), "K_mp": float_list(self.K_mp.reshape(-1)),
+                "active": self.active, "max_command": self.max_command,
+                "residual": self.residual, "residual_mp": self.residual_mp,
+                "B_dis": float_list(self.B_dis), "A_dis": float_list(self.A_dis),
+                "A_d": float_list(self.A_d), "A_closed": float_list(self.A_closed),
+                "spectral_radius_closed": self.spectral_radius_closed,
+                "spectral_radius_mp": self.spectral_radius_mp,
+                "spectral_radius_desired": float(np.abs(np.linalg.eigvals(self.A_d)).max()),
+                "spectral_radius_open": float(np.abs(np.linalg.eigvals(self.A_dis)).max()),
+                "solver": self.solver, "status": self.status}
 
 
 def _rho(A: np.ndarray) -> float:

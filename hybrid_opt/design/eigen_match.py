@@ -30,6 +30,7 @@ import numpy as np
 import scipy.optimize
 
 from hybrid_opt.design._common import DesignError, context, point_matrices, resolve_desired
+from hybrid_opt.jsonable import float_list
 
 __all__ = ["EigenMatchGain", "EigenMatchError", "eigen_match_gain", "ackermann",
            "faddeev_leverrier", "nlp_match"]
@@ -96,6 +97,20 @@ class EigenMatchGain:
     spectral_radius_desired: float
     spectral_radius_open: float
     params: dict
+
+    def to_dict(self) -> dict:
+        """The JSON row of ``hybrid-opt design --method eigen-match`` (eigenvalues as
+        ``[re, im]`` pairs)."""
+        return {"n": self.n, "k_e": self.k_e, "K_ei": float_list(self.K_ei.reshape(-1)),
+                "B_dis": float_list(self.B_dis.reshape(-1)), "A_dis": float_list(self.A_dis),
+                "A_d": float_list(self.A_d),
+                "spectral_radius_closed": self.spectral_radius_closed,
+                "spectral_radius_desired": self.spectral_radius_desired,
+                "spectral_radius_open": self.spectral_radius_open, "solver": self.method,
+                "exact": self.exact, "controllable": self.controllable,
+                "residual": self.residual,
+                "eig_closed": [[float(z.real), float(z.imag)] for z in self.eig_closed],
+                "eig_desired": [[float(z.real), float(z.imag)] for z in self.eig_desired]}
 
 
 def faddeev_leverrier(A):

@@ -394,7 +394,7 @@ def optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=DEFAULT_N
     if len(tasks) == 1 and scheduler is None:
         executor = "serial"
     gam = np.array(run_map(_gamma_task, tasks, executor=executor, scheduler=scheduler,
-                           workers=workers), dtype=float)
+                           workers=workers, desc="gamma per n"), dtype=float)
     coef = _fit(probs, gam, degree, bound, ipopt)
     thesis = (1.0 - ns) ** 2
     gfit = np.clip(fit_law(coef, ns), 0.0, 1.0)
@@ -441,38 +441,3 @@ def to_json(r: OptimalGamma) -> dict:
             "objective_fit": fl(r.objective_fit),
             "spectral_radius_fit": fl(r.spectral_radius_fit),
             "feasible_fit": [bool(v) for v in r.feasible_fit]}
-
-
-def cmd_gamma(args, ns, kes, params) -> None:
-    """``hybrid-opt design MODEL --method gamma``: the table or ``--json``."""
-    import json
-
-    from hybrid_opt.cache import emit_text
-
-    if args.gamma is not None or args.desired not in (None, "combined"):
-        raise DesignError("--method gamma optimises gamma of --desired combined (5.111); "
-                          "drop --gamma/--desired")
-    if args.scheduler is not None:
-        executor = "dask"
-    else:
-        executor = "serial" if args.workers == 1 else "pool"
-    r = optimal_gamma(args.model, delta=args.delta, n=ns, k_e=kes, preset=args.preset,
-                      executor=executor, scheduler=args.scheduler, workers=args.workers,
-                      **params)
-    from hybrid_opt.design.cli import write_plot
-
-    text = None if args.json is None else json.dumps(to_json(r), indent=1, allow_nan=False)
-    write_plot(args, "gamma_figure", r)  # --plot's folder: checked in cmd_design
-    if text is not None:
-        emit_text(text, args.json)
-        return
-    print(f"{'n':>6} {'gamma':>8} {'J':>10} {'rho':>8} {'|K_h|':>10}   {'(1-n)^2':>8} "
-          f"{'J':>10} {'rho':>8} {'|K_h|':>10}")
-    for i, nv in enumerate(r.n):
-        flag = "" if r.feasible[i] else "  rho > 1 - margin"
-        print(f"{nv:6.3g} {r.gamma[i]:8.4f} {r.objective[i]:10.4g} {r.spectral_radius[i]:8.5f} "
-              f"{r.gain_norm[i]:10.5g}   {r.gamma_thesis[i]:8.4f} "
-              f"{r.objective_thesis_gamma[i]:10.4g} {r.spectral_radius_thesis[i]:8.5f} "
-              f"{r.gain_norm_thesis[i]:10.5g}{flag}")
-    c = ", ".join(f"{v:.6g}" for v in r.fit_coefficients)
-    print(f"smooth fit gamma(n) = (1 - n)(1 + sum c_k n^k), c = [{c}]")

@@ -41,8 +41,6 @@ the default), and :func:`linear_rho` models that same reset.
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import warnings
 from collections.abc import Callable
@@ -63,7 +61,7 @@ from hybrid_opt.design.measured_reset import (
 from hybrid_opt.design.moore_penrose import to_switch_gain
 
 __all__ = ["THESIS_KPA", "KpaSolveError", "KpaDesign", "KpaObjective", "optimal_kpa",
-           "linear_rho", "switch_kh", "cmd_kpa"]
+           "linear_rho", "switch_kh", "to_json", "export_kpa_reset"]
 
 #: hand-picked values of the K_pa sweeps, Figs 6.5, 6.7, 6.12, 6.14 (n = 1, delta = 25 ms)
 THESIS_KPA = (0.005, 0.0, -0.001, -0.002, -0.003, -0.004, -0.005)
@@ -323,7 +321,7 @@ def optimal_kpa(*, desired: str = "passive", gamma: float | None = None, n: floa
                      K_switch=[float(v) for v in switch_kh(kern, K_h).ravel()])
 
 
-# ---------------------------------------------------------------- CLI
+# ---------------------------------------------------------------- results: JSON, C export
 
 
 def _finite_or_none(v: object) -> object:
@@ -384,99 +382,44 @@ def plot_kpa(r: KpaDesign, path: str | Path) -> None:
     save_figure(fig, path)
 
 
-def _parse_range(text: str | None) -> tuple[float, float]:
-    if text is None:
-        return DEFAULT_BOUNDS
-    parts = text.split(":")
-    try:
-        lo, hi = (float(p) for p in parts)
-    except ValueError:
-        raise DesignError(f"--kpa-range must be LO:HI (two numbers), got {text!r}") from None
-    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-        raise DesignError(f"--kpa-range must have finite LO < HI, got {text!r}")
-    return lo, hi
+def export_kpa_reset(r: KpaDesign, out_dir: str | Path, *, dt: float = 0.0005,
+                     **params) -> list[Path]:
+    """Write the online reset ``qdot_d = u_h + u_p`` of a K_pa design as standalone C.
 
+    ``u_h = K_h X_i(t_k)`` (the design's Moore-Penrose gain) and ``u_p = K_pa F(t_k + (1 -
+    n) delta)`` (6.20): the force weights of :func:`hybrid_opt.design.export_c.
+    export_reset_c` are all zero but the last, ``K_pa``.  The ZOH kernel weights of the
+    linear design model (5.151)-(5.154) at the controller period ``dt`` are stored in the
+    metadata (``kernel_weights_zoh``) for comparison.
 
-def cmd_kpa(args: argparse.Namespace) -> None:
-    """``hybrid-opt design lwr-joint --method kpa``: the NLP, JSON, plot and C export."""
-    from hybrid_opt.cache import emit_text
-    from hybrid_opt.cli import parse_set
-    from hybrid_opt.spec import parse_spec
+    Parameters
+    ----------
+    r : KpaDesign
+        Result of :func:`optimal_kpa`.
+    out_dir : path-like
+        Output folder (created; its parent must exist).
+    dt : float
+        Controller sample time in s (> 0).
+    **params
+        The model parameter overrides the design was made with.
 
-    if args.model != SIM_MODEL:
-        raise DesignError(f"--method kpa designs K_pa (6.20) for {SIM_MODEL} (chapter 6); "
-                          f"got {args.model}")
-    for opt in ("u_max", "ke_range", "gain", "samples", "seed", "scheduler", "workers"):
-        if getattr(args, opt, None) is not None:
-            raise DesignError(f"--{opt.replace('_', '-')} is not an option of --method kpa")
-    delta = 0.025 if args.delta is None else float(args.delta)
-    if not (math.isfinite(delta) and delta > 0):
-        raise DesignError(f"--delta must be a finite number > 0, got {delta:g}")
-    ns = parse_spec(args.n if args.n is not None else "1", "--n")
-    if ns.size != 1:
-        raise DesignError("--method kpa takes one --n value")
-    n = float(ns[0])
-    kes = parse_spec(args.ke, "--ke") if args.ke is not None else np.array([500.0, 5.0e4])
-    if kes.size < 1 or np.any(~np.isfinite(kes)) or np.any(kes < 0):
-        raise DesignError("--ke must be k_e values >= 0 (default 500,50000: soft, hard)")
-    names = ["soft", "hard"] if kes.size == 2 else [f"k_e={k:g}" for k in kes]
-    envs = dict(zip(names, (float(k) for k in kes), strict=True))
-    desired = args.desired or "passive"
-    if args.gamma is not None and desired != "combined":
-        raise DesignError("--gamma is only used with --desired combined (5.111)")
-    bounds = _parse_range(getattr(args, "kpa_range", None))
-    for dest in (args.json, getattr(args, "plot", None)):
-        if dest not in (None, "-") and not Path(dest).resolve().parent.is_dir():
-            raise DesignError(f"folder of {dest!r} does not exist")
-    export = getattr(args, "export_c", None)
-    if export is not None:
-        ex = Path(export)
-        if (ex.exists() and not ex.is_dir()) or not ex.resolve().parent.is_dir():
-            raise DesignError(f"--export-c: {export!r} must be a folder whose parent exists")
-    dt = getattr(args, "dt", None)
-    dt = 0.0005 if dt is None else float(dt)
+    Returns
+    -------
+    list of pathlib.Path
+        The files written (C source, header, harness, Makefile, metadata).
+    """
+    from hybrid_opt.design.export_c import export_reset_c
+    from hybrid_opt.design.measured_reset import discrete_weights
+
     if not (math.isfinite(dt) and dt > 0):
-        raise DesignError(f"--dt must be a finite number > 0, got {dt:g}")
-    params = parse_set(args.set)
-    for k in params:
-        if k in ("D_m", "g_0", "q_0"):
-            raise DesignError(f"--set {k}: not a parameter of the linear design model "
-                              f"{LINEAR_MODEL}")
-    r = optimal_kpa(desired=desired, gamma=args.gamma, n=n, delta=delta, environments=envs,
-                    bounds=bounds, preset=args.preset or "6.5", **params)
-    doc = to_json(r)
-    if export is not None:
-        from hybrid_opt.design.export_c import export_reset_c
-        from hybrid_opt.design.measured_reset import discrete_weights
-
-        kern, _ = _linear_matrices(r.desired, r.gamma if r.desired == "combined" else None,
-                                   r.n, r.delta, r.preset, params)
-        w_kernel = discrete_weights(kern, dt, span="impedance")
-        w = np.zeros_like(w_kernel)
-        w[-1] = r.k_pa  # (6.20): u_p = K_pa F(t_k + T_i)
-        files = export_reset_c(export, np.array(r.K_h), w, meta={
-            "model": SIM_MODEL, "method": "kpa", "desired": r.desired, "n": r.n,
-            "delta": r.delta, "dt": dt, "k_pa": r.k_pa, "k_pa_model": r.k_pa_model,
-            "u_p_form": "u_p = K_pa F(t_k + (1 - n) delta) (6.20): last weight K_pa",
-            "kernel_weights_zoh": w_kernel.tolist()})
-        doc["export_c"] = [str(f) for f in files]
-    if getattr(args, "plot", None):
-        plot_kpa(r, args.plot)
-        doc["plot"] = str(args.plot)
-    if args.json is not None:
-        emit_text(json.dumps(doc, indent=1, allow_nan=False), args.json)
-        return
-
-    def line(label: str, e: dict) -> str:
-        rms = "  ".join(f"{k} {v:.3g} deg" for k, v in e["rms_deg"].items())
-        rho = "  ".join(f"{v:.3g}" for v in e["rho_linear"].values())
-        return (f"{label:<22} K_pa = {e['k_pa']:<+10.4g} J = {e['objective']:<8.4g} RMS {rms}"
-                f"  rho_linear {rho}")
-
-    print(line("optimum (simulation)", {"k_pa": r.k_pa, "objective": r.objective,
-                                        "rms_deg": r.rms_deg, "rho_linear": r.rho_linear}))
-    print(line("kernel (6.20)", r.model))
-    for t in r.thesis:
-        print(line("thesis", t))
-    if export is not None:
-        print("C files: " + ", ".join(doc["export_c"]))
+        raise DesignError(f"dt must be a finite number > 0, got {dt:g}")
+    kern, _ = _linear_matrices(r.desired, r.gamma if r.desired == "combined" else None,
+                               r.n, r.delta, r.preset, params)
+    w_kernel = discrete_weights(kern, dt, span="impedance")
+    w = np.zeros_like(w_kernel)
+    w[-1] = r.k_pa  # (6.20): u_p = K_pa F(t_k + T_i)
+    return export_reset_c(out_dir, np.array(r.K_h), w, meta={
+        "model": SIM_MODEL, "method": "kpa", "desired": r.desired, "n": r.n,
+        "delta": r.delta, "dt": dt, "k_pa": r.k_pa, "k_pa_model": r.k_pa_model,
+        "u_p_form": "u_p = K_pa F(t_k + (1 - n) delta) (6.20): last weight K_pa",
+        "kernel_weights_zoh": w_kernel.tolist()})

@@ -14,17 +14,13 @@ how the samples are grouped into tasks.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from hybrid_opt.cache import emit_text
 from hybrid_opt.design._common import DesignError
 from hybrid_opt.executor import run_map
 from hybrid_opt.monodromy import validate_inputs
-from hybrid_opt.spec import SpecError, parse_spec
 from symbolic.models import NDOF, check_model_id, get_derived
 from symbolic.numeric import resolve
 
@@ -161,53 +157,11 @@ def montecarlo_robustness(model, *, delta: float, n, k_e, samples: int = 100,
     tasks = [(model_id, values, float(delta), tuple(ns.tolist()), tuple(kes.tolist()), items,
               tuple(seeds[s:s + SAMPLES_PER_TASK]))
              for s in range(0, samples, SAMPLES_PER_TASK)]
-    parts = run_map(_samples, tasks, executor=executor, scheduler=scheduler, workers=workers)
+    parts = run_map(_samples, tasks, executor=executor, scheduler=scheduler, workers=workers,
+                    desc="montecarlo samples")
     flat = [r for part in parts for r in part]
     errors = np.array([u for u, _ in flat]).reshape(samples, len(items))
     rho = np.stack([r for _, r in flat])
     return MonteCarloResult(model_id, values, float(delta), ns, kes, samples, seed,
                             dict(items), errors, rho, (rho < 1.0).mean(axis=0),
                             rho.mean(axis=0), rho.max(axis=0))
-
-
-def cmd_montecarlo(args) -> None:
-    """``hybrid-opt design MODEL --method montecarlo``: the table or JSON of the sweep."""
-    from hybrid_opt.cli import parse_set
-
-    for flag, value in (("--desired", args.desired), ("--gamma", args.gamma),
-                        ("--u-max", args.u_max), ("--ke-range", args.ke_range),
-                        ("--gain", args.gain)):
-        if value is not None:
-            raise DesignError(f"{flag} is not used by --method montecarlo")
-    delta = 0.05 if args.delta is None else args.delta
-    if not delta > 0 or not np.isfinite(delta):
-        raise SpecError(f"--delta must be a finite number > 0 (the period in s), got {delta:g}")
-    ns = parse_spec("1" if args.n is None else args.n, "--n")
-    kes = parse_spec("100" if args.ke is None else args.ke, "--ke")
-    if args.json not in (None, "-") and not Path(args.json).resolve().parent.is_dir():
-        raise SpecError(f"--json: folder of {args.json!r} does not exist")
-    from hybrid_opt.design.cli import check_plot, write_plot
-
-    check_plot(args)
-    if args.scheduler is not None:
-        executor = "dask"
-    else:
-        executor = "serial" if args.workers == 1 else "pool"
-    r = montecarlo_robustness(args.model, delta=delta, n=ns, k_e=kes,
-                              samples=100 if args.samples is None else args.samples,
-                              seed=0 if args.seed is None else args.seed, preset=args.preset,
-                              executor=executor, scheduler=args.scheduler, workers=args.workers,
-                              **parse_set(args.set))
-    text = None if args.json is None else json.dumps(r.to_dict(), indent=1, allow_nan=False)
-    write_plot(args, "montecarlo_figure", r)
-    if text is not None:
-        emit_text(text, args.json)
-        return
-    spread = ", ".join(f"{k} +-{100 * w:g} %" for k, w in r.spread.items())
-    print(f"{r.model}  delta={r.delta:g}  {r.samples} samples, seed {r.seed}  ({spread})")
-    lines = [(nv, kv, i, j) for i, nv in enumerate(r.n) for j, kv in enumerate(r.k_e)]
-    for nv, kv, i, j in lines[:50]:
-        print(f"n={nv:<8.4g} k_e={kv:<10.6g} stable {r.stable_fraction[i, j]:6.1%}  "
-              f"rho mean {r.rho_mean[i, j]:.6g}  max {r.rho_max[i, j]:.6g}")
-    if len(lines) > 50:
-        print(f"... {len(lines)} points (use --json for all)")

@@ -54,6 +54,7 @@ import numpy as np
 import scipy.linalg
 
 from hybrid_opt.design._common import DesignError, context, point_matrices, resolve_desired
+from hybrid_opt.jsonable import float_list
 from hybrid_opt.monodromy import validate_inputs
 
 __all__ = ["MoorePenroseGain", "UnboundedGainError", "moore_penrose_gain", "least_squares_gain",
@@ -115,6 +116,17 @@ class MoorePenroseGain:
     limit: bool
     params: dict
     K_switch: np.ndarray
+
+    def to_dict(self) -> dict:
+        """The JSON row of ``hybrid-opt design --method moore-penrose`` (lists of floats)."""
+        return {"n": self.n, "k_e": self.k_e, "K_h": float_list(self.K_h.reshape(-1)),
+                "K_switch": float_list(self.K_switch.reshape(-1)),  # (3.94): simulate's --k-h
+                "B_dis": float_list(self.B_dis.reshape(-1)), "A_dis": float_list(self.A_dis),
+                "A_d": float_list(self.A_d),
+                "spectral_radius_closed": self.spectral_radius_closed,
+                "spectral_radius_desired": self.spectral_radius_desired,
+                "spectral_radius_open": self.spectral_radius_open, "gamma": self.gamma,
+                "limit": self.limit}
 
 
 def to_switch_gain(K_h, A_i, *, delta: float, n: float) -> np.ndarray:

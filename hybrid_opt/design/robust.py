@@ -523,7 +523,7 @@ def _run(func, tasks, executor, scheduler, workers, ns) -> tuple[list, list]:
     if len(tasks) == 1 and scheduler is None:
         executor = "serial"
     out = run_map(_guard, [(func, *t) for t in tasks], executor=executor,
-                  scheduler=scheduler, workers=workers)
+                  scheduler=scheduler, workers=workers, desc="robust starts")
     ok = [r for r, _ in out if r is not None]
     if not ok:
         raise RobustSolveError(out[0][1] if len(out) == 1 else

@@ -127,7 +127,7 @@ def certificate_map(model, *, delta: float, n, ke_range=(10.0, 1e6), preset: str
     if len(tasks) == 1 and scheduler is None:
         executor = "serial"
     out = run_map(_certificate_task, tasks, executor=executor, scheduler=scheduler,
-                  workers=workers)
+                  workers=workers, desc="certificate map")
     rho = np.array([r for _, r, _ in out])
     k_rho = np.array([k for _, _, k in out])
     kind = maps.kind if maps.kind != "given" else "fixed"

@@ -1,4 +1,5 @@
-"""The ``stability`` and ``boundary`` sub-commands (DESIGN.md section 4).
+"""``hybrid-opt stability`` (spectral radius on an ``(n, k_e)`` grid) and ``hybrid-opt
+boundary`` (every ``rho = 1`` crossing in ``k_e``, per ``n``).
 
 Everything is validated (SPECs, ranges, grid size, output folders) before any computation,
 and files are written atomically after it, so an error leaves nothing behind.
@@ -10,15 +11,23 @@ import csv
 import io
 import json
 import os
-from pathlib import Path
 
 import numpy as np
 
-from hybrid_opt.cache import atomic_write_text, emit_text
+from hybrid_opt.cache import atomic_write_text
+from hybrid_opt.cli._args import (
+    SpecError,
+    check_delta,
+    check_outputs,
+    parse_range,
+    parse_set,
+    parse_spec,
+)
+from hybrid_opt.cli._io import emit_text
 from hybrid_opt.monodromy import validate_inputs
-from hybrid_opt.spec import SpecError, parse_range, parse_spec
 from hybrid_opt.stability import analyse_point, boundary, spectral_radius, stability_map
-from symbolic.errors import HybridOptError
+
+__all__ = ["add_parsers", "cmd_stability", "cmd_boundary"]
 
 #: bytes per grid point held at once (parameters, A_dis of up to 4 x 4, eigenvalues, JSON)
 _BYTES_PER_POINT = 600
@@ -32,30 +41,6 @@ def _memory_limit() -> int:
     return max(int(avail) // 2, 64 << 20)
 
 
-def _check_outputs(args) -> None:
-    for flag in ("json", "csv", "plot"):
-        path = getattr(args, flag, None)
-        if path in (None, "-"):
-            continue
-        if not Path(path).resolve().parent.is_dir():
-            raise SpecError(f"--{flag}: folder of {path!r} does not exist")
-    plot = getattr(args, "plot", None)
-    if plot:
-        from hybrid_opt.figures import check_plot_path
-
-        check_plot_path(plot)
-
-
-def _params(args):
-    from hybrid_opt.cli import parse_set
-
-    return parse_set(args.set)
-
-
-def _float(v):
-    return [_float(x) for x in v] if isinstance(v, list | tuple) else float(v)
-
-
 def _echo(values: dict) -> dict:
     return {k: (np.asarray(v).tolist() if isinstance(v, np.ndarray) else float(v))
             for k, v in values.items()}
@@ -67,18 +52,36 @@ def _pairs(z) -> list | None:
     return [None if not np.isfinite(c) else [float(c.real), float(c.imag)] for c in z]
 
 
+def _model_values(args, params):
+    """The resolved parameter values (and the k_e slot) of ``--preset``/``--set``."""
+    from hybrid_opt.stability import _context
+
+    return _context(args.model, args.preset, params)
+
+
 def _save_plot(fig, path: str) -> None:
     from hybrid_opt.figures import save_figure
 
     save_figure(fig, path, dpi=100)
 
 
+def _point_row(pa, n: float, k_e: float | None) -> dict:
+    row = {"n": n, "k_e": k_e, "spectral_radius": pa.spectral_radius,
+           "stable": bool(pa.stable)}
+    if pa.des is not None:
+        row["eig_A_dis"] = _pairs(pa.des.eig_A_dis)
+        row["eig_A_eq"] = _pairs(pa.des.eig_A_eq)
+        row["des_note"] = pa.des.reason
+    else:
+        row["eig_A_dis"] = _pairs(np.linalg.eigvals(pa.A_dis))
+        row["eig_A_eq"] = None
+        row["max_real_part"] = pa.max_real_part
+    return row
+
+
 def cmd_stability(args) -> None:
     """``hybrid-opt stability``: spectral radius on an (n, k_e) grid."""
-    from hybrid_opt.stability import _context
-
-    if not args.delta > 0:
-        raise SpecError(f"--delta must be > 0 (the period in s), got {args.delta:g}")
+    check_delta(args.delta, finite=False)
     ns = parse_spec(args.n, "--n")
     no_ke = args.ke is None  # models without an environment stiffness (lwr-joint)
     kes = np.array([np.nan]) if no_ke else parse_spec(args.ke, "--ke")
@@ -91,28 +94,17 @@ def cmd_stability(args) -> None:
     if need > limit:
         raise SpecError(f"grid of {ns.size} x {kes.size} = {points} points would need about "
                         f"{need / 2**30:.1f} GiB; the limit is {limit / 2**30:.1f} GiB")
-    _check_outputs(args)
-    params = _params(args)
-    ctx = _context(args.model, args.preset, params)
+    check_outputs(args)
+    params = parse_set(args.set)
+    ctx = _model_values(args, params)
     if no_ke and ctx.ke_index is not None:
         raise SpecError(f"--ke is required for {args.model} (SPEC of k_e values in N/m)")
     ke0 = None if no_ke else float(kes[0])
-    single = points == 1
     rows = []
-    if single:
+    if points == 1:
         pa = analyse_point(args.model, delta=args.delta, n=float(ns[0]), k_e=ke0,
                            preset=args.preset, **params)
-        row = {"n": float(ns[0]), "k_e": ke0, "spectral_radius": pa.spectral_radius,
-               "stable": bool(pa.stable)}
-        if pa.des is not None:
-            row["eig_A_dis"] = _pairs(pa.des.eig_A_dis)
-            row["eig_A_eq"] = _pairs(pa.des.eig_A_eq)
-            row["des_note"] = pa.des.reason
-        else:
-            row["eig_A_dis"] = _pairs(np.linalg.eigvals(pa.A_dis))
-            row["eig_A_eq"] = None
-            row["max_real_part"] = pa.max_real_part
-        rows.append(row)
+        rows.append(_point_row(pa, float(ns[0]), ke0))
         R = np.array([[pa.spectral_radius]])
     elif no_ke:
         R = np.array([[spectral_radius(args.model, delta=args.delta, n=float(nv), k_e=None,
@@ -139,7 +131,11 @@ def cmd_stability(args) -> None:
         for r in rows:
             w.writerow([repr(r["n"]), repr(r["k_e"]), repr(r["spectral_radius"]), r["stable"]])
         outputs.append(("csv", s.getvalue()))
-    fig = _map_figure(args.model, ns, kes, R, args.delta) if args.plot else None
+    fig = None
+    if args.plot:
+        from hybrid_opt.figures.maps import stability_map_figure
+
+        fig = stability_map_figure(args.model, ns, kes, R, args.delta)
     for kind, text in outputs:  # all computed: now write
         if kind == "json":
             emit_text(text, args.json)
@@ -157,56 +153,29 @@ def cmd_stability(args) -> None:
             print(f"... {len(rows)} points, {stable} stable (use --json/--csv for all)")
 
 
-def _map_figure(model, ns, kes, R, delta):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    if ns.size > 1 and kes.size > 1:
-        im = ax.pcolormesh(ns, kes, np.log10(R.T), shading="nearest", cmap="coolwarm",
-                           vmin=-1, vmax=1)
-        ax.contour(ns, kes, R.T, levels=[1.0], colors="k")
-        fig.colorbar(im, ax=ax, label="log10 spectral radius")
-        ax.set_xlabel("n")
-    else:
-        x = kes if kes.size > 1 else ns
-        ax.plot(x, R.ravel())
-        ax.axhline(1.0, color="k", lw=0.8)
-        ax.set_xlabel("k_e [N/m]" if kes.size > 1 else "n")
-    if kes.size > 1 and np.all(kes > 0):
-        if ns.size > 1:
-            ax.set_yscale("log")
-            ax.set_ylabel("k_e [N/m]")
-        else:
-            ax.set_xscale("log")
-    ax.set_title(f"{model}: stability, delta = {delta:g} s")
-    return fig
-
-
 def cmd_boundary(args) -> None:
     """``hybrid-opt boundary``: every rho = 1 crossing in k_e, per n."""
-    from hybrid_opt.stability import _context
-
-    if not args.delta > 0:
-        raise SpecError(f"--delta must be > 0 (the period in s), got {args.delta:g}")
+    check_delta(args.delta, finite=False)
     ns = parse_spec(args.n, "--n")
     lo, hi = parse_range(args.ke_range)
     validate_inputs(delta=args.delta, n=ns, k_e=np.array([lo, hi]))
     if ns.size > 10000:
         raise SpecError(f"--n: {ns.size} values; at most 10000 per boundary run")
-    _check_outputs(args)
-    params = _params(args)
-    ctx = _context(args.model, args.preset, params)
+    check_outputs(args)
+    params = parse_set(args.set)
+    ctx = _model_values(args, params)
     res = boundary(args.model, delta=args.delta, n=ns, ke_range=(lo, hi), preset=args.preset,
-                   **params)
+                   progress=False if args.quiet else None, **params)
     doc = {"model": args.model, "params": _echo(ctx.values), "delta": float(args.delta),
            "ke_range": [lo, hi],
            "results": [{"n": b.n, "critical_ke": b.critical_ke, "crossings": b.crossings,
                         "stable_intervals": b.stable_intervals} for b in res]}
     text = json.dumps(doc, indent=1, allow_nan=False)
-    fig = _boundary_figure(args.model, res, lo, hi, args.delta) if args.plot else None
+    fig = None
+    if args.plot:
+        from hybrid_opt.figures.maps import boundary_figure
+
+        fig = boundary_figure(args.model, res, lo, hi, args.delta)
     if args.json is not None:
         emit_text(text, args.json)
     if fig is not None:
@@ -217,25 +186,6 @@ def cmd_boundary(args) -> None:
             iv = ", ".join(f"[{a:.6g}, {c:.6g}]" for a, c in b.stable_intervals) or "none"
             print(f"n={b.n:<8.4g} critical k_e={crit:<16} {len(b.crossings)} crossings; "
                   f"stable: {iv}")
-
-
-def _boundary_figure(model, res, lo, hi, delta):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    for b in res:
-        for a, c in b.stable_intervals:
-            ax.plot([b.n, b.n], [max(a, lo if lo > 0 else 1e-12), c], color="tab:green", lw=2)
-        if b.crossings:
-            ax.plot([b.n] * len(b.crossings), b.crossings, "k.", ms=3)
-    ax.set_yscale("log")
-    ax.set_xlabel("n")
-    ax.set_ylabel("k_e [N/m]")
-    ax.set_title(f"{model}: stable k_e (green), delta = {delta:g} s")
-    return fig
 
 
 def add_parsers(sub) -> None:
@@ -261,7 +211,5 @@ def add_parsers(sub) -> None:
     b.add_argument("--set", action="append", metavar="NAME=VALUE")
     b.add_argument("--json", nargs="?", const="-", default=None, metavar="F")
     b.add_argument("--plot", metavar="F")
+    b.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     b.set_defaults(func=cmd_boundary)
-
-
-__all__ = ["add_parsers", "cmd_stability", "cmd_boundary", "HybridOptError"]
