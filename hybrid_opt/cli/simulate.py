@@ -87,8 +87,9 @@ def _options(args) -> dict[str, object]:
 
 def cmd_simulate(args) -> None:
     """``hybrid-opt simulate MODEL``: metrics per controller, or ``--json``/``--csv``/``--plot``."""
+    from hybrid_opt.figures.runs import plot_runs
     from hybrid_opt.simulate import simulate
-    from hybrid_opt.simulate.output import plot, to_csv, to_json
+    from hybrid_opt.simulate.output import to_csv, to_json
 
     check_model_id(args.model)
     overrides = parse_set(args.set)
@@ -112,7 +113,7 @@ def cmd_simulate(args) -> None:
     if args.csv:
         atomic_write_text(args.csv, to_csv(runs))
     if args.plot:
-        plot(runs, args.plot)
+        plot_runs(runs, args.plot)
     if args.json is None:
         for r in runs:
             m = r.metrics

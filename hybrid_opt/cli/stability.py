@@ -24,6 +24,7 @@ from hybrid_opt.cli._args import (
     parse_spec,
 )
 from hybrid_opt.cli._io import emit_text
+from hybrid_opt.loop import Loop, loop
 from hybrid_opt.monodromy import validate_inputs
 from hybrid_opt.stability import analyse_point, boundary, spectral_radius, stability_map
 
@@ -52,11 +53,9 @@ def _pairs(z) -> list | None:
     return [None if not np.isfinite(c) else [float(c.real), float(c.imag)] for c in z]
 
 
-def _model_values(args, params):
-    """The resolved parameter values (and the k_e slot) of ``--preset``/``--set``."""
-    from hybrid_opt.stability import _context
-
-    return _context(args.model, args.preset, params)
+def _model_values(args, params) -> Loop:
+    """The model resolved at ``--preset``/``--set`` (its values and k_e slot)."""
+    return loop(args.model, args.preset, **params)
 
 
 def _save_plot(fig, path: str) -> None:

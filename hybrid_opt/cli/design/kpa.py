@@ -17,9 +17,9 @@ from hybrid_opt.design.kpa import (
     LINEAR_MODEL,
     SIM_MODEL,
     export_kpa_reset,
-    plot_kpa,
     to_json,
 )
+from hybrid_opt.figures.design_figures import plot_kpa
 
 __all__ = ["cmd_kpa"]
 
