@@ -41,6 +41,14 @@ class CertificateMap:
     k_rho: np.ndarray
     params: dict
 
+    def to_dict(self) -> dict:
+        """The JSON document of ``hybrid-opt design --method lyapunov --plot`` (lists of
+        floats; the CLI adds ``"method": "lyapunov"``)."""
+        return {"model": self.model, "delta": self.delta, "gain": self.gain,
+                "params": self.params, "n": self.n.tolist(), "k_cert": self.k_cert.tolist(),
+                "k_rho": self.k_rho.tolist(), "k_e": self.k_e.tolist(),
+                "rho": self.rho.tolist()}
+
 
 def _rho_row(model, preset, params, delta, n, kes, gain, hi) -> tuple[np.ndarray, float]:
     """``rho`` at ``kes`` and the first ``k_e`` in ``[0, hi]`` with ``rho >= 1`` (scan of

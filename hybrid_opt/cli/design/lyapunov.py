@@ -83,10 +83,7 @@ def cmd_certificate_map(args) -> None:
     cm = certificate_map(args.model, delta=delta, n=ns, ke_range=(lo, hi), preset=args.preset,
                          gain="none" if args.gain is None else args.gain,
                          **executor_from(args), **parse_set(args.set))
-    doc = {"method": "lyapunov", "model": cm.model, "delta": cm.delta, "gain": cm.gain,
-           "params": cm.params, "n": cm.n.tolist(), "k_cert": cm.k_cert.tolist(),
-           "k_rho": cm.k_rho.tolist(), "k_e": cm.k_e.tolist(), "rho": cm.rho.tolist()}
-    text = json.dumps(doc, indent=1, allow_nan=False)
+    text = json.dumps({"method": "lyapunov", **cm.to_dict()}, indent=1, allow_nan=False)
     save_figure(certificate_figure(cm), args.plot)
     if args.json is not None:
         emit_text(text, args.json)
