@@ -41,6 +41,14 @@ class CertificateMap:
     k_rho: np.ndarray
     params: dict
 
+    def to_dict(self) -> dict:
+        """The JSON document of ``hybrid-opt design --method lyapunov --plot`` (lists of
+        floats; the CLI adds ``"method": "lyapunov"``)."""
+        return {"model": self.model, "delta": self.delta, "gain": self.gain,
+                "params": self.params, "n": self.n.tolist(), "k_cert": self.k_cert.tolist(),
+                "k_rho": self.k_rho.tolist(), "k_e": self.k_e.tolist(),
+                "rho": self.rho.tolist()}
+
 
 def _rho_row(model, preset, params, delta, n, kes, gain, hi) -> tuple[np.ndarray, float]:
     """``rho`` at ``kes`` and the first ``k_e`` in ``[0, hi]`` with ``rho >= 1`` (scan of
@@ -119,7 +127,7 @@ def certificate_map(model, *, delta: float, n, ke_range=(10.0, 1e6), preset: str
     if len(tasks) == 1 and scheduler is None:
         executor = "serial"
     out = run_map(_certificate_task, tasks, executor=executor, scheduler=scheduler,
-                  workers=workers)
+                  workers=workers, desc="certificate map")
     rho = np.array([r for _, r, _ in out])
     k_rho = np.array([k for _, _, k in out])
     kind = maps.kind if maps.kind != "given" else "fixed"

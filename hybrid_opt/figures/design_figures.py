@@ -128,7 +128,8 @@ def _gain_scale(ax, values) -> None:
 def gain_figure(rows, method: str):
     """Switching gains of ``hybrid-opt design --method moore-penrose|eigen-match|bounded``.
 
-    ``rows``: the dicts of :mod:`hybrid_opt.design.cli` (``_row_mp``/``_row_em``/``_row_bd``:
+    ``rows``: the ``to_dict()`` rows of the gain results (``MoorePenroseGain``,
+    ``EigenMatchGain``, ``BoundedGain``:
     ``n``, ``k_e``, ``spectral_radius_closed/open/desired``, ``K_h`` or ``K_ei``; bounded also
     ``K_mp``, ``spectral_radius_mp``, ``u_max``), so the figure shows the CLI's numbers.
     Left: closed-loop ``rho`` (solid; gid ``rho_closed``), open-loop ``rho(A_dis)`` (dashed),

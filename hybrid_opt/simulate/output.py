@@ -40,12 +40,5 @@ def to_csv(results: list[SimulationResult]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plot(results: list[SimulationResult], path: str | Path, title: str | None = None) -> None:
-    """Transitional: :func:`hybrid_opt.figures.runs.plot_runs` (until the CLI calls it)."""
-    from hybrid_opt.figures.runs import plot_runs
-
-    plot_runs(results, path, title)
-
-
 def write_text(path: str | Path, text: str) -> None:
     atomic_write_text(path, text)
