@@ -229,3 +229,29 @@ def test_written_files_have_the_users_mode(run):
     _, out, _ = run
     for p in [*out.glob("*.png"), out / "index.html", out / "report.md"]:
         assert stat.S_IMODE(p.stat().st_mode) == user_mode(), p.name
+
+
+def test_findings_are_the_captions_own_sentences(run):
+    """The disagreement section states the figures' structured ``findings``: the thesis's
+    claim and the toolkit's measurement are the caption's own sentences, not re-worded."""
+    _, out, _ = run
+    md = (out / "report.md").read_text()
+    figures, dis = md.split("## Where the toolkit disagrees with the thesis")
+    dis = dis.split("\n## ")[0]
+    captions = {line.split(":")[0]: line for line in figures.splitlines()
+                if line.startswith("Figure ")}
+    said = [line for line in dis.splitlines() if line.startswith("- **Figure 3.5.**")]
+    assert len(said) == 1
+    thesis, toolkit = said[0][len("- **Figure 3.5.** Thesis: "):].split(" Toolkit: ")
+    cap = captions["Figure 3.5"]
+    assert thesis and f"Thesis: {thesis} Simulation: " in cap
+    assert "under the thesis's setting" in toolkit or f"Simulation: {toolkit}" in cap
+    whys = [line for line in dis.splitlines() if "Why they differ:" in line]
+    assert whys and all(line.split(": ", 1)[1] in cap for line in whys if "3.5" in line)
+    if STABILITY:
+        said = [line for line in dis.splitlines() if line.startswith("- **Figure 2.3.**")]
+        claim = said[0][len("- **Figure 2.3.** "):]
+        cap = captions["Figure 2.3"]
+        i = claim.index(" Measured")
+        assert claim.startswith("The text claims") and claim[:i] in cap
+        assert cap.endswith(claim[i + 1:])
