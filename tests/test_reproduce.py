@@ -238,12 +238,13 @@ def test_findings_are_the_captions_own_sentences(run):
     md = (out / "report.md").read_text()
     figures, dis = md.split("## Where the toolkit disagrees with the thesis")
     dis = dis.split("\n## ")[0]
-    captions = {line.split(":")[0]: line for line in figures.splitlines()
-                if line.startswith("Figure ")}
+    lines = figures.splitlines()  # "![Figure N](fig-N.png)", "", caption
+    captions = {line[len("![Figure "):line.index("]")]: lines[i + 2]
+                for i, line in enumerate(lines) if line.startswith("![Figure ")}
     said = [line for line in dis.splitlines() if line.startswith("- **Figure 3.5.**")]
     assert len(said) == 1
     thesis, toolkit = said[0][len("- **Figure 3.5.** Thesis: "):].split(" Toolkit: ")
-    cap = captions["Figure 3.5"]
+    cap = captions["3.5"]
     assert thesis and f"Thesis: {thesis} Simulation: " in cap
     assert "under the thesis's setting" in toolkit or f"Simulation: {toolkit}" in cap
     whys = [line for line in dis.splitlines() if "Why they differ:" in line]
@@ -251,7 +252,7 @@ def test_findings_are_the_captions_own_sentences(run):
     if STABILITY:
         said = [line for line in dis.splitlines() if line.startswith("- **Figure 2.3.**")]
         claim = said[0][len("- **Figure 2.3.** "):]
-        cap = captions["Figure 2.3"]
+        cap = captions["2.3"]
         i = claim.index(" Measured")
         assert claim.startswith("The text claims") and claim[:i] in cap
         assert cap.endswith(claim[i + 1:])
