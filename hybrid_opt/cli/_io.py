@@ -3,13 +3,11 @@ computation), and plain JSON values of numpy data."""
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 
 from hybrid_opt.cache import atomic_write_text
 
-__all__ = ["emit_text", "emit_json", "write_plot", "jsonable", "plain_number"]
+__all__ = ["emit_text", "write_plot", "jsonable", "plain_number"]
 
 
 def emit_text(text: str, dest: str | None) -> None:
@@ -18,11 +16,6 @@ def emit_text(text: str, dest: str | None) -> None:
         print(text)
     else:
         atomic_write_text(dest, text + "\n", shared=True)
-
-
-def emit_json(doc, dest: str | None) -> None:
-    """``doc`` as indented JSON (no NaN or inf: an error before anything is written)."""
-    emit_text(json.dumps(doc, indent=1, allow_nan=False), dest)
 
 
 def plain_number(v):
