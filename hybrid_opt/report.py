@@ -19,7 +19,6 @@ from __future__ import annotations
 import contextlib
 import importlib
 import os
-import sys
 import tempfile
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -28,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hybrid_opt.progress import Progress
 from symbolic.errors import HybridOptError
 
 __all__ = ["ReproduceError", "STABILITY_IDS", "DEFAULT_OUT", "registries", "valid_ids",
@@ -113,29 +113,6 @@ def valid_ids(reg: Registry | None = None) -> list[str]:
     return (reg or registries()).ids
 
 
-class Progress:
-    """A one-line ``[i/N] label`` indicator on stderr, shown only when stderr is a TTY."""
-
-    def __init__(self, total: int, stream=None, enabled: bool | None = None):
-        self.stream = stream or sys.stderr
-        self.enabled = self.stream.isatty() if enabled is None else enabled
-        self.total, self.done, self.t0 = total, 0, time.monotonic()
-
-    def step(self, label: str) -> None:
-        if not self.enabled:
-            return
-        self.done += 1
-        elapsed = time.monotonic() - self.t0
-        text = f"reproduce [{self.done}/{self.total}] {elapsed:5.0f} s  {label}"
-        self.stream.write("\r" + text[:78].ljust(78))
-        self.stream.flush()
-
-    def finish(self) -> None:
-        if self.enabled:
-            self.stream.write("\n")
-            self.stream.flush()
-
-
 # ---------------------------------------------------------------- sections
 def _make_figure(number: str, func: Callable, out_dir: Path, fast: bool) -> dict:
     """Render into a temporary file in ``out_dir`` and move it to ``fig-<number>.png``."""
@@ -150,7 +127,8 @@ def _make_figure(number: str, func: Callable, out_dir: Path, fast: bool) -> dict
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
     return {"path": dest.name, "caption": str(result.get("caption", "")),
-            "facts": result.get("facts", {}), "seconds": time.monotonic() - t0}
+            "facts": result.get("facts", {}), "findings": result.get("findings") or {},
+            "seconds": time.monotonic() - t0}
 
 
 def figures_section(reg: Registry, ids: Sequence[str], out_dir: Path, fast: bool,
@@ -173,7 +151,7 @@ def figures_section(reg: Registry, ids: Sequence[str], out_dir: Path, fast: bool
 
 
 def ledger_section() -> dict:
-    from hybrid_opt.cli import cached_ledger
+    from hybrid_opt.ledger import cached_ledger
     from symbolic.errata import counts
 
     rows = cached_ledger(None)
@@ -245,21 +223,10 @@ def _run_text(label: str, f: dict) -> str | None:
     return None
 
 
-def _caption_part(caption: str, start: str) -> str | None:
-    """The sentence(s) of ``caption`` from ``start`` up to the next "X:" marker sentence."""
-    i = caption.find(start)
-    if i < 0:
-        return None
-    rest = caption[i + len(start):]
-    stops = [j for j in (rest.find(" Thesis:"), rest.find(" Simulation:"),
-                         rest.find(" Without the sensor delay:"),
-                         rest.find(" In continuous time"), rest.find(" Why they differ:"))
-             if j >= 0]
-    return (start + rest[:min(stops)] if stops else start + rest).strip()
-
-
 def _simulation_finding(fig: dict) -> dict | None:
-    facts, cap = fig.get("facts") or {}, fig.get("caption", "")
+    """The toolkit's finding of a simulation figure, from its structured ``findings``
+    (``thesis``, ``simulation``, ``why``) and ``facts``."""
+    facts, said = fig.get("facts") or {}, fig.get("findings") or {}
     runs = facts.get("runs", {})
     bad = [t for k, v in runs.items() if (t := _run_text(k, v))]
     still = [t for k, v in facts.get("no_delay", {}).items() if (t := _run_text(k, v))]
@@ -273,23 +240,21 @@ def _simulation_finding(fig: dict) -> dict | None:
         if facts.get("continuous_no_delay_no_noise"):
             parts.append("in continuous time without delay and noise: "
                          + ("; ".join(cont) if cont else "every run stays bounded"))
-    else:
-        sim = _caption_part(cap, "Simulation:")
-        if sim:
-            parts.append(sim[len("Simulation:"):].strip().rstrip("."))
+    elif said.get("simulation"):
+        parts.append(said["simulation"])
     if not parts:
         return None
-    return {"figure": fig["number"], "thesis": (_caption_part(cap, "Thesis:") or "")[7:].strip(),
-            "toolkit": "; ".join(parts) + ".", "why": _caption_part(cap, "Why they differ:")}
+    return {"figure": fig["number"], "thesis": said.get("thesis") or "",
+            "toolkit": "; ".join(parts) + ".", "why": said.get("why") or None}
 
 
 def _stability_finding(fig: dict) -> dict | None:
-    cap = fig.get("caption", "")
-    i, j = cap.find("The text claims"), cap.find("Measured")
-    if j < 0:
+    """The claim a stability figure tests and what it measured (its ``findings``)."""
+    said = fig.get("findings") or {}
+    if not said.get("measured"):
         return None
-    claim = cap[i:j].strip() if 0 <= i < j else ""
-    return {"figure": fig["number"], "thesis": claim, "toolkit": cap[j:].strip(), "why": None}
+    return {"figure": fig["number"], "thesis": said.get("claim") or "",
+            "toolkit": said["measured"], "why": None}
 
 
 def disagreements(figures: list[dict], ledger: dict, modes: list[dict],
@@ -386,8 +351,7 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
     out_dir.mkdir(parents=True, exist_ok=True)
     todo = sum(k not in reg.unavailable for k in ids)
     bar = Progress(todo + len(BOUNDARY_DELTAS) + len(DESIGN_CASES)
-                   + len(report_studies.STUDIES) + 1,
-                   enabled=progress)
+                   + len(report_studies.STUDIES) + 1, "reproduce", enabled=progress)
     figs = figures_section(reg, ids, out_dir, fast, bar)
     bar.step("errata ledger")
     led = ledger_section()

@@ -41,12 +41,17 @@ on a 10x finer grid (the worst margin is reported; a failure there means
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 import scipy.linalg
 
 from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.moore_penrose import moore_penrose_gain
+from hybrid_opt.loop import as_loop
+from hybrid_opt.monodromy import period_function, validate_inputs
 
-__all__ = ["lyapunov_certificate", "verify_certificate", "ke_grids", "T_MAX", "MARGIN_TOL",
+__all__ = ["lyapunov_certificate", "verify_certificate", "ke_grids", "PeriodMaps", "T_MAX",
+           "MARGIN_TOL",
            "P_TOL"]
 
 #: largest condition number bound ``t`` of ``P`` allowed in the SDP
@@ -203,25 +208,24 @@ def ke_grids(k_e, points: int = KE_POINTS) -> tuple[np.ndarray, np.ndarray]:
     return grid, fine
 
 
-class _Maps:
-    """``A(k_e)`` for a fixed model, period and duty cycle, with or without a gain."""
+class PeriodMaps:
+    """``A(k_e)`` for a fixed model, period and duty cycle, with or without a gain.
+
+    ``ctx`` is the resolved :class:`hybrid_opt.loop.Loop`; calling the object with a
+    stiffness gives the closed one-period map (3.60) (or the open map (2.28) without a
+    gain) as a float array.
+    """
 
     def __init__(self, model, delta: float, n: float, preset, params: dict, gain):
-        import casadi as ca
-
-        from hybrid_opt.monodromy import period_function
-        from hybrid_opt.stability import _check, _context
-
-        self._ca = ca
         self.model, self.delta, self.n = model, float(delta), float(n)
         self.preset, self.params = preset, dict(params)
-        self.ctx = _context(model, preset, dict(params))
+        self.ctx = as_loop(model, preset, dict(params))
         if self.ctx.convex:
             raise DesignError(f"{self.ctx.model_id} is one LTI system (3.23): it has no "
                               "one-period map to certify")
         if self.ctx.ke_index is None:
             raise DesignError(f"{self.ctx.model_id} has no environment stiffness k_e")
-        _check(self.ctx, delta, n, 0.0)
+        self.ctx.check(delta, n, 0.0)
         self.per = period_function(self.ctx.mf)
         self.has_b = self.ctx.mf.has("B_ai")
         if gain is None or (isinstance(gain, str) and gain == "none"):
@@ -240,13 +244,9 @@ class _Maps:
 
     def __call__(self, k_e: float) -> np.ndarray:
         if self.kind == "moore-penrose":
-            from hybrid_opt.design.moore_penrose import moore_penrose_gain
-
             return moore_penrose_gain(self.model, delta=self.delta, n=self.n, k_e=k_e,
                                       preset=self.preset, **self.params).A_closed
-        p = self.ctx.p0.copy()
-        p[self.ctx.ke_index] = float(k_e)
-        A, B = self.per(self._ca.DM(p), self.delta, self.n)
+        A, B = self.per(ca.DM(self.ctx.p(k_e)), self.delta, self.n)
         A = np.array(A, dtype=float)
         if self.kind == "given":
             B = np.array(B, dtype=float).reshape(-1)
@@ -304,12 +304,10 @@ def lyapunov_certificate(model, *, delta: float, n: float, k_e, preset: str | No
     hybrid_opt.monodromy.StabilityInputError
         ``delta``, ``n`` or ``k_e`` out of range.
     """
-    from hybrid_opt.monodromy import validate_inputs
-
     for name, v in (("delta", delta), ("n", n)):
         if np.ndim(v) != 0:
             raise DesignError(f"{name} must be a scalar")
-    maps = _Maps(model, delta, n, preset, params, gain)
+    maps = PeriodMaps(model, delta, n, preset, params, gain)
     head = {"model": maps.ctx.model_id, "delta": float(delta), "n": float(n),
             "gain": maps.kind, "params": {k: float(v) for k, v in maps.ctx.values.items()}}
     if np.ndim(k_e) == 0 and not isinstance(k_e, tuple):
@@ -332,85 +330,3 @@ def lyapunov_certificate(model, *, delta: float, n: float, k_e, preset: str | No
             "spectral_radius": rho, "spectral_radius_max": max(rho),
             "worst_k_e": None if wi is None else float(grid[wi]),
             "worst_k_e_fine": None if wf is None else float(fine[wf]), **res}
-
-
-def _jsonable(v):
-    if isinstance(v, np.ndarray):
-        return v.astype(float).tolist()
-    if isinstance(v, np.floating | np.integer):
-        return float(v)
-    if isinstance(v, dict):
-        return {k: _jsonable(x) for k, x in v.items()}
-    if isinstance(v, list | tuple):
-        return [_jsonable(x) for x in v]
-    return v
-
-
-def _ke_range(text: str) -> tuple[tuple[float, float], int]:
-    from hybrid_opt.spec import SpecError
-
-    parts = (text or "").split(":")
-    try:
-        if len(parts) not in (2, 3):
-            raise ValueError
-        lo, hi = float(parts[0]), float(parts[1])
-        count = int(parts[2]) if len(parts) == 3 else KE_POINTS
-    except ValueError:
-        raise SpecError(f"--ke-range: {text!r} is not LO:HI[:COUNT]") from None
-    if not (np.isfinite(lo) and np.isfinite(hi) and 0 <= lo < hi) or not 2 <= count <= 500:
-        raise SpecError(f"--ke-range: need finite 0 <= LO < HI and 2 <= COUNT <= 500, got "
-                        f"{text!r}")
-    return (lo, hi), count
-
-
-def cmd_lyapunov(args) -> None:
-    """``hybrid-opt design MODEL --method lyapunov``: one point or a common ``P`` over ``k_e``."""
-    import json
-    from pathlib import Path
-
-    from hybrid_opt.cache import emit_text
-    from hybrid_opt.cli import parse_set
-    from hybrid_opt.spec import SpecError, parse_spec
-
-    for flag, value in (("--desired", args.desired), ("--gamma", args.gamma),
-                        ("--u-max", args.u_max)):
-        if value is not None:
-            raise DesignError(f"{flag} is not used by --method lyapunov")
-    if args.ke is not None and args.ke_range is not None:
-        raise SpecError("give --ke SPEC or --ke-range LO:HI, not both")
-    delta = 0.05 if args.delta is None else args.delta
-    if not delta > 0 or not np.isfinite(delta):
-        raise SpecError(f"--delta must be a finite number > 0 (the period in s), got {delta:g}")
-    ns = parse_spec("1" if args.n is None else args.n, "--n")
-    if ns.size != 1:
-        raise SpecError("--n: --method lyapunov takes one admittance fraction")
-    if args.json not in (None, "-") and not Path(args.json).resolve().parent.is_dir():
-        raise SpecError(f"--json: folder of {args.json!r} does not exist")
-    points = KE_POINTS
-    if args.ke_range is not None:
-        k_e, points = _ke_range(args.ke_range)
-    else:
-        kes = parse_spec("100" if args.ke is None else args.ke, "--ke")
-        k_e = float(kes[0]) if kes.size == 1 else kes.tolist()
-    if isinstance(k_e, list) and len(k_e) > 500:
-        raise SpecError("--ke: at most 500 values for a common P")
-    gain = "none" if args.gain is None else args.gain
-    res = lyapunov_certificate(args.model, delta=delta, n=float(ns[0]), k_e=k_e,
-                               preset=args.preset, gain=gain, ke_points=points,
-                               **parse_set(args.set))
-    doc = _jsonable({"method": "lyapunov", **res})
-    if args.json is not None:
-        text = json.dumps(doc, indent=1, allow_nan=False)
-        emit_text(text, args.json)
-        return
-    where = (f"k_e={doc['k_e']:g}" if not isinstance(doc["k_e"], list) else
-             f"k_e in [{doc['k_e'][0]:g}, {doc['k_e'][-1]:g}] ({len(doc['k_e'])} grid points, "
-             f"{doc['k_e_fine_count']} checked)")
-    rho = doc.get("spectral_radius_max", doc["spectral_radius"])
-    print(f"{doc['model']} n={doc['n']:g} delta={doc['delta']:g} {where} gain={doc['gain']}: "
-          f"certified={'yes' if doc['certified'] else 'no'} (solver {doc['solver']} "
-          f"{doc['status']}; max rho {rho:.6g})")
-    if doc["P"] is not None:
-        m = doc.get("margin_fine", doc["margin"])
-        print(f"  worst margin -lambda_max(A^T P A - P)/lambda_max(P) = {m:.3g}; "
-              f"P = {doc['P']}")
