@@ -84,6 +84,22 @@ def _params(names: list[str], n: int) -> tuple[list[Param], dict[str, sp.Matrix]
     return params, mats
 
 
+#: parameter names of each N-DOF model, in declaration order
+PARAM_NAMES = {
+    "rigid-ndof-linear": ["M", "C", "G", "M_theta", "D_theta", "K_theta", "K_p", "K_d", "k_e"],
+    "rigid-ndof-nonlinear": ["M_theta", "D_theta", "K_theta", "K_p", "K_d", "M_d", "k_e"],
+}
+
+
+def ndof_params(model_id: str, dof: int) -> list[Param]:
+    """The parameters of an N-DOF model (N x N matrices of entry symbols), without its laws.
+
+    Cheap at any ``dof`` (the matrix route of :mod:`hybrid_opt.matrix_route` resolves them);
+    the laws of :func:`rigid_ndof_linear` need symbolic inverses and are not built.
+    """
+    return _params(PARAM_NAMES[model_id], dof)[0]
+
+
 def _coords(name: str, n: int, sub: str = "") -> list[Coord]:
     """Coordinates ``q_i`` (or ``q_d_i``) with velocities ``qdot_i`` (``qdot_d_i``) ..."""
     q, qd, qdd = vec(name + sub, n), vec(f"{name}dot{sub}", n), vec(f"{name}ddot{sub}", n)
@@ -104,7 +120,7 @@ def _states(n: int, plant: list[Coord], ref: list[Coord], origin: sp.Matrix,
 def rigid_ndof_linear(dof: int = 2) -> ModelSpec:
     """Linear N-DOF rigid joints (4.1)-(4.30)."""
     n = dof
-    params, P = _params(["M", "C", "G", "M_theta", "D_theta", "K_theta", "K_p", "K_d", "k_e"], n)
+    params, P = _params(PARAM_NAMES["rigid-ndof-linear"], n)
     plant, ref = _coords("q", n), _coords("q", n, "_d")
     q = sp.Matrix([c.pos for c in plant])
     qd = sp.Matrix([c.vel for c in plant])
@@ -146,7 +162,7 @@ def rigid_ndof_linear(dof: int = 2) -> ModelSpec:
 def rigid_ndof_nonlinear(dof: int = 2) -> ModelSpec:
     """Nonlinear N-DOF rigid joints with computed-torque laws (4.35)-(4.66)."""
     n = dof
-    params, P = _params(["M_theta", "D_theta", "K_theta", "K_p", "K_d", "M_d", "k_e"], n)
+    params, P = _params(PARAM_NAMES["rigid-ndof-nonlinear"], n)
     plant, ref = _coords("q", n), _coords("q", n, "_d")
     q = sp.Matrix([c.pos for c in plant])
     qd = sp.Matrix([c.vel for c in plant])
