@@ -1,6 +1,5 @@
-"""The rigid N-DOF models of chapter 4 declared for the matrix route.
+"""The rigid N-DOF models of chapter 4 declared for :mod:`hybrid_opt.matrix_route`.
 
-(:mod:`hybrid_opt.matrix_route`).
 The laws are those of :mod:`symbolic.models.ndof`, written on numeric N x N matrices:
 
 * ``rigid-ndof-linear`` (4.1): ``M qddot + C qdot + G q = tau + tau_ext``; impedance (4.3)

@@ -49,6 +49,7 @@ import numpy as np
 from symbolic.engine import DerivationError
 from symbolic.errors import HybridOptError
 from symbolic.model import Law, ModelSpec, Param, Reference, Reset
+from symbolic.models import MATRIX_MAX_DOF
 from symbolic.numeric import resolve
 
 __all__ = [
@@ -70,7 +71,7 @@ __all__ = [
 ]
 
 #: largest number of joints of the matrix route (issue 12)
-MAX_DOF = 12
+MAX_DOF = MATRIX_MAX_DOF
 
 Sig = dict[str, np.ndarray]
 Fun = Callable[[Sig], np.ndarray]
@@ -671,7 +672,7 @@ def ke_family(model_id: str, *, dof: int | None = None, preset: str | None = Non
               overrides: dict | None = None, ke_shape=None) -> KeFamily:
     """The matrices as affine functions of ``s`` with ``k_e = s E`` (default ``E = I``).
 
-    Derived at ``s = 0`` and ``s = 1``; the affine form is checked at ``s = 1e4``.
+    Derived at ``s = 0`` and ``s = 1e3``; the affine form is checked at ``s = 1e6``.
     A ``k_e`` entry of ``overrides`` is ignored (``s`` is the stiffness axis).
 
     Raises
@@ -684,14 +685,16 @@ def ke_family(model_id: str, *, dof: int | None = None, preset: str | None = Non
     over = {k: v for k, v in (overrides or {}).items() if k != "k_e"}
     got = {}
     values = None
-    for s in (0.0, 1.0, 1e4):
+    lo, hi, far = 0.0, 1e3, 1e6
+    for s in (lo, hi, far):
         _, values = _resolved(model_id, dof, preset, over, s * E)
         got[s], _ = _derive_at(model_id, dof, values)
-    base, one, big = got[0.0], got[1.0], got[1e4]
-    slope = {k: one[k] - base[k] for k in base}
+    base = got[lo]
+    slope = {k: (got[hi][k] - base[k]) / hi for k in base}
     for k in base:
-        pred = base[k] + 1e4 * slope[k]
-        if np.abs(pred - big[k]).max(initial=0.0) > 1e-9 * max(np.abs(big[k]).max(), 1.0):
+        pred = base[k] + far * slope[k]
+        scale = max(np.abs(got[far][k]).max(), np.abs(got[hi][k]).max(), 1.0)
+        if np.abs(pred - got[far][k]).max(initial=0.0) > 1e-8 * scale:
             raise DerivationError(f"{model_id}: {k} is not affine in k_e")
     r = _route(model_id)
     names = r.declare(values, dof, 0 if r.draws > 1 else None).state_names

@@ -7,8 +7,9 @@ it is below one iff ``A`` is Hurwitz, so the same "stable iff rho < 1" reading h
 every model (:func:`max_real_part` gives ``max Re eig A`` itself).
 
 Models are 1-DOF ids (or a :class:`symbolic.model.DerivedModel`); the N-DOF models are
-supported with ``k_e`` a scalar multiple of the identity (see
-:func:`hybrid_opt.bridge.ndof_model_function`; pass ``dof=N``).  Measured-force models
+supported with ``k_e`` a scalar multiple of the identity, or of a given PSD matrix
+``ke_shape=E`` (``k_e = s E``), through the matrix route (:mod:`hybrid_opt.matrix_route`,
+batched numpy/scipy in :mod:`hybrid_opt.matrix_rho`; pass ``dof=N``, 1..12).  Measured-force models
 without a stiffness (``lwr-joint``) take ``k_e=None``.
 """
 
@@ -24,7 +25,10 @@ import numpy as np
 import scipy.optimize
 
 from hybrid_opt import _evaluator as ev
-from hybrid_opt.bridge import ModelFunction, model_function, ndof_model_function
+from hybrid_opt import matrix_rho
+from hybrid_opt.bridge import ModelFunction, model_function
+from hybrid_opt.matrix_rho import family_function
+from hybrid_opt.matrix_route import ke_family
 from hybrid_opt.monodromy import (
     DES,
     StabilityInputError,
@@ -60,6 +64,7 @@ class _Ctx:
     values: dict
     ke_index: int | None
     n_index: int | None
+    family: object | None = None  # matrix_route.KeFamily: the N-DOF fast path
 
     @property
     def convex(self) -> bool:
@@ -78,10 +83,12 @@ def _context(model, preset: str | None, params: dict) -> _Ctx:
     for name in ("n", "k_e", "delta"):
         if name in params:
             raise StabilityInputError(f"{name} is an argument of its own, not a parameter")
-    if model_id in NDOF:
-        mf, values = ndof_model_function(model_id, preset=preset, overrides=params,
-                                         dof=None if dof is None else int(dof))
-        return _Ctx(model_id, mf, np.zeros(1), values, 0, None)
+    ke_shape = params.pop("ke_shape", None)
+    if model_id in NDOF:  # the matrix route (hybrid_opt.matrix_route), k_e = s ke_shape
+        fam = ke_family(model_id, dof=dof, preset=preset, overrides=params, ke_shape=ke_shape)
+        return _Ctx(model_id, family_function(fam), np.zeros(1), fam.values, 0, None, fam)
+    if ke_shape is not None:
+        raise HybridOptError(f"ke_shape is for the N-DOF models, not {model_id}")
     if dof not in (None, 1):
         raise HybridOptError(f"model {model_id} has one degree of freedom; dof must be 1")
     mf = model_function(model_id)
@@ -117,6 +124,8 @@ def _rho_points(ctx: _Ctx, delta: float, n: np.ndarray, k_e: np.ndarray | None) 
     """Spectral radius at points (n_m, k_e_m), chunked through the mapped kernel."""
     n = np.asarray(n, dtype=float).ravel()
     ke = None if k_e is None else np.broadcast_to(np.asarray(k_e, dtype=float), n.shape).ravel()
+    if ctx.family is not None:
+        return matrix_rho.rho_points(ctx.family, delta, n, ke)
     P = _pmat(ctx, n, ke)
     M = n.size
     out = np.empty(M)
@@ -162,6 +171,8 @@ def _uniform(n: np.ndarray) -> tuple[float, float] | None:
 
 def _rho_grid(ctx: _Ctx, delta: float, n: np.ndarray, ke: np.ndarray) -> np.ndarray:
     """(len n, len k_e) map; the uniform-n fast path of :mod:`hybrid_opt._evaluator`."""
+    if ctx.family is not None:
+        return matrix_rho.rho_grid(ctx.family, delta, n, ke)
     uni = None if ctx.convex else _uniform(n)
     if uni is None or n.size > 1000:
         nn, kk = np.meshgrid(n, ke, indexing="ij")
@@ -305,10 +316,13 @@ def analyse_point(model, *, delta: float, n: float, k_e: float | None = None,
 
         return PointAnalysis(float(n), k_e, float(delta), expm(A * float(delta)), None, rho,
                              x < 0, None, x)
-    per = period_function(ctx.mf)
-    A_dis, B_dis = per(ca.DM(P[:, 0]), float(delta), float(n))
-    A_dis = np.array(A_dis, dtype=float)
-    B = np.array(B_dis, dtype=float) if ctx.mf.has("B_ai") else None
+    if ctx.family is not None:
+        A_dis, B = matrix_rho.a_dis(ctx.family, float(delta), float(n), float(k_e))
+    else:
+        per = period_function(ctx.mf)
+        A_dis, B_dis = per(ca.DM(P[:, 0]), float(delta), float(n))
+        A_dis = np.array(A_dis, dtype=float)
+        B = np.array(B_dis, dtype=float) if ctx.mf.has("B_ai") else None
     des = discrete_equivalent(A_dis, float(delta))
     rho = float(np.abs(des.eig_A_dis).max())
     return PointAnalysis(float(n), k_e, float(delta), A_dis, B, rho, rho < 1, des)

@@ -27,7 +27,11 @@ MODELS: dict[str, Callable[..., ModelSpec]] = {
     "lwr-joint": lwr_joint,
 }
 NDOF = {"rigid-ndof-linear", "rigid-ndof-nonlinear"}
+#: largest dof of the symbolic N-DOF declarations (SymPy inverts N x N matrices of symbols:
+#: about a minute at 6); the numeric matrix route (hybrid_opt.matrix_route) goes to 12
 MAX_DOF = 6
+#: largest dof of the matrix route (hybrid_opt.matrix_route.MAX_DOF)
+MATRIX_MAX_DOF = 12
 
 
 class UnknownModelError(HybridOptError):
@@ -47,8 +51,14 @@ def get_spec(model_id: str, dof: int | None = None) -> ModelSpec:
     check_model_id(model_id)
     if model_id in NDOF:
         dof = 2 if dof is None else dof
-        if not 1 <= dof <= MAX_DOF:
-            raise HybridOptError(f"dof must be an integer in 1..{MAX_DOF}, got {dof}")
+        if not 1 <= dof <= MATRIX_MAX_DOF:
+            raise HybridOptError(f"dof must be an integer in 1..{MATRIX_MAX_DOF}, got {dof}")
+        if dof > MAX_DOF:
+            raise HybridOptError(
+                f"dof {dof}: the symbolic N-DOF derivation (derive --symbolic, simulate) is "
+                f"limited to dof <= {MAX_DOF}, because SymPy inverts {dof}x{dof} matrices of "
+                "symbols (about a minute already at 6); derive (numeric), stability and "
+                f"boundary use the matrix route up to {MATRIX_MAX_DOF}")
         return MODELS[model_id](dof)
     if dof not in (None, 1):
         raise HybridOptError(f"model {model_id} has one degree of freedom; --dof must be 1")
