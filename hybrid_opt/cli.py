@@ -127,8 +127,15 @@ def _latex_name(name: str) -> str:
     return f"{head}_{{\\mathrm{{{tail}}}}}" if tail else head
 
 
+def check_dof_option(args) -> None:
+    """``--dof`` only for the N-DOF models (one line, exit 2, otherwise)."""
+    if getattr(args, "dof", None) is not None and args.model not in NDOF:
+        raise UsageError(f"--dof applies to the N-DOF models only, not {args.model}")
+
+
 def cmd_derive(args) -> None:
     check_model_id(args.model)
+    check_dof_option(args)
     overrides = parse_set(args.set)
     dof = args.dof
     if args.symbolic and (args.preset or overrides):
@@ -136,8 +143,14 @@ def cmd_derive(args) -> None:
     if args.symbolic:
         print(_symbolic_output(args.model, dof, args.format))
         return
-    values, derived, mats = numeric_model(args.model, preset=args.preset,
-                                          overrides=overrides, dof=dof)
+    if args.model in NDOF:  # the matrix route: numeric linear algebra on the laws, N <= 12
+        from hybrid_opt.matrix_route import matrix_model
+
+        derived = matrix_model(args.model, dof=dof, preset=args.preset, overrides=overrides)
+        values, mats = derived.values, derived.matrices
+    else:
+        values, derived, mats = numeric_model(args.model, preset=args.preset,
+                                              overrides=overrides, dof=dof)
     stability = mode_stability(mats)
     if args.format == "json":
         print(json.dumps({
@@ -380,7 +393,8 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("model")
     d.add_argument("--preset", choices=None)
     d.add_argument("--set", action="append", metavar="NAME=VALUE")
-    d.add_argument("--dof", type=int, help="number of joints of the N-DOF models (default 2)")
+    d.add_argument("--dof", type=int, help="number of joints of the N-DOF models, 1..12 "
+                                           "(default 2; --symbolic: 1..6)")
     d.add_argument("--format", choices=["text", "latex", "json"], default="text")
     d.add_argument("--symbolic", action="store_true",
                    help="SymPy expressions instead of numbers (slow for N-DOF with dof > 2)")

@@ -47,9 +47,13 @@ def _check_outputs(args) -> None:
 
 
 def _params(args):
-    from hybrid_opt.cli import parse_set
+    from hybrid_opt.cli import check_dof_option, parse_set
 
-    return parse_set(args.set)
+    check_dof_option(args)
+    params = parse_set(args.set)
+    if getattr(args, "dof", None) is not None:
+        params["dof"] = args.dof
+    return params
 
 
 def _float(v):
@@ -247,6 +251,8 @@ def add_parsers(sub) -> None:
     s.add_argument("--ke", help="SPEC of k_e values (N/m); omit for lwr-joint")
     s.add_argument("--preset")
     s.add_argument("--set", action="append", metavar="NAME=VALUE")
+    s.add_argument("--dof", type=int, help="number of joints of the N-DOF models, 1..12 "
+                                           "(default 2)")
     s.add_argument("--json", nargs="?", const="-", default=None, metavar="F")
     s.add_argument("--csv", metavar="F")
     s.add_argument("--plot", metavar="F")
@@ -259,6 +265,8 @@ def add_parsers(sub) -> None:
     b.add_argument("--ke-range", default="1:1e7", help="LO:HI (default 1:1e7)")
     b.add_argument("--preset")
     b.add_argument("--set", action="append", metavar="NAME=VALUE")
+    b.add_argument("--dof", type=int, help="number of joints of the N-DOF models, 1..12 "
+                                           "(default 2)")
     b.add_argument("--json", nargs="?", const="-", default=None, metavar="F")
     b.add_argument("--plot", metavar="F")
     b.set_defaults(func=cmd_boundary)

@@ -26,7 +26,7 @@ the flexible-joint arm, the URDF front end)
 * :func:`matrix_model` ``(model_id, dof=, preset=, overrides=, k_e=)`` resolves the
   parameters and returns a :class:`MatrixModel`: ``matrices`` (``A_i``, ``A_a``,
   ``S_ai``, ``S_ia``, and where they exist ``B_i``, ``B_a``, ``B_ai``, ``K_ai``, the
-  desired ``A_des`` / ``B_des`` ...) as float arrays, ``values``, ``state_names``.
+  desired ``A_des`` / ``B_des`` ...) as float arrays, ``values``, ``state_names(mode)``.
   ``k_e`` may be a number (``k_e I``), N diagonal values or an N x N PSD matrix (a
   URDF's ``J^T K J``).
 * :func:`ke_family` ``(model_id, ..., ke_shape=E)``: the matrices as affine functions of
@@ -159,13 +159,18 @@ class MatrixModel:
     dof: int
     values: dict[str, object]
     matrices: dict[str, np.ndarray]
-    state_names: dict[str, list[str]]
+    names: dict[str, list[str]]
     exact: bool = True
     notes: list[str] = field(default_factory=list)
 
     @property
     def states(self) -> dict[str, list[str]]:
-        return self.state_names
+        """Mode -> scalar state names (as :attr:`symbolic.model.DerivedModel.states`)."""
+        return self.names
+
+    def state_names(self, mode: str) -> list[str]:
+        """The state names of ``mode`` (``impedance``, ``admittance``)."""
+        return self.names[mode]
 
 
 # ------------------------------------------------------------------ affine algebra

@@ -39,6 +39,8 @@ def add_parser(sub) -> None:
                    help="environment stiffness SPEC in N/m (default 100; 0,100,1000 for gamma)")
     d.add_argument("--preset")
     d.add_argument("--set", action="append", metavar="NAME=VALUE")
+    d.add_argument("--dof", type=int, default=None,
+                   help="number of joints of the N-DOF models, 1..12 (default 2)")
     d.add_argument("--desired", help="passive, rigid or combined (default: the model's)")
     d.add_argument("--gamma", type=float, help="weight of K_h1 for --desired combined (5.111); "
                                                "default (1 - n)^2 (6.21)")
@@ -139,13 +141,16 @@ def _row_em(r) -> dict:
 
 def cmd_design(args) -> None:
     """``hybrid-opt design``: K_h or K_ei at each point of the ``--n`` x ``--ke`` grid."""
-    from hybrid_opt.cli import parse_set
+    from hybrid_opt.cli import check_dof_option, parse_set
     from hybrid_opt.design import eigen_match_gain, moore_penrose_gain
 
     if args.method not in IMPLEMENTED:
         planned = " (planned, not implemented)" if args.method in PLANNED else ""
         raise DesignError(f"--method {args.method!r}{planned}: implemented methods are "
                           f"{', '.join(IMPLEMENTED)}")
+    check_dof_option(args)
+    if args.dof is not None:  # a model parameter of the N-DOF models, as --set dof=N
+        args.set = [*(args.set or []), f"dof={args.dof}"]
     if args.json not in (None, "-") and not Path(args.json).resolve().parent.is_dir():
         raise SpecError(f"--json: folder of {args.json!r} does not exist")
     check_plot(args)  # output paths first: nothing is computed for an unusable destination

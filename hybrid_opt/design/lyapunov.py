@@ -222,7 +222,8 @@ class _Maps:
         if self.ctx.ke_index is None:
             raise DesignError(f"{self.ctx.model_id} has no environment stiffness k_e")
         _check(self.ctx, delta, n, 0.0)
-        self.per = period_function(self.ctx.mf)
+        fam = self.ctx.family  # N-DOF: batched numpy (hybrid_opt.matrix_rho), no SX expm
+        self.per = None if fam is not None else period_function(self.ctx.mf)
         self.has_b = self.ctx.mf.has("B_ai")
         if gain is None or (isinstance(gain, str) and gain == "none"):
             self.kind, self.K = "none", None
@@ -244,10 +245,15 @@ class _Maps:
 
             return moore_penrose_gain(self.model, delta=self.delta, n=self.n, k_e=k_e,
                                       preset=self.preset, **self.params).A_closed
-        p = self.ctx.p0.copy()
-        p[self.ctx.ke_index] = float(k_e)
-        A, B = self.per(self._ca.DM(p), self.delta, self.n)
-        A = np.array(A, dtype=float)
+        if self.per is None:
+            from hybrid_opt.matrix_rho import a_dis
+
+            A, B = a_dis(self.ctx.family, self.delta, self.n, float(k_e))
+        else:
+            p = self.ctx.p0.copy()
+            p[self.ctx.ke_index] = float(k_e)
+            A, B = self.per(self._ca.DM(p), self.delta, self.n)
+            A = np.array(A, dtype=float)
         if self.kind == "given":
             B = np.array(B, dtype=float).reshape(-1)
             if self.K.size != A.shape[0]:
@@ -311,7 +317,8 @@ def lyapunov_certificate(model, *, delta: float, n: float, k_e, preset: str | No
             raise DesignError(f"{name} must be a scalar")
     maps = _Maps(model, delta, n, preset, params, gain)
     head = {"model": maps.ctx.model_id, "delta": float(delta), "n": float(n),
-            "gain": maps.kind, "params": {k: float(v) for k, v in maps.ctx.values.items()}}
+            "gain": maps.kind, "params": {k: np.asarray(v, dtype=float).tolist()
+                                                for k, v in maps.ctx.values.items()}}
     if np.ndim(k_e) == 0 and not isinstance(k_e, tuple):
         validate_inputs(k_e=k_e)
         A = maps(float(k_e))

@@ -1,0 +1,97 @@
+"""Benchmark: N-DOF rho maps by the matrix route vs a naive scipy loop (run on demand).
+
+    python benchmarks/bench_ndof_map.py [--size S] [--naive-points P] [--dofs 1,2,3,5,7,10,12]
+
+``rigid-ndof-linear`` with full random SPD matrices (M, C, M_theta, D_theta, K_theta, K_p
+of the model's default scales, K_d = 1.4 (M # K_p)), delta = 0.05 s, an S x S map (n uniform
+in [0, 1], k_e log-spaced in [1, 1e6], k_e I) through :func:`hybrid_opt.stability.stability_map`.
+
+* cold: the first call for a new N in this process (the matrix route's derivation and the
+  map; nothing is compiled, nothing cached on disk),
+* warm: the same map again, per point,
+* naive: two ``scipy.linalg.expm`` and one ``numpy.linalg.eigvals`` per point on the same
+  matrices (model matrices not timed), on P random points of the grid, in the same run.
+
+Times are CPU seconds of this process (``time.process_time``: on a shared machine wall
+time counts other users' work) and wall seconds for the cold call.  The table also gives
+the largest relative difference of rho between the two paths.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import scipy.linalg as sl
+
+from hybrid_opt.matrix_route import ke_family
+from hybrid_opt.stability import stability_map
+
+DELTA = 0.05
+
+
+def spd(rng: np.random.Generator, n: int, scale: float) -> np.ndarray:
+    """A random SPD matrix with eigenvalues in [scale / 3, 3 scale]."""
+    q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    a = (q * rng.uniform(scale / 3, 3 * scale, n)) @ q.T
+    return (a + a.T) / 2
+
+
+def parameters(n: int) -> dict:
+    rng = np.random.default_rng(20261217 + n)
+    return {"M": spd(rng, n, 1.0), "C": spd(rng, n, 0.5), "M_theta": spd(rng, n, 1.0),
+            "D_theta": spd(rng, n, 20.0), "K_theta": spd(rng, n, 100.0),
+            "K_p": spd(rng, n, 1e6)}
+
+
+def naive(fam, ns, kes, idx) -> tuple[float, np.ndarray]:
+    mats = {j: fam.at(kes[j]) for _, j in idx}
+    out = []
+    t = time.process_time()
+    for i, j in idx:
+        m = mats[j]
+        A = m["S_ia"] @ sl.expm(m["A_a"] * (ns[i] * DELTA)) @ m["S_ai"] @ sl.expm(
+            m["A_i"] * ((1 - ns[i]) * DELTA))
+        out.append(np.abs(np.linalg.eigvals(A)).max())
+    return (time.process_time() - t) / len(idx), np.array(out)
+
+
+def bench(n: int, size: int, naive_points: int) -> dict:
+    ns = np.linspace(0.0, 1.0, size)
+    kes = np.geomspace(1.0, 1e6, size)
+    p = parameters(n)
+    w, c = time.perf_counter(), time.process_time()
+    R = stability_map("rigid-ndof-linear", delta=DELTA, n=ns, k_e=kes, dof=n, **p)
+    cold_wall, cold_cpu = time.perf_counter() - w, time.process_time() - c
+    c = time.process_time()
+    stability_map("rigid-ndof-linear", delta=DELTA, n=ns, k_e=kes, dof=n, **p)
+    warm = (time.process_time() - c) / (size * size)
+    fam = ke_family("rigid-ndof-linear", dof=n, overrides=p)
+    rng = np.random.default_rng(0)
+    idx = [(int(rng.integers(size)), int(rng.integers(size))) for _ in range(naive_points)]
+    slow, ref = naive(fam, ns, kes, idx)
+    err = max(abs(R[i, j] - r) / r for (i, j), r in zip(idx, ref, strict=True))
+    return {"dof": n, "states": 4 * n, "cold_wall": cold_wall, "cold_cpu": cold_cpu,
+            "warm_us": warm * 1e6, "naive_us": slow * 1e6, "ratio": slow / warm, "err": err}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", type=int, default=100)
+    ap.add_argument("--naive-points", type=int, default=200)
+    ap.add_argument("--dofs", default="1,2,3,5,7,10,12")
+    args = ap.parse_args()
+    print(f"rigid-ndof-linear, {args.size} x {args.size} rho map, delta = {DELTA} s, "
+          f"naive on {args.naive_points} points")
+    print(f"{'N':>3} {'A_a':>7} {'cold wall s':>12} {'cold cpu s':>11} {'warm us/pt':>11} "
+          f"{'naive us/pt':>12} {'ratio':>7} {'max rel diff':>13}")
+    for n in (int(v) for v in args.dofs.split(",")):
+        r = bench(n, args.size, args.naive_points)
+        print(f"{r['dof']:>3} {r['states']:>3}x{r['states']:<3} {r['cold_wall']:>12.2f} "
+              f"{r['cold_cpu']:>11.2f} {r['warm_us']:>11.1f} {r['naive_us']:>12.1f} "
+              f"{r['ratio']:>6.1f}x {r['err']:>13.1e}")
+
+
+if __name__ == "__main__":
+    main()
