@@ -5,14 +5,17 @@ For a :class:`hybrid_opt.matrix_route.KeFamily` (matrices affine in the stiffnes
 
     A_dis = S_ia expm(A_a n delta) S_ai expm(A_i (1 - n) delta)
 
-is evaluated with numpy/scipy on stacks (no derivative is needed; ``scipy.linalg.expm``
-takes ``(..., m, m)`` stacks), at a cost of a few ``m^3`` products per point:
+is evaluated with numpy on stacks (no derivative is needed), at a cost of a few ``m^3``
+products per point:
 
 * **Rank reduction.** ``S_ai`` has nonzero columns only for the states kept at the switch
   (the plant states, ``c``); the nonzero eigenvalues of ``A_dis`` are those of the
   ``|c| x |c|`` matrix ``expm(A_i (1 - n) delta)[c, :] S_ia expm(A_a n delta) S_ai[:, c]``
   (``eig(XY) = eig(YX)`` up to zeros), so rho needs an eigenvalue problem of half the size
   for the rigid models (``2N`` instead of ``4N``).
+* **Batched exponentials.** :func:`expm_stack`, Pade-13 scaling and squaring with numpy
+  stacked products (``scipy.linalg.expm`` spends most of its time per matrix outside
+  BLAS for these sizes).
 * **Uniform n grids.** With ``n_j = n_0 + j dn``, ``expm(A_a n_j delta) S_ai[:, c] =
   expm(A_a dn delta) (expm(A_a n_{j-1} delta) S_ai[:, c])`` and the impedance factor is
   built from the top of the grid down, ``expm(A_i (1 - n_j) delta)[c, :] =
@@ -27,12 +30,11 @@ ranges (the callers in :mod:`hybrid_opt.stability` do).
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 
 from hybrid_opt.matrix_route import KeFamily
 
-__all__ = ["kept_columns", "a_dis", "rho_points", "rho_grid", "rho_reduced", "family_function",
-           "CHUNK"]
+__all__ = ["expm_stack", "kept_columns", "a_dis", "rho_points", "rho_grid", "rho_reduced",
+           "family_function", "CHUNK"]
 
 #: k_e values per stack (bounds memory: CHUNK x m x m floats per matrix)
 CHUNK = 64
@@ -51,8 +53,56 @@ def _selection_rows(S: np.ndarray) -> np.ndarray | None:
     return np.argmax(S, axis=1)
 
 
+# [13/13] Pade coefficients and threshold (Higham 2005), as in hybrid_opt.expm
+_B13 = (64764752532480000.0, 32382376266240000.0, 7771770303897600.0, 1187353796428800.0,
+        129060195264000.0, 10559470521600.0, 670442572800.0, 33522128640.0, 1323241920.0,
+        40840800.0, 960960.0, 16380.0, 182.0, 1.0)
+_THETA13 = 5.371920351148152
+
+
+def expm_stack(A: np.ndarray) -> np.ndarray:
+    """``expm`` of every matrix of a stack ``(..., m, m)``: scaling and squaring with the
+    [13/13] Pade approximant, batched matrix products only (numpy ``matmul``/``solve``).
+
+    The number of squarings of each matrix is chosen from ``eta = max(||A^6||_1^(1/6),
+    ||A^8||_1^(1/8))`` (Al-Mohy & Higham 2009), not from ``||A||_1``, which overscales
+    strongly non-normal matrices (``K_p = 1e6`` next to 1) and loses digits; every matrix
+    of the stack gets its own count.  ``scipy.linalg.expm`` (the reference in the tests)
+    computes the same approximant with more bookkeeping per matrix.
+    """
+    A = np.asarray(A, dtype=float)
+    shape = A.shape
+    m = shape[-1]
+    A = A.reshape((-1, m, m))
+    eye = np.eye(m)
+    A2 = A @ A
+    A4 = A2 @ A2
+    A6 = A4 @ A2
+    A8 = A4 @ A4
+
+    def norm1(X):
+        return np.abs(X).sum(axis=1).max(axis=1)
+
+    with np.errstate(divide="ignore"):
+        eta = np.maximum(norm1(A6) ** (1 / 6), norm1(A8) ** (1 / 8))
+        s = np.where(eta > _THETA13, np.ceil(np.log2(eta / _THETA13)), 0.0)
+    s = np.clip(s, 0, 1000).astype(int)
+    c = (2.0 ** -s)[:, None, None]
+    A, A2, A4, A6 = A * c, A2 * c**2, A4 * c**4, A6 * c**6
+    b = _B13
+    U = A @ (A6 @ (b[13] * A6 + b[11] * A4 + b[9] * A2)
+             + b[7] * A6 + b[5] * A4 + b[3] * A2 + b[1] * eye)
+    V = A6 @ (b[12] * A6 + b[10] * A4 + b[8] * A2) + b[6] * A6 + b[4] * A4 + b[2] * A2 \
+        + b[0] * eye
+    X = np.linalg.solve(V - U, V + U)
+    for k in range(int(s.max(initial=0))):
+        sq = X @ X
+        X = np.where((s > k)[:, None, None], sq, X)
+    return X.reshape(shape)
+
+
 def _expm(A: np.ndarray) -> np.ndarray:
-    return scipy.linalg.expm(A)
+    return expm_stack(A)
 
 
 def rho_reduced(M: np.ndarray) -> np.ndarray:

@@ -115,3 +115,24 @@ def test_bad_input_one_line():
     with pytest.raises(HybridOptError, match="no matrix route"):
         matrix_model("rigid-1dof", dof=1)
     assert issubclass(DerivationError, HybridOptError)
+
+
+def test_expm_stack_against_scipy():
+    """Pade-13 on stacks (own squaring count per matrix) = scipy.linalg.expm, one by one."""
+    import scipy.linalg
+
+    from hybrid_opt.matrix_rho import expm_stack
+
+    fam = ke_family("rigid-ndof-linear", dof=5)
+    rng = np.random.default_rng(7)
+    stacks = [fam.stack("A_a", np.geomspace(1.0, 1e7, 6)) * 0.03,
+              fam.stack("A_i", [0.0, 1e3, 1e6]) * 0.05,
+              rng.standard_normal((4, 9, 9)) * [[[0.1]], [[1.0]], [[10.0]], [[100.0]]],
+              np.zeros((2, 3, 3))]
+    for A in stacks:
+        got = expm_stack(A)
+        for a, g in zip(A, got, strict=True):
+            want = scipy.linalg.expm(a)
+            assert np.abs(g - want).max() <= 1e-12 * max(1.0, np.abs(want).max())
+    a = stacks[0][2]
+    assert np.abs(expm_stack(a * 1.0001) - scipy.linalg.expm(a)).max() > 1e-8

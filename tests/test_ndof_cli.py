@@ -74,12 +74,19 @@ def test_rho_against_scipy_from_derive(capsys, dof):
     assert abs(_scipy_rho(docs[3e4], 0.35) / point["spectral_radius"] - 1) > 1e-6
 
 
-def test_nonlinear_boundary_at_dof_7(capsys):
-    code, out, err = run(capsys, "boundary", "rigid-ndof-nonlinear", "--dof", "7",
-                         "--delta", "0.05", "--n", "0.5", "--ke-range", "1:1e6", "--json")
-    assert code == 0, err
-    doc = json.loads(out)
-    assert doc["results"][0]["stable_intervals"]
+def test_boundary_at_dof_7_against_scipy():
+    """The critical k_e at N = 7 separates rho < 1 from rho > 1 by scipy on derived matrices."""
+    from hybrid_opt.matrix_route import matrix_model
+    from hybrid_opt.stability import boundary
+
+    (b,) = boundary("rigid-ndof-linear", delta=DELTA, n=0.5, dof=7, ke_range=(1.0, 1e6),
+                    points_per_decade=20)
+    crit = b.critical_ke
+    assert crit is not None and 1e3 < crit < 1e6
+    for factor, stable in ((1 - 1e-6, True), (1 + 1e-6, False)):
+        doc = {"matrices": matrix_model("rigid-ndof-linear", dof=7,
+                                        k_e=crit * factor).matrices}
+        assert (_scipy_rho(doc, 0.5) < 1) == stable
 
 
 @pytest.mark.parametrize("argv, needle", [
