@@ -14,19 +14,26 @@ in [0, 1], k_e log-spaced in [1, 1e6], k_e I) through :func:`hybrid_opt.stabilit
 
 Times are CPU seconds of this process (``time.process_time``: on a shared machine wall
 time counts other users' work) and wall seconds for the cold call.  The table also gives
-the largest relative difference of rho between the two paths.
+the largest relative difference of rho between the two paths.  BLAS runs single-threaded
+for both paths (``OPENBLAS_NUM_THREADS=1`` unless set): multi-threaded OpenBLAS spins on
+these small matrices, which inflates the naive loop's CPU time ten- to a hundredfold.
 """
 
 from __future__ import annotations
 
-import argparse
-import time
+import os
 
-import numpy as np
-import scipy.linalg as sl
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-from hybrid_opt.matrix_route import ke_family
-from hybrid_opt.stability import stability_map
+import argparse  # noqa: E402  (after the thread settings, which numpy reads at import)
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+import scipy.linalg as sl  # noqa: E402
+
+from hybrid_opt.matrix_models import ke_family  # noqa: E402
+from hybrid_opt.stability import stability_map  # noqa: E402
 
 DELTA = 0.05
 

@@ -1,6 +1,6 @@
 """Batched one-period maps and spectral radii of a matrix-route model over (n, k_e) grids.
 
-For a :class:`hybrid_opt.matrix_route.KeFamily` (matrices affine in the stiffness scale
+For a :class:`hybrid_opt.matrix_models.KeFamily` (matrices affine in the stiffness scale
 ``s``, ``k_e = s E``) the one-period map (2.28), (3.46)
 
     A_dis = S_ia expm(A_a n delta) S_ai expm(A_i (1 - n) delta)
@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hybrid_opt.matrix_route import KeFamily
+from hybrid_opt.matrix_models import KeFamily
 
 __all__ = ["expm_stack", "kept_columns", "a_dis", "rho_points", "rho_grid", "rho_reduced",
            "family_function", "CHUNK"]

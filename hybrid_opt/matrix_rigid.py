@@ -21,11 +21,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from hybrid_opt.matrix_route import Block, MatrixSpec, Route, mode_matrices, register
+from hybrid_opt.matrix_route import Block, MatrixSpec, Route, mode_matrices
 from symbolic.model import Reset
 from symbolic.models.ndof import ndof_params
 
-__all__ = ["declare_linear", "declare_nonlinear", "desired_spec", "state_names"]
+__all__ = ["declare_linear", "declare_nonlinear", "desired_spec", "state_names", "RIGID_ROUTES"]
 
 
 def state_names(n: int) -> list[str]:
@@ -163,9 +163,12 @@ def declare_nonlinear(values: dict, n: int, draw: int | None = 0) -> MatrixSpec:
         desired=_desired(values, n))
 
 
-register(Route("rigid-ndof-linear", lambda n: ndof_params("rigid-ndof-linear", n),
-               declare_linear, "4.1", "linear N-DOF rigid joints"))
-register(Route("rigid-ndof-nonlinear", lambda n: ndof_params("rigid-ndof-nonlinear", n),
-               declare_nonlinear, "4.2", "nonlinear N-DOF rigid joints, computed-torque laws",
-               draws=2, notes=("M(q), C(q, qdot), G(q), r, q_0 and q_ext cancel from the "
-                               "error dynamics (checked with two draws of M, C, G)",)))
+#: the rigid N-DOF routes (listed in :data:`hybrid_opt.matrix_models.ROUTES`)
+RIGID_ROUTES = {r.model_id: r for r in (
+    Route("rigid-ndof-linear", lambda n: ndof_params("rigid-ndof-linear", n), declare_linear,
+          "4.1", "linear N-DOF rigid joints"),
+    Route("rigid-ndof-nonlinear", lambda n: ndof_params("rigid-ndof-nonlinear", n),
+          declare_nonlinear, "4.2", "nonlinear N-DOF rigid joints, computed-torque laws",
+          draws=2, notes=("M(q), C(q, qdot), G(q), r, q_0 and q_ext cancel from the error "
+                          "dynamics (checked with two draws of M, C, G)",)),
+)}

@@ -17,22 +17,28 @@ signals the state vector does not hold; the origin an equilibrium).
 Interface (for model plug-ins: the rigid N-DOF models in :mod:`hybrid_opt.matrix_rigid`,
 the flexible-joint arm, the URDF front end)
 -------------------------------------------------------------------------------------
-* A plug-in registers a :class:`Route` in :data:`ROUTES` under its model id (see
-  :func:`register`): ``params(dof)`` gives the :class:`symbolic.model.Param` list
-  (resolved by :func:`symbolic.numeric.resolve`), ``declare(values, dof, draw)`` the
-  :class:`MatrixSpec` at resolved parameter values (``values["k_e"]`` is the N x N joint
-  stiffness matrix; ``draw`` seeds the values of unknown functions such as M(q) of the
-  nonlinear model, which must cancel: the engine derives with two draws and compares).
-* :func:`matrix_model` ``(model_id, dof=, preset=, overrides=, k_e=)`` resolves the
-  parameters and returns a :class:`MatrixModel`: ``matrices`` (``A_i``, ``A_a``,
+* This module is the engine: :class:`MatrixSpec` (a declaration at numeric values),
+  :func:`derive_matrices`, :func:`mode_matrices` (one mode alone, for desired
+  behaviours) and :class:`Route` (a plug-in: ``params(dof)`` gives the
+  :class:`symbolic.model.Param` list, resolved by :func:`symbolic.numeric.resolve`;
+  ``declare(values, dof, draw)`` the :class:`MatrixSpec` at resolved values, where
+  ``values["k_e"]`` is the N x N joint stiffness matrix and ``draw`` seeds the values of
+  unknown functions such as M(q) of the nonlinear model, which must cancel: the route
+  derives with ``Route.draws`` draws and compares).
+* :mod:`hybrid_opt.matrix_models` holds the registry ``ROUTES`` (a plug-in module defines
+  its :class:`Route` s and is imported there, as ``symbolic.models`` lists the symbolic
+  ones) and the resolution:
+* :func:`hybrid_opt.matrix_models.matrix_model` ``(model_id, dof=, preset=, overrides=,
+  k_e=)`` resolves the parameters and returns a :class:`MatrixModel`: ``matrices``
+  (``A_i``, ``A_a``,
   ``S_ai``, ``S_ia``, and where they exist ``B_i``, ``B_a``, ``B_ai``, ``K_ai``, the
   desired ``A_des`` / ``B_des`` ...) as float arrays, ``values``, ``state_names(mode)``.
   ``k_e`` may be a number (``k_e I``), N diagonal values or an N x N PSD matrix (a
   URDF's ``J^T K J``).
-* :func:`ke_family` ``(model_id, ..., ke_shape=E)``: the matrices as affine functions of
-  a scalar stiffness ``s`` with ``k_e = s E`` (``E = I`` by default): a :class:`KeFamily`
-  with ``base + s * slope`` (checked at a third value), the input of the batched
-  evaluator :mod:`hybrid_opt.matrix_rho` (rho, A_dis over (n, k_e) grids).
+* :func:`hybrid_opt.matrix_models.ke_family` ``(model_id, ..., ke_shape=E)``: the
+  matrices as affine functions of a scalar stiffness ``s`` with ``k_e = s E`` (``E = I``
+  by default): a ``KeFamily`` with ``base + s * slope`` (checked at a third value), the
+  input of the batched evaluator :mod:`hybrid_opt.matrix_rho` (rho, A_dis over (n, k_e) grids).
 
 Every function of a :class:`MatrixSpec` receives a :class:`dict` of blocks, each an array
 ``(size, K)`` (K columns evaluated at once) and returns one ``(size, K)`` array; write them
@@ -47,31 +53,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from symbolic.engine import DerivationError
-from symbolic.errors import HybridOptError
-from symbolic.model import Law, ModelSpec, Param, Reference, Reset
-from symbolic.models import MATRIX_MAX_DOF
-from symbolic.numeric import resolve
+from symbolic.model import Param, Reset
 
 __all__ = [
     "Block",
     "MatrixSpec",
     "MatrixModel",
-    "KeFamily",
     "Route",
-    "ROUTES",
-    "MAX_DOF",
-    "register",
+    "DerivationError",
     "derive_matrices",
     "mode_matrices",
-    "check_dof",
-    "matrix_model",
-    "ke_family",
-    "parameter_spec",
-    "ke_matrix",
 ]
-
-#: largest number of joints of the matrix route (issue 12)
-MAX_DOF = MATRIX_MAX_DOF
 
 Sig = dict[str, np.ndarray]
 Fun = Callable[[Sig], np.ndarray]
@@ -525,7 +517,6 @@ def _acc_rate(eng: _Engine, law: Fun, Z: np.ndarray, with_reference: bool,
     return Ja @ eng.rates(law, Z, with_reference, model)
 
 
-# ------------------------------------------------------------------ registry, resolution
 @dataclass(frozen=True)
 class Route:
     """A model's plug-in: its parameters and its declaration at numeric values.
@@ -542,166 +533,3 @@ class Route:
     title: str = ""
     draws: int = 1
     notes: tuple[str, ...] = ()
-
-
-#: model id -> :class:`Route`; filled by :func:`register` (rigid models on import)
-ROUTES: dict[str, Route] = {}
-
-
-def register(route: Route) -> Route:
-    """Add ``route`` to :data:`ROUTES` (a plug-in calls this at import)."""
-    ROUTES[route.model_id] = route
-    return route
-
-
-def _route(model_id: str) -> Route:
-    if not ROUTES:
-        from hybrid_opt import matrix_rigid  # noqa: F401  (registers the rigid models)
-    if model_id not in ROUTES:
-        raise HybridOptError(f"model {model_id!r} has no matrix route; models with one: "
-                             f"{', '.join(ROUTES)}")
-    return ROUTES[model_id]
-
-
-def check_dof(dof) -> int:
-    """``dof`` as an int in 1..MAX_DOF (default 2), or a one-line error."""
-    if dof is None:
-        return 2
-    if isinstance(dof, bool) or not float(dof).is_integer():
-        raise HybridOptError(f"dof must be an integer in 1..{MAX_DOF}, got {dof!r}")
-    d = int(dof)
-    if not 1 <= d <= MAX_DOF:
-        raise HybridOptError(f"dof must be an integer in 1..{MAX_DOF}, got {d}")
-    return d
-
-
-def parameter_spec(model_id: str, dof: int) -> ModelSpec:
-    """A :class:`ModelSpec` holding only the parameters (for :func:`resolve`)."""
-    r = _route(model_id)
-    return ModelSpec(id=model_id, section=r.section, title=r.title, params=r.params(dof),
-                     coords=[], eom=[], control=[], impedance=Law("impedance", []),
-                     admittance=Law("admittance", []), reference=Reference([], []),
-                     states_i=[], states_a=[], reset=Reset(()), dof=dof)
-
-
-def ke_matrix(k_e, dof: int) -> np.ndarray:
-    """``k_e`` (number, N diagonal values or N x N) as an N x N matrix."""
-    a = np.asarray(k_e, dtype=float)
-    if a.ndim == 0:
-        return float(a) * np.eye(dof)
-    if a.shape == (dof,):
-        return np.diag(a)
-    if a.shape != (dof, dof):
-        raise HybridOptError(f"k_e must be a number, {dof} values or a {dof}x{dof} matrix, "
-                             f"got shape {a.shape}")
-    return a
-
-
-def _resolved(model_id, dof, preset, overrides, k_e):
-    dof = check_dof(dof)
-    spec = parameter_spec(model_id, dof)
-    over = dict(overrides or {})
-    if k_e is not None:
-        over["k_e"] = ke_matrix(k_e, dof)
-    return dof, resolve(spec, preset, over)
-
-
-def _derive_at(model_id: str, dof: int, values: dict) -> tuple[dict[str, np.ndarray], bool]:
-    r = _route(model_id)
-    if r.draws <= 1:
-        return derive_matrices(r.declare(values, dof, None)), True
-    runs = [derive_matrices(r.declare(values, dof, d)) for d in range(r.draws)]
-    for other in runs[1:]:
-        for k, v in runs[0].items():
-            scale = 1.0 + float(np.abs(v).max(initial=0.0))
-            if np.abs(other[k] - v).max(initial=0.0) > 1e-9 * scale:
-                raise DerivationError(f"{model_id}: {k} depends on the plant's unknown "
-                                      "functions, which must cancel (4.45)")
-    return runs[0], True
-
-
-def matrix_model(model_id: str, *, dof: int | None = None, preset: str | None = None,
-                 overrides: dict | None = None, k_e=None) -> MatrixModel:
-    """The model's matrices at resolved parameters (``k_e`` overrides the parameter).
-
-    Parameters
-    ----------
-    model_id : str
-        A model with a matrix route (``rigid-ndof-linear``, ``rigid-ndof-nonlinear`` ...).
-    dof : int, optional
-        Number of joints, 1..:data:`MAX_DOF` (default 2).
-    preset, overrides
-        As for :func:`symbolic.numeric.resolve`.
-    k_e : float, sequence or array, optional
-        Environment stiffness: ``k_e I``, a diagonal or an N x N PSD matrix.
-
-    Returns
-    -------
-    MatrixModel
-    """
-    dof, values = _resolved(model_id, dof, preset, overrides, k_e)
-    mats, exact = _derive_at(model_id, dof, values)
-    r = _route(model_id)
-    spec = r.declare(values, dof, 0 if r.draws > 1 else None)
-    return MatrixModel(model_id, dof, values, mats, spec.state_names, exact, list(r.notes))
-
-
-@dataclass(frozen=True, eq=False)
-class KeFamily:
-    """A model's matrices as affine functions of a scalar stiffness: ``k_e = s E``.
-
-    ``at(s)`` gives ``base + s slope`` for every matrix; :meth:`stack` for an array of s
-    returns ``(len(s), rows, cols)`` stacks.
-    """
-
-    model_id: str
-    dof: int
-    values: dict[str, object]
-    shape: np.ndarray
-    base: dict[str, np.ndarray]
-    slope: dict[str, np.ndarray]
-    state_names: dict[str, list[str]]
-
-    def has(self, name: str) -> bool:
-        return name in self.base
-
-    def at(self, s: float) -> dict[str, np.ndarray]:
-        return {k: self.base[k] + float(s) * self.slope[k] for k in self.base}
-
-    def stack(self, name: str, s: np.ndarray) -> np.ndarray:
-        s = np.asarray(s, dtype=float).reshape(-1, 1, 1)
-        return self.base[name][None] + s * self.slope[name][None]
-
-
-def ke_family(model_id: str, *, dof: int | None = None, preset: str | None = None,
-              overrides: dict | None = None, ke_shape=None) -> KeFamily:
-    """The matrices as affine functions of ``s`` with ``k_e = s E`` (default ``E = I``).
-
-    Derived at ``s = 0`` and ``s = 1e3``; the affine form is checked at ``s = 1e6``.
-    A ``k_e`` entry of ``overrides`` is ignored (``s`` is the stiffness axis).
-
-    Raises
-    ------
-    DerivationError
-        If a matrix is not affine in ``s``.
-    """
-    dof = check_dof(dof)
-    E = np.eye(dof) if ke_shape is None else ke_matrix(ke_shape, dof)
-    over = {k: v for k, v in (overrides or {}).items() if k != "k_e"}
-    got = {}
-    values = None
-    lo, hi, far = 0.0, 1e3, 1e6
-    for s in (lo, hi, far):
-        _, values = _resolved(model_id, dof, preset, over, s * E)
-        got[s], _ = _derive_at(model_id, dof, values)
-    base = got[lo]
-    slope = {k: (got[hi][k] - base[k]) / hi for k in base}
-    for k in base:
-        pred = base[k] + far * slope[k]
-        scale = max(np.abs(got[far][k]).max(), np.abs(got[hi][k]).max(), 1.0)
-        if np.abs(pred - got[far][k]).max(initial=0.0) > 1e-8 * scale:
-            raise DerivationError(f"{model_id}: {k} is not affine in k_e")
-    r = _route(model_id)
-    names = r.declare(values, dof, 0 if r.draws > 1 else None).state_names
-    values = {k: v for k, v in values.items() if k != "k_e"}
-    return KeFamily(model_id, dof, values, E, base, slope, names)

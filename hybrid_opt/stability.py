@@ -27,8 +27,8 @@ import scipy.optimize
 from hybrid_opt import _evaluator as ev
 from hybrid_opt import matrix_rho
 from hybrid_opt.bridge import ModelFunction, model_function
+from hybrid_opt.matrix_models import ke_family
 from hybrid_opt.matrix_rho import family_function
-from hybrid_opt.matrix_route import ke_family
 from hybrid_opt.monodromy import (
     DES,
     StabilityInputError,
@@ -64,7 +64,7 @@ class _Ctx:
     values: dict
     ke_index: int | None
     n_index: int | None
-    family: object | None = None  # matrix_route.KeFamily: the N-DOF fast path
+    family: object | None = None  # matrix_models.KeFamily: the N-DOF fast path
 
     @property
     def convex(self) -> bool:

@@ -14,13 +14,8 @@ import laws
 import numpy as np
 import pytest
 
-from hybrid_opt.matrix_route import (
-    MAX_DOF,
-    DerivationError,
-    check_dof,
-    ke_family,
-    matrix_model,
-)
+from hybrid_opt.matrix_models import MAX_DOF, check_dof, ke_family, matrix_model
+from hybrid_opt.matrix_route import DerivationError
 from symbolic.errors import HybridOptError
 
 

@@ -11,7 +11,7 @@ import laws
 import numpy as np
 import pytest
 
-from hybrid_opt.matrix_route import matrix_model
+from hybrid_opt.matrix_models import matrix_model
 
 SYMBOLIC = [("rigid-ndof-linear", "random0", 1), ("rigid-ndof-linear", "random1", 2),
             ("rigid-ndof-linear", "random0", 3), ("rigid-ndof-nonlinear", "random0", 1),
