@@ -7,8 +7,9 @@ it is below one iff ``A`` is Hurwitz, so the same "stable iff rho < 1" reading h
 every model (:func:`max_real_part` gives ``max Re eig A`` itself).
 
 Models are 1-DOF ids (or a :class:`symbolic.model.DerivedModel`); the N-DOF models are
-supported with ``k_e`` a scalar multiple of the identity (see
-:func:`hybrid_opt.bridge.ndof_model_function`; pass ``dof=N``).  Measured-force models
+supported with ``k_e`` a scalar multiple of the identity, or of a given PSD matrix
+``ke_shape=E`` (``k_e = s E``), through the matrix route (:mod:`hybrid_opt.matrix_route`,
+batched numpy/scipy in :mod:`hybrid_opt.matrix_rho`; pass ``dof=N``, 1..12).  Measured-force models
 without a stiffness (``lwr-joint``) take ``k_e=None``.
 """
 
@@ -23,6 +24,7 @@ import numpy as np
 import scipy.optimize
 
 from hybrid_opt import _evaluator as ev
+from hybrid_opt import matrix_rho
 from hybrid_opt.loop import Loop, loop
 from hybrid_opt.monodromy import (
     DES,
@@ -70,6 +72,8 @@ def _rho_points(ctx: Loop, delta: float, n: np.ndarray, k_e: np.ndarray | None) 
     """Spectral radius at points (n_m, k_e_m), chunked through the mapped kernel."""
     n = np.asarray(n, dtype=float).ravel()
     ke = None if k_e is None else np.broadcast_to(np.asarray(k_e, dtype=float), n.shape).ravel()
+    if ctx.family is not None:
+        return matrix_rho.rho_points(ctx.family, delta, n, ke)
     P = _pmat(ctx, n, ke)
     M = n.size
     out = np.empty(M)
@@ -115,6 +119,8 @@ def _uniform(n: np.ndarray) -> tuple[float, float] | None:
 
 def _rho_grid(ctx: Loop, delta: float, n: np.ndarray, ke: np.ndarray) -> np.ndarray:
     """(len n, len k_e) map; the uniform-n fast path of :mod:`hybrid_opt._evaluator`."""
+    if ctx.family is not None:
+        return matrix_rho.rho_grid(ctx.family, delta, n, ke)
     uni = None if ctx.convex else _uniform(n)
     if uni is None or n.size > 1000:
         nn, kk = np.meshgrid(n, ke, indexing="ij")
@@ -247,10 +253,13 @@ def analyse_point(model, *, delta: float, n: float, k_e: float | None = None,
 
         return PointAnalysis(float(n), k_e, float(delta), expm(A * float(delta)), None, rho,
                              x < 0, None, x)
-    per = period_function(ctx.mf)
-    A_dis, B_dis = per(ca.DM(P[:, 0]), float(delta), float(n))
-    A_dis = np.array(A_dis, dtype=float)
-    B = np.array(B_dis, dtype=float) if ctx.mf.has("B_ai") else None
+    if ctx.family is not None:
+        A_dis, B = matrix_rho.a_dis(ctx.family, float(delta), float(n), float(k_e))
+    else:
+        per = period_function(ctx.mf)
+        A_dis, B_dis = per(ca.DM(P[:, 0]), float(delta), float(n))
+        A_dis = np.array(A_dis, dtype=float)
+        B = np.array(B_dis, dtype=float) if ctx.mf.has("B_ai") else None
     des = discrete_equivalent(A_dis, float(delta))
     rho = float(np.abs(des.eig_A_dis).max())
     return PointAnalysis(float(n), k_e, float(delta), A_dis, B, rho, rho < 1, des)

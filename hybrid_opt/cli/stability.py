@@ -19,8 +19,8 @@ from hybrid_opt.cli._args import (
     SpecError,
     check_delta,
     check_outputs,
+    model_params,
     parse_range,
-    parse_set,
     parse_spec,
 )
 from hybrid_opt.cli._io import emit_text
@@ -94,7 +94,7 @@ def cmd_stability(args) -> None:
         raise SpecError(f"grid of {ns.size} x {kes.size} = {points} points would need about "
                         f"{need / 2**30:.1f} GiB; the limit is {limit / 2**30:.1f} GiB")
     check_outputs(args)
-    params = parse_set(args.set)
+    params = model_params(args)
     ctx = _model_values(args, params)
     if no_ke and ctx.ke_index is not None:
         raise SpecError(f"--ke is required for {args.model} (SPEC of k_e values in N/m)")
@@ -161,7 +161,7 @@ def cmd_boundary(args) -> None:
     if ns.size > 10000:
         raise SpecError(f"--n: {ns.size} values; at most 10000 per boundary run")
     check_outputs(args)
-    params = parse_set(args.set)
+    params = model_params(args)
     ctx = _model_values(args, params)
     res = boundary(args.model, delta=args.delta, n=ns, ke_range=(lo, hi), preset=args.preset,
                    progress=False if args.quiet else None, **params)
@@ -196,6 +196,8 @@ def add_parsers(sub) -> None:
     s.add_argument("--ke", help="SPEC of k_e values (N/m); omit for lwr-joint")
     s.add_argument("--preset")
     s.add_argument("--set", action="append", metavar="NAME=VALUE")
+    s.add_argument("--dof", type=int, help="number of joints of the N-DOF models, 1..12 "
+                                           "(default 2)")
     s.add_argument("--json", nargs="?", const="-", default=None, metavar="F")
     s.add_argument("--csv", metavar="F")
     s.add_argument("--plot", metavar="F")
@@ -208,6 +210,8 @@ def add_parsers(sub) -> None:
     b.add_argument("--ke-range", default="1:1e7", help="LO:HI (default 1:1e7)")
     b.add_argument("--preset")
     b.add_argument("--set", action="append", metavar="NAME=VALUE")
+    b.add_argument("--dof", type=int, help="number of joints of the N-DOF models, 1..12 "
+                                           "(default 2)")
     b.add_argument("--json", nargs="?", const="-", default=None, metavar="F")
     b.add_argument("--plot", metavar="F")
     b.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
