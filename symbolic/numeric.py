@@ -113,7 +113,12 @@ def resolve(spec: ModelSpec, preset: str | None = None,
         raise ParameterError(f"cannot compute {', '.join(p.name for p in pending)}")
     for p in spec.params:
         _check_rule(p, values[p.name])
-    if "K_m" in values and "K_theta" in values and values["K_m"] <= values["K_theta"]:
+    if "K_m" in values and "K_theta" in values and spec.dof_matrices:
+        low = float(np.linalg.eigvalsh(values["K_m"] - values["K_theta"]).min())
+        if low <= 0:
+            raise ParameterError("K_m - K_theta must be positive definite (K_c = (K_theta^-1 "
+                                 f"- K_m^-1)^-1 > 0, 5.16); smallest eigenvalue {low:g}")
+    elif "K_m" in values and "K_theta" in values and values["K_m"] <= values["K_theta"]:
         raise ParameterError("K_m must exceed K_theta (K_c = (1/K_theta - 1/K_m)^-1 > 0, 5.16)")
     return {p.name: values[p.name] for p in spec.params}
 

@@ -24,7 +24,8 @@ class Preset:
 
 RIGID = ("rigid-1dof", "rigid-1dof-convex", "rigid-1dof-pd", "rigid-1dof-measured",
          "rigid-ndof-linear", "rigid-ndof-nonlinear")
-FLEXIBLE = ("flexible-1dof", "flexible-1dof-pd", "flexible-1dof-measured")
+FLEXIBLE = ("flexible-1dof", "flexible-1dof-pd", "flexible-1dof-measured",
+            "flexible-ndof-linear", "flexible-ndof-nonlinear")
 
 PRESETS: dict[str, Preset] = {
     "2.33": Preset(
@@ -65,7 +66,7 @@ PRESETS: dict[str, Preset] = {
 
 
 #: preset names -> N-DOF parameter names (a 1-DOF value becomes a multiple of I)
-NDOF_ALIASES = {"m": "M"}
+NDOF_ALIASES = {"m": "M", "m_hat": "M_hat"}
 
 
 class UnknownPresetError(HybridOptError):

@@ -9,6 +9,7 @@ from ..engine import derive
 from ..errors import HybridOptError
 from ..model import DerivedModel, ModelSpec
 from .flexible import flexible_1dof, flexible_1dof_measured, flexible_1dof_pd
+from .flexible_ndof import flexible_ndof_linear, flexible_ndof_nonlinear
 from .lwr import lwr_joint
 from .ndof import rigid_ndof_linear, rigid_ndof_nonlinear
 from .rigid import rigid_1dof, rigid_1dof_convex, rigid_1dof_measured, rigid_1dof_pd
@@ -25,8 +26,12 @@ MODELS: dict[str, Callable[..., ModelSpec]] = {
     "flexible-1dof-pd": flexible_1dof_pd,
     "flexible-1dof-measured": flexible_1dof_measured,
     "lwr-joint": lwr_joint,
+    "flexible-ndof-linear": flexible_ndof_linear,
+    "flexible-ndof-nonlinear": flexible_ndof_nonlinear,
 }
-NDOF = {"rigid-ndof-linear", "rigid-ndof-nonlinear"}
+NDOF = {"rigid-ndof-linear", "rigid-ndof-nonlinear", "flexible-ndof-linear",
+        "flexible-ndof-nonlinear"}
+FLEXIBLE_NDOF = ("flexible-ndof-linear", "flexible-ndof-nonlinear")
 MAX_DOF = 6
 
 
