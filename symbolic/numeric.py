@@ -169,6 +169,20 @@ def to_float(m: sp.Matrix) -> np.ndarray:
     return np.array([[float(sp.N(v, 30)) for v in row] for row in m.tolist()], dtype=float)
 
 
+def derive_numeric(spec: ModelSpec, subs: dict) -> tuple[DerivedModel, dict[str, np.ndarray]]:
+    """Derive ``spec`` with the parameter values ``subs`` substituted first (N-DOF route).
+
+    Where the reset asks for a continuous force rate and the controller's model differs
+    from the plant (``estimates``, e.g. ``M -> M_hat``), the estimated parameters stay
+    symbols through the derivation (the engine replaces them by their estimates in the
+    reset computation) and are substituted at the end.
+    """
+    late = set(spec.estimates) if "force_rate" in spec.reset.conditions else set()
+    derived = derive(specialise(spec, {k: v for k, v in subs.items() if k not in late}))
+    rest = {k: v for k, v in subs.items() if k in late}
+    return derived, {k: to_float(v.xreplace(rest)) for k, v in derived.matrices.items()}
+
+
 def numeric_model(model_id: str, *, preset: str | None = None,
                   overrides: dict[str, object] | None = None,
                   dof: int | None = None) -> tuple[dict[str, Value], DerivedModel,
@@ -178,8 +192,7 @@ def numeric_model(model_id: str, *, preset: str | None = None,
     values = resolve(spec, preset, overrides)
     subs = substitution(spec, values)
     if model_id in NDOF:
-        derived = derive(specialise(spec, subs))
-        mats = {k: to_float(v) for k, v in derived.matrices.items()}
+        derived, mats = derive_numeric(spec, subs)
     else:
         derived = get_derived(model_id, None)
         mats = {k: to_float(v.xreplace(subs)) for k, v in derived.matrices.items()}
