@@ -188,8 +188,8 @@ def test_gravity_reset_first_order():
 
 def test_gravity_free_limit_is_linear():
     """G = 0 (and M constant): the gravity model's matrices are the linear model's."""
-    over = fl.random_parameters(3, DOF)
-    _, _, lin = _numeric(flexible_ndof_linear(DOF), over)
+    values, _, lin, _, _ = linear_case("pd")
+    over = {k: v for k, v in values.items()}
     _, _, grav = _numeric(flexible_ndof_nonlinear(DOF), {**over, "G": 0.0})
     for k in lin:
         np.testing.assert_allclose(grav[k], lin[k], rtol=1e-12, atol=1e-12 * np.abs(lin[k]).max(),
