@@ -237,6 +237,16 @@ def _spec(model_id: str, n: int, admittance: str, *, gravity: bool) -> ModelSpec
     )
 
 
+def flexible_ndof_params(dof: int, *, gravity: bool = False) -> list[Param]:
+    """The parameters of ``flexible-ndof-linear`` (``gravity``: ``-nonlinear``) alone.
+
+    Cheap at any ``dof``: the laws (symbolic inverses) are not built; the matrix route
+    (:mod:`hybrid_opt.matrix_flexible`) resolves these.
+    """
+    names = list(MATRIX_DOC) if gravity else [k for k in MATRIX_DOC if k != "G"]
+    return _params(names, dof)[0]
+
+
 def flexible_ndof_linear(dof: int = 2, admittance: str = "pd") -> ModelSpec:
     """Linear N-DOF flexible joints: passive impedance (5.5), admittance (5.60) or (5.24)."""
     return _spec("flexible-ndof-linear", dof, admittance, gravity=False)
