@@ -135,3 +135,22 @@ def test_bad_options(kwargs, match):
     args = dict(n=N, delta=DELTA, duration=0.001) | kwargs
     with pytest.raises(FlexibleSimulationError, match=match):
         simulate_flexible_ndof(**args)
+
+
+def test_cli_route_and_digital_loop():
+    """simulate() dispatches the flexible models; a sampled loop at a fine sample time
+    follows the continuous run, the ideal run is the desired impedance."""
+    from hybrid_opt.simulate import simulate
+
+    kw = dict(n=N, delta=0.002, k_e=1000.0, duration=0.02, dt=1e-4, preset="6.5",
+              overrides=None)
+    cont = simulate("flexible-ndof-nonlinear", controller="hybrid", sample_time=0.0, **kw)
+    samp = simulate("flexible-ndof-nonlinear", controller="hybrid", sample_time=1e-4, **kw)
+    ideal = simulate("flexible-ndof-nonlinear", controller="ideal", sample_time=0.0, **kw)
+    assert set(cont.states) >= {"q_1", "q_2", "theta_1", "q_d_2", "qdot_d_2"}
+    assert cont.force.shape == (2, cont.t.size) and cont.control.shape == (2, cont.t.size)
+    q_c, q_s = cont.states["q_1"], samp.states["q_1"]
+    assert 1e-9 < np.abs(q_s - q_c).max() < 1e-2 * np.abs(q_c - q_c[0]).max()
+    assert ideal.metrics["rms_vs_ideal"] == 0.0 and cont.metrics["rms_vs_ideal"] > 0
+    with pytest.raises(FlexibleSimulationError, match="option noise is not available"):
+        simulate("flexible-ndof-nonlinear", controller="hybrid", noise=0.1, **kw)

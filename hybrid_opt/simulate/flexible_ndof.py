@@ -26,8 +26,11 @@ arm given) and the controller of ``flexible-ndof-nonlinear`` (PD form,
 ``flexible-ndof-linear`` runs the same laws with ``M`` constant and no gravity (no arm).
 The virtual equilibrium ``q_0`` is the configuration ``q*``; the run starts at rest at
 ``q(0) = q* + offset`` with the joint springs holding gravity, ``theta(0) = q(0) +
-K_m^-1 g(q(0))``. Integration: classical Runge-Kutta with a fixed step (a whole number
-per period); ``(q_d, qdot_d)`` is integrated in the admittance phases and held otherwise.
+K_m^-1 g(q(0))``. Integration: classical Runge-Kutta, substeps of the output step ``dt`` (a whole
+number per period) chosen from the fastest eigenvalue of the linearised modes;
+``(q_d, qdot_d)`` is integrated in the admittance phases and held otherwise. With
+``sample_time`` the command is that of a digital loop: computed at the samples and held
+(zero-order hold); without, the laws act continuously.
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hybrid_opt import matrix_flexible  # noqa: F401  (registers the flexible routes)
-from hybrid_opt.matrix_route import ke_matrix, parameter_spec
+from hybrid_opt.matrix_route import ke_matrix, matrix_model, parameter_spec
 from hybrid_opt.monodromy import validate_inputs
 from symbolic.errors import HybridOptError
 from symbolic.models.flexible_ndof import LWR_JOINT_STIFFNESS
@@ -49,6 +52,9 @@ __all__ = ["FlexibleRun", "FlexibleSimulationError", "simulate_flexible_ndof",
            "arm_overrides", "CONTROLLERS"]
 
 CONTROLLERS = ("hybrid", "impedance", "admittance")
+#: |lambda| h of the RK4 steps (accuracy, well inside the stability region |lambda h| < 2.8)
+STEP_TARGET = 0.5
+MAX_SUBSTEPS = 200
 MODELS = ("flexible-ndof-linear", "flexible-ndof-nonlinear")
 
 
@@ -173,15 +179,23 @@ class _Loop:
                 break
         return qr
 
-    def rhs(self, z, admittance: bool):
+    def command(self, z, admittance: bool):
+        """tau_m of the acting law at state z."""
+        n = self.n
+        q, qd, th, thd, qr, qrd = (z[k * n:(k + 1) * n] for k in range(6))
+        if admittance:
+            return self.tau_a(q, qd, th, thd, qr, qrd)
+        return self.tau_i(q, qd, th, thd, self.fext(q))[0]
+
+    def rhs(self, z, admittance: bool, held=None):
+        """State derivative under the acting law, or under a held command ``held``."""
         n, P = self.n, self.P
         q, qd, th, thd, qr, qrd = (z[k * n:(k + 1) * n] for k in range(6))
         fe = self.fext(q)
+        taum = self.command(z, admittance) if held is None else held
         if admittance:
-            taum = self.tau_a(q, qd, th, thd, qr, qrd)
             qrdd = self.Mt_inv @ (fe - P["D_theta"] @ qrd - P["K_theta"] @ (qr - self.q0))
         else:
-            taum, _ = self.tau_i(q, qd, th, thd, fe)
             qrdd, qrd = np.zeros(n), np.zeros(n)
         tau = P["K_m"] @ (th - q)
         cq = np.zeros(n) if self.arm is None else self.arm.coriolis(q, qd) @ qd
@@ -190,12 +204,24 @@ class _Loop:
         return np.concatenate([qd, qdd, thd, thdd, qrd, qrdd]), taum, fe
 
 
-def _rk4(loop: _Loop, z, h, adm):
-    k1, taum, fe = loop.rhs(z, adm)
-    k2, _, _ = loop.rhs(z + 0.5 * h * k1, adm)
-    k3, _, _ = loop.rhs(z + 0.5 * h * k2, adm)
-    k4, _, _ = loop.rhs(z + h * k3, adm)
-    return z + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4), taum, fe
+def _rk4(loop: _Loop, z, h, adm, held=None):
+    k1, _, _ = loop.rhs(z, adm, held)
+    k2, _, _ = loop.rhs(z + 0.5 * h * k1, adm, held)
+    k3, _, _ = loop.rhs(z + 0.5 * h * k2, adm, held)
+    k4, _, _ = loop.rhs(z + h * k3, adm, held)
+    return z + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def _substeps(values, model, nj, dt: float) -> int:
+    """RK4 steps per ``dt`` from the fastest eigenvalue of the linearised modes."""
+    mats = matrix_model(model, dof=nj, overrides=values).matrices
+    fast = max(float(np.abs(np.linalg.eigvals(mats[k])).max()) for k in ("A_i", "A_a"))
+    sub = max(1, int(np.ceil(fast * dt / STEP_TARGET)))
+    if sub > MAX_SUBSTEPS:
+        raise FlexibleSimulationError(
+            f"the loop is too stiff for dt = {dt:g} s: its fastest eigenvalue {fast:.3g} 1/s "
+            f"needs {sub} RK4 steps per step (at most {MAX_SUBSTEPS}); use a smaller dt")
+    return sub
 
 
 def _vector(name, value, n, default):
@@ -211,8 +237,9 @@ def simulate_flexible_ndof(model: str = "flexible-ndof-nonlinear", *, n: float, 
                            duration: float, dt: float = 1e-4, arm=None, q_star=None,
                            offset=0.05, k_e=0.0, q_env=None, k_h=None,
                            controller: str = "hybrid", dof: int | None = None,
-                           preset: str | None = None,
-                           overrides: dict | None = None) -> FlexibleRun:
+                           preset: str | None = None, overrides: dict | None = None,
+                           sample_time: float | None = None,
+                           substeps: int | None = None) -> FlexibleRun:
     """Simulate the flexible arm under the switched laws (module docstring).
 
     Parameters
@@ -222,7 +249,7 @@ def simulate_flexible_ndof(model: str = "flexible-ndof-nonlinear", *, n: float, 
     n, delta : float
         Admittance fraction in [0, 1] and period (s).
     duration, dt : float
-        Length of the run and the integration step (rounded to a whole number per period).
+        Length of the run and the output step (rounded to a whole number per period).
     arm : object, optional
         Link dynamics with ``mass``, ``coriolis``, ``gravity``, ``gravity_jacobian``
         (:class:`~hybrid_opt.simulate.arms.TwoLinkArm` by default for the nonlinear model,
@@ -243,6 +270,12 @@ def simulate_flexible_ndof(model: str = "flexible-ndof-nonlinear", *, n: float, 
     preset, overrides
         Model parameters (``K_m`` joint stiffness, gains ...). For an arm, ``M``, ``M_hat``
         and ``G`` are taken from it at ``q*`` and ``K_m`` defaults to 24000 Nm/rad.
+    sample_time : float, optional
+        Controller period of a digital loop (a whole number of ``dt``): the command is
+        computed at the samples (and at each switch) and held; None or 0: continuous.
+    substeps : int, optional
+        RK4 steps per ``dt`` (default: from the fastest eigenvalue of the linearised modes,
+        ``|lambda| h <= 0.5``).
 
     Returns
     -------
@@ -282,9 +315,15 @@ def simulate_flexible_ndof(model: str = "flexible-ndof-nonlinear", *, n: float, 
     if K is not None and K.shape != (nj, 4 * nj):
         raise FlexibleSimulationError(f"k_h must be {nj} x {4 * nj}, got shape {K.shape}")
     per = max(1, int(round(delta / dt)))
-    h = delta / per
+    h = delta / per  # the output step: a whole number per period
     n_i = int(round((1.0 - n) * per))
     steps = int(round(duration / h))
+    sample = 0 if sample_time is None or sample_time == 0 else int(round(sample_time / h))
+    if sample_time and abs(sample * h - sample_time) > 1e-9 * sample_time:
+        raise FlexibleSimulationError(f"sample_time = {sample_time:g} s is not a whole number "
+                                      f"of steps dt = {h:g} s")
+    sub = _substeps({k: v for k, v in values.items()}, model, nj, h) if substeps is None \
+        else int(substeps)
     q_init = qs + _vector("offset", offset, nj, 0.0)
     z = np.concatenate([q_init, np.zeros(nj), q_init + loop.Km_inv @ loop.g(q_init),
                         np.zeros(nj), q_init, np.zeros(nj)])
@@ -303,7 +342,7 @@ def simulate_flexible_ndof(model: str = "flexible-ndof-nonlinear", *, n: float, 
             return controller == "admittance"
         return k % per >= n_i
 
-    prev = False
+    prev, held = False, None
     for k in range(steps + 1):
         adm = admittance_at(k)
         if adm and not prev:  # switch (or start) into admittance: the reset (5.77)
@@ -311,12 +350,16 @@ def simulate_flexible_ndof(model: str = "flexible-ndof-nonlinear", *, n: float, 
             z[4 * nj:5 * nj] = loop.reset(z, u)
             z[5 * nj:] = u
             resets += 1
+        if sample and (k % sample == 0 or adm != prev):  # ZOH command of the digital loop
+            held = loop.command(z, adm)
         prev = adm
         out[k], mode[k] = z, int(adm)
+        taus[k] = loop.command(z, adm) if held is None else held
+        fes[k] = loop.fext(z[:nj])
         if k == steps:
-            _, taus[k], fes[k] = loop.rhs(z, adm)
             break
-        z, taus[k], fes[k] = _rk4(loop, z, h, adm)
+        for _ in range(sub):
+            z = _rk4(loop, z, h / sub, adm, held)
         if not np.all(np.isfinite(z)) or np.abs(z).max() > 1e6:
             raise FlexibleSimulationError(f"the run diverged at t = {(k + 1) * h:.6g} s")
     t = np.arange(steps + 1) * h

@@ -23,7 +23,7 @@ from types import SimpleNamespace
 import numpy as np
 import scipy.linalg
 
-from symbolic.models import NDOF
+from symbolic.models import FLEXIBLE_NDOF, NDOF
 from symbolic.numeric import resolve
 
 from .kernels import accumulator
@@ -397,6 +397,12 @@ def simulate(model: str, *, controller: str = "hybrid", n: float = 0.5, delta: f
         The run blew up (with ``on_diverge="raise"``, the default); the message gives the
         time.
     """
+    if model in FLEXIBLE_NDOF:  # N-DOF flexible arm: hybrid_opt.simulate.flexible_ndof_result
+        from .flexible_ndof_result import simulate_flexible_result
+
+        return simulate_flexible_result(model, controller=controller, n=n, delta=delta,
+                                        k_e=k_e, duration=duration, dt=dt, preset=preset,
+                                        overrides=overrides, metrics=metrics, **options)
     if model in NDOF:  # chapter 4: hybrid_opt.simulate.ndof (which imports this module)
         from .ndof import simulate_ndof
 
