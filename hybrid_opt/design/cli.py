@@ -15,6 +15,7 @@ from hybrid_opt.cache import emit_text
 from hybrid_opt.design._common import DesignError, context, resolve_desired
 from hybrid_opt.monodromy import validate_inputs
 from hybrid_opt.spec import SpecError, parse_spec
+from symbolic.models import FLEXIBLE_NDOF
 
 IMPLEMENTED = ("moore-penrose", "eigen-match", "gamma", "bounded", "lyapunov", "montecarlo",
                "kpa", "robust")
@@ -157,6 +158,10 @@ def cmd_design(args) -> None:
                                     or getattr(args, "delta_bounds", None) is not None):
         raise DesignError("--objective, --n-bounds and --delta-bounds are for --method "
                           "robust")
+    if args.model in FLEXIBLE_NDOF:  # the N-DOF flexible arm: its own Moore-Penrose design
+        from hybrid_opt.design.flexible_ndof_cli import cmd_flexible_design
+
+        return cmd_flexible_design(args)
     if args.method == "robust" or (args.method == "lyapunov"
                                    and getattr(args, "plot", None) is not None):
         from hybrid_opt.design.robust_cli import cmd_lyapunov_plot, cmd_robust

@@ -1,0 +1,65 @@
+"""``hybrid-opt design MODEL --method moore-penrose`` for the N-DOF flexible arm.
+
+Each point of the ``--n`` x ``--ke`` grid (``k_e I``) gets
+:func:`hybrid_opt.design.flexible_ndof.flexible_ndof_gain`; ``--dof`` (default 2),
+``--desired passive|rigid|combined`` (default passive), ``--gamma``. The JSON rows hold
+``K_h`` and ``K_switch`` as ``N x 4N`` matrices (``K_switch`` row-major is the
+simulator's ``--k-h``).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from hybrid_opt.cache import emit_text
+from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.flexible_ndof import flexible_ndof_gain
+from hybrid_opt.spec import parse_spec
+
+__all__ = ["cmd_flexible_design"]
+
+
+def _mat(a) -> list:
+    return np.asarray(a, dtype=float).tolist()
+
+
+def cmd_flexible_design(args) -> None:
+    """The design command for ``flexible-ndof-linear`` / ``flexible-ndof-nonlinear``."""
+    from hybrid_opt.cli import parse_set
+
+    if args.method != "moore-penrose":
+        raise DesignError(f"--method {args.method} is not available for {args.model}; use "
+                          "moore-penrose")
+    delta = 0.05 if args.delta is None else args.delta
+    ns = parse_spec("1" if args.n is None else args.n, "--n")
+    kes = parse_spec("100" if args.ke is None else args.ke, "--ke")
+    if args.json not in (None, "-") and not Path(args.json).resolve().parent.is_dir():
+        raise DesignError(f"--json: folder of {args.json!r} does not exist")
+    desired = "passive" if args.desired is None else args.desired
+    params = parse_set(args.set)
+    rows, values = [], None
+    for nv in ns:
+        for kv in kes:
+            r = flexible_ndof_gain(args.model, delta=delta, n=float(nv), k_e=float(kv),
+                                   desired=desired, gamma=args.gamma,
+                                   dof=getattr(args, "dof", None), preset=args.preset,
+                                   overrides=params)
+            values = {k: _mat(v) for k, v in r.values.items() if k != "k_e"}
+            rows.append({"n": r.n, "k_e": float(kv), "dof": r.dof, "K_h": _mat(r.K_h),
+                         "K_switch": _mat(r.K_switch), "gamma": r.gamma,
+                         "spectral_radius_closed": r.spectral_radius_closed,
+                         "spectral_radius_desired": r.spectral_radius_desired,
+                         "spectral_radius_open": r.spectral_radius_open})
+    head = {"model": args.model, "method": args.method, "desired": desired, "params": values,
+            "delta": float(delta)}
+    doc = {**head, **rows[0]} if len(rows) == 1 else [{**head, **row} for row in rows]
+    if args.json is not None:
+        emit_text(json.dumps(doc, indent=1, allow_nan=False), args.json)
+        return
+    for row in rows[:50]:
+        print(f"n={row['n']:<8.4g} k_e={row['k_e']:<10.6g} K_h {len(row['K_h'])}x"
+              f"{len(row['K_h'][0])}  rho closed {row['spectral_radius_closed']:.6g}  desired "
+              f"{row['spectral_radius_desired']:.6g}  open {row['spectral_radius_open']:.6g}")
