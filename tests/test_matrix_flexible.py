@@ -103,7 +103,7 @@ def test_gravity_route_linearises_the_two_link_arm():
 def test_n7_defaults():
     mm = matrix_model("flexible-ndof-linear", dof=7)
     assert mm.matrices["A_a"].shape == (42, 42) and mm.matrices["B_ai"].shape == (42, 7)
-    assert mm.state_names["admittance"][-1] == "edot_d_7"
+    assert mm.states["admittance"][-1] == "edot_d_7"
     # default parameters are the 5.58 joint on every axis: block-diagonal copies of N = 1
     one = matrix_model("flexible-ndof-linear", dof=1).matrices["A_a"]
     idx = [k * 7 + 3 for k in range(6)]  # joint 4's states
