@@ -156,34 +156,36 @@ def test_gravity_linearisation():
         assert_jacobian(fd_jacobian(raw, n, 1e-6), A, f"gravity {key}")
 
 
-def test_gravity_reset_first_order():
-    _, _, mats, impl, rng, _ = gravity_case()
+def check_first_order_reset(impl, mats, rng, draws=4):
+    """d/ds [tau_a(s X_a) - tau_i(s X_i)] = 0 at s = 0 (central differences)."""
     ni = len(impl.states_i)
-    assert np.abs(impl.force_a(np.zeros(len(impl.states_a)))
-                  - impl.force_i(np.zeros(ni))).max() < 1e-9  # q_d = q_0 at the equilibrium
 
-    def slopes(m, x_i, u, h=1e-5):
+    def slopes(x_i, u, h=1e-5):
         def jump(s):
-            return impl.force_a(s * _post(m, x_i, u)) - impl.force_i(s * x_i)
+            return impl.force_a(s * _post(mats, x_i, u)) - impl.force_i(s * x_i)
 
         def ref(s):
             return impl.force_i(s * x_i)
 
         return (jump(h) - jump(-h)) / (2 * h), (ref(h) - ref(-h)) / (2 * h)
 
-    def check(m):
-        for _ in range(4):
-            d, s = slopes(m, rng.standard_normal(ni), rng.uniform(-5, 5, DOF))
-            if np.abs(d).max() > 1e-7 * np.abs(s).max():
-                raise AssertionError(f"tau_m jumps to first order: {d} (scale {s})")
+    for _ in range(draws):
+        d, s = slopes(rng.standard_normal(ni), rng.uniform(-5, 5, impl.n))
+        if np.abs(d).max() > 1e-7 * np.abs(s).max():
+            raise AssertionError(f"tau_m jumps to first order: {d} (scale {s})")
 
-    check(mats)
+
+def test_gravity_reset_first_order():
+    _, _, mats, impl, rng, _ = gravity_case()
+    ni = len(impl.states_i)
+    assert np.abs(impl.force_a(np.zeros(len(impl.states_a)))
+                  - impl.force_i(np.zeros(ni))).max() < 1e-9  # q_d = q_0 at the equilibrium
+    check_first_order_reset(impl, mats, rng)
     wrong = dict(mats, S_ai=mats["S_ai"].copy())
-    j = ni
-    k = int(np.argmax(np.abs(wrong["S_ai"][j])))
-    wrong["S_ai"][j, k] *= 1 + 1e-3
+    k = int(np.argmax(np.abs(wrong["S_ai"][ni])))
+    wrong["S_ai"][ni, k] *= 1 + 1e-3
     with pytest.raises(AssertionError, match="first order"):
-        check(wrong)
+        check_first_order_reset(impl, wrong, rng)
 
 
 def test_gravity_free_limit_is_linear():

@@ -5,7 +5,8 @@
 * N = 2, 3, 7, random coupled matrices: ``Xdot = A X`` of the raw laws of
   ``tests/flexible_ndof_laws.py`` in both modes, ``tau_m`` (and its rate) continuous
   across the reset, ``A_des_passive`` the raw impedance flow with ``M_hat = M``;
-* gravity, N = 2: the raw nonlinear two-link arm linearised by central differences;
+* gravity, N = 2: the raw nonlinear two-link arm linearised by central differences, the
+  reset continuous to first order;
 * N = 7 is a 28-state impedance / 42-state admittance model derived in well under a second.
 """
 
@@ -15,7 +16,7 @@ import flexible_ndof_laws as fl
 import laws
 import numpy as np
 import pytest
-from test_flexible_ndof import check_linear_reset
+from test_flexible_ndof import check_first_order_reset, check_linear_reset
 from test_raw_laws import assert_jacobian, check_flow, fd_jacobian
 
 pytest.importorskip("hybrid_opt.matrix_route")
@@ -95,6 +96,7 @@ def test_gravity_route_linearises_the_two_link_arm():
     for key, raw in (("A_i", impl.xdot_i), ("A_a", impl.xdot_a)):
         A = mm.matrices[key]
         assert_jacobian(fd_jacobian(raw, A.shape[0], 1e-6), A, f"route gravity {key}")
+    check_first_order_reset(impl, mm.matrices, rng)  # tau_m continuous to first order
     lin = matrix_model("flexible-ndof-linear", dof=2,
                        overrides={k: v for k, v in over.items() if k != "G"})
     assert np.abs(lin.matrices["A_i"] - mm.matrices["A_i"]).max() > 1.0  # gravity matters
