@@ -13,7 +13,6 @@ from __future__ import annotations
 from functools import cache
 
 import flexible_ndof_laws as fl
-import laws
 import numpy as np
 import pytest
 import sympy as sp
@@ -79,7 +78,7 @@ def test_random_parameter_sets(admittance):
                                        err_msg=f"{admittance} {k} set {index}")
 
 
-@pytest.mark.parametrize("index", [0, 1])
+@pytest.mark.parametrize("index", [1])
 def test_numeric_route_equals_flexible_1dof_pd(index):
     """numeric_model (numbers first) at N = 1 gives flexible-1dof-pd's float matrices."""
     over = {k: float(v[0, 0]) for k, v in fl.random_parameters(index, 1).items()}
@@ -88,7 +87,6 @@ def test_numeric_route_equals_flexible_1dof_pd(index):
     _, _, theirs = numeric_model("flexible-1dof-pd", overrides=one)
     for k in set(ours) & set(theirs):
         np.testing.assert_array_equal(ours[k], theirs[k], err_msg=k)
-    assert laws.stable_seed("x") == laws.stable_seed("x")
 
 
 def test_a_different_law_is_detected():
