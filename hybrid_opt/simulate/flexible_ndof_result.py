@@ -1,5 +1,5 @@
 """:func:`hybrid_opt.simulate.simulate` for the N-DOF flexible arm: options in, a
-:class:`~hybrid_opt.simulate.run.SimulationResult` out (the CLI's ``simulate``).
+:class:`~hybrid_opt.simulate.result.SimulationResult` out (the CLI's ``simulate``).
 
 The run itself is :func:`hybrid_opt.simulate.flexible_ndof.simulate_flexible_ndof`
 (continuous laws, RK4). Options: ``dof``; ``x0`` (the configuration / virtual
@@ -23,7 +23,7 @@ import scipy.linalg
 
 from .flexible_ndof import FlexibleSimulationError, simulate_flexible_ndof
 from .ndof import ndof_metrics
-from .run import SimulationResult
+from .result import SimulationResult
 
 __all__ = ["simulate_flexible_result", "NEUTRAL"]
 

@@ -1,0 +1,214 @@
+"""``hybrid-opt stability`` (spectral radius on an ``(n, k_e)`` grid) and ``hybrid-opt
+boundary`` (every ``rho = 1`` crossing in ``k_e``, per ``n``).
+
+Everything is validated (SPECs, ranges, grid size, output folders) before any computation,
+and files are written atomically after it, so an error leaves nothing behind.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+
+import numpy as np
+
+from hybrid_opt.cache import atomic_write_text
+from hybrid_opt.cli._args import (
+    SpecError,
+    check_delta,
+    check_outputs,
+    parse_range,
+    parse_set,
+    parse_spec,
+)
+from hybrid_opt.cli._io import emit_text
+from hybrid_opt.loop import Loop, loop
+from hybrid_opt.monodromy import validate_inputs
+from hybrid_opt.stability import analyse_point, boundary, spectral_radius, stability_map
+
+__all__ = ["add_parsers", "cmd_stability", "cmd_boundary"]
+
+#: bytes per grid point held at once (parameters, A_dis of up to 4 x 4, eigenvalues, JSON)
+_BYTES_PER_POINT = 600
+
+
+def _memory_limit() -> int:
+    try:
+        avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        avail = 8 << 30
+    return max(int(avail) // 2, 64 << 20)
+
+
+def _echo(values: dict) -> dict:
+    return {k: (np.asarray(v).tolist() if isinstance(v, np.ndarray) else float(v))
+            for k, v in values.items()}
+
+
+def _pairs(z) -> list | None:
+    if z is None:
+        return None
+    return [None if not np.isfinite(c) else [float(c.real), float(c.imag)] for c in z]
+
+
+def _model_values(args, params) -> Loop:
+    """The model resolved at ``--preset``/``--set`` (its values and k_e slot)."""
+    return loop(args.model, args.preset, **params)
+
+
+def _save_plot(fig, path: str) -> None:
+    from hybrid_opt.figures import save_figure
+
+    save_figure(fig, path, dpi=100)
+
+
+def _point_row(pa, n: float, k_e: float | None) -> dict:
+    row = {"n": n, "k_e": k_e, "spectral_radius": pa.spectral_radius,
+           "stable": bool(pa.stable)}
+    if pa.des is not None:
+        row["eig_A_dis"] = _pairs(pa.des.eig_A_dis)
+        row["eig_A_eq"] = _pairs(pa.des.eig_A_eq)
+        row["des_note"] = pa.des.reason
+    else:
+        row["eig_A_dis"] = _pairs(np.linalg.eigvals(pa.A_dis))
+        row["eig_A_eq"] = None
+        row["max_real_part"] = pa.max_real_part
+    return row
+
+
+def cmd_stability(args) -> None:
+    """``hybrid-opt stability``: spectral radius on an (n, k_e) grid."""
+    check_delta(args.delta, finite=False)
+    ns = parse_spec(args.n, "--n")
+    no_ke = args.ke is None  # models without an environment stiffness (lwr-joint)
+    kes = np.array([np.nan]) if no_ke else parse_spec(args.ke, "--ke")
+    validate_inputs(delta=args.delta, n=ns, k_e=None if no_ke else kes)
+    if no_ke and args.plot:
+        raise SpecError("--plot draws an (n, k_e) map and needs --ke")
+    points = ns.size * kes.size
+    need = points * _BYTES_PER_POINT
+    limit = _memory_limit()
+    if need > limit:
+        raise SpecError(f"grid of {ns.size} x {kes.size} = {points} points would need about "
+                        f"{need / 2**30:.1f} GiB; the limit is {limit / 2**30:.1f} GiB")
+    check_outputs(args)
+    params = parse_set(args.set)
+    ctx = _model_values(args, params)
+    if no_ke and ctx.ke_index is not None:
+        raise SpecError(f"--ke is required for {args.model} (SPEC of k_e values in N/m)")
+    ke0 = None if no_ke else float(kes[0])
+    rows = []
+    if points == 1:
+        pa = analyse_point(args.model, delta=args.delta, n=float(ns[0]), k_e=ke0,
+                           preset=args.preset, **params)
+        rows.append(_point_row(pa, float(ns[0]), ke0))
+        R = np.array([[pa.spectral_radius]])
+    elif no_ke:
+        R = np.array([[spectral_radius(args.model, delta=args.delta, n=float(nv), k_e=None,
+                                       preset=args.preset, **params)] for nv in ns])
+        rows = [{"n": float(nv), "k_e": None, "spectral_radius": float(r[0]),
+                 "stable": bool(r[0] < 1)} for nv, r in zip(ns, R, strict=True)]
+    else:
+        R = stability_map(args.model, delta=args.delta, n=ns, k_e=kes, preset=args.preset,
+                          **params)
+        for i, nv in enumerate(ns):
+            for j, kv in enumerate(kes):
+                r = float(R[i, j])
+                rows.append({"n": float(nv), "k_e": float(kv), "spectral_radius": r,
+                             "stable": bool(r < 1)})
+    doc = {"model": args.model, "params": _echo(ctx.values), "delta": float(args.delta),
+           "points": rows}
+    outputs = []
+    if args.json is not None:
+        outputs.append(("json", json.dumps(doc, indent=1, allow_nan=False)))
+    if args.csv:
+        s = io.StringIO()
+        w = csv.writer(s)
+        w.writerow(["n", "k_e", "spectral_radius", "stable"])
+        for r in rows:
+            w.writerow([repr(r["n"]), repr(r["k_e"]), repr(r["spectral_radius"]), r["stable"]])
+        outputs.append(("csv", s.getvalue()))
+    fig = None
+    if args.plot:
+        from hybrid_opt.figures.maps import stability_map_figure
+
+        fig = stability_map_figure(args.model, ns, kes, R, args.delta)
+    for kind, text in outputs:  # all computed: now write
+        if kind == "json":
+            emit_text(text, args.json)
+        else:
+            atomic_write_text(args.csv, text)
+    if fig is not None:
+        _save_plot(fig, args.plot)
+    if args.json is None:
+        for r in rows[:50]:
+            ke = "-" if r["k_e"] is None else f"{r['k_e']:.6g}"
+            print(f"n={r['n']:<8.4g} k_e={ke:<12} rho={r['spectral_radius']:.12g} "
+                  f"{'stable' if r['stable'] else 'UNSTABLE'}")
+        if len(rows) > 50:
+            stable = sum(r["stable"] for r in rows)
+            print(f"... {len(rows)} points, {stable} stable (use --json/--csv for all)")
+
+
+def cmd_boundary(args) -> None:
+    """``hybrid-opt boundary``: every rho = 1 crossing in k_e, per n."""
+    check_delta(args.delta, finite=False)
+    ns = parse_spec(args.n, "--n")
+    lo, hi = parse_range(args.ke_range)
+    validate_inputs(delta=args.delta, n=ns, k_e=np.array([lo, hi]))
+    if ns.size > 10000:
+        raise SpecError(f"--n: {ns.size} values; at most 10000 per boundary run")
+    check_outputs(args)
+    params = parse_set(args.set)
+    ctx = _model_values(args, params)
+    res = boundary(args.model, delta=args.delta, n=ns, ke_range=(lo, hi), preset=args.preset,
+                   progress=False if args.quiet else None, **params)
+    doc = {"model": args.model, "params": _echo(ctx.values), "delta": float(args.delta),
+           "ke_range": [lo, hi],
+           "results": [{"n": b.n, "critical_ke": b.critical_ke, "crossings": b.crossings,
+                        "stable_intervals": b.stable_intervals} for b in res]}
+    text = json.dumps(doc, indent=1, allow_nan=False)
+    fig = None
+    if args.plot:
+        from hybrid_opt.figures.maps import boundary_figure
+
+        fig = boundary_figure(args.model, res, lo, hi, args.delta)
+    if args.json is not None:
+        emit_text(text, args.json)
+    if fig is not None:
+        _save_plot(fig, args.plot)
+    if args.json is None:
+        for b in res:
+            crit = "none" if b.critical_ke is None else f"{b.critical_ke:.10g}"
+            iv = ", ".join(f"[{a:.6g}, {c:.6g}]" for a, c in b.stable_intervals) or "none"
+            print(f"n={b.n:<8.4g} critical k_e={crit:<16} {len(b.crossings)} crossings; "
+                  f"stable: {iv}")
+
+
+def add_parsers(sub) -> None:
+    """Register ``stability`` and ``boundary`` on the CLI's sub-parser group."""
+    s = sub.add_parser("stability", help="spectral radius of the one-period map on an n x k_e grid")
+    s.add_argument("model")
+    s.add_argument("--delta", type=float, required=True, help="period in s (> 0)")
+    s.add_argument("--n", required=True, help="SPEC: x, a,b,c or start:stop:count[:log]")
+    s.add_argument("--ke", help="SPEC of k_e values (N/m); omit for lwr-joint")
+    s.add_argument("--preset")
+    s.add_argument("--set", action="append", metavar="NAME=VALUE")
+    s.add_argument("--json", nargs="?", const="-", default=None, metavar="F")
+    s.add_argument("--csv", metavar="F")
+    s.add_argument("--plot", metavar="F")
+    s.set_defaults(func=cmd_stability)
+
+    b = sub.add_parser("boundary", help="every stability crossing in k_e, per n")
+    b.add_argument("model")
+    b.add_argument("--delta", type=float, required=True, help="period in s (> 0)")
+    b.add_argument("--n", required=True, help="SPEC of n values")
+    b.add_argument("--ke-range", default="1:1e7", help="LO:HI (default 1:1e7)")
+    b.add_argument("--preset")
+    b.add_argument("--set", action="append", metavar="NAME=VALUE")
+    b.add_argument("--json", nargs="?", const="-", default=None, metavar="F")
+    b.add_argument("--plot", metavar="F")
+    b.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    b.set_defaults(func=cmd_boundary)
