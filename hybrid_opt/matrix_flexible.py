@@ -1,4 +1,5 @@
-"""The N-DOF flexible-joint arm declared for the matrix route (:mod:`hybrid_opt.matrix_route`).
+"""The N-DOF flexible-joint arm declared for the matrix route (:mod:`hybrid_opt.matrix_route`;
+its routes :data:`FLEXIBLE_ROUTES` are listed in :data:`hybrid_opt.matrix_models.ROUTES`).
 
 The laws are those of :mod:`symbolic.models.flexible_ndof` (its docstring has the
 equations), written on numeric N x N matrices, so that ``flexible-ndof-linear`` and
@@ -29,7 +30,7 @@ from dataclasses import replace
 import numpy as np
 
 from hybrid_opt.matrix_rigid import desired_spec
-from hybrid_opt.matrix_route import Block, MatrixSpec, Route, mode_matrices, register
+from hybrid_opt.matrix_route import Block, MatrixSpec, Route, mode_matrices
 from symbolic.model import Reset
 from symbolic.models.flexible_ndof import (
     ADMITTANCE_CHOICES,
@@ -37,7 +38,7 @@ from symbolic.models.flexible_ndof import (
     flexible_ndof_params,
 )
 
-__all__ = ["declare", "state_names", "MODEL_IDS"]
+__all__ = ["declare", "state_names", "MODEL_IDS", "FLEXIBLE_ROUTES"]
 
 MODEL_IDS = ("flexible-ndof-linear", "flexible-ndof-nonlinear")
 
@@ -168,11 +169,14 @@ def _declare_nonlinear(values: dict, n: int, draw: int | None = None) -> MatrixS
     return declare(values, n, draw, gravity=True)
 
 
-register(Route("flexible-ndof-linear", lambda n: flexible_ndof_params(n), _declare_linear,
-               "5.2 (N-DOF)", "N-DOF flexible joints, passive impedance / torque-feedback PD "
-               "admittance"))
-register(Route("flexible-ndof-nonlinear", lambda n: flexible_ndof_params(n, gravity=True),
-               _declare_nonlinear, "5.2 (N-DOF), 6.1",
-               "N-DOF flexible joints with gravity, linearised at a configuration",
-               notes=("linearisation about q = q_d = q_0 at M = M(q*), G = dg/dq(q*); "
-                      "g(q*) and q_0 cancel",)))
+#: the flexible models' routes (listed in :data:`hybrid_opt.matrix_models.ROUTES`)
+FLEXIBLE_ROUTES = {r.model_id: r for r in (
+    Route("flexible-ndof-linear", lambda n: flexible_ndof_params(n), _declare_linear,
+          "5.2 (N-DOF)", "N-DOF flexible joints, passive impedance / torque-feedback PD "
+          "admittance"),
+    Route("flexible-ndof-nonlinear", lambda n: flexible_ndof_params(n, gravity=True),
+          _declare_nonlinear, "5.2 (N-DOF), 6.1",
+          "N-DOF flexible joints with gravity, linearised at a configuration",
+          notes=("linearisation about q = q_d = q_0 at M = M(q*), G = dg/dq(q*); g(q*) and "
+                 "q_0 cancel",)),
+)}

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-pytest.importorskip("hybrid_opt.matrix_route")
+pytest.importorskip("hybrid_opt.matrix_models")
 
 from hybrid_opt.cli import main  # noqa: E402
 from hybrid_opt.design.flexible_ndof import flexible_ndof_gain  # noqa: E402

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-pytest.importorskip("hybrid_opt.matrix_route")
+pytest.importorskip("hybrid_opt.matrix_models")
 
 from hybrid_opt.design.flexible_ndof import flexible_ndof_gain  # noqa: E402
 from hybrid_opt.design.moore_penrose import moore_penrose_gain  # noqa: E402
@@ -58,7 +58,7 @@ def test_period_map_and_least_squares_at_n2():
     over = fl.random_parameters(4, 2)
     over["K_p"] = over["K_p"] / 50  # a slower joint keeps the integration short
     gain = flexible_ndof_gain(delta=DELTA, n=N, desired="passive", dof=2, overrides=over)
-    from hybrid_opt.matrix_route import matrix_model
+    from hybrid_opt.matrix_models import matrix_model
 
     mats = matrix_model("flexible-ndof-linear", dof=2, overrides=over).matrices
     rng = np.random.default_rng(laws.stable_seed("design period"))

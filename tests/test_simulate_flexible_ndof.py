@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-pytest.importorskip("hybrid_opt.matrix_route")
+pytest.importorskip("hybrid_opt.matrix_models")
 
 from hybrid_opt.design.flexible_ndof import flexible_ndof_gain  # noqa: E402
 from hybrid_opt.simulate.arms import TwoLinkArm, pinocchio_arm  # noqa: E402

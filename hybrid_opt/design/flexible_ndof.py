@@ -16,7 +16,7 @@ A_dis)`` (:func:`hybrid_opt.design.moore_penrose.least_squares_gain`):
 * ``desired="combined"``: ``K_h = gamma K_h1 + (1 - gamma) K_h2`` (5.111), passive and
   rigid, default ``gamma = (1 - n)^2`` (6.21).
 
-The matrices come from the matrix route (:func:`hybrid_opt.matrix_route.matrix_model`), the
+The matrices come from the matrix route (:func:`hybrid_opt.matrix_models.matrix_model`), the
 exponentials from :func:`scipy.linalg.expm`. ``n = 0`` is refused here (``B_dis = 0``
 there; the 1-DOF :func:`~hybrid_opt.design.moore_penrose.moore_penrose_gain` takes the limit).
 """
@@ -28,10 +28,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from hybrid_opt import matrix_flexible  # noqa: F401  (registers the flexible routes)
 from hybrid_opt.design._common import DesignError
 from hybrid_opt.design.moore_penrose import least_squares_gain, to_switch_gain
-from hybrid_opt.matrix_route import matrix_model
+from hybrid_opt.matrix_models import matrix_model
 from hybrid_opt.monodromy import spectral_radius_of, validate_inputs
 
 __all__ = ["FlexibleGain", "flexible_ndof_gain", "period_maps", "MODELS", "DESIRED"]

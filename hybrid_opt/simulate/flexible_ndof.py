@@ -39,8 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hybrid_opt import matrix_flexible  # noqa: F401  (registers the flexible routes)
-from hybrid_opt.matrix_route import ke_matrix, matrix_model, parameter_spec
+from hybrid_opt.matrix_models import ke_matrix, matrix_model, parameter_spec
 from hybrid_opt.monodromy import validate_inputs
 from symbolic.errors import HybridOptError
 from symbolic.models.flexible_ndof import LWR_JOINT_STIFFNESS
