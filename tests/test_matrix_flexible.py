@@ -21,7 +21,7 @@ from test_raw_laws import assert_jacobian, check_flow, fd_jacobian
 
 pytest.importorskip("hybrid_opt.matrix_models")
 
-from hybrid_opt.matrix_flexible import declare  # noqa: E402
+from hybrid_opt.matrix_flexible import declare  # noqa: E402, I001
 from hybrid_opt.matrix_models import matrix_model, parameter_spec  # noqa: E402
 from hybrid_opt.matrix_route import derive_matrices  # noqa: E402
 from symbolic.numeric import numeric_model, resolve  # noqa: E402
