@@ -24,6 +24,7 @@ import numpy as np
 import scipy.optimize
 
 from hybrid_opt import _evaluator as ev
+from hybrid_opt import lifted
 from hybrid_opt.bridge import ModelFunction, model_function, ndof_model_function
 from hybrid_opt.monodromy import (
     DES,
@@ -201,7 +202,8 @@ def _progress(i: int, total: int, label: str) -> None:
 
 
 def spectral_radius(model, *, delta: float, n: float, k_e: float | None = None,
-                    preset: str | None = None, **params) -> float:
+                    preset: str | None = None, sample_time: float | None = None,
+                    delay: float | None = None, **params) -> float:
     """Spectral radius of the one-period map ``A_dis`` (2.28); stable iff < 1 (Theorem 2).
 
     Parameters
@@ -216,6 +218,11 @@ def spectral_radius(model, *, delta: float, n: float, k_e: float | None = None,
         Environment stiffness (>= 0, N/m); required where the model has one.
     preset : str, optional
         Parameter preset (``"2.33"``, ...).
+    sample_time, delay : float, optional
+        The digital loop: controller period ``T_s`` (s) and sensor delay (s, whole
+        samples); then the result is ``rho(Phi)`` of the lifted map
+        (:func:`hybrid_opt.lifted.lifted_map`, nearest whole-sample n). Default: the
+        continuous analysis.
     **params
         Parameter overrides (``K_p=1e4``, ...); ``dof=N`` for the N-DOF models.
 
@@ -224,6 +231,10 @@ def spectral_radius(model, *, delta: float, n: float, k_e: float | None = None,
     float
         ``rho(A_dis)``; for the convex model (3.23) ``rho(expm(A delta))``.
     """
+    if sample_time is not None or delay is not None:
+        return lifted.sampled_spectral_radius(model, delta=delta, n=n, k_e=k_e,
+                                              sample_time=sample_time, delay=delay,
+                                              preset=preset, **params)
     ctx = _context(model, preset, params)
     _check(ctx, delta, n, k_e)
     return float(_rho_points(ctx, float(delta), np.array([float(n)]),
@@ -231,6 +242,7 @@ def spectral_radius(model, *, delta: float, n: float, k_e: float | None = None,
 
 
 def stability_map(model, *, delta: float, n, k_e, preset: str | None = None,
+                  sample_time: float | None = None, delay: float | None = None,
                   **params) -> np.ndarray:
     """Spectral radius on the grid ``n x k_e`` (2.28, Theorem 2).
 
@@ -243,6 +255,9 @@ def stability_map(model, *, delta: float, n, k_e, preset: str | None = None,
         repeated-product fast path.
     k_e : array_like
         Stiffnesses (>= 0).
+    sample_time, delay : float, optional
+        The digital loop (:func:`spectral_radius`): ``rho(Phi)`` at the nearest
+        whole-sample n of each row (:func:`hybrid_opt.lifted.schedule` gives it).
 
     Returns
     -------
@@ -250,6 +265,10 @@ def stability_map(model, *, delta: float, n, k_e, preset: str | None = None,
         Shape ``(len(n), len(k_e))``; ``rho(A_dis)`` (for the convex model
         ``rho(expm(A delta)) = exp(delta max Re eig A)``, below one iff (3.23) is Hurwitz).
     """
+    if sample_time is not None or delay is not None:
+        return lifted.sampled_stability_map(model, delta=delta, n=n, k_e=k_e,
+                                            sample_time=sample_time, delay=delay,
+                                            preset=preset, **params)[0]
     ctx = _context(model, preset, params)
     n = np.atleast_1d(np.asarray(n, dtype=float)).ravel()
     ke = np.atleast_1d(np.asarray(k_e, dtype=float)).ravel()
@@ -350,7 +369,8 @@ def _scan_grid(lo: float, hi: float, per_decade: int) -> np.ndarray:
 
 def boundary(model, *, delta: float, n, ke_range: tuple[float, float] = (1.0, 1e7),
              preset: str | None = None, points_per_decade: int = SCAN_POINTS_PER_DECADE,
-             band: float = 0.05, rtol: float = 1e-12, **params) -> list[Boundary]:
+             band: float = 0.05, rtol: float = 1e-12, sample_time: float | None = None,
+             delay: float | None = None, **params) -> list[Boundary]:
     """Every crossing of ``rho(A_dis) = 1`` in ``k_e in [lo, hi]``, per n.
 
     The stable set in k_e is not an interval (DESIGN.md section 5): above the first
@@ -379,12 +399,24 @@ def boundary(model, *, delta: float, n, ke_range: tuple[float, float] = (1.0, 1e
         Admittance fractions.
     ke_range : (float, float)
         ``(lo, hi)`` with ``0 <= lo < hi``.
+    sample_time, delay : float, optional
+        The digital loop (:func:`spectral_radius`): crossings of ``rho(Phi) = 1``;
+        ``Boundary.n`` is then the whole-sample n used.
 
     Returns
     -------
     list of Boundary
         One per n, in the order given.
     """
+    sampled = sample_time is not None or delay is not None
+    lp = None
+    if sampled:
+        if sample_time is None:
+            raise lifted.LiftedInputError(
+                "delay needs sample_time: the sensor delay is a whole number of "
+                "controller samples (give sample_time > 0)")
+        lp = lifted.loop(model, preset, k_h=params.pop("k_h", None),
+                         k_pa=params.pop("k_pa", 0.0), **params)
     ctx = _context(model, preset, params)
     ns = np.atleast_1d(np.asarray(n, dtype=float)).ravel()
     lo, hi = (float(v) for v in ke_range)
@@ -398,18 +430,32 @@ def boundary(model, *, delta: float, n, ke_range: tuple[float, float] = (1.0, 1e
     grid = _scan_grid(lo, hi, int(points_per_decade))
     out = []
     for i, nv in enumerate(ns):
-        out.append(_boundary_one(ctx, float(delta), float(nv), grid, band, rtol))
+        rho = None
+        if sampled:
+            sch = lifted.schedule(delta, float(nv), sample_time,
+                                  0.0 if delay is None else delay)
+            nv = sch.n
+
+            def rho(nn, kk, sch=sch):
+                return lifted.sampled_rho_grid(lp, float(delta), nn[:1], kk, sch.sample_time,
+                                               sch.delay)[0][0]
+        out.append(_boundary_one(ctx, float(delta), float(nv), grid, band, rtol, rho))
         _progress(i, ns.size, "boundary")
     return out
 
 
 def _boundary_one(ctx: _Ctx, delta: float, n: float, grid: np.ndarray, band: float,
-                  rtol: float) -> Boundary:
+                  rtol: float, rho_points=None) -> Boundary:
+    """One n of :func:`boundary`; ``rho_points(n_array, k_e_array)`` replaces the
+    continuous kernel (the digital loop)."""
+    if rho_points is None:
+        def rho_points(nn, kk):
+            return _rho_points(ctx, delta, nn, kk)
     nn = np.full(grid.size, n)
-    rho = _rho_points(ctx, delta, nn, grid)
+    rho = rho_points(nn, grid)
 
     def f(k: float) -> float:
-        return float(_rho_points(ctx, delta, np.array([n]), np.array([k]))[0]) - 1.0
+        return float(rho_points(np.array([n]), np.array([k]))[0]) - 1.0
 
     g = rho - 1.0
     brackets: list[tuple[float, float]] = []

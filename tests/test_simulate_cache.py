@@ -141,8 +141,16 @@ GOLDEN = {
 }
 
 
+#: the sampled hybrid / admittance runs integrate the reference exactly under the held force
+#: since issue 11 (``simulate.discretise``); the goldens used dp5 substeps, which agree to
+#: about 1e-11 relative: these cases are checked to 1e-9, the others to 1e-12
+EXACT_REFERENCE = {"rigid_exact_delay", "rigid_noise", "lwr_hybrid", "pd_surface_friction",
+                   "admittance_trunc"}
+
+
 def _check_golden(name: str, r) -> None:
     g = GOLDEN[name]
+    tol = 1e-9 if name in EXACT_REFERENCE else 1e-12
     n = g["len"]
     assert len(r.t) == n
     idx = sorted({1, n // 3, (2 * n) // 3, n - 1})
@@ -151,10 +159,10 @@ def _check_golden(name: str, r) -> None:
     for key, arr in arrays.items():
         want = np.array(g[key])
         scale = max(np.max(np.abs(want)), 1e-300)
-        np.testing.assert_allclose(arr[idx], want, rtol=1e-12, atol=1e-12 * scale,
+        np.testing.assert_allclose(arr[idx], want, rtol=tol, atol=tol * scale,
                                    err_msg=f"{name}: {key}")
     for key, want in g["metrics"].items():
-        assert r.metrics[key] == pytest.approx(want, rel=1e-12, abs=1e-15), f"{name}: {key}"
+        assert r.metrics[key] == pytest.approx(want, rel=tol, abs=1e-15), f"{name}: {key}"
 
 
 @pytest.fixture
@@ -214,6 +222,7 @@ def test_chunked_kernel_equals_one_mapaccum_over_the_run(vm_env):
     s = np.zeros(step.nnz_in(3))
     s[0], s[6] = 100.0, np.inf
     e = np.zeros(step.nnz_in(4))
+    e[-8:] = [1.0, 0.0, 1e-3, 1.0, 0.0, 0.0, 0.0, 0.0]  # reference [Phi_r, Gamma_r]
     Xs, Ys = kernels.Accumulator(step, mapped=True, compile_c=False).run(X0, (p, s, e), c)
     Xr, Yr = step.mapaccum("whole", steps)(X0, c.T, p, s, e)
     assert np.array_equal(Xs.T, np.array(Xr)) and np.array_equal(Ys.T, np.array(Yr))

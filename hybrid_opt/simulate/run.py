@@ -21,11 +21,15 @@ from functools import lru_cache
 from types import SimpleNamespace
 
 import numpy as np
-import scipy.linalg
 
 from symbolic.models import NDOF
 from symbolic.numeric import resolve
 
+from .discretise import (
+    plant_matrices,
+    sample_vector,
+    zoh_discretisation,  # noqa: F401  (re-exported: ndof imports it here)
+)
 from .kernels import accumulator
 from .laws import ModelLaws, model_laws
 from .metrics import run_metrics
@@ -35,7 +39,6 @@ from .steps import (
     closed_loop_jacobians,
     ideal_jacobian,
     n_sim,
-    plant_linearisation,
     rest_newton,
 )
 
@@ -322,27 +325,12 @@ def _continuous_rho(model: str, xk: bytes, pk: bytes, sk: bytes) -> float:
 @lru_cache(maxsize=MEMO_SIZE)
 def _sampled_plant(model: str, zk: bytes, pk: bytes, sk: bytes, dt: float,
                    exact: bool) -> tuple[float, np.ndarray]:
-    """(spectral radius of the linearised plant at z0, ``e`` = [Phi, Gamma] or zeros)."""
-    laws = model_laws(model)
-    nz = laws.nz
-    a, b, c0 = (np.array(m) for m in plant_linearisation(model)(
-        np.frombuffer(zk), 0.0, np.frombuffer(pk), np.frombuffer(sk)))
-    e = zoh_discretisation(a, b, c0, dt) if exact else np.zeros(nz * (nz + 2))
-    return _rho([a]), _frozen(e)
-
-
-def zoh_discretisation(a: np.ndarray, b: np.ndarray, c0: np.ndarray, dt: float) -> np.ndarray:
-    """``e = [Phi, Gamma]`` (column-major) of ``zdot = a z + b u + c0`` with ``u`` held over
-    ``dt``: ``z(dt) = Phi z + Gamma [u; 1]``, from the augmented matrix exponential
-    ``expm([[a, b, c0], [0, 0, 0]] dt) = [[Phi, Gamma], [0, I]]`` (applied by
-    :func:`hybrid_opt.simulate.steps.zoh_apply`)."""
-    nz = a.shape[0]
-    gam = np.column_stack([np.reshape(b, (nz, -1)), np.reshape(c0, (nz, 1))])
-    aug = np.zeros((nz + gam.shape[1], nz + gam.shape[1]))
-    aug[:nz, :nz] = a
-    aug[:nz, nz:] = gam
-    phi = scipy.linalg.expm(aug * dt)[:nz]
-    return np.concatenate([phi[:, :nz].ravel(order="F"), phi[:, nz:].ravel(order="F")])
+    """(spectral radius of the linearised plant at z0, ``e`` of the sampled step:
+    the plant's ``[Phi, Gamma]`` or zeros, then the reference's exact ``[Phi_r, Gamma_r]``,
+    :func:`hybrid_opt.simulate.discretise.sample_vector`)."""
+    z, p, s = np.frombuffer(zk), np.frombuffer(pk), np.frombuffer(sk)
+    a, _, _ = plant_matrices(model, z, p, s)
+    return _rho([a]), _frozen(sample_vector(model, z, p, s, dt, exact))
 
 
 def clear_memos() -> None:

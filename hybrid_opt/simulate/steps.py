@@ -9,8 +9,12 @@ Environment and simulation parameters travel in a vector ``s``:
 * ``sampled_step(X, c, p, s, e)``: ``X = [z; w; u_held; F_held; buffer]``,
   ``c = [mode, reset, update, noise (nz + 1)]``. At an update the controller samples the
   (delayed, noisy) measurements, resets the reference if asked, and holds its command and
-  force reading for the sample (ZOH); the plant is advanced by ``e = [Phi, Gamma]``
-  (exact discretisation of a linear plant) or by Runge-Kutta substeps.
+  force reading for the sample (ZOH); the plant is advanced by ``e = [Phi, Gamma, ...]``
+  (exact discretisation of a linear plant) or by Runge-Kutta substeps, and in admittance
+  the reference ODE exactly under the held force by the rest of ``e``, ``[Phi_r,
+  Gamma_r]`` (:func:`hybrid_opt.simulate.discretise.sample_vector`). This step is the
+  one definition of the digital loop's per-sample map: :mod:`hybrid_opt.lifted` builds
+  the lifted period map from its Jacobian.
 * ``ideal_step(X, p, s)``: the desired impedance (2.2), (5.4), (6.12) on the link states.
 
 Every builder is memoised per process on its (parameter-independent) arguments: the
@@ -26,7 +30,7 @@ from functools import cache
 import casadi as ca
 
 from .integrators import integrate
-from .laws import ModelLaws, model_laws
+from .laws import ModelLaws, UnsupportedModelError, model_laws
 
 N_ENV = 8  # entries of s before K_h
 
@@ -118,9 +122,17 @@ def continuous_step(model_id: str, dt: float, substeps: int, method: str) -> ca.
     return ca.Function("continuous_step", [X, c, p, s], [X1, y], ["X", "c", "p", "s"], ["X1", "y"])
 
 
+def n_sampled_e(laws: ModelLaws) -> int:
+    """Entries of the sampled step's ``e``: plant ``[Phi, Gamma]`` then reference
+    ``[Phi_r, Gamma_r]``, each column-major."""
+    return laws.nz * (laws.nz + 2) + laws.nw * (laws.nw + 2)
+
+
 @cache
 def sampled_step(model_id: str, dt: float, substeps: int, method: str, delay: int,
                  exact: bool) -> ca.Function:
+    """One output step of the digital loop (module doc); ``dt``, ``substeps`` and
+    ``method`` only matter for a Runge-Kutta plant (``exact=False``)."""
     laws = model_laws(model_id)
     nz, nw = laws.nz, laws.nw
     nm = nz + 1
@@ -128,7 +140,7 @@ def sampled_step(model_id: str, dt: float, substeps: int, method: str, delay: in
     c = ca.SX.sym("c", 3 + nm)
     p = ca.SX.sym("p", len(laws.param_names))
     s = ca.SX.sym("s", n_sim(laws))
-    e = ca.SX.sym("e", nz * (nz + 2))
+    e = ca.SX.sym("e", n_sampled_e(laws))
     mode, reset, update, noise = c[0], c[1], c[2], c[3:]
     z, w = X[:nz], X[nz:nz + nw]
     u_held, f_held = X[nz + nw], X[nz + nw + 1]
@@ -144,7 +156,7 @@ def sampled_step(model_id: str, dt: float, substeps: int, method: str, delay: in
     u1 = ca.if_else(update > 0.5, u_new, u_held)
     f1 = ca.if_else(update > 0.5, fm, f_held)
     if exact:
-        z1 = zoh_apply(e, z, u1)
+        z1 = zoh_apply(e[:nz * (nz + 2)], z, u1)
     else:
         def plant(zz: ca.SX) -> ca.SX:
             x, xd = _link(laws, zz)
@@ -152,7 +164,7 @@ def sampled_step(model_id: str, dt: float, substeps: int, method: str, delay: in
             return laws.plant(zz, u1, f + _friction(xd, s), p)
 
         z1 = integrate(plant, z, dt, substeps, method)
-    w1 = integrate(lambda ww: mode * laws.reference(ww, f1, p), w0, dt, substeps, method)
+    w1 = ca.if_else(mode > 0.5, zoh_apply(e[nz * (nz + 2):], w0, f1), w0)
     X1 = ca.vertcat(z1, w1, u1, f1, buf1)
     y = ca.vertcat(u1, f_true)
     return ca.Function("sampled_step", [X, c, p, s, e], [X1, y],
@@ -221,6 +233,23 @@ def plant_linearisation(model_id: str) -> ca.Function:
     b = ca.jacobian(rhs, u)
     c0 = rhs - a @ z - b * u  # the affine offset (constant for the linear models)
     return ca.Function("plant_lin", [z, u, p, s], [a, b, c0])
+
+
+@cache
+def reference_linearisation(model_id: str) -> ca.Function:
+    """``(A_r, b_r, c_r)(p)`` of the admittance reference ODE (2.10), (5.28), (6.12):
+    ``wdot = A_r w + b_r f + c_r`` (affine in ``(w, f)`` for every 1-DOF model)."""
+    laws = model_laws(model_id)
+    w = ca.SX.sym("w", laws.nw)
+    f = ca.SX.sym("f")
+    p = ca.SX.sym("p", len(laws.param_names))
+    rhs = laws.reference(w, f, p)
+    a = ca.jacobian(rhs, w)
+    b = ca.jacobian(rhs, f)
+    if ca.depends_on(ca.vertcat(ca.vec(a), b), ca.vertcat(w, f)):
+        raise UnsupportedModelError(f"{model_id}: reference ODE not affine in (w, F_ext)")
+    c0 = ca.substitute(rhs, ca.vertcat(w, f), ca.DM.zeros(laws.nw + 1))
+    return ca.Function("ref_lin", [p], [a, b, c0])
 
 
 @cache
