@@ -184,7 +184,8 @@ def _memory_limit() -> int:
 def check_size(laws: ModelLaws, delay: int, points: int = 1) -> None:
     """Refuse a delay buffer (or a grid of ``points``) whose maps would not fit.
 
-    Each point holds about ten ``N x N`` double matrices (``N`` the state length).
+    Each point holds about ten ``N x N`` double matrices (``N`` the state length) while
+    its map is formed; a grid keeps four numbers per point.
     """
     N = state_size(laws, delay)
     need = 10 * 8 * N * N
@@ -194,11 +195,11 @@ def check_size(laws: ModelLaws, delay: int, points: int = 1) -> None:
             f"delay of {delay} samples makes the loop state {N} long: its maps need about "
             f"{need / 2**20:.0f} MiB per point (limit: state <= {MAX_STATE}, memory "
             f"{limit / 2**30:.1f} GiB); use fewer delay samples (a larger sample_time)")
-    total = need * max(int(points), 1)
-    if points > 1 and total > 64 * limit:
+    total = 32 * max(int(points), 1) + 256 * 2**20  # the map and its grids, one chunk
+    if points > 1 and total > limit:
         raise LiftedInputError(
-            f"grid of {points} points with a state of {N} would need about "
-            f"{total / 2**30:.1f} GiB of maps in all; use a smaller grid")
+            f"grid of {points} points would need about {total / 2**30:.1f} GiB (limit "
+            f"{limit / 2**30:.1f} GiB); use a smaller grid")
 
 
 @cache

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import mpmath as mp
 import numpy as np
-
 from laws import Rigid1
 
 
