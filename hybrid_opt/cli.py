@@ -394,6 +394,9 @@ def build_parser() -> argparse.ArgumentParser:
     from hybrid_opt.cli_stability import add_parsers as _add_stability_parsers
 
     _add_stability_parsers(sub)
+    from hybrid_opt.cli_margins import add_parser as _add_margins_parser
+
+    _add_margins_parser(sub)
     _add_design_parser(sub)
     _add_reproduce_parser(sub)
     return p
@@ -405,7 +408,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
         if not getattr(args, "command", None):
             raise UsageError("missing command; choose one of: models, derive, check, stability, "
-                             "boundary, simulate, design, reproduce")
+                             "boundary, margins, simulate, design, reproduce")
         if getattr(args, "preset", None) is not None:
             get_preset(args.preset, getattr(args, "model", None))
         args.func(args)

@@ -9,12 +9,15 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import os
 from pathlib import Path
 
 import numpy as np
 
 from hybrid_opt.cache import atomic_write_text, emit_text
+from hybrid_opt.lifted import check_size, sampled_stability_map, schedule
+from hybrid_opt.lifted import loop as lifted_loop
 from hybrid_opt.monodromy import validate_inputs
 from hybrid_opt.spec import SpecError, parse_range, parse_spec
 from hybrid_opt.stability import analyse_point, boundary, spectral_radius, stability_map
@@ -73,6 +76,33 @@ def _save_plot(fig, path: str) -> None:
     save_figure(fig, path, dpi=100)
 
 
+def _sampled(args, ns) -> dict | None:
+    """The digital-loop options (``--sample-time``, ``--delay``), validated; None for the
+    continuous analysis."""
+    ts, td = getattr(args, "sample_time", None), getattr(args, "delay", None)
+    if ts is None and td is None:
+        return None
+    if ts is None:
+        raise SpecError("--delay needs --sample-time: the delay is a whole number of "
+                        "controller samples")
+    if not ts > 0:
+        raise SpecError(f"--sample-time must be > 0 (s), got {ts:g}")
+    td = 0.0 if td is None else td
+    try:
+        sch = schedule(args.delta, float(ns[0]), ts, td)
+    except HybridOptError as exc:
+        raise SpecError(f"--sample-time/--delay: {exc}") from None
+    return {"sample_time": float(ts), "delay": sch.delay * sch.sample_time,
+            "schedule": sch}
+
+
+def _analysis(sampled: dict | None) -> dict:
+    if sampled is None:
+        return {"analysis": "continuous", "sample_time": None, "delay": None}
+    return {"analysis": "sampled", "sample_time": sampled["sample_time"],
+            "delay": sampled["delay"]}
+
+
 def cmd_stability(args) -> None:
     """``hybrid-opt stability``: spectral radius on an (n, k_e) grid."""
     from hybrid_opt.stability import _context
@@ -83,6 +113,10 @@ def cmd_stability(args) -> None:
     no_ke = args.ke is None  # models without an environment stiffness (lwr-joint)
     kes = np.array([np.nan]) if no_ke else parse_spec(args.ke, "--ke")
     validate_inputs(delta=args.delta, n=ns, k_e=None if no_ke else kes)
+    sampled = _sampled(args, ns)
+    if sampled is not None:
+        _cmd_stability_sampled(args, ns, kes, no_ke, sampled)
+        return
     if no_ke and args.plot:
         raise SpecError("--plot draws an (n, k_e) map and needs --ke")
     points = ns.size * kes.size
@@ -128,7 +162,40 @@ def cmd_stability(args) -> None:
                 rows.append({"n": float(nv), "k_e": float(kv), "spectral_radius": r,
                              "stable": bool(r < 1)})
     doc = {"model": args.model, "params": _echo(ctx.values), "delta": float(args.delta),
-           "points": rows}
+           **_analysis(None), "points": rows}
+    _write_stability(args, doc, rows, ns, kes, R)
+
+
+def _cmd_stability_sampled(args, ns, kes, no_ke, sampled) -> None:
+    """``stability --sample-time``: rho(Phi) of the digital loop (:mod:`hybrid_opt.lifted`)."""
+    params = _params(args)
+    lp = lifted_loop(args.model, args.preset, **params)
+    if no_ke and lp.ke_index is not None:
+        raise SpecError(f"--ke is required for {args.model} (SPEC of k_e values in N/m)")
+    if not no_ke and lp.ke_index is None:
+        raise SpecError(f"{args.model} has no environment stiffness; omit --ke")
+    if no_ke and args.plot:
+        raise SpecError("--plot draws an (n, k_e) map and needs --ke")
+    sch = sampled["schedule"]
+    check_size(lp.laws, sch.delay, ns.size * kes.size)
+    _check_outputs(args)
+    R, n_used = sampled_stability_map(args.model, delta=args.delta, n=ns,
+                                      k_e=None if no_ke else kes,
+                                      sample_time=sampled["sample_time"],
+                                      delay=sampled["delay"], preset=args.preset, **params)
+    rows = []
+    for i, nv in enumerate(n_used):
+        for j, kv in enumerate(kes):
+            r = float(R[i, j])  # an overflowing product is reported as null, unstable
+            rows.append({"n": float(nv), "k_e": None if no_ke else float(kv),
+                         "spectral_radius": r if np.isfinite(r) else None,
+                         "stable": bool(r < 1)})
+    doc = {"model": args.model, "params": _echo(lp.values), "delta": float(args.delta),
+           **_analysis(sampled), "points": rows}
+    _write_stability(args, doc, rows, n_used, kes, R)
+
+
+def _write_stability(args, doc, rows, ns, kes, R) -> None:
     outputs = []
     if args.json is not None:
         outputs.append(("json", json.dumps(doc, indent=1, allow_nan=False)))
@@ -137,7 +204,8 @@ def cmd_stability(args) -> None:
         w = csv.writer(s)
         w.writerow(["n", "k_e", "spectral_radius", "stable"])
         for r in rows:
-            w.writerow([repr(r["n"]), repr(r["k_e"]), repr(r["spectral_radius"]), r["stable"]])
+            rho = math.inf if r["spectral_radius"] is None else r["spectral_radius"]
+            w.writerow([repr(r["n"]), repr(r["k_e"]), repr(rho), r["stable"]])
         outputs.append(("csv", s.getvalue()))
     fig = _map_figure(args.model, ns, kes, R, args.delta) if args.plot else None
     for kind, text in outputs:  # all computed: now write
@@ -150,7 +218,8 @@ def cmd_stability(args) -> None:
     if args.json is None:
         for r in rows[:50]:
             ke = "-" if r["k_e"] is None else f"{r['k_e']:.6g}"
-            print(f"n={r['n']:<8.4g} k_e={ke:<12} rho={r['spectral_radius']:.12g} "
+            rho = r["spectral_radius"]
+            print(f"n={r['n']:<8.4g} k_e={ke:<12} rho={math.inf if rho is None else rho:.12g} "
                   f"{'stable' if r['stable'] else 'UNSTABLE'}")
         if len(rows) > 50:
             stable = sum(r["stable"] for r in rows)
@@ -199,10 +268,13 @@ def cmd_boundary(args) -> None:
     _check_outputs(args)
     params = _params(args)
     ctx = _context(args.model, args.preset, params)
+    sampled = _sampled(args, ns)
+    kw = {} if sampled is None else {"sample_time": sampled["sample_time"],
+                                     "delay": sampled["delay"]}
     res = boundary(args.model, delta=args.delta, n=ns, ke_range=(lo, hi), preset=args.preset,
-                   **params)
+                   **kw, **params)
     doc = {"model": args.model, "params": _echo(ctx.values), "delta": float(args.delta),
-           "ke_range": [lo, hi],
+           **_analysis(sampled), "ke_range": [lo, hi],
            "results": [{"n": b.n, "critical_ke": b.critical_ke, "crossings": b.crossings,
                         "stable_intervals": b.stable_intervals} for b in res]}
     text = json.dumps(doc, indent=1, allow_nan=False)
@@ -238,6 +310,15 @@ def _boundary_figure(model, res, lo, hi, delta):
     return fig
 
 
+def _add_sampled_options(p) -> None:
+    p.add_argument("--sample-time", type=float, metavar="T_S",
+                   help="analyse the digital loop at this controller period (s); default: "
+                        "the continuous analysis")
+    p.add_argument("--delay", type=float, metavar="T_D",
+                   help="sensor delay on x, xdot, F_ext (s, whole samples; needs "
+                        "--sample-time)")
+
+
 def add_parsers(sub) -> None:
     """Register ``stability`` and ``boundary`` on the CLI's sub-parser group."""
     s = sub.add_parser("stability", help="spectral radius of the one-period map on an n x k_e grid")
@@ -247,6 +328,7 @@ def add_parsers(sub) -> None:
     s.add_argument("--ke", help="SPEC of k_e values (N/m); omit for lwr-joint")
     s.add_argument("--preset")
     s.add_argument("--set", action="append", metavar="NAME=VALUE")
+    _add_sampled_options(s)
     s.add_argument("--json", nargs="?", const="-", default=None, metavar="F")
     s.add_argument("--csv", metavar="F")
     s.add_argument("--plot", metavar="F")
@@ -259,6 +341,7 @@ def add_parsers(sub) -> None:
     b.add_argument("--ke-range", default="1:1e7", help="LO:HI (default 1:1e7)")
     b.add_argument("--preset")
     b.add_argument("--set", action="append", metavar="NAME=VALUE")
+    _add_sampled_options(b)
     b.add_argument("--json", nargs="?", const="-", default=None, metavar="F")
     b.add_argument("--plot", metavar="F")
     b.set_defaults(func=cmd_boundary)

@@ -38,7 +38,8 @@ def test_single_point_json(capsys):
                          "--ke", "1e4", "--preset", "2.33", "--json")
     assert code == 0, err
     doc = json.loads(out)
-    assert set(doc) == {"model", "params", "delta", "points"}
+    assert set(doc) == {"model", "params", "delta", "analysis", "sample_time", "delay", "points"}
+    assert doc["analysis"] == "continuous"
     (pt,) = doc["points"]
     assert {"n", "k_e", "spectral_radius", "stable", "eig_A_dis", "eig_A_eq"} <= set(pt)
     assert max(np.hypot(*z) for z in pt["eig_A_dis"]) == pytest.approx(pt["spectral_radius"])
@@ -60,7 +61,8 @@ def test_boundary_json(capsys):
                          "--ke-range", "1:1e6", "--preset", "2.33", "--json")
     assert code == 0, err
     doc = json.loads(out)
-    assert set(doc) == {"model", "params", "delta", "ke_range", "results"}
+    assert set(doc) == {"model", "params", "delta", "analysis", "sample_time", "delay",
+                        "ke_range", "results"}
     r = doc["results"][0]
     assert set(r) == {"n", "critical_ke", "crossings", "stable_intervals"}
     assert r["critical_ke"] == pytest.approx(22355.72, rel=1e-5)

@@ -1,0 +1,112 @@
+"""The ``margins`` sub-command: critical delay, critical gain and largest sample time of the
+digital loop per (n, k_e) (:mod:`hybrid_opt.margins`).
+
+Everything is validated before any computation; the JSON is written once, at the end.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from hybrid_opt.cache import emit_text
+from hybrid_opt.lifted import check_size, delay_samples, loop, schedule
+from hybrid_opt.margins import DELAY_CAP, KP_RANGE, margins
+from hybrid_opt.spec import SpecError, parse_range, parse_spec
+from symbolic.errors import HybridOptError
+
+#: most (n, k_e) points of one run (about a second each)
+MAX_POINTS = 2000
+
+
+def _json_value(v):
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, list):
+        return [_json_value(x) for x in v]
+    return v
+
+
+def cmd_margins(args) -> None:
+    """``hybrid-opt margins``: one line (or one JSON point) per (n, k_e)."""
+    from hybrid_opt.cli import parse_set
+
+    if not args.delta > 0:
+        raise SpecError(f"--delta must be > 0 (the period in s), got {args.delta:g}")
+    if not args.sample_time > 0:
+        raise SpecError(f"--sample-time must be > 0 (s), got {args.sample_time:g}")
+    ns = parse_spec(args.n, "--n")
+    kes = [None] if args.ke is None else list(parse_spec(args.ke, "--ke"))
+    if ns.size * len(kes) > MAX_POINTS:
+        raise SpecError(f"{ns.size} x {len(kes)} points; margins takes about a second per "
+                        f"point: at most {MAX_POINTS} per run")
+    params = parse_set(args.set)
+    try:
+        sch = schedule(args.delta, float(ns[0]), args.sample_time, args.delay)
+        if np.any((ns < 0) | (ns > 1)):
+            raise SpecError("--n: n must lie in [0, 1] (admittance fraction)")
+        cap = None if args.max_delay is None else delay_samples(args.max_delay,
+                                                                sch.sample_time)
+    except HybridOptError as exc:
+        raise SpecError(f"--sample-time/--delay: {exc}") from None
+    kp = KP_RANGE if args.kp_range is None else parse_range(args.kp_range)
+    if args.json not in (None, "-") and not Path(args.json).resolve().parent.is_dir():
+        raise SpecError(f"--json: folder of {args.json!r} does not exist")
+    lp = loop(args.model, args.preset, **params)
+    if args.ke is None and lp.ke_index is not None:
+        raise SpecError(f"--ke is required for {args.model} (SPEC of k_e values in N/m)")
+    if args.ke is not None and lp.ke_index is None:
+        raise SpecError(f"{args.model} has no environment stiffness; omit --ke")
+    check_size(lp.laws, max(sch.delay, cap or DELAY_CAP))
+    points = []
+    for nv in ns:
+        for kv in kes:
+            m = margins(args.model, delta=args.delta, n=float(nv),
+                        k_e=None if kv is None else float(kv), sample_time=args.sample_time,
+                        delay=args.delay, preset=args.preset,
+                        max_delay=None if cap is None else cap * sch.sample_time,
+                        kp_range=kp, **params)
+            points.append({k: _json_value(v) for k, v in m.as_dict().items()})
+    doc = {"model": args.model,
+           "params": {k: float(v) for k, v in lp.values.items()},
+           "delta": float(args.delta), "sample_time": float(sch.sample_time),
+           "delay": sch.delay * sch.sample_time, "points": points}
+    if args.json is not None:
+        emit_text(json.dumps(doc, indent=1, allow_nan=False), args.json)
+        return
+    for p in points:
+        ke = "-" if p["k_e"] is None else f"{p['k_e']:.6g}"
+        print(f"n={p['n']:<6.4g} k_e={ke:<10} rho sampled={_g(p['sampled_spectral_radius'])} "
+              f"continuous={_g(p['continuous_spectral_radius'])}  critical delay="
+              f"{_g(p['critical_delay'])} s{' (cap)' if p['delay_capped'] else ''}  "
+              f"critical K_p={_g(p['critical_gain'])}  max T_s={_g(p['max_sample_time'])} s")
+
+
+def _g(v) -> str:
+    return "none" if v is None else f"{v:.6g}"
+
+
+def add_parser(sub) -> None:
+    """Register ``margins`` on the CLI's sub-parser group."""
+    m = sub.add_parser("margins", help="critical delay, critical gain and largest sample "
+                                       "time of the digital loop")
+    m.add_argument("model")
+    m.add_argument("--preset")
+    m.add_argument("--set", action="append", metavar="NAME=VALUE")
+    m.add_argument("--delta", type=float, required=True, help="period in s (> 0)")
+    m.add_argument("--n", required=True, help="SPEC of n values")
+    m.add_argument("--ke", help="SPEC of k_e values (N/m); omit for lwr-joint")
+    m.add_argument("--sample-time", type=float, required=True, metavar="T_S",
+                   help="controller period (s)")
+    m.add_argument("--delay", type=float, default=0.0, metavar="T_D",
+                   help="sensor delay (s, whole samples; default 0)")
+    m.add_argument("--max-delay", type=float, metavar="T",
+                   help=f"cap of the critical-delay search (s; default {DELAY_CAP} samples)")
+    m.add_argument("--kp-range", metavar="LO:HI",
+                   help=f"K_p range of the critical-gain search (default "
+                        f"{KP_RANGE[0]:g}:{KP_RANGE[1]:g})")
+    m.add_argument("--json", nargs="?", const="-", default=None, metavar="F")
+    m.set_defaults(func=cmd_margins)
