@@ -48,6 +48,10 @@ product of many contracting and expanding maps loses, DESIGN.md section 7). ``lw
 is linearised about its free-space equilibrium ``q = q_d = q_0``, ``theta = q_0 +
 g(q_0)/K_m`` (gravity compensated), as the continuous analysis is.
 
+For the measured-force models (``-measured``) the loop closes through the spring
+environment, as the simulator does (their continuous ``A_dis`` keeps ``F_ext`` an input),
+so their ``Phi`` equals the PD model's and tends to its ``A_dis`` as ``T_s -> 0``.
+
 The spectral radius is taken over the states the loop uses: the held command and force
 are overwritten at every sample (zero columns of ``Phi``, eigenvalues 0), and so is the
 reference at the reset; at ``n = 0`` the reference is never read and its held value
@@ -311,17 +315,40 @@ def _lin_point(lp: Loop, delay: int) -> np.ndarray:
     return np.concatenate([lp.z_lin, w, [lp.u_lin, 0.0], np.tile(meas, delay)])
 
 
+class _Dense:
+    """A CasADi function called through its buffer API on numpy arrays, dense outputs
+    (no DM conversion: that costs more than the evaluation on large maps)."""
+
+    def __init__(self, fun: ca.Function) -> None:
+        ins = [ca.MX.sym(fun.name_in(i), fun.sparsity_in(i)) for i in range(fun.n_in())]
+        outs = [ca.densify(o) for o in fun.call(ins)]
+        self.fun = ca.Function(f"{fun.name()}_dense", ins, outs)
+        self.shapes = [self.fun.size_out(i) for i in range(self.fun.n_out())]
+        self.buf, self.trigger = self.fun.buffer()
+
+    def __call__(self, *args) -> list[np.ndarray]:
+        keep = [np.asfortranarray(np.broadcast_to(np.asarray(a, dtype=float),
+                                                  self.fun.size_in(i)))
+                for i, a in enumerate(args)]
+        for i, a in enumerate(keep):
+            self.buf.set_arg(i, memoryview(a.ravel(order="K")))
+        outs = [np.empty(sh, order="F") for sh in self.shapes]
+        for i, o in enumerate(outs):
+            self.buf.set_res(i, memoryview(o.reshape(-1, order="F")))
+        self.trigger()
+        return outs
+
+
 @lru_cache(maxsize=64)
-def _mapped(model: str, delay: int, K: int) -> tuple[ca.Function, ...]:
-    return (_map_function(model, delay).map(K), plant_linearisation(model).map(K),
-            reference_linearisation(model).map(K))
+def _mapped(model: str, delay: int, K: int) -> tuple[_Dense, ...]:
+    return (_Dense(_map_function(model, delay).map(K)),
+            _Dense(plant_linearisation(model).map(K)),
+            _Dense(reference_linearisation(model).map(K)))
 
 
-def _blocks(m, K: int) -> np.ndarray:
-    """``(rows, K cols)`` horizontally concatenated CasADi blocks as a ``(K, rows, cols)``
-    stack."""
-    a = np.array(m, dtype=float)
-    return a.reshape(a.shape[0], K, -1).transpose(1, 0, 2)
+def _blocks(a: np.ndarray, K: int) -> np.ndarray:
+    """``(rows, K cols)`` horizontally concatenated blocks as a ``(K, rows, cols)`` stack."""
+    return a.reshape(a.shape[0], -1, K, order="F").transpose(2, 0, 1)
 
 
 def step_stack(lp: Loop, kes: list, sample_time: float, delay: int):

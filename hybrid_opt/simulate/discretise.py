@@ -35,14 +35,16 @@ def zoh_discretisation(a: np.ndarray, b: np.ndarray, c0: np.ndarray, dt: float) 
 def zoh_discretisation_stack(a: np.ndarray, b: np.ndarray, c0: np.ndarray,
                              dt: float) -> np.ndarray:
     """:func:`zoh_discretisation` of stacks ``a (K, nz, nz)``, ``b (K, nz, nu)``,
-    ``c0 (K, nz, 1)`` in one batched ``expm``: the ``e`` vectors as rows ``(K, ...)``."""
+    ``c0 (K, nz, 1)`` in one batched ``expm`` of the distinct ones: the ``e`` vectors as
+    rows ``(K, ...)``."""
     K, nz = a.shape[0], a.shape[1]
     gam = np.concatenate([b.reshape(K, nz, -1), c0.reshape(K, nz, 1)], axis=2)
     m = nz + gam.shape[2]
     aug = np.zeros((K, m, m))
     aug[:, :nz, :nz] = a
     aug[:, :nz, nz:] = gam
-    phi = scipy.linalg.expm(aug * dt)[:, :nz]
+    uniq, inv = np.unique(aug.reshape(K, -1), axis=0, return_inverse=True)
+    phi = scipy.linalg.expm(uniq.reshape(-1, m, m) * dt)[np.ravel(inv), :nz]
     return np.concatenate([phi[:, :, :nz].transpose(0, 2, 1).reshape(K, -1),
                            phi[:, :, nz:].transpose(0, 2, 1).reshape(K, -1)], axis=1)
 
