@@ -1,4 +1,4 @@
-"""An independent high-precision lifted map of the digital loop for the rigid 1-DOF models.
+"""Independent lifted maps of the digital loop: rigid 1-DOF in mpmath, flexible in numpy.
 
 Nothing here uses the toolkit's laws, Jacobians or matrix exponentials: the plant (2.1),
 the laws (2.7), (2.9) / (3.28) and the reference ODE (2.10) come from :mod:`laws` (the
@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import mpmath as mp
 import numpy as np
-from laws import Rigid1
+import scipy.linalg
+from laws import Flexible1, Rigid1
 
 
 def _gains(fun, n: int) -> list[float]:
@@ -155,3 +156,87 @@ def rigid_rho(values: dict, *, pd: bool, delta: float, n: float, k_e: float,
     sub = mp.matrix([[phi[i, j] for j in keep] for i in keep])
     ev = mp.eig(sub, left=False, right=False)
     return max(abs(x) for x in ev)
+
+
+def flexible_rho(values: dict, *, pd: bool, delta: float, n: float, k_e: float,
+                 sample_time: float, delay: int) -> float:
+    """rho(Phi) of ``flexible-1dof`` (``pd=False``) or ``flexible-1dof-pd`` (K_h = 0) from
+    :class:`laws.Flexible1` (5.1)-(5.5), (5.24), (5.28), (5.60), in double precision with
+    a plain sequential product (scipy ``expm`` for the two ZOH steps). Measurement order
+    here: ``(x, xdot, y, ydot, F_ext)``."""
+    v = dict(values) | {"k_e": k_e}
+    law = Flexible1(v, pd=pd, x0=0.0)
+    m, B, Km, ke, ts = law.m, law.B, law.Km, k_e, sample_time
+    P = round(delta / ts)
+    Pa = int(np.floor(n * P + 0.5))
+    Pi, d = P - Pa, delay
+    # plant (5.1)-(5.3): m xddot = K_m (y - x) + F_ext, B yddot = F_m - K_m (y - x)
+    a = np.array([[0, 1, 0, 0], [-(Km + ke) / m, 0, Km / m, 0], [0, 0, 0, 1],
+                  [Km / B, 0, -Km / B, 0]], dtype=float)
+    aug = np.zeros((5, 5))
+    aug[:4, :4] = a
+    aug[3, 4] = 1 / B
+    ep = scipy.linalg.expm(aug * ts)
+    ar = np.zeros((3, 3))
+    ar[:2, :2] = [[0, 1], [-law.Kt / law.Mt, -law.Dt / law.Mt]]
+    ar[1, 2] = 1 / law.Mt
+    er = scipy.linalg.expm(ar * ts)
+    basis = np.eye(5)
+
+    def lin(fun, k):  # coefficients of a linear function of k arguments
+        z = fun(*([0.0] * k))
+        return np.array([fun(*np.eye(k)[i]) - z for i in range(k)])
+
+    gi = lin(lambda x, xd, y, yd, f: law.law_i(x, xd, y, yd, f), 5)
+    ga = lin(lambda x, xd, y, yd, r, rd: law.law_a(x, xd, y, yd, r, rd), 6)
+    # reset: (x_d, xdot_d) linear in the measured (x, xdot, y, ydot); F = -k_e x
+    rg = np.zeros((2, 5))
+    for i in range(4):
+        X4 = basis[i, :4]  # laws' order (e, edot, e_theta, edot_theta) = (x, xdot, y, ydot)
+        if pd:  # xdot_d = 0 (K_h = 0), command continuity gives x_d
+            c0 = law.force_a(np.concatenate([X4, [0, 0]]))[0]
+            c1 = law.force_a(np.concatenate([X4, [1, 0]]))[0] - c0
+            rg[0, i] = (law.force_i(X4)[0] - c0) / c1
+            continue
+        target = np.array([law.force_i(X4)[0], law.force_rate_i(X4)[0]])
+
+        def resid(w, X4=X4, target=target):
+            X6 = np.concatenate([X4, w])
+            return np.array([law.force_a(X6)[0], law.force_rate_a(X6)[0]]) - target
+
+        r0 = resid(np.zeros(2))
+        J = np.column_stack([resid(np.eye(2)[j]) - r0 for j in range(2)])
+        rg[:, i] = np.linalg.solve(J, -r0)
+    N = 8 + 5 * d
+
+    def sample(mode: int, reset: bool) -> np.ndarray:
+        meas = np.zeros((5, N))  # rows (x, xdot, y, ydot, F) of the measurement used
+        if d:
+            meas[:, 8:13] = np.eye(5)
+        else:
+            meas[0, 0] = meas[1, 2] = meas[2, 1] = meas[3, 3] = 1.0  # toolkit order below
+            meas[4, 0] = -ke
+        w0 = rg @ meas if reset else np.eye(N)[4:6]
+        u = ga[:4] @ meas[:4] + ga[4:] @ w0 if mode else gi @ meas
+        A = np.zeros((N, N))
+        # state here: (x, y, xdot, ydot, x_d, xdot_d, u_h, F_h, buffer of (x, xdot, y, ydot, F))
+        order = [0, 2, 1, 3]  # plant rows/cols of ``a`` (x, xdot, y, ydot) in state order
+        for r in range(4):
+            for c in range(4):
+                A[order[r], order[c]] += ep[r, c]
+            A[order[r]] += ep[r, 4] * u
+        A[4:6] = er[:2, :2] @ w0 + np.outer(er[:2, 2], meas[4]) if mode else w0
+        A[6], A[7] = u, meas[4]
+        if d:
+            A[8:8 + 5 * (d - 1), 13:] = np.eye(5 * (d - 1))
+            base = 8 + 5 * (d - 1)
+            A[base, 0] = A[base + 1, 2] = A[base + 2, 1] = A[base + 3, 3] = 1.0
+            A[base + 4, 0] = -ke
+        return A
+
+    phi = np.eye(N)
+    for A in [sample(0, False)] * Pi + ([sample(1, True)] + [sample(1, False)] * (Pa - 1)
+                                       if Pa else []):
+        phi = A @ phi
+    keep = [0, 1, 2, 3] + list(range(8, N))
+    return float(np.abs(np.linalg.eigvals(phi[np.ix_(keep, keep)])).max())

@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from lifted_reference import rigid_rho
+from lifted_reference import flexible_rho, rigid_rho
 
 import hybrid_opt as ho
 from hybrid_opt.lifted import LiftedInputError, lifted_map, schedule
@@ -37,6 +37,22 @@ def test_rho_matches_an_independent_mpmath_construction(model, preset, over, d, 
     got = lifted_map(model, delta=DELTA, n=n, k_e=ke, sample_time=TS, delay=d * TS,
                      preset=preset, **over).spectral_radius
     assert got == pytest.approx(float(want), rel=1e-11)
+
+
+@pytest.mark.parametrize("model, preset, over, ts, delta, d, n, ke", [
+    ("flexible-1dof", "5.58", {}, 1e-4, 0.005, 2, 0.5, 100.0),
+    ("flexible-1dof", "5.58", {}, 1e-3, DELTA, 1, 0.3, 1e4),        # rho ~ 2e6
+    ("flexible-1dof", "6.5", {}, 1e-3, DELTA, 2, 0.5, 100.0),
+    ("flexible-1dof-pd", "5.58", {}, 1e-4, 0.005, 2, 0.5, 100.0),
+    ("flexible-1dof-pd", "5.58", {"m_hat": 3.0, "K_p": 2e4}, 1e-3, DELTA, 2, 0.3, 1e4),
+])
+def test_flexible_rho_matches_an_independent_construction(model, preset, over, ts, delta, d,
+                                                          n, ke):
+    want = flexible_rho(_values(model, preset, **over), pd=model.endswith("pd"), delta=delta,
+                        n=n, k_e=ke, sample_time=ts, delay=d)
+    got = lifted_map(model, delta=delta, n=n, k_e=ke, sample_time=ts, delay=d * ts,
+                     preset=preset, **over).spectral_radius
+    assert got == pytest.approx(want, rel=1e-10)
 
 
 @pytest.mark.parametrize("variant", ["late_reset", "current_force"])
