@@ -16,9 +16,14 @@ delay (:mod:`hybrid_opt.lifted`, stable iff ``rho(Phi) < 1``):
   up from the low end; ``largest_stable_gain`` the top of the highest stable interval
   (the range end if that is stable); ``gain_interval`` the stable interval holding the
   point's own ``K_p`` (None if it is unstable).
-* **max sample time**: the largest ``T_s' = delta / P'`` (``P' = 1, 2, ..., 2 P``, ``P =
-  delta / T_s``) at which the loop is stable, among those that realise the same
-  whole-sample n (``n P'`` whole) and of which the delay is a whole number of samples.
+* **max sample time**: among the sample times ``T_s' = delta / P'`` (``P' = 1 .. 2 P``,
+  ``P = delta / T_s``) that realise the same whole-sample n (``n P'`` whole) and of which
+  the delay is a whole number of samples: if the loop is stable at ``T_s``, the largest
+  ``T_s'`` up to which every candidate from ``T_s`` on is stable (the sample-time
+  margin); if not, the largest stable ``T_s' < T_s`` (None if none down to ``T_s / 2``).
+  ``largest_stable_sample_time`` is the largest stable candidate of all, which can be a
+  degenerate one (at ``P' = 2``, ``n = 1/2`` the single admittance sample is the reset
+  sample, whose command equals the impedance command).
 * ``continuous_spectral_radius`` (``rho(A_dis)`` (2.28) of the idealised loop, at the
   whole-sample n used) beside ``sampled_spectral_radius``.
 """
@@ -76,7 +81,7 @@ class Margins:
     k_p: float | None = None
     gain_interval: list[float] | None = None
     max_sample_time: float | None = None
-    max_sample_time_n: float | None = None
+    largest_stable_sample_time: float | None = None
     sample_time_candidates: int = 0
 
     def as_dict(self) -> dict:
@@ -158,22 +163,46 @@ def _gain_crossings(lp: Loop, fixed: set[str], k_e, sch, kp_range, per_decade: i
     return roots, intervals, critical, largest
 
 
-def _max_sample_time(lp: Loop, delta, n, k_e, ts, delay: float) -> tuple:
-    ref = schedule(delta, n, ts, delay)
-    checked = 0
-    for Pc in range(1, 2 * ref.samples + 1):
-        tc = delta / Pc
+def _sample_time_candidates(delta, n_used, delay, P_max: int):
+    """Schedules of ``T_s' = delta / P'``, ``P' = 1 .. P_max``, that realise ``n_used``
+    with a whole-sample delay, by ``P'``."""
+    out = {}
+    for Pc in range(1, P_max + 1):
         try:
-            sch = schedule(delta, ref.n, tc, delay)
+            sch = schedule(delta, n_used, delta / Pc, delay)
         except LiftedInputError:  # the delay is not a whole number of these samples
             continue
-        if abs(sch.n - ref.n) > 1e-12:  # this T_s cannot realise the same n
-            continue
-        checked += 1
-        check_size(lp.laws, sch.delay)
-        if _rho(lp, k_e, sch) < 1:
-            return tc, sch.n, checked
-    return None, None, checked
+        if abs(sch.n - n_used) <= 1e-12:  # this T_s realises the same n
+            out[Pc] = sch
+    return out
+
+
+def _max_sample_time(lp: Loop, delta, n, k_e, ts, delay: float, stable_here: bool):
+    """(margin T_s, largest stable T_s of all, number of T_s checked) (module doc)."""
+    ref = schedule(delta, n, ts, delay)
+    cands = _sample_time_candidates(delta, ref.n, delay, 2 * ref.samples)
+    rho = {}
+
+    def stable(P: int) -> bool:
+        if P not in rho:
+            check_size(lp.laws, cands[P].delay)
+            rho[P] = _rho(lp, k_e, cands[P])
+        return rho[P] < 1
+
+    margin = None
+    if stable_here:  # walk to larger T_s while stable
+        margin = ref.sample_time
+        for P in sorted((q for q in cands if q < ref.samples), reverse=True):
+            if not stable(P):
+                break
+            margin = cands[P].sample_time
+    else:  # walk to smaller T_s until stable
+        for P in sorted(q for q in cands if q > ref.samples):
+            if stable(P):
+                margin = cands[P].sample_time
+                break
+    anywhere = next((cands[P].sample_time for P in sorted(cands) if stable(P)), None)
+    return margin, anywhere, len(rho)
 
 
 def margins(model, *, delta: float, n: float, k_e: float | None, sample_time: float,
@@ -218,7 +247,8 @@ def margins(model, *, delta: float, n: float, k_e: float | None, sample_time: fl
     roots, intervals, critical, largest = _gain_crossings(
         lp, fixed, ke, sch, (lo, hi), int(kp_points_per_decade))
     kp0 = float(lp.values["K_p"])
-    ts_max, ts_n, checked = _max_sample_time(lp, delta, n, ke, sch.sample_time, delay)
+    ts_max, ts_any, checked = _max_sample_time(lp, delta, n, ke, sch.sample_time, delay,
+                                               rho_s < 1)
     ts = sch.sample_time
     return Margins(
         n=sch.n, k_e=ke, n_requested=float(n), sampled_spectral_radius=rho_s,
@@ -230,5 +260,6 @@ def margins(model, *, delta: float, n: float, k_e: float | None, sample_time: fl
         gain_stable_intervals=intervals, kp_range=[lo, hi],
         k_d_rule="fixed" if "K_d" in fixed else "derived", k_p=kp0,
         gain_interval=next((iv for iv in intervals if iv[0] <= kp0 <= iv[1]), None),
-        max_sample_time=ts_max, max_sample_time_n=ts_n, sample_time_candidates=checked)
+        max_sample_time=ts_max, largest_stable_sample_time=ts_any,
+        sample_time_candidates=checked)
 

@@ -38,11 +38,20 @@ def test_delay_cap_and_largest_sample_time():
                 preset="3.26", max_delay=5e-3)
     assert m.delay_capped and m.critical_delay == 5e-3 and m.first_unstable_delay is None
     assert all(rho("rigid-1dof", "3.26", k_e=1e3, delay=d * TS) < 1 for d in range(6))
-    ts = m.max_sample_time
-    assert rho("rigid-1dof", "3.26", k_e=1e3, sample_time=ts) < 1
-    for P in range(1, round(DELTA / ts)):  # every larger T_s with the same n is unstable
-        if P % 2 == 0:
-            assert rho("rigid-1dof", "3.26", k_e=1e3, sample_time=DELTA / P) >= 1
+    # K_p = 1e4: stable up to T_s = delta / 2 (one impedance, one reset sample)
+    assert m.max_sample_time == m.largest_stable_sample_time == DELTA / 2
+
+
+def test_sample_time_margin():
+    m = margins("rigid-1dof", delta=DELTA, n=0.5, k_e=100.0, sample_time=TS, preset="2.34",
+                kp_points_per_decade=10)
+    # stable from T_s up to the margin, unstable at the next candidate (n P' whole)
+    Pm = round(DELTA / m.max_sample_time)
+    assert 2 < Pm < 50 and Pm % 2 == 0
+    for P in range(Pm, 51, 2):
+        assert rho("rigid-1dof", "2.34", sample_time=DELTA / P) < 1
+    assert rho("rigid-1dof", "2.34", sample_time=DELTA / (Pm - 2)) >= 1
+    assert m.largest_stable_sample_time == DELTA / 2  # the degenerate P' = 2
 
 
 def test_every_gain_crossing_of_the_lwr_joint():
