@@ -474,7 +474,7 @@ def stiffness_arg(lp: Loop, k_e) -> float | None:
     return v
 
 
-def lifted_map(model, *, delta: float, n: float, k_e: float | None, sample_time: float,
+def lifted_map(model, *, delta: float, n: float, k_e: float | None = None, sample_time: float,
                delay: float = 0.0, preset: str | None = None, k_h=None, k_pa: float = 0.0,
                **params) -> LiftedMap:
     """The lifted one-period map ``Phi`` of the digital loop and its state names.
