@@ -25,7 +25,7 @@ import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
 import scipy.linalg  # noqa: E402
 
-from hybrid_opt.lifted import loop, sampled_rho_grid, schedule  # noqa: E402
+from hybrid_opt.lifted import sampled_loop, sampled_rho_grid, schedule  # noqa: E402
 from hybrid_opt.margins import margins  # noqa: E402
 from hybrid_opt.simulate.laws import model_laws  # noqa: E402
 
@@ -84,7 +84,7 @@ def _naive_rho(lp, values, n, k_e, g):
 
 
 def main() -> None:
-    lp = loop(MODEL, PRESET)
+    lp = sampled_loop(MODEL, PRESET)
     sampled_rho_grid(lp, DELTA, N_GRID[:5], KE_GRID[:5], TS, D)  # build the functions
     t = time.perf_counter()
     R, _ = sampled_rho_grid(lp, DELTA, N_GRID, KE_GRID, TS, D)

@@ -84,7 +84,7 @@ from symbolic.errors import HybridOptError
 from symbolic.numeric import resolve
 
 __all__ = ["LiftedInputError", "LiftedMap", "Schedule", "lifted_map", "schedule",
-           "sampled_rho", "sampled_rho_grid", "Loop", "loop", "step_matrices",
+           "sampled_rho", "sampled_rho_grid", "SampledLoop", "sampled_loop", "step_matrices",
            "period_map", "loop_rho", "MAX_STATE"]
 
 #: longest loop state (plant + reference + 2 held + d measurement vectors) accepted
@@ -227,7 +227,7 @@ def _map_function(model: str, delay: int) -> ca.Function:
 
 
 @dataclass(frozen=True, eq=False)
-class Loop:
+class SampledLoop:
     """One model's digital loop at fixed parameters (everything but ``k_e`` and the grid).
 
     ``p`` and ``s`` are the sampled step's parameter and environment vectors
@@ -252,8 +252,8 @@ class Loop:
         return p, s
 
 
-def loop(model, preset: str | None = None, *, k_h=None, k_pa: float = 0.0,
-         **params) -> Loop:
+def sampled_loop(model, preset: str | None = None, *, k_h=None, k_pa: float = 0.0,
+                 **params) -> SampledLoop:
     """Resolve a model's parameters for the digital loop (``k_h``, ``k_pa``: reset gains of
     the free reference input, module doc).
 
@@ -303,11 +303,11 @@ def loop(model, preset: str | None = None, *, k_h=None, k_pa: float = 0.0,
         z_lin[:half] = [x0] + [x0 - values[GRAVITY_PARAM] * math.sin(x0) / values["K_m"]
                                ] * (half - 1)
         u_lin = float(laws.law_i(z_lin, 0.0, p))
-    return Loop(model_id, laws, {k: v for k, v in values.items() if k != "k_e"}, p, s,
+    return SampledLoop(model_id, laws, {k: v for k, v in values.items() if k != "k_e"}, p, s,
                 ke_index, z_lin, u_lin)
 
 
-def _lin_point(lp: Loop, delay: int) -> np.ndarray:
+def _lin_point(lp: SampledLoop, delay: int) -> np.ndarray:
     laws = lp.laws
     meas = np.concatenate([lp.z_lin, [0.0]])
     w = np.zeros(laws.nw)
@@ -351,7 +351,7 @@ def _blocks(a: np.ndarray, K: int) -> np.ndarray:
     return a.reshape(a.shape[0], -1, K, order="F").transpose(2, 0, 1)
 
 
-def step_stack(lp: Loop, kes: list, sample_time: float, delay: int):
+def step_stack(lp: SampledLoop, kes: list, sample_time: float, delay: int):
     """The per-sample maps ``(A_imp, R, A_adm)`` (module doc) at each stiffness of ``kes``
     as stacks ``(K, N, N)``."""
     K = len(kes)
@@ -362,7 +362,7 @@ def step_stack(lp: Loop, kes: list, sample_time: float, delay: int):
     return step_stack_columns(lp, P, S, sample_time, delay)
 
 
-def step_stack_columns(lp: Loop, P: np.ndarray, S: np.ndarray, sample_time: float,
+def step_stack_columns(lp: SampledLoop, P: np.ndarray, S: np.ndarray, sample_time: float,
                        delay: int):
     """:func:`step_stack` at parameter columns ``P`` and environment columns ``S`` (one
     per point): the plant's and the reference's ZOH in batched ``expm`` calls, the
@@ -380,7 +380,7 @@ def step_stack_columns(lp: Loop, P: np.ndarray, S: np.ndarray, sample_time: floa
     return tuple(_blocks(m, K) for m in out[:3])
 
 
-def step_matrices(lp: Loop, k_e: float | None, sample_time: float, delay: int,
+def step_matrices(lp: SampledLoop, k_e: float | None, sample_time: float, delay: int,
                   affine: bool = False):
     """The per-sample maps ``(A_imp, R, A_adm)`` at ``k_e`` (module doc); with ``affine``
     also their offsets ``(c_imp, c_R, c_adm)`` (``X -> A X + c`` about the linearisation
@@ -460,7 +460,7 @@ class LiftedMap(tuple):
         return bool(self.spectral_radius < 1)
 
 
-def stiffness_arg(lp: Loop, k_e) -> float | None:
+def stiffness_arg(lp: SampledLoop, k_e) -> float | None:
     """``k_e`` checked against the model: a number >= 0, or None for ``lwr-joint``."""
     if lp.ke_index is None:
         if k_e is not None:
@@ -508,7 +508,7 @@ def lifted_map(model, *, delta: float, n: float, k_e: float | None = None, sampl
         ``(phi, state_names)`` with the schedule and ``spectral_radius`` attached.
     """
     sch = schedule(delta, n, sample_time, delay)
-    lp = loop(model, preset, k_h=k_h, k_pa=k_pa, **params)
+    lp = sampled_loop(model, preset, k_h=k_h, k_pa=k_pa, **params)
     ke = stiffness_arg(lp, k_e)
     check_size(lp.laws, sch.delay)
     A = step_matrices(lp, ke, sch.sample_time, sch.delay)
@@ -522,7 +522,7 @@ def lifted_map(model, *, delta: float, n: float, k_e: float | None = None, sampl
                      active=active_states(lp.laws, sch.delay, sch))
 
 
-def sampled_rho(lp: Loop, delta: float, n: float, k_e: float | None, sample_time: float,
+def sampled_rho(lp: SampledLoop, delta: float, n: float, k_e: float | None, sample_time: float,
                 delay: int) -> float:
     """``rho(Phi)`` at one point of a resolved loop (delay in samples)."""
     sch = schedule(delta, n, sample_time, delay * sample_time)
@@ -530,7 +530,7 @@ def sampled_rho(lp: Loop, delta: float, n: float, k_e: float | None, sample_time
     return float(loop_rho(phi, lp.laws, delay, sch))
 
 
-def sampled_rho_grid(lp: Loop, delta: float, n, k_e, sample_time: float, delay: int
+def sampled_rho_grid(lp: SampledLoop, delta: float, n, k_e, sample_time: float, delay: int
                      ) -> tuple[np.ndarray, np.ndarray]:
     """``rho(Phi)`` on the grid ``n x k_e`` and the whole-sample n used per row.
 
@@ -579,7 +579,7 @@ def sampled_stability_map(model, *, delta: float, n, k_e, sample_time: float,
     whole-sample n used per row."""
     _sampled_args(sample_time, delay)
     k_h, k_pa = params.pop("k_h", None), params.pop("k_pa", 0.0)
-    lp = loop(model, preset, k_h=k_h, k_pa=k_pa, **params)
+    lp = sampled_loop(model, preset, k_h=k_h, k_pa=k_pa, **params)
     ns = np.atleast_1d(np.asarray(n, dtype=float)).ravel()
     sch = schedule(delta, float(ns[0]) if ns.size else 0.0, sample_time,
                    0.0 if delay is None else delay)

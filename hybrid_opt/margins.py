@@ -38,12 +38,12 @@ import scipy.optimize
 
 from hybrid_opt.lifted import (
     LiftedInputError,
-    Loop,
+    SampledLoop,
     check_size,
     delay_samples,
-    loop,
     loop_rho,
     period_map,
+    sampled_loop,
     schedule,
     step_stack_columns,
     stiffness_arg,
@@ -88,7 +88,7 @@ class Margins:
         return asdict(self)
 
 
-def _rho_cols(lp: Loop, P: np.ndarray, k_e: float | None, sch) -> np.ndarray:
+def _rho_cols(lp: SampledLoop, P: np.ndarray, k_e: float | None, sch) -> np.ndarray:
     """rho(Phi) at parameter columns ``P`` of one loop, one schedule, batched."""
     _, s = lp.at(k_e)
     p0, _ = lp.at(k_e)
@@ -100,11 +100,11 @@ def _rho_cols(lp: Loop, P: np.ndarray, k_e: float | None, sch) -> np.ndarray:
     return loop_rho(period_map(*mats, sch), lp.laws, sch.delay, sch)
 
 
-def _rho(lp: Loop, k_e: float | None, sch) -> float:
+def _rho(lp: SampledLoop, k_e: float | None, sch) -> float:
     return float(_rho_cols(lp, lp.p[:, None], k_e, sch)[0])
 
 
-def _critical_delay(lp: Loop, delta, n, k_e, ts, cap: int) -> tuple[int | None, int | None]:
+def _critical_delay(lp: SampledLoop, delta, n, k_e, ts, cap: int) -> tuple[int | None, int | None]:
     for d in range(cap + 1):
         check_size(lp.laws, d)
         sch = schedule(delta, n, ts, d * ts)
@@ -113,7 +113,7 @@ def _critical_delay(lp: Loop, delta, n, k_e, ts, cap: int) -> tuple[int | None, 
     return cap, None
 
 
-def gain_columns(lp: Loop, fixed: set[str], kps) -> np.ndarray:
+def gain_columns(lp: SampledLoop, fixed: set[str], kps) -> np.ndarray:
     """Parameter columns of ``lp`` at each ``K_p`` of ``kps``, the derived defaults not in
     ``fixed`` (``K_d = 1.4 sqrt(K_p m)`` ...) recomputed by their rule."""
     spec = lp.laws.spec
@@ -133,7 +133,7 @@ def gain_columns(lp: Loop, fixed: set[str], kps) -> np.ndarray:
     return P
 
 
-def _gain_crossings(lp: Loop, fixed: set[str], k_e, sch, kp_range, per_decade: int):
+def _gain_crossings(lp: SampledLoop, fixed: set[str], k_e, sch, kp_range, per_decade: int):
     lo, hi = kp_range
     grid = np.geomspace(lo, hi, max(16, int(math.ceil(per_decade * math.log10(hi / lo)))))
     g = _rho_cols(lp, gain_columns(lp, fixed, grid), k_e, sch) - 1.0
@@ -177,7 +177,7 @@ def _sample_time_candidates(delta, n_used, delay, P_max: int):
     return out
 
 
-def _max_sample_time(lp: Loop, delta, n, k_e, ts, delay: float, stable_here: bool):
+def _max_sample_time(lp: SampledLoop, delta, n, k_e, ts, delay: float, stable_here: bool):
     """(margin T_s, largest stable T_s of all, number of T_s checked) (module doc)."""
     ref = schedule(delta, n, ts, delay)
     cands = _sample_time_candidates(delta, ref.n, delay, 2 * ref.samples)
@@ -229,7 +229,7 @@ def margins(model, *, delta: float, n: float, k_e: float | None, sample_time: fl
     Margins
     """
     sch = schedule(delta, n, sample_time, delay)
-    lp = loop(model, preset, k_h=k_h, k_pa=k_pa, **params)
+    lp = sampled_loop(model, preset, k_h=k_h, k_pa=k_pa, **params)
     ke = stiffness_arg(lp, k_e)
     check_size(lp.laws, sch.delay)
     cap = DELAY_CAP if max_delay is None else delay_samples(max_delay, sch.sample_time)

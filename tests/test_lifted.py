@@ -152,9 +152,9 @@ def test_delay_without_sample_time_and_unsupported_models_are_refused():
     with pytest.raises(HybridOptError, match="supports"):
         spectral_radius("rigid-1dof-convex", delta=DELTA, n=0.5, k_e=1.0, sample_time=TS)
     with pytest.raises(HybridOptError, match="grid of"):
-        from hybrid_opt.lifted import loop, sampled_rho_grid
+        from hybrid_opt.lifted import sampled_loop, sampled_rho_grid
 
-        sampled_rho_grid(loop("rigid-1dof"), DELTA, np.linspace(0, 1, 10**5),
+        sampled_rho_grid(sampled_loop("rigid-1dof"), DELTA, np.linspace(0, 1, 10**5),
                          np.ones(10**6), TS, 0)
 
 
