@@ -80,7 +80,8 @@ def delayed(now: ca.SX, buf: ca.SX, update: ca.SX, nm: int,
 
 def zoh_apply(e: ca.SX, z: ca.SX, u: ca.SX) -> ca.SX:
     """``Phi z + Gamma [u; 1]``: the exact step of a linear plant under the held ``u``, with
-    ``e = [Phi, Gamma]`` column-major (:func:`hybrid_opt.simulate.run.zoh_discretisation`)."""
+    ``e = [Phi, Gamma]`` column-major
+    (:func:`hybrid_opt.simulate.discretise.zoh_discretisation`)."""
     nz, nu = z.numel(), u.numel()
     phi = ca.reshape(e[:nz * nz], nz, nz)
     gam = ca.reshape(e[nz * nz:], nz, nu + 1)
