@@ -5,8 +5,9 @@ printed as one line on stderr with exit status 2, never a traceback, and nothing
 written before the inputs have all been checked.
 
 One module per command (``models``, ``derive``, ``check``, ``simulate``, ``stability``
-with ``boundary``, ``design`` with one module per method, ``reproduce``); each parses its
-options, calls the public API and prints.  No module outside this package imports it.
+with ``boundary``, ``margins``, ``design`` with one module per method, ``reproduce``);
+each parses its options, calls the public API and prints.  No module outside this
+package imports it.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 
-from hybrid_opt.cli import check, derive, models, reproduce, simulate, stability
+from hybrid_opt.cli import check, derive, margins, models, reproduce, simulate, stability
 from hybrid_opt.cli import design as design_cmd
 from hybrid_opt.cli._args import Parser, SpecError, UsageError, parse_range, parse_set, parse_spec
 from symbolic.errors import HybridOptError
@@ -23,8 +24,8 @@ from symbolic.presets import get_preset
 __all__ = ["build_parser", "main", "UsageError", "SpecError", "parse_set", "parse_spec",
            "parse_range"]
 
-COMMANDS = ("models", "derive", "check", "stability", "boundary", "simulate", "design",
-            "reproduce")
+COMMANDS = ("models", "derive", "check", "stability", "boundary", "margins", "simulate",
+            "design", "reproduce")
 
 
 def build_parser() -> Parser:
@@ -36,6 +37,7 @@ def build_parser() -> Parser:
     check.add_parser(sub)
     simulate.add_parser(sub)
     stability.add_parsers(sub)
+    margins.add_parser(sub)
     design_cmd.add_parser(sub)
     reproduce.add_parser(sub)
     return p
