@@ -1,7 +1,8 @@
 """The models of the matrix route (:mod:`hybrid_opt.matrix_route`) and their resolution.
 
 ``ROUTES`` maps a model id to its :class:`hybrid_opt.matrix_route.Route`; a plug-in module
-(:mod:`hybrid_opt.matrix_rigid` ...) defines its routes and is listed here.
+(:mod:`hybrid_opt.matrix_rigid`, :mod:`hybrid_opt.matrix_flexible`) defines its routes and
+is listed here.
 :func:`matrix_model` gives a model's float matrices at resolved parameters,
 :func:`ke_family` the matrices as affine functions of a stiffness scale (the input of the
 batched evaluator :mod:`hybrid_opt.matrix_rho`).
@@ -13,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hybrid_opt.matrix_flexible import FLEXIBLE_ROUTES
 from hybrid_opt.matrix_rigid import RIGID_ROUTES
 from hybrid_opt.matrix_route import DerivationError, MatrixModel, Route, derive_matrices
 from symbolic.errors import HybridOptError
@@ -27,7 +29,7 @@ __all__ = ["ROUTES", "MAX_DOF", "KeFamily", "register", "matrix_model", "ke_fami
 MAX_DOF = MATRIX_MAX_DOF
 
 #: model id -> :class:`Route`
-ROUTES: dict[str, Route] = dict(RIGID_ROUTES)
+ROUTES: dict[str, Route] = {**RIGID_ROUTES, **FLEXIBLE_ROUTES}
 
 
 def register(route: Route) -> Route:

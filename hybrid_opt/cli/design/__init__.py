@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from hybrid_opt.cli._args import check_dof_option, check_outputs
 from hybrid_opt.design import DesignError
+from symbolic.models import FLEXIBLE_NDOF
 
 __all__ = ["IMPLEMENTED", "EXPORT_C", "add_parser", "cmd_design"]
 
@@ -102,6 +103,10 @@ def cmd_design(args) -> None:
 
 
 def _dispatch(args) -> None:
+    if args.model in FLEXIBLE_NDOF:  # the N-DOF flexible arm: its own Moore-Penrose design
+        from hybrid_opt.cli.design.flexible import cmd_flexible_design
+
+        return cmd_flexible_design(args)
     if args.method == "robust":
         from hybrid_opt.cli.design.robust import cmd_robust
 
