@@ -25,9 +25,9 @@ import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
 import scipy.linalg  # noqa: E402
 
+from hybrid_opt.digital.laws import model_laws  # noqa: E402
 from hybrid_opt.lifted import sampled_loop, sampled_rho_grid, schedule  # noqa: E402
 from hybrid_opt.margins import margins  # noqa: E402
-from hybrid_opt.simulate.laws import model_laws  # noqa: E402
 
 MODEL, PRESET = "rigid-1dof", "2.34"
 TS, DELTA, D = 1e-3, 0.05, 2

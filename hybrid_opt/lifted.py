@@ -6,7 +6,7 @@ sensor delay of ``d`` whole samples (thesis 2.8: x, xdot and F_ext delayed by 2 
 module gives the exact linear(ised) map of that loop over one switching period
 ``delta = P T_s``; the loop is stable iff ``rho(Phi) < 1``.
 
-Convention (the one the simulator runs, :func:`hybrid_opt.simulate.steps.sampled_step`)
+Convention (the one the simulator runs, :func:`hybrid_opt.digital.steps.sampled_step`)
 ----------------------------------------------------------------------------------------
 Samples ``t_k = k T_s``; a period starts at a sample. Its first ``P_i = P - P_a`` samples
 are impedance, its last ``P_a = round(n P)`` admittance (the whole-sample ``n`` actually
@@ -19,7 +19,7 @@ used is ``P_a / P``). At every sample ``k``:
    all delayed by ``d`` samples (``d = 0``: the current ones).
 2. **Reset** (only at the first admittance sample of the period, ``k mod P = P_i``,
    also at ``n = 1``): the reference ``w = (x_d, xdot_d)`` is set from ``y_{k-d}`` by the
-   model's continuity conditions on its actual laws (:mod:`hybrid_opt.simulate.laws`):
+   model's continuity conditions on its actual laws (:mod:`hybrid_opt.digital.laws`):
    the admittance command equals the impedance command at ``y_{k-d}``; for
    ``rigid-1dof`` and ``flexible-1dof`` its rate too, with the force rate
    ``dF_ext/dt = -k_e xdot_{k-d}`` (the controller's spring model with the true ``k_e``,
@@ -30,7 +30,7 @@ used is ``P_a / P``). At every sample ``k``:
    (5.24), (6.11) with the just-reset ``w``) on ``y_{k-d}`` gives ``u_k``; the controller
    holds ``u_k`` and the force reading ``F_{k-d}`` over ``[t_k, t_{k+1})`` (ZOH).
 4. **Advance.** The plant moves exactly under the held ``u_k`` (ZOH, augmented-matrix
-   ``expm``, :mod:`hybrid_opt.simulate.discretise`); in an admittance sample the
+   ``expm``, :mod:`hybrid_opt.digital.discretise`); in an admittance sample the
    reference ODE (2.10), (5.28), (6.12) moves exactly under the held ``F_{k-d}``
    (``w_{k+1} = Phi_r w + Gamma_r [F_{k-d}; 1]``, what a digital admittance filter runs);
    in an impedance sample the reference is held.
@@ -68,12 +68,12 @@ from functools import cache, lru_cache
 import casadi as ca
 import numpy as np
 
-from hybrid_opt.simulate.discretise import (
+from hybrid_opt.digital.discretise import (
     sample_vector,
     zoh_discretisation_stack,
 )
-from hybrid_opt.simulate.laws import GRAVITY_PARAM, SUPPORTED, ModelLaws, model_laws
-from hybrid_opt.simulate.steps import (
+from hybrid_opt.digital.laws import GRAVITY_PARAM, SUPPORTED, ModelLaws, model_laws
+from hybrid_opt.digital.steps import (
     N_ENV,
     n_sim,
     plant_linearisation,
@@ -231,7 +231,7 @@ class SampledLoop:
     """One model's digital loop at fixed parameters (everything but ``k_e`` and the grid).
 
     ``p`` and ``s`` are the sampled step's parameter and environment vectors
-    (:mod:`hybrid_opt.simulate.steps`); ``z_lin`` the plant's linearisation point.
+    (:mod:`hybrid_opt.digital.steps`); ``z_lin`` the plant's linearisation point.
     """
 
     model: str
@@ -385,7 +385,7 @@ def step_matrices(lp: SampledLoop, k_e: float | None, sample_time: float, delay:
     """The per-sample maps ``(A_imp, R, A_adm)`` at ``k_e`` (module doc); with ``affine``
     also their offsets ``(c_imp, c_R, c_adm)`` (``X -> A X + c`` about the linearisation
     point) and that point, from the same ``e`` the simulator uses
-    (:func:`hybrid_opt.simulate.discretise.sample_vector`)."""
+    (:func:`hybrid_opt.digital.discretise.sample_vector`)."""
     if not affine:
         return tuple(m[0] for m in step_stack(lp, [k_e], sample_time, delay))
     p, s = lp.at(k_e)

@@ -200,33 +200,33 @@ def graph():
     return mods, edges, private
 
 
-@MERGED
+
 def test_no_import_cycles(graph):
     _, edges, _ = graph
     found = cycles(edges)
     assert not found, "import cycles:\n" + "\n".join(" -> ".join(c) for c in found)
 
 
-@MERGED
+
 def test_layers_point_one_way(graph):
     mods, edges, _ = graph
     bad = upward(edges, mods)
     assert not bad, "upward imports:\n" + "\n".join(bad)
 
 
-@MERGED
+
 def test_no_private_names_across_modules(graph):
     _, _, private = graph
     assert not private, "private names imported across modules:\n" + "\n".join(private)
 
 
-@MERGED
+
 def test_argparse_print_exit_only_in_cli():
     ui, _ = ui_calls(modules())
     assert not ui, "UI code outside hybrid_opt/cli/:\n" + "\n".join(ui)
 
 
-@MERGED
+
 def test_no_matplotlib_use_in_the_package():
     _, mpl = ui_calls(modules())
     assert not mpl, "matplotlib.use in the package:\n" + "\n".join(mpl)

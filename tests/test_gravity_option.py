@@ -13,8 +13,8 @@ import pytest
 from scipy.optimize import brentq
 
 from hybrid_opt.cli import main
+from hybrid_opt.digital.laws import CONTROLLER_GRAVITY, model_laws
 from hybrid_opt.simulate import kernels, simulate
-from hybrid_opt.simulate.laws import CONTROLLER_GRAVITY, model_laws
 from hybrid_opt.simulate.options import SimulationInputError
 from symbolic.models import get_spec
 from symbolic.numeric import resolve

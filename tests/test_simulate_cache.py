@@ -9,9 +9,9 @@ import pytest
 
 from hybrid_opt import codegen
 from hybrid_opt.codegen import NoCompilerWarning, find_compiler
+from hybrid_opt.digital.steps import ideal_step, sampled_step
 from hybrid_opt.simulate import kernels, simulate
 from hybrid_opt.simulate import run as run_mod
-from hybrid_opt.simulate.steps import ideal_step, sampled_step
 
 needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 
@@ -142,7 +142,7 @@ GOLDEN = {
 
 
 #: the sampled hybrid / admittance runs integrate the reference exactly under the held force
-#: since issue 11 (``simulate.discretise``); the goldens used dp5 substeps, which agree to
+#: since issue 11 (``digital.discretise``); the goldens used dp5 substeps, which agree to
 #: about 1e-11 relative: these cases are checked to 1e-9, the others to 1e-12
 EXACT_REFERENCE = {"rigid_exact_delay", "rigid_noise", "lwr_hybrid", "pd_surface_friction",
                    "admittance_trunc"}

@@ -12,8 +12,9 @@ shadowing each other (``import hybrid_opt.simulate as sim`` still gives the pack
 import sys
 import types
 
+from hybrid_opt.digital.laws import SUPPORTED, UnsupportedModelError, model_laws
+
 from .api import simulate
-from .laws import SUPPORTED, UnsupportedModelError, model_laws
 from .options import Options, SimulationDivergedError, SimulationInputError
 from .result import SimulationResult
 

@@ -1,6 +1,6 @@
 """Accumulated step functions: built once, compiled to C once, fed by numpy buffers.
 
-A step function ``(X, [c,] *static) -> (X1, y)`` (:mod:`hybrid_opt.simulate.steps`) is
+A step function ``(X, [c,] *static) -> (X1, y)`` (:mod:`hybrid_opt.digital.steps`) is
 accumulated over :data:`CHUNK` steps by ``mapaccum`` and wrapped so that the static inputs
 (parameters ``p``, simulation vector ``s``, discretisation ``e``) are plain vectors, not
 repeated per step. The wrapper is compiled by :func:`hybrid_opt.codegen.compiled` (C, kept
@@ -25,8 +25,7 @@ import casadi as ca
 import numpy as np
 
 from hybrid_opt.codegen import compiled
-
-from . import steps as _steps
+from hybrid_opt.digital import steps as _steps
 
 #: steps per kernel call
 CHUNK = 256

@@ -8,10 +8,11 @@ from functools import cache, lru_cache
 
 import casadi as ca
 
-from .integrators import integrate
+from hybrid_opt.digital.integrators import integrate
+from hybrid_opt.digital.steps import delayed, zoh_apply
+
 from .kernels import Accumulator, compile_disabled
 from .ndof_laws import NdofLaws, ndof_laws
-from .steps import delayed, zoh_apply
 
 # --------------------------------------------------------------------------------------
 # step functions; s = [K_e (n^2, row-major), rest (n), b, c, u_max]

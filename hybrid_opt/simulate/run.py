@@ -3,7 +3,7 @@
 The hybrid controller (2.13) runs impedance for ``(1 - n) delta`` then admittance for
 ``n delta`` each period; at every impedance -> admittance switch (also at ``n = 1``) the
 reference is reset by the model's continuity conditions on the actual laws
-(:mod:`hybrid_opt.simulate.laws`); at admittance -> impedance nothing jumps (``S_ia``
+(:mod:`hybrid_opt.digital.laws`); at admittance -> impedance nothing jumps (``S_ia``
 keeps the plant states). In impedance phases the reference states are held.
 
 Cost of a call: the step functions are built, accumulated and compiled once per model and
@@ -22,15 +22,22 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from symbolic.numeric import resolve
-
-from .discretise import (
+from hybrid_opt.digital.discretise import (
     plant_matrices,
     sample_vector,
     zoh_discretisation,  # noqa: F401  (re-exported: ndof imports it here)
 )
+from hybrid_opt.digital.laws import ModelLaws, model_laws
+from hybrid_opt.digital.steps import (
+    N_ENV,
+    closed_loop_jacobians,
+    ideal_jacobian,
+    n_sim,
+    rest_newton,
+)
+from symbolic.numeric import resolve
+
 from .kernels import accumulator
-from .laws import ModelLaws, model_laws
 from .metrics import run_metrics
 from .options import Options, SimulationInputError
 from .options import coerce_options as _options
@@ -38,13 +45,6 @@ from .result import SimulationResult
 from .schedule import check_divergence as _check_divergence
 from .schedule import divergence_time, switch_schedule
 from .schedule import step_grid as _grid
-from .steps import (
-    N_ENV,
-    closed_loop_jacobians,
-    ideal_jacobian,
-    n_sim,
-    rest_newton,
-)
 
 #: target |lambda_max| h of the automatic substep choice
 STEP_TARGET = 0.05
@@ -177,7 +177,7 @@ def _sampled_plant(model: str, zk: bytes, pk: bytes, sk: bytes, dt: float,
                    exact: bool) -> tuple[float, np.ndarray]:
     """(spectral radius of the linearised plant at z0, ``e`` of the sampled step:
     the plant's ``[Phi, Gamma]`` or zeros, then the reference's exact ``[Phi_r, Gamma_r]``,
-    :func:`hybrid_opt.simulate.discretise.sample_vector`)."""
+    :func:`hybrid_opt.digital.discretise.sample_vector`)."""
     z, p, s = np.frombuffer(zk), np.frombuffer(pk), np.frombuffer(sk)
     a, _, _ = plant_matrices(model, z, p, s)
     return _rho([a]), _frozen(sample_vector(model, z, p, s, dt, exact))

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .laws import ModelLaws
+from hybrid_opt.digital.laws import ModelLaws
+
 from .options import Options, SimulationDivergedError, whole
 
 __all__ = ["DIVERGENCE_FACTOR", "step_grid", "switch_schedule", "check_divergence",

@@ -6,7 +6,7 @@ augmented matrix exponential (Van Loan) ``expm([[A, B, c], [0, 0, 0]] T_s) = [[P
 [0, I]]``; the controller's reference ODE ``wdot = A_r w + b_r F + c_r`` (2.10), (5.28),
 (6.12) moves exactly in the same way under the held force reading ``F``: the ZOH
 discretisation a real admittance filter runs. :func:`sample_vector` packs both into the
-``e`` input of :func:`hybrid_opt.simulate.steps.sampled_step`.
+``e`` input of :func:`hybrid_opt.digital.steps.sampled_step`.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ def zoh_discretisation(a: np.ndarray, b: np.ndarray, c0: np.ndarray, dt: float) 
     """``e = [Phi, Gamma]`` (column-major) of ``zdot = a z + b u + c0`` with ``u`` held over
     ``dt``: ``z(dt) = Phi z + Gamma [u; 1]``, from the augmented matrix exponential
     ``expm([[a, b, c0], [0, 0, 0]] dt) = [[Phi, Gamma], [0, I]]`` (applied by
-    :func:`hybrid_opt.simulate.steps.zoh_apply`)."""
+    :func:`hybrid_opt.digital.steps.zoh_apply`)."""
     nz = a.shape[0]
     gam = np.column_stack([np.reshape(b, (nz, -1)), np.reshape(c0, (nz, 1))])
     aug = np.zeros((nz + gam.shape[1], nz + gam.shape[1]))
@@ -59,7 +59,7 @@ def reference_discretisation(model: str, p: np.ndarray, dt: float) -> np.ndarray
 def plant_matrices(model: str, z: np.ndarray, p: np.ndarray,
                    s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(A, B, c)`` of the plant with the spring environment linearised at ``z``
-    (:func:`hybrid_opt.simulate.steps.plant_linearisation`)."""
+    (:func:`hybrid_opt.digital.steps.plant_linearisation`)."""
     a, b, c0 = plant_linearisation(model)(z, 0.0, p, s)
     return np.array(a, dtype=float), np.array(b, dtype=float), np.array(c0, dtype=float)
 

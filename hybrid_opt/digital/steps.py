@@ -12,7 +12,7 @@ Environment and simulation parameters travel in a vector ``s``:
   force reading for the sample (ZOH); the plant is advanced by ``e = [Phi, Gamma, ...]``
   (exact discretisation of a linear plant) or by Runge-Kutta substeps, and in admittance
   the reference ODE exactly under the held force by the rest of ``e``, ``[Phi_r,
-  Gamma_r]`` (:func:`hybrid_opt.simulate.discretise.sample_vector`). This step is the
+  Gamma_r]`` (:func:`hybrid_opt.digital.discretise.sample_vector`). This step is the
   one definition of the digital loop's per-sample map: :mod:`hybrid_opt.lifted` builds
   the lifted period map from its Jacobian.
 * ``ideal_step(X, p, s)``: the desired impedance (2.2), (5.4), (6.12) on the link states.
@@ -81,7 +81,7 @@ def delayed(now: ca.SX, buf: ca.SX, update: ca.SX, nm: int,
 def zoh_apply(e: ca.SX, z: ca.SX, u: ca.SX) -> ca.SX:
     """``Phi z + Gamma [u; 1]``: the exact step of a linear plant under the held ``u``, with
     ``e = [Phi, Gamma]`` column-major
-    (:func:`hybrid_opt.simulate.discretise.zoh_discretisation`)."""
+    (:func:`hybrid_opt.digital.discretise.zoh_discretisation`)."""
     nz, nu = z.numel(), u.numel()
     phi = ca.reshape(e[:nz * nz], nz, nz)
     gam = ca.reshape(e[nz * nz:], nz, nu + 1)
