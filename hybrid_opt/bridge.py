@@ -257,10 +257,13 @@ def model_function(model_id: str) -> ModelFunction:
 
 def ndof_model_function(model_id: str, *, preset: str | None = None,
                         overrides: dict[str, object] | None = None,
-                        dof: int | None = None) -> tuple[ModelFunction, dict[str, object]]:
+                        dof: int | None = None,
+                        ke_shape=None) -> tuple[ModelFunction, dict[str, object]]:
     """An N-DOF model's matrices as an affine CasADi function of a scalar stiffness.
 
-    The environment stiffness is ``k_e I`` (a scalar multiple of the identity); every other
+    The environment stiffness is ``k_e I`` (a scalar multiple of the identity), or
+    ``k_e ke_shape`` with ``ke_shape`` a given PSD matrix (``J^T K J`` of a Cartesian
+    stiffness, :mod:`hybrid_opt.robots`); every other
     parameter is fixed at its resolved value.  The matrices of
     :func:`symbolic.numeric.numeric_model` at ``k_e = 0`` and ``k_e = 1`` define
     ``M(k_e) = M(0) + k_e (M(1) - M(0))``; the result is checked against ``k_e = 1e4``.
@@ -272,6 +275,8 @@ def ndof_model_function(model_id: str, *, preset: str | None = None,
     preset, overrides, dof
         As for :func:`symbolic.numeric.numeric_model`; a ``k_e`` override is ignored
         (``k_e`` becomes the function's input).
+    ke_shape : array_like, optional
+        The stiffness matrix at ``k_e = 1`` (default the identity).
 
     Returns
     -------
@@ -286,9 +291,10 @@ def ndof_model_function(model_id: str, *, preset: str | None = None,
     ov = {k: v for k, v in (overrides or {}).items() if k != "k_e"}
     mats = {}
     values = None
+    shape = 1.0 if ke_shape is None else np.asarray(ke_shape, dtype=float)
     for s in (0.0, 1.0, 1e4):
-        values, derived, m = numeric_model(model_id, preset=preset, overrides={**ov, "k_e": s},
-                                           dof=dof)
+        values, derived, m = numeric_model(model_id, preset=preset,
+                                           overrides={**ov, "k_e": s * shape}, dof=dof)
         mats[s] = m
     base, one, big = mats[0.0], mats[1.0], mats[1e4]
     slope = {k: one[k] - base[k] for k in base}

@@ -18,6 +18,7 @@ import sympy as sp
 
 import symbolic
 from hybrid_opt.cache import atomic_write_text, cache_dir, emit_text, key
+from hybrid_opt.cli_robot import add_robot_arguments, merge, robot_setup
 from symbolic.errata import LedgerRow, counts, ledger
 from symbolic.errors import HybridOptError
 from symbolic.models import MODELS, NDOF, check_model_id, get_derived, get_spec
@@ -129,8 +130,9 @@ def _latex_name(name: str) -> str:
 
 def cmd_derive(args) -> None:
     check_model_id(args.model)
-    overrides = parse_set(args.set)
-    dof = args.dof
+    arm = robot_setup(args, args.model)
+    overrides = merge(arm, parse_set(args.set), ke="value")
+    dof = args.dof if arm is None else arm.dof
     if args.symbolic and (args.preset or overrides):
         raise UsageError("--symbolic cannot be combined with --preset or --set")
     if args.symbolic:
@@ -248,6 +250,7 @@ def _add_simulate_parser(sub) -> None:
     s.add_argument("--json", nargs="?", const="-", metavar="F")
     s.add_argument("--csv", metavar="F")
     s.add_argument("--plot", metavar="F")
+    add_robot_arguments(s)
     s.set_defaults(func=cmd_simulate)
 
 
@@ -278,7 +281,8 @@ def cmd_simulate(args) -> None:
     from hybrid_opt.simulate.output import plot, to_csv, to_json
 
     check_model_id(args.model)
-    overrides = parse_set(args.set)
+    arm = robot_setup(args, args.model)
+    overrides = merge(arm, parse_set(args.set), ke="shape")
     options: dict[str, object] = {
         "sample_time": args.sample_time, "delay": args.delay, "noise": args.noise,
         "seed": args.seed, "x0": args.x0, "x_init": args.x_init, "m_hat": args.m_hat,
@@ -288,6 +292,10 @@ def cmd_simulate(args) -> None:
         if args.model not in NDOF:
             raise UsageError(f"--dof applies to the N-DOF models only, not {args.model}")
         options["dof"] = args.dof
+    if arm is not None:
+        options |= {"dof": arm.dof, "ke_shape": overrides.pop("ke_shape", None)}
+        if args.model == "rigid-ndof-nonlinear":
+            options["arm"] = arm.plant
     if args.friction is not None:
         options["friction"] = _numbers(args.friction, "--friction", 2)
     if args.saturation is not None:
@@ -384,6 +392,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--format", choices=["text", "latex", "json"], default="text")
     d.add_argument("--symbolic", action="store_true",
                    help="SymPy expressions instead of numbers (slow for N-DOF with dof > 2)")
+    add_robot_arguments(d)
     d.set_defaults(func=cmd_derive)
 
     c = sub.add_parser("check", help="the errata ledger: printed against derived, per entry")

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from hybrid_opt.cache import atomic_write_text, emit_text
+from hybrid_opt.cli_robot import add_robot_arguments
 from hybrid_opt.monodromy import validate_inputs
 from hybrid_opt.spec import SpecError, parse_range, parse_spec
 from hybrid_opt.stability import analyse_point, boundary, spectral_radius, stability_map
@@ -48,8 +49,11 @@ def _check_outputs(args) -> None:
 
 def _params(args):
     from hybrid_opt.cli import parse_set
+    from hybrid_opt.cli_robot import merge, robot_setup
 
-    return parse_set(args.set)
+    arm = robot_setup(args, args.model)
+    params = merge(arm, parse_set(args.set), ke="shape")
+    return params if arm is None else params | {"dof": arm.dof}
 
 
 def _float(v):
@@ -250,6 +254,7 @@ def add_parsers(sub) -> None:
     s.add_argument("--json", nargs="?", const="-", default=None, metavar="F")
     s.add_argument("--csv", metavar="F")
     s.add_argument("--plot", metavar="F")
+    add_robot_arguments(s)
     s.set_defaults(func=cmd_stability)
 
     b = sub.add_parser("boundary", help="every stability crossing in k_e, per n")
@@ -261,6 +266,7 @@ def add_parsers(sub) -> None:
     b.add_argument("--set", action="append", metavar="NAME=VALUE")
     b.add_argument("--json", nargs="?", const="-", default=None, metavar="F")
     b.add_argument("--plot", metavar="F")
+    add_robot_arguments(b)
     b.set_defaults(func=cmd_boundary)
 
 

@@ -75,15 +75,20 @@ def _context(model, preset: str | None, params: dict) -> _Ctx:
     check_model_id(model_id)
     params = dict(params)
     dof = params.pop("dof", None)
+    ke_shape = params.pop("ke_shape", None)  # k_e J^T K J (hybrid_opt.robots)
     for name in ("n", "k_e", "delta"):
         if name in params:
             raise StabilityInputError(f"{name} is an argument of its own, not a parameter")
     if model_id in NDOF:
         mf, values = ndof_model_function(model_id, preset=preset, overrides=params,
-                                         dof=None if dof is None else int(dof))
+                                         dof=None if dof is None else int(dof),
+                                         ke_shape=ke_shape)
         return _Ctx(model_id, mf, np.zeros(1), values, 0, None)
     if dof not in (None, 1):
         raise HybridOptError(f"model {model_id} has one degree of freedom; dof must be 1")
+    if ke_shape is not None:
+        raise HybridOptError(f"a stiffness matrix (ke_shape) needs an N-DOF model, not "
+                             f"{model_id}")
     mf = model_function(model_id)
     spec = get_derived(model_id).spec
     values = resolve(spec, preset, params)

@@ -77,6 +77,9 @@ def add_parser(sub) -> None:
     d.add_argument("--export-c", default=None, metavar="DIR",
                    help="kpa: write the online reset u_h + u_p as standalone C + harness")
     d.add_argument("--json", nargs="?", const="-", default=None, metavar="FILE")
+    from hybrid_opt.cli_robot import add_robot_arguments
+
+    add_robot_arguments(d)
     d.set_defaults(func=cmd_design)
 
 
@@ -140,6 +143,7 @@ def _row_em(r) -> dict:
 def cmd_design(args) -> None:
     """``hybrid-opt design``: K_h or K_ei at each point of the ``--n`` x ``--ke`` grid."""
     from hybrid_opt.cli import parse_set
+    from hybrid_opt.cli_robot import merge, robot_setup
     from hybrid_opt.design import eigen_match_gain, moore_penrose_gain
 
     if args.method not in IMPLEMENTED:
@@ -215,7 +219,7 @@ def cmd_design(args) -> None:
     if args.json not in (None, "-") and not Path(args.json).resolve().parent.is_dir():
         raise SpecError(f"--json: folder of {args.json!r} does not exist")
     check_plot(args)
-    params = parse_set(args.set)
+    params = merge(robot_setup(args, args.model), parse_set(args.set), ke="shape")
     ctx = context(args.model, args.preset, params)
     if gamma:
         from hybrid_opt.design.gamma import cmd_gamma

@@ -115,16 +115,19 @@ def _dof(value) -> int:
 
 
 def _parameters(laws: NdofLaws, k_e: float, preset: str | None, overrides: dict,
-                q0: np.ndarray, m_hat: float,
-                gravity_compensation: bool) -> tuple[dict, np.ndarray]:
-    """Resolved model parameters (``K_e = k_e I``) with the arm's, and the vector ``p``."""
+                q0: np.ndarray, m_hat: float, gravity_compensation: bool,
+                ke_shape: np.ndarray | None = None) -> tuple[dict, np.ndarray]:
+    """Resolved model parameters (``K_e = k_e I`` or ``k_e ke_shape``) with the arm's, and
+    the vector ``p``."""
     over = dict(overrides)
     arm = dict(ARM_DEFAULTS)
     for name in list(over):
         if name in ARM_DEFAULTS:
-            if not laws.arm_names:
+            if name not in laws.arm_names:
                 raise NdofInputError(f"{name} is a parameter of the two-link arm of "
-                                     "rigid-ndof-nonlinear only")
+                                     "rigid-ndof-nonlinear only (not of an arm from a URDF)"
+                                     if laws.arm_names else f"{name} is a parameter of the "
+                                     "two-link arm of rigid-ndof-nonlinear only")
             arm[name] = over.pop(name)
     for name, v in arm.items():
         try:
@@ -133,13 +136,13 @@ def _parameters(laws: NdofLaws, k_e: float, preset: str | None, overrides: dict,
             raise NdofInputError(f"{name} must be a number, got {v!r}") from None
         if not (math.isfinite(arm[name]) and (arm[name] > 0 or name == "g")):
             raise NdofInputError(f"arm parameter {name} must be > 0, got {v!r}")
-    over["k_e"] = k_e  # K_e = k_e I, (4.10)
+    over["k_e"] = k_e if ke_shape is None else k_e * ke_shape  # K_e = k_e I, (4.10)
     values = resolve(laws.spec, preset, over)
     p = [np.asarray(values[nm], dtype=float).ravel() for nm in laws.param_names]
     arm[CONTROLLER_GRAVITY] = arm["g"] if gravity_compensation else 0.0
     p += [q0, [m_hat], [arm[k] for k in laws.arm_names]]
     if laws.arm_names:
-        values |= {k: arm[k] for k in ARM_DEFAULTS}
+        values |= {k: arm[k] for k in ARM_DEFAULTS if k in laws.arm_names}
     elif not gravity_compensation:
         raise NdofInputError("gravity_compensation=False needs a model with gravity "
                              f"(rigid-ndof-nonlinear); {laws.model_id} has none")
@@ -208,7 +211,14 @@ def simulate_ndof(model: str, *, controller: str, n: float, delta: float, k_e: f
     "exact" insists on it (:class:`NdofInputError` otherwise), "rk" uses Runge-Kutta.
     """
     dof = _dof(options.pop("dof", None))
-    laws = ndof_laws(model, dof)
+    arm = options.pop("arm", None)
+    ke_shape = options.pop("ke_shape", None)
+    if ke_shape is not None:
+        ke_shape = np.asarray(ke_shape, dtype=float)
+        if ke_shape.shape != (dof, dof):
+            raise NdofInputError(f"ke_shape must be a {dof}x{dof} matrix, got shape "
+                                 f"{ke_shape.shape}")
+    laws = ndof_laws(model, dof, arm)
     m_hat = options.pop("m_hat", None)
     m_hat = 1.0 if m_hat is None else float(m_hat)
     if not (math.isfinite(m_hat) and m_hat > 0):
@@ -233,7 +243,7 @@ def simulate_ndof(model: str, *, controller: str, n: float, delta: float, k_e: f
                              "plant = auto or rk")
     exact = linear and o.plant != "rk"
     values, p = _parameters(laws, o.k_e, preset, dict(overrides or {}), q0, m_hat,
-                            getattr(o, "gravity_compensation", True))
+                            getattr(o, "gravity_compensation", True), ke_shape)
     kmat = np.zeros((dof, dof)) if o.environment == "free" else np.asarray(values["k_e"])
     s = np.concatenate([kmat.ravel(), rest, list(o.friction), [o.saturation]])
     grid = _grid(o, None)  # the 1-DOF schedule: it needs no model
@@ -241,12 +251,12 @@ def simulate_ndof(model: str, *, controller: str, n: float, delta: float, k_e: f
     t = np.arange(steps + 1) * o.dt
     z0 = np.concatenate([q_init, np.zeros(dof)])
     w0 = z0.copy()
-    jac = [np.array(a) for a in jacobians(model, dof)(np.concatenate([z0, w0]), p, s)]
+    jac = [np.array(a) for a in jacobians(model, dof, arm)(np.concatenate([z0, w0]), p, s)]
     need_ideal = metrics or o.controller == "ideal"
     ideal = None
     if need_ideal:
         sub = substeps_for(o, _rho([jac[3]]))
-        Xs, _ = kernel("ideal", model, dof, o.dt, sub, o.method).run(z0, (p, s), n=steps)
+        Xs, _ = kernel("ideal", model, dof, o.dt, sub, o.method, arm).run(z0, (p, s), n=steps)
         ideal = np.column_stack([z0, Xs.T])
     scale = max(1.0, *np.abs(q0), *np.abs(q_init), *np.abs(rest))
     params = dict(values) | {f.name: getattr(o, f.name) for f in fields(Options)
@@ -263,7 +273,7 @@ def simulate_ndof(model: str, *, controller: str, n: float, delta: float, k_e: f
         if o.continuous:
             X0 = np.concatenate([z0, w0])
             kern = kernel("continuous", model, dof, o.dt, substeps_for(o, _rho(jac[:2])),
-                          o.method)
+                          o.method, arm)
             Xs, Ys = kern.run(X0, (p, s), np.column_stack([grid["mode"], grid["reset"]]))
         else:
             f_init = -kmat @ (q_init - rest)
@@ -286,7 +296,8 @@ def simulate_ndof(model: str, *, controller: str, n: float, delta: float, k_e: f
                 noise[2 * dof:] *= o.noise
                 noise[:, grid["update"] == 0] = 0.0
                 c[:, 3:] = noise.T
-            kern = kernel("sampled", model, dof, o.dt, sub, o.method, grid["delay"], exact)
+            kern = kernel("sampled", model, dof, o.dt, sub, o.method, grid["delay"], exact,
+                          arm)
             Xs, Ys = kern.run(X0, (p, s, e), c)
         X = np.column_stack([X0[:4 * dof], Xs[:, :4 * dof].T])
         Y = np.ascontiguousarray(Ys.T)

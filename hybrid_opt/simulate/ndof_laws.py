@@ -116,14 +116,43 @@ def _undefined(spec: ModelSpec, q: list, qd: list, scale: sp.Expr,
     return out
 
 
+def _arm_symbols(spec: ModelSpec, q: list, qd: list, tag: str, arm, z: ca.SX,
+                 g: ca.SX) -> tuple[dict, dict]:
+    """The nonlinear spec's M_ij(q), C_ij(q, qdot), G_i(q) -> symbols, and those symbols ->
+    the arm's ``SX`` at ``(q* + q, qdot)`` (``arm.functions``) with gravity ``g``."""
+    n = spec.dof
+    M, C, G = arm.functions(z[:n], z[n:], g)
+    subs: dict = {}
+    sx: dict = {}
+    for i in range(n):
+        s_g = sp.Symbol(f"arm_{tag}_G_{i + 1}", real=True)
+        subs[sp.Function(f"G_{i + 1}")(*q)], sx[s_g] = s_g, G[i]
+        for j in range(n):
+            a, b = min(i, j), max(i, j)
+            s_m = sp.Symbol(f"arm_{tag}_M_{a + 1}{b + 1}", real=True)
+            s_c = sp.Symbol(f"arm_{tag}_C_{i + 1}{j + 1}", real=True)
+            subs[sp.Function(f"M_{a + 1}{b + 1}")(*q)], sx[s_m] = s_m, M[a, b]
+            subs[sp.Function(f"C_{i + 1}{j + 1}")(*q, *qd)], sx[s_c] = s_c, C[i, j]
+    return subs, sx
+
+
 @cache
-def ndof_laws(model_id: str, dof: int) -> NdofLaws:
-    """Build (once per process and ``dof``) the CasADi functions of an N-DOF model."""
+def ndof_laws(model_id: str, dof: int, arm=None) -> NdofLaws:
+    """Build (once per process, ``dof`` and ``arm``) the CasADi functions of an N-DOF model.
+
+    ``arm`` (``rigid-ndof-nonlinear`` only): an :class:`hybrid_opt.robots.ArmPlant`, whose
+    ``M(q)``, ``C(q, qdot)``, ``g(q)`` replace the planar two-link arm (parameters ``g``
+    only; the controller's mass matrix is ``m_hat M(q)``, its gravity ``g_controller``).
+    """
     if model_id not in NDOF:
         raise NdofInputError(f"{model_id} is not an N-DOF model ({', '.join(sorted(NDOF))})")
     spec = get_spec(model_id, dof)
     nonlinear = model_id == "rigid-ndof-nonlinear"
-    if nonlinear and dof != 2:
+    if arm is not None and (not nonlinear or arm.dof != dof):
+        raise NdofInputError(f"an arm's M(q), C(q, qdot), g(q) are the plant of "
+                             f"rigid-ndof-nonlinear with dof = {arm.dof}, not {model_id} "
+                             f"with dof = {dof}")
+    if nonlinear and arm is None and dof != 2:
         raise NdofInputError(f"simulate {model_id} needs dof = 2 (its plant is a planar "
                              f"two-link arm), got dof = {dof}")
     n = dof
@@ -134,7 +163,10 @@ def ndof_laws(model_id: str, dof: int) -> NdofLaws:
     rqd = [c.vel for c in spec.reference.coords]
     mats = [p for p in spec.params if p.is_matrix]
     m_hat = sp.Symbol("m_hat", positive=True)
+    plant_arm = arm
     arm = {k: sp.Symbol(k, positive=True) for k in ARM_DEFAULTS} if nonlinear else {}
+    if plant_arm is not None:
+        arm = {"g": sp.Symbol("g", real=True)}
     if nonlinear:  # the controller's gravity: g, or 0 without gravity compensation
         arm[CONTROLLER_GRAVITY] = sp.Symbol(CONTROLLER_GRAVITY, real=True)
     q0 = [sp.Symbol(f"q_0_{i + 1}", real=True) for i in range(n)]
@@ -158,7 +190,16 @@ def ndof_laws(model_id: str, dof: int) -> NdofLaws:
                                                            enumerate(spec.control)}
     table |= {s: fdd[i] for i, s in enumerate(qdd)}
 
-    if nonlinear:
+    def p_arm(k: int) -> ca.SX:  # the plant's (0) and the controller's (1) gravity
+        return p[base + n + 1 + k]
+
+    if plant_arm is not None:  # M, C, G -> symbols that stand for the arm's SX
+        true_subs, true_sx = _arm_symbols(spec, q, qd, "true", plant_arm, z, p_arm(0))
+        est_subs, est_sx = _arm_symbols(spec, q, qd, "hat", plant_arm, z, p_arm(1))
+        est_subs = {k: (m_hat * v if str(k.func).startswith("M_") else v)
+                    for k, v in est_subs.items()}
+        table |= true_sx | est_sx
+    elif nonlinear:
         true_subs = _undefined(spec, q, qd, sp.Integer(1), arm)
         est_subs = _undefined(spec, q, qd, m_hat, arm | {"g": arm[CONTROLLER_GRAVITY]})
     else:

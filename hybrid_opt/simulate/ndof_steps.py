@@ -46,12 +46,12 @@ def _symbols(laws: NdofLaws, nx: int, nc: int | None):
 
 @cache
 def continuous_step(model_id: str, dof: int, dt: float, substeps: int,
-                    method: str) -> ca.Function:
+                    method: str, arm=None) -> ca.Function:
     """``(X = [z; w], c = [mode, reset], p, s) -> (X1, y)``: laws inside the integrator.
 
     ``y = [tau, tau_i, tau_a, tau_a before the reset, tau_ext]`` at the step's start.
     """
-    laws = ndof_laws(model_id, dof)
+    laws = ndof_laws(model_id, dof, arm)
     n = dof
     X, c, p, s = _symbols(laws, 4 * n, 2)
     mode, reset = c[0], c[1]
@@ -78,7 +78,7 @@ def continuous_step(model_id: str, dof: int, dt: float, substeps: int,
 
 @cache
 def sampled_step(model_id: str, dof: int, dt: float, substeps: int, method: str,
-                 delay: int, exact: bool) -> ca.Function:
+                 delay: int, exact: bool, arm=None) -> ca.Function:
     """``(X = [z; w; tau_held; f_held; buffer], c = [mode, reset, update, noise], p, s, e)``.
 
     At an update the controller samples the (delayed, noisy) ``q, qdot, tau_ext``, resets
@@ -86,7 +86,7 @@ def sampled_step(model_id: str, dof: int, dt: float, substeps: int, method: str,
     advanced under the held command by ``e = [Phi, Gamma]`` (``exact``, a linear plant) or
     by Runge-Kutta substeps (``e`` unused). ``y = [tau, tau_ext]``.
     """
-    laws = ndof_laws(model_id, dof)
+    laws = ndof_laws(model_id, dof, arm)
     n = dof
     nm = 3 * n
     X, c, p, s = _symbols(laws, 6 * n + delay * nm, 3 + nm)
@@ -131,9 +131,10 @@ def plant_linearisation(model_id: str, dof: int) -> ca.Function:
 
 
 @cache
-def ideal_step(model_id: str, dof: int, dt: float, substeps: int, method: str) -> ca.Function:
+def ideal_step(model_id: str, dof: int, dt: float, substeps: int, method: str,
+               arm=None) -> ca.Function:
     """The desired impedance (4.2) / (4.36) with the environment, on ``(q, qdot)``."""
-    laws = ndof_laws(model_id, dof)
+    laws = ndof_laws(model_id, dof, arm)
     n = dof
     X, _, p, s = _symbols(laws, 2 * n, None)
     X1 = integrate(lambda Y: laws.reference(Y, _env(Y[:n], s, n), p), X, dt, substeps, method)
@@ -142,10 +143,10 @@ def ideal_step(model_id: str, dof: int, dt: float, substeps: int, method: str) -
 
 
 @cache
-def jacobians(model_id: str, dof: int) -> ca.Function:
+def jacobians(model_id: str, dof: int, arm=None) -> ca.Function:
     """``(X = [z; w], p, s) ->`` Jacobians of the impedance and admittance closed loops, of
     the plant alone (``u`` fixed) and of the ideal dynamics, for the substep choice."""
-    laws = ndof_laws(model_id, dof)
+    laws = ndof_laws(model_id, dof, arm)
     n = dof
     X, _, p, s = _symbols(laws, 4 * n, None)
     z, w = X[:2 * n], X[2 * n:]
