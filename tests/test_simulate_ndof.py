@@ -172,7 +172,7 @@ def test_controller_without_gravity_compensation_misses_the_ideal(vm_env):
 
 
 @pytest.mark.parametrize("model, kw, error, words", [
-    ("rigid-ndof-linear", dict(dof=7), HybridOptError, "dof must be an integer in 1..6"),
+    ("rigid-ndof-linear", dict(dof=13), HybridOptError, "dof must be an integer in 1..12"),
     ("rigid-ndof-linear", dict(dof=1.5), NdofInputError, "dof must be an integer"),
     ("rigid-ndof-nonlinear", dict(dof=3), NdofInputError, "needs dof = 2"),
     ("rigid-ndof-linear", dict(x0=[1.0, 2.0, 3.0]), NdofInputError, "x0 must be a number or 2"),
@@ -199,7 +199,7 @@ def test_bad_input_is_one_line_error(vm_env, model, kw, error, words):
 
 
 @pytest.mark.parametrize("extra, words", [
-    (["--dof", "9"], "dof"), (["--x0", "1,2,3"], "x0"), (["--x0", "a,b"], "--x0"),
+    (["--dof", "13"], "dof"), (["--x0", "1,2,3"], "x0"), (["--x0", "a,b"], "--x0"),
     (["--plant", "exact", "--friction", "0.5,0.2"], "needs a linear plant"),
     (["--plant", "ode"], "--plant"),
 ])

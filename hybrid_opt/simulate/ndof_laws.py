@@ -13,7 +13,8 @@ import sympy as sp
 
 from hybrid_opt.bridge import sympy_to_casadi
 from symbolic.model import ModelSpec
-from symbolic.models import NDOF, get_spec
+from symbolic.models import MODELS, NDOF
+from symbolic.models.ndof import sym_matrix
 
 from .options import SimulationInputError
 
@@ -23,6 +24,8 @@ ARM_DEFAULTS = {"m_1": 1.0, "m_2": 1.0, "l_1": 0.5, "l_2": 0.5, "g": 9.81}
 CONTROLLER_GRAVITY = "g_controller"
 #: Newton steps of the reset (the conditions are affine: one is exact, one polishes)
 RESET_NEWTON = 2
+#: largest dof of the simulator (the laws' matrix inverses are numeric, not SymPy's)
+SIM_MAX_DOF = 12
 
 
 class NdofInputError(SimulationInputError):
@@ -146,7 +149,15 @@ def ndof_laws(model_id: str, dof: int, arm=None) -> NdofLaws:
     """
     if model_id not in NDOF:
         raise NdofInputError(f"{model_id} is not an N-DOF model ({', '.join(sorted(NDOF))})")
-    spec = get_spec(model_id, dof)
+    if isinstance(dof, bool) or not 1 <= int(dof) <= SIM_MAX_DOF:
+        raise NdofInputError(f"dof must be an integer in 1..{SIM_MAX_DOF}, got {dof}")
+    inverses: dict[str, sp.Matrix] = {}
+
+    def inverse(m: sp.Matrix, name: str) -> sp.Matrix:  # bound below to solve(m, I) in SX
+        inverses[name] = sym_matrix(f"{name}_inv", m.rows)
+        return inverses[name]
+
+    spec = MODELS[model_id](dof, inverse=inverse)
     nonlinear = model_id == "rigid-ndof-nonlinear"
     if arm is not None and (not nonlinear or arm.dof != dof):
         raise NdofInputError(f"an arm's M(q), C(q, qdot), g(q) are the plant of "
@@ -192,6 +203,12 @@ def ndof_laws(model_id: str, dof: int, arm=None) -> NdofLaws:
 
     def p_arm(k: int) -> ca.SX:  # the plant's (0) and the controller's (1) gravity
         return p[base + n + 1 + k]
+
+    for name, sym in inverses.items():  # M_theta^-1, M_d^-1: Gaussian elimination in SX
+        par = spec.param(name).symbol
+        inv = solve(ca.vertcat(*[ca.horzcat(*[table[par[i, j]] for j in range(n)])
+                                 for i in range(n)]), ca.SX.eye(n))
+        table |= {sym[i, j]: inv[i, j] for i in range(n) for j in range(n)}
 
     if plant_arm is not None:  # M, C, G -> symbols that stand for the arm's SX
         true_subs, true_sx = _arm_symbols(spec, q, qd, "true", plant_arm, z, p_arm(0))

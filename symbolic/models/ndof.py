@@ -101,8 +101,18 @@ def _states(n: int, plant: list[Coord], ref: list[Coord], origin: sp.Matrix,
     return states, [str(s) for s, _ in states]
 
 
-def rigid_ndof_linear(dof: int = 2) -> ModelSpec:
-    """Linear N-DOF rigid joints (4.1)-(4.30)."""
+def inverse_of(m: sp.Matrix, name: str) -> sp.Matrix:
+    """``m^-1`` by SymPy (the default of the builders' ``inverse``)."""
+    return m.inv()
+
+
+def rigid_ndof_linear(dof: int = 2, inverse=inverse_of) -> ModelSpec:
+    """Linear N-DOF rigid joints (4.1)-(4.30).
+
+    ``inverse(matrix, name)`` gives ``M_theta^-1``: by default SymPy's inverse; the
+    simulator passes a matrix of new symbols that it binds to a numeric inverse (no
+    symbolic inverse of N x N symbols, which is slow beyond N = 4).
+    """
     n = dof
     params, P = _params(["M", "C", "G", "M_theta", "D_theta", "K_theta", "K_p", "K_d", "k_e"], n)
     plant, ref = _coords("q", n), _coords("q", n, "_d")
@@ -113,7 +123,7 @@ def rigid_ndof_linear(dof: int = 2) -> ModelSpec:
     qd_d = sp.Matrix([c.vel for c in ref])
     tau, tau_ext, q0 = vec("tau", n), vec("tau_ext", n), vec("q_0", n)
     M, C, G = P["M"], P["C"], P["G"]
-    Mt_inv = P["M_theta"].inv()
+    Mt_inv = inverse(P["M_theta"], "M_theta")
     eye = sp.eye(n)
     # (4.3) with q0 constant (4.11)
     tau_i = C * qd + G * q + M * Mt_inv * (-P["K_theta"] * (q - q0) - P["D_theta"] * qd) \
@@ -143,8 +153,9 @@ def rigid_ndof_linear(dof: int = 2) -> ModelSpec:
     )
 
 
-def rigid_ndof_nonlinear(dof: int = 2) -> ModelSpec:
-    """Nonlinear N-DOF rigid joints with computed-torque laws (4.35)-(4.66)."""
+def rigid_ndof_nonlinear(dof: int = 2, inverse=inverse_of) -> ModelSpec:
+    """Nonlinear N-DOF rigid joints with computed-torque laws (4.35)-(4.66); ``inverse`` as
+    for :func:`rigid_ndof_linear`."""
     n = dof
     params, P = _params(["M_theta", "D_theta", "K_theta", "K_p", "K_d", "M_d", "k_e"], n)
     plant, ref = _coords("q", n), _coords("q", n, "_d")
@@ -167,7 +178,7 @@ def rigid_ndof_nonlinear(dof: int = 2) -> ModelSpec:
     M = fmat("M", args_q)
     C = fmat("C", args_qd, symmetric=False)
     G = sp.Matrix([sp.Function(f"G_{i + 1}")(*args_q) for i in range(n)])
-    Mt_inv, Md_inv = P["M_theta"].inv(), P["M_d"].inv()
+    Mt_inv, Md_inv = inverse(P["M_theta"], "M_theta"), inverse(P["M_d"], "M_d")
     K_t, D_t, k_e = P["K_theta"], P["D_theta"], P["k_e"]
     eye = sp.eye(n)
     ref_acc = q0dd + Mt_inv * (tau_ext - D_t * (qd_d - q0d) - K_t * (q_d - q0))  # (4.41)
