@@ -118,30 +118,69 @@ assert abs(rho_lib - rho_scipy) < 1e-9 * max(1.0, rho_scipy)
 # and `K_h = pinv(W B_dis) (expm(A_des delta) W - W A_dis')` with `W = [I 0]` (5.109).
 
 # %%
+from hybrid_opt.matrix_route import ke_family  # noqa: E402
+
 N = arm.dof
-names = mm.state_names["impedance"]
+fam = ke_family("rigid-ndof-linear", dof=N, overrides=dict(lin.overrides) | GAINS,
+                ke_shape=lin.ke_shape)  # the matrices as base + k_e * slope
+names = fam.state_names["impedance"]
 free = [names.index(f"edot_d_{j + 1}") for j in range(N)]
-E_a = scipy.linalg.expm(m["A_a"] * n_chk * DELTA)
-E_i = scipy.linalg.expm(m["A_i"] * (1 - n_chk) * DELTA)
-S_ai_free = m["S_ai"].copy()
-S_ai_free[free] = 0.0
 B_ai = np.zeros((4 * N, N))
 B_ai[free, np.arange(N)] = 1.0
-A_dis_free = m["S_ia"] @ E_a @ S_ai_free @ E_i
-B_dis = m["S_ia"] @ E_a @ B_ai
 W = np.eye(4 * N)[: 2 * N]
-A_des = m["A_i"][: 2 * N, : 2 * N]
-assert np.allclose(m["A_i"][: 2 * N, 2 * N:], 0.0)  # the plant block does not see the reference
-target = scipy.linalg.expm(A_des * DELTA) @ W
-K_h = np.linalg.lstsq(W @ B_dis, target - W @ A_dis_free, rcond=None)[0]
-A_closed = A_dis_free + B_dis @ K_h
-rho = {k: np.abs(np.linalg.eigvals(a)).max() for k, a in
-       (("A_dis (4.21)-(4.22)", A_dis), ("A_dis' (edot_d = 0)", A_dis_free),
-        ("A_dis' + B_dis K_h", A_closed), ("desired", scipy.linalg.expm(A_des * DELTA)))}
-for k, v in rho.items():
-    print(f"rho {k:<28} {v:.6f}")
-print("K_h:", K_h.shape, f"largest entry {np.abs(K_h).max():.3g}")
-print("|W A_closed - expm(A_des delta) W| =", f"{np.abs(W @ A_closed - target).max():.3g}")
+
+
+def rho_of(a):
+    return np.abs(np.linalg.eigvals(a)).max()
+
+
+def moore_penrose(n, k_e):
+    """K_h and the period maps at (n, k_e): (3.47), (3.58) with W = [I 0] (5.109)."""
+    m = fam.at(k_e)
+    E_a = scipy.linalg.expm(m["A_a"] * n * DELTA)
+    E_i = scipy.linalg.expm(m["A_i"] * (1 - n) * DELTA)
+    S_ai_free = m["S_ai"].copy()
+    S_ai_free[free] = 0.0  # edot_d is the designer's; e_d keeps (4.21)
+    A_dis = m["S_ia"] @ E_a @ m["S_ai"] @ E_i
+    A_free = m["S_ia"] @ E_a @ S_ai_free @ E_i
+    B_dis = m["S_ia"] @ E_a @ B_ai
+    A_des = m["A_i"][: 2 * N, : 2 * N]
+    assert np.allclose(m["A_i"][: 2 * N, 2 * N:], 0.0)  # the plant block ignores the reference
+    target = scipy.linalg.expm(A_des * DELTA) @ W
+    K_h = np.linalg.lstsq(W @ B_dis, target - W @ A_free, rcond=None)[0]
+    return dict(K_h=K_h, A_dis=A_dis, A_free=A_free, A_closed=A_free + B_dis @ K_h,
+                desired=scipy.linalg.expm(A_des * DELTA), target=target)
+
+
+n_mp, ke_mp = 0.7, 1e5
+d = moore_penrose(n_mp, ke_mp)
+print(f"at n = {n_mp}, k_e = {ke_mp:g} N/m:")
+for k, label in (("A_dis", "A_dis, reset (4.21)-(4.22)"), ("A_free", "edot_d = 0"),
+                 ("A_closed", "A_dis' + B_dis K_h"), ("desired", "expm(A_des delta)")):
+    print(f"  rho {label:<28} {rho_of(d[k]):.6f}")
+print(f"  K_h: {d['K_h'].shape}, largest entry {np.abs(d['K_h']).max():.3g}; "
+      f"|W A_closed - A_d W| = {np.abs(W @ d['A_closed'] - d['target']).max():.3g}")
+
+# the same over a coarser grid: where does K_h stabilise what (4.21)-(4.22) does not?
+ns_mp, kes_mp = np.linspace(0.05, 0.95, 19), np.logspace(1, 7, 19)
+R_mp = np.array([[rho_of(moore_penrose(nv, kv)["A_closed"]) for kv in kes_mp]
+                 for nv in ns_mp])
+R_open = stability_map("rigid-ndof-linear", delta=DELTA, n=ns_mp, k_e=kes_mp, **params)
+print(f"stable points of {R_mp.size}: reset (4.21)-(4.22) {(R_open < 1).sum()}, "
+      f"Moore-Penrose K_h {(R_mp < 1).sum()}, both {((R_open < 1) & (R_mp < 1)).sum()}")
+fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+for ax, R_, title in ((axes[0], R_open, "reset (4.21)-(4.22)"),
+                      (axes[1], R_mp, "Moore-Penrose K_h")):
+    im = ax.pcolormesh(ns_mp, kes_mp, np.log10(R_.T), shading="nearest", cmap="coolwarm",
+                       vmin=-1, vmax=1)
+    ax.contour(ns_mp, kes_mp, R_.T, levels=[1.0], colors="k")
+    ax.set_yscale("log")
+    ax.set_xlabel("n")
+    ax.set_title(title)
+axes[0].set_ylabel("k_e along z [N/m]")
+fig.colorbar(im, ax=axes, label="log10 rho")
+plt.show()
+
 
 # %% [markdown]
 # ## A simulated hybrid contact
