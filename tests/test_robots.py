@@ -181,6 +181,22 @@ def test_urdf_arm_cancels_from_the_error_dynamics(urdf2, vm_env):
     assert worst(simulate("rigid-ndof-nonlinear", overrides=over, m_hat=0.8, **kw)) > 1e-4
 
 
+def test_cli_simulate_runs_the_urdf_arm_against_a_cartesian_spring(urdf2, vm_env, tmp_path,
+                                                                  capsys):
+    out = tmp_path / "run.json"
+    code = main(["simulate", "rigid-ndof-nonlinear", "--urdf", urdf2, "--q", "0.2,0.5",
+                 "--ee", "tool", "--ke-cartesian", "0,0,1", "--ke", "1000", "--duration",
+                 "0.1", "--x0", "0.05", "--json", str(out)])
+    assert code == 0, capsys.readouterr().err
+    doc = json.loads(out.read_text())
+    model, data = _pin_model(urdf2)
+    J = pin.computeFrameJacobian(model, data, np.array([0.2, 0.5]), model.getFrameId("tool"),
+                                 pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    assert np.allclose(doc["params"]["K_e"], 1000.0 * np.outer(J[2], J[2]), atol=1e-10)
+    assert doc["params"]["q_star"] == [0.2, 0.5] and doc["params"]["arm"] == urdf2
+    assert doc["metrics"]["steady_state_error"] < 1e-3  # the hybrid run follows (4.45)
+
+
 @pytest.mark.parametrize("extra, words", [
     (["--urdf", "{tmp}/missing.urdf"], "no such file"),
     (["--urdf", "{tmp}/garbage.urdf"], "does not parse as a URDF"),

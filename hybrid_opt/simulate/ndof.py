@@ -263,6 +263,10 @@ def simulate_ndof(model: str, *, controller: str, n: float, delta: float, k_e: f
                              if f.name not in ("controller", "surface", "k_h", "k_pa")}
     params |= {"dof": dof, "m_hat": m_hat, "x0": q0, "q_0": q0, "x_init": q_init,
                "env_rest": rest}
+    if ke_shape is not None:  # K_e = k_e ke_shape (J^T K J of a Cartesian stiffness)
+        params |= {"ke_shape": ke_shape, "K_e": kmat}
+    if arm is not None:  # coordinates are offsets from q* (hybrid_opt.robots.ArmPlant)
+        params |= {"arm": arm.arm.name, "q_star": np.array(arm.q_star)}
     jumps_ai = jumps_ia = np.zeros((dof, 0))
     if o.controller == "ideal":
         X = ideal
