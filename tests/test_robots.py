@@ -277,3 +277,35 @@ def test_panda_is_the_full_model_with_fingers_locked():
     M, C, G = (np.array(x) for x in arm.dynamics(PANDA_Q, np.ones(7), 9.81))
     assert np.allclose(M, m[:7, :7], atol=1e-12)
     assert np.allclose(G.ravel(), pin.computeGeneralizedGravity(full, data, qf)[:7], atol=1e-10)
+
+
+@needs_panda
+def test_cli_derive_panda_is_pinocchio_called_directly(capsys):
+    """``derive --robot panda``: M(q*), dg/dq, k_e = J^T K J and the admittance plant block
+    against pinocchio on the full URDF (fingers at 0), at a configuration given by --q."""
+    q = np.array([0.1, -0.6, 0.2, -2.0, 0.1, 1.4, 0.7])
+    code = main(["derive", "rigid-ndof-linear", "--robot", "panda", "--q",
+                 ",".join(repr(v) for v in q), "--ke-cartesian", "1000,0,5000,0,0,20",
+                 "--set", "K_p=1e4", "--format", "json"])
+    assert code == 0, capsys.readouterr().err
+    doc = json.loads(capsys.readouterr().out)
+    import importlib.metadata as md
+
+    path = next(str(f.locate()) for f in md.files("example-robot-data")
+                if str(f).endswith("panda_description/urdf/panda.urdf"))
+    full = pin.buildModelFromUrdf(path)
+    data = full.createData()
+    qf = np.concatenate([q, [0.0, 0.0]])
+    m = pin.crba(full, data, qf)
+    m = (np.triu(m) + np.triu(m, 1).T)[:7, :7]
+    J = pin.computeFrameJacobian(full, data, qf, full.getFrameId("panda_hand_tcp"),
+                                 pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:, :7]
+    ke = J.T @ np.diag([1000.0, 0.0, 5000.0, 0.0, 0.0, 20.0]) @ J
+    dg = pin.computeGeneralizedGravityDerivatives(full, data, qf)[:7, :7]
+    P = {k: np.array(v) for k, v in doc["params"].items()}
+    assert np.allclose(P["M"], m, atol=1e-12)
+    assert np.allclose(P["k_e"], ke, atol=1e-9)
+    assert np.allclose(P["G"], dg, atol=1e-9)
+    a_a = np.array(doc["matrices"]["A_a"])
+    assert np.allclose(a_a[7:14, 0:7], -np.linalg.solve(m, P["K_p"] + ke), rtol=1e-9,
+                       atol=1e-6)
