@@ -193,11 +193,6 @@ plt.show()
 # converges; the contact force along z is `F_z = -k_e J_z (q - q*)` (linearised).
 
 # %%
-import os  # noqa: E402
-
-# the 7-DOF arm's step function is large: gcc takes minutes on it, while the CasADi
-# virtual machine runs this short contact in seconds (HYBRID_OPT_NO_COMPILE, README)
-os.environ["HYBRID_OPT_NO_COMPILE"] = "1"
 from hybrid_opt.simulate import simulate  # noqa: E402
 
 KE_SIM = 5000.0

@@ -161,11 +161,19 @@ def jacobians(model_id: str, dof: int, arm=None) -> ca.Function:
     return ca.Function("ndof_jacobians", [X, p, s], outs)
 
 
+#: step functions with more SX nodes than this run on the CasADi VM: a URDF arm's full
+#: M(q), C(q, qdot), g(q) inlined in every Runge-Kutta stage (the 7-DOF Panda: about 7e5
+#: nodes) takes gcc many minutes, while the VM runs a second of contact in seconds
+COMPILE_MAX_NODES = 200_000
+
+
 @lru_cache(maxsize=64)
 def _kernel(kind: str, args: tuple, no_compile: bool) -> Accumulator:
     del no_compile  # part of the key (see hybrid_opt.simulate.kernels.accumulator)
     builder = {"continuous": continuous_step, "sampled": sampled_step, "ideal": ideal_step}
-    return Accumulator(builder[kind](*args), mapped=kind != "ideal")
+    step = builder[kind](*args)
+    return Accumulator(step, mapped=kind != "ideal",
+                       compile_c=step.n_nodes() <= COMPILE_MAX_NODES)
 
 
 def kernel(kind: str, *args) -> Accumulator:
