@@ -145,6 +145,31 @@ def test_derive_prints_the_arm_linearised_at_q_star(urdf2, capsys):
     assert not np.allclose(a_a[2:4, 0:2], -np.linalg.solve(np.eye(2), P["K_p"] + ke))
 
 
+def test_cli_stability_of_a_cartesian_contact_is_scipys(urdf2, capsys):
+    """``stability --urdf --ke-cartesian 0,0,1 --ke K``: rho against two scipy expm and
+    eigvals on the matrices of ``derive`` at ``k_e = K J_z^T J_z`` (pinocchio directly)."""
+    common = ["--urdf", urdf2, "--q", "0.3,-0.5", "--ee", "tool", "--set", "K_p=1e4"]
+    n, delta, k = 0.6, 0.05, 3e4
+    assert main(["stability", "rigid-ndof-linear", *common, "--ke-cartesian", "0,0,1",
+                 "--delta", str(delta), "--n", str(n), "--ke", str(k), "--json"]) == 0
+    rho = json.loads(capsys.readouterr().out)["points"][0]["spectral_radius"]
+    model, data = _pin_model(urdf2)
+    J = pin.computeFrameJacobian(model, data, np.array([0.3, -0.5]), model.getFrameId("tool"),
+                                 pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    ke = k * np.outer(J[2], J[2])
+    assert main(["derive", "rigid-ndof-linear", *common, "--format", "json", "--set",
+                 f"k_e={json.dumps(ke.tolist())}"]) == 0
+    m = {k_: np.array(v) for k_, v in json.loads(capsys.readouterr().out)["matrices"].items()}
+    a_dis = (m["S_ia"] @ scipy.linalg.expm(m["A_a"] * n * delta) @ m["S_ai"]
+             @ scipy.linalg.expm(m["A_i"] * (1 - n) * delta))
+    assert abs(rho - np.abs(np.linalg.eigvals(a_dis)).max()) < 1e-9
+    # the shape matters: k_e I at the same scale gives another rho
+    assert main(["stability", "rigid-ndof-linear", *common, "--delta", str(delta), "--n",
+                 str(n), "--ke", str(k), "--json"]) == 0
+    other = json.loads(capsys.readouterr().out)["points"][0]["spectral_radius"]
+    assert abs(other - rho) > 1e-3
+
+
 def test_urdf_arm_cancels_from_the_error_dynamics(urdf2, vm_env):
     """(4.45): e = q - r, e_d = q_d - r of the URDF arm under the computed-torque laws
     (4.37), (4.39) follow the derived A_dis, with k_e = J^T K J; m_hat != 1 breaks it."""
