@@ -21,11 +21,14 @@ generalised external force ``f = J^T F_ext`` and a parameter vector ``p``:
 For ``rigid-ndof-nonlinear`` the spec's undefined M(q), C(q, qdot), G(q) are replaced by a
 planar two-link arm with point masses at the link ends (:func:`two_link_arm`, ``dof = 2``
 only; parameters ``m_1, m_2, l_1, l_2, g`` in :data:`ARM_DEFAULTS`, overridable like model
-parameters); with ``gravity_compensation=False`` the controller's G(q) uses ``g = 0``
-while the plant keeps gravity. In both models the reference ODE also runs in the
-impedance mode (the spec's ``carries_reference``, (4.19) and (4.49) rows 3-4), unlike the
-1-DOF simulator, which holds it: this is what makes the state at ``t = k delta`` equal
-``A_dis^k X_0``.
+parameters), or by an arm from a URDF (option ``arm``, a
+:class:`hybrid_opt.robots.ArmPlant`: its own M(q), C(q, qdot), g(q) at ``q* + q``, any
+dof; parameter ``g`` only); with ``gravity_compensation=False`` the controller's G(q) uses
+``g = 0`` while the plant keeps gravity. Option ``ke_shape`` makes the environment
+``k_e ke_shape`` (``J^T K J`` of a Cartesian stiffness) instead of ``k_e I``. In both
+models the reference ODE also runs in the impedance mode (the spec's
+``carries_reference``, (4.19) and (4.49) rows 3-4), unlike the 1-DOF simulator, which
+holds it: this is what makes the state at ``t = k delta`` equal ``A_dis^k X_0``.
 
 The environment is the joint-space spring ``tau_ext = -k_e I (q - env_rest)`` ((4.10),
 (4.44) with ``q_ext = env_rest``) or none (``environment="free"``). ``x0`` (the constant
