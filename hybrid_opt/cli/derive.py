@@ -9,6 +9,7 @@ import sympy as sp
 
 from hybrid_opt.cli._args import UsageError, check_dof_option, parse_set
 from hybrid_opt.cli._io import plain_number
+from hybrid_opt.cli.robot import add_robot_arguments, merge, robot_setup
 from symbolic.models import NDOF, check_model_id, get_derived
 from symbolic.numeric import mode_stability, numeric_model
 
@@ -26,6 +27,7 @@ def add_parser(sub) -> None:
     d.add_argument("--format", choices=["text", "latex", "json"], default="text")
     d.add_argument("--symbolic", action="store_true",
                    help="SymPy expressions instead of numbers (slow for N-DOF with dof > 2)")
+    add_robot_arguments(d)
     d.set_defaults(func=cmd_derive)
 
 
@@ -56,8 +58,9 @@ def cmd_derive(args) -> None:
     """``hybrid-opt derive MODEL``: text, LaTeX or JSON; ``--symbolic`` for expressions."""
     check_model_id(args.model)
     check_dof_option(args)
-    overrides = parse_set(args.set)
-    dof = args.dof
+    arm = robot_setup(args, args.model)
+    overrides = merge(arm, parse_set(args.set), ke="value")
+    dof = args.dof if arm is None else arm.dof
     if args.symbolic and (args.preset or overrides):
         raise UsageError("--symbolic cannot be combined with --preset or --set")
     if args.symbolic:

@@ -7,6 +7,7 @@ import sys
 from hybrid_opt.cache import atomic_write_text
 from hybrid_opt.cli._args import UsageError, check_outputs, number_or_list, numbers, parse_set
 from hybrid_opt.cli._io import emit_text
+from hybrid_opt.cli.robot import add_robot_arguments, merge, robot_setup
 from symbolic.models import NDOF, check_model_id
 
 __all__ = ["add_parser", "cmd_simulate"]
@@ -56,6 +57,7 @@ def add_parser(sub) -> None:
     s.add_argument("--json", nargs="?", const="-", metavar="F")
     s.add_argument("--csv", metavar="F")
     s.add_argument("--plot", metavar="F")
+    add_robot_arguments(s)
     s.set_defaults(func=cmd_simulate)
 
 
@@ -92,8 +94,13 @@ def cmd_simulate(args) -> None:
     from hybrid_opt.simulate.output import to_csv, to_json
 
     check_model_id(args.model)
-    overrides = parse_set(args.set)
+    arm = robot_setup(args, args.model)
+    overrides = merge(arm, parse_set(args.set), ke="shape")
     options = _options(args)
+    if arm is not None:  # --urdf/--robot: dof, K_e = k_e J^T K J, the arm as the plant
+        options |= {"dof": arm.dof, "ke_shape": overrides.pop("ke_shape", None)}
+        if args.model == "rigid-ndof-nonlinear":
+            options["arm"] = arm.plant
     check_outputs(args, error=UsageError)
     controllers = (["hybrid", "impedance", "admittance", "ideal"] if args.controller == "all"
                    else [args.controller])

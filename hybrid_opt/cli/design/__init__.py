@@ -9,6 +9,7 @@ before every input is checked, and files are written atomically after the comput
 from __future__ import annotations
 
 from hybrid_opt.cli._args import check_dof_option, check_outputs
+from hybrid_opt.cli.robot import add_robot_arguments
 from hybrid_opt.design import DesignError
 from symbolic.models import FLEXIBLE_NDOF
 
@@ -76,6 +77,7 @@ def add_parser(sub) -> None:
     d.add_argument("--json", nargs="?", const="-", default=None, metavar="FILE")
     d.add_argument("--quiet", action="store_true",
                    help="no progress bar on stderr (grids, sweeps, multi-starts)")
+    add_robot_arguments(d)
     d.set_defaults(func=cmd_design)
 
 

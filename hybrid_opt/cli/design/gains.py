@@ -7,8 +7,9 @@ import json
 
 import numpy as np
 
-from hybrid_opt.cli._args import SpecError, check_delta, parse_set, parse_spec
+from hybrid_opt.cli._args import SpecError, check_delta, parse_spec
 from hybrid_opt.cli._io import emit_text, write_plot
+from hybrid_opt.cli.robot import arm_params
 from hybrid_opt.design import DesignError
 from hybrid_opt.monodromy import validate_inputs
 
@@ -79,7 +80,7 @@ def cmd_gains(args) -> None:
 
     _check_options(args)
     ns, kes, desired = _grid(args)
-    params = parse_set(args.set)
+    params = arm_params(args)
     ctx = context(args.model, args.preset, params)
     if args.method == "gamma":
         from hybrid_opt.cli.design.gamma import cmd_gamma
