@@ -7,7 +7,9 @@ of the model's default scales, K_d = 1.4 (M # K_p)), delta = 0.05 s, an S x S ma
 in [0, 1], k_e log-spaced in [1, 1e6], k_e I) through :func:`hybrid_opt.stability.stability_map`.
 
 * cold: the first call for a new N in this process (the matrix route's derivation and the
-  map; nothing is compiled, nothing cached on disk),
+  map; the first row also builds the compiled spectral-radius kernel of
+  :mod:`hybrid_opt.rho_kernel` with gcc, in a fresh cache folder unless ``--cache DIR``;
+  gcc runs in a child process, so its time is in the wall column, not the CPU one),
 * warm: the same map again, per point,
 * naive: two ``scipy.linalg.expm`` and one ``numpy.linalg.eigvals`` per point on the same
   matrices (model matrices not timed), on P random points of the grid, in the same run.
@@ -27,6 +29,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402  (after the thread settings, which numpy reads at import)
+import tempfile  # noqa: E402
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -88,7 +91,10 @@ def main() -> None:
     ap.add_argument("--size", type=int, default=100)
     ap.add_argument("--naive-points", type=int, default=200)
     ap.add_argument("--dofs", default="1,2,3,5,7,10,12")
+    ap.add_argument("--cache", default=None, help="cache folder (default: a fresh one)")
     args = ap.parse_args()
+    fresh = None if args.cache else tempfile.TemporaryDirectory(prefix="bench-ndof-")
+    os.environ["HYBRID_OPT_CACHE"] = args.cache or fresh.name
     print(f"rigid-ndof-linear, {args.size} x {args.size} rho map, delta = {DELTA} s, "
           f"naive on {args.naive_points} points")
     print(f"{'N':>3} {'A_a':>7} {'cold wall s':>12} {'cold cpu s':>11} {'warm us/pt':>11} "

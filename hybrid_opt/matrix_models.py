@@ -9,6 +9,7 @@ batched evaluator :mod:`hybrid_opt.matrix_rho`).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,10 +56,16 @@ def check_dof(dof) -> int:
     return d
 
 
+@functools.lru_cache(maxsize=64)
+def _params_of(model_id: str, dof: int) -> tuple:
+    return tuple(_route(model_id).params(dof))  # SymPy entry symbols: built once per N
+
+
 def parameter_spec(model_id: str, dof: int) -> ModelSpec:
     """A :class:`ModelSpec` holding only the parameters (for :func:`resolve`)."""
     r = _route(model_id)
-    return ModelSpec(id=model_id, section=r.section, title=r.title, params=r.params(dof),
+    return ModelSpec(id=model_id, section=r.section, title=r.title,
+                     params=list(_params_of(model_id, dof)),
                      coords=[], eom=[], control=[], impedance=Law("impedance", []),
                      admittance=Law("admittance", []), reference=Reference([], []),
                      states_i=[], states_a=[], reset=Reset(()), dof=dof)

@@ -32,6 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from hybrid_opt.matrix_models import KeFamily
+from hybrid_opt.rho_kernel import spectral_radius
 
 __all__ = ["expm_stack", "kept_columns", "a_dis", "rho_points", "rho_grid", "rho_reduced",
            "family_function", "CHUNK"]
@@ -107,9 +108,7 @@ def _expm(A: np.ndarray) -> np.ndarray:
 
 def rho_reduced(M: np.ndarray) -> np.ndarray:
     """Spectral radius of each matrix of a stack ``(..., r, r)``."""
-    if M.shape[-1] == 1:
-        return np.abs(M[..., 0, 0])
-    return np.abs(np.linalg.eigvals(M)).max(axis=-1)
+    return spectral_radius(M)  # compiled guarded QR kernel, numpy fallback
 
 
 def a_dis(fam: KeFamily, delta: float, n: float, s: float) -> tuple[np.ndarray,
