@@ -19,6 +19,20 @@ time counts other users' work) and wall seconds for the cold call.  The table al
 the largest relative difference of rho between the two paths.  BLAS runs single-threaded
 for both paths (``OPENBLAS_NUM_THREADS=1`` unless set): multi-threaded OpenBLAS spins on
 these small matrices, which inflates the naive loop's CPU time ten- to a hundredfold.
+
+Measured (2026-12-17, shared 2-core machine under load 8-11, compiled rho kernel of
+:mod:`hybrid_opt.rho_kernel`; N = 7 rerun three more times: 14.8x, 17.5x, 15.2x)::
+
+      N     A_a  cold wall s  cold cpu s  warm us/pt  naive us/pt   ratio  max rel diff
+      1   4x4           4.92        0.08         6.6        329.5   50.1x       1.4e-13
+      2   8x8           0.44        0.11        10.2        345.1   33.8x       2.8e-13
+      3  12x12          0.76        0.18        17.4        432.2   24.8x       3.7e-13
+      5  20x20          1.23        0.39        33.6        582.1   17.3x       1.7e-13
+      7  28x28          2.16        0.70        64.0        775.9   12.1x       3.4e-13
+     10  40x40          5.40        1.58       155.8       1507.1    9.7x       2.9e-13
+     12  48x48          8.78        2.83       220.5       1839.0    8.3x       1.1e-12
+
+(N = 1's cold wall includes the gcc build of the kernel.)
 """
 
 from __future__ import annotations
