@@ -7,7 +7,9 @@ of the model's default scales, K_d = 1.4 (M # K_p)), delta = 0.05 s, an S x S ma
 in [0, 1], k_e log-spaced in [1, 1e6], k_e I) through :func:`hybrid_opt.stability.stability_map`.
 
 * cold: the first call for a new N in this process (the matrix route's derivation and the
-  map; nothing is compiled, nothing cached on disk),
+  map; the first row also builds the compiled spectral-radius kernel of
+  :mod:`hybrid_opt.rho_kernel` with gcc, in a fresh cache folder unless ``--cache DIR``;
+  gcc runs in a child process, so its time is in the wall column, not the CPU one),
 * warm: the same map again, per point,
 * naive: two ``scipy.linalg.expm`` and one ``numpy.linalg.eigvals`` per point on the same
   matrices (model matrices not timed), on P random points of the grid, in the same run.
@@ -17,6 +19,20 @@ time counts other users' work) and wall seconds for the cold call.  The table al
 the largest relative difference of rho between the two paths.  BLAS runs single-threaded
 for both paths (``OPENBLAS_NUM_THREADS=1`` unless set): multi-threaded OpenBLAS spins on
 these small matrices, which inflates the naive loop's CPU time ten- to a hundredfold.
+
+Measured (2026-12-17, shared 2-core machine under load 8-11, compiled rho kernel of
+:mod:`hybrid_opt.rho_kernel`; N = 7 rerun three more times: 14.8x, 17.5x, 15.2x)::
+
+      N     A_a  cold wall s  cold cpu s  warm us/pt  naive us/pt   ratio  max rel diff
+      1   4x4           4.92        0.08         6.6        329.5   50.1x       1.4e-13
+      2   8x8           0.44        0.11        10.2        345.1   33.8x       2.8e-13
+      3  12x12          0.76        0.18        17.4        432.2   24.8x       3.7e-13
+      5  20x20          1.23        0.39        33.6        582.1   17.3x       1.7e-13
+      7  28x28          2.16        0.70        64.0        775.9   12.1x       3.4e-13
+     10  40x40          5.40        1.58       155.8       1507.1    9.7x       2.9e-13
+     12  48x48          8.78        2.83       220.5       1839.0    8.3x       1.1e-12
+
+(N = 1's cold wall includes the gcc build of the kernel.)
 """
 
 from __future__ import annotations
@@ -27,6 +43,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402  (after the thread settings, which numpy reads at import)
+import tempfile  # noqa: E402
 import time  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -88,7 +105,10 @@ def main() -> None:
     ap.add_argument("--size", type=int, default=100)
     ap.add_argument("--naive-points", type=int, default=200)
     ap.add_argument("--dofs", default="1,2,3,5,7,10,12")
+    ap.add_argument("--cache", default=None, help="cache folder (default: a fresh one)")
     args = ap.parse_args()
+    fresh = None if args.cache else tempfile.TemporaryDirectory(prefix="bench-ndof-")
+    os.environ["HYBRID_OPT_CACHE"] = args.cache or fresh.name
     print(f"rigid-ndof-linear, {args.size} x {args.size} rho map, delta = {DELTA} s, "
           f"naive on {args.naive_points} points")
     print(f"{'N':>3} {'A_a':>7} {'cold wall s':>12} {'cold cpu s':>11} {'warm us/pt':>11} "
