@@ -310,7 +310,7 @@ def test_cli_derive_panda_is_pinocchio_called_directly(capsys):
     against pinocchio on the full URDF (fingers at 0), at a configuration given by --q."""
     q = np.array([0.1, -0.6, 0.2, -2.0, 0.1, 1.4, 0.7])
     code = main(["derive", "rigid-ndof-linear", "--robot", "panda", "--q",
-                 ",".join(repr(v) for v in q), "--ke-cartesian", "1000,0,5000,0,0,20",
+                 ",".join(repr(float(v)) for v in q), "--ke-cartesian", "1000,0,5000,0,0,20",
                  "--set", "K_p=1e4", "--format", "json"])
     assert code == 0, capsys.readouterr().err
     doc = json.loads(capsys.readouterr().out)
