@@ -90,7 +90,7 @@ plt.show()
 # `scipy.linalg.expm` and its eigenvalues.
 
 # %%
-from hybrid_opt.matrix_route import matrix_model  # noqa: E402
+from hybrid_opt.matrix_models import matrix_model  # noqa: E402
 
 n_chk, ke_chk = 0.5, 1e5
 mm = matrix_model("rigid-ndof-linear", dof=arm.dof, overrides=dict(lin.overrides) | GAINS,
@@ -118,7 +118,7 @@ assert abs(rho_lib - rho_scipy) < 1e-9 * max(1.0, rho_scipy)
 # and `K_h = pinv(W B_dis) (expm(A_des delta) W - W A_dis')` with `W = [I 0]` (5.109).
 
 # %%
-from hybrid_opt.matrix_route import ke_family  # noqa: E402
+from hybrid_opt.matrix_models import ke_family  # noqa: E402
 
 N = arm.dof
 fam = ke_family("rigid-ndof-linear", dof=N, overrides=dict(lin.overrides) | GAINS,
