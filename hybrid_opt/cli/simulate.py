@@ -43,7 +43,8 @@ def add_parser(sub) -> None:
     s.add_argument("--plant", choices=["auto", "exact", "rk"], default="auto",
                    help="sampled plant: exact ZOH discretisation (linear plants; auto: "
                         "where possible) or Runge-Kutta substeps")
-    s.add_argument("--dof", type=int, help="number of joints of the N-DOF models (default 2)")
+    s.add_argument("--dof", type=int, help="number of joints of the N-DOF models, 1..12 "
+                                           "(default 2)")
     s.add_argument("--x0", type=number_or_list,
                    help="equilibrium x_0 (default 1); N-DOF: one value or one per joint")
     s.add_argument("--x-init", type=number_or_list, default=0.0)

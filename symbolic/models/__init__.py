@@ -60,10 +60,11 @@ def get_spec(model_id: str, dof: int | None = None) -> ModelSpec:
             raise HybridOptError(f"dof must be an integer in 1..{MATRIX_MAX_DOF}, got {dof}")
         if dof > MAX_DOF:
             raise HybridOptError(
-                f"dof {dof}: the symbolic N-DOF derivation (derive --symbolic, simulate) is "
-                f"limited to dof <= {MAX_DOF}, because SymPy inverts {dof}x{dof} matrices of "
-                "symbols (about a minute already at 6); derive (numeric), stability, "
-                f"boundary and design lyapunov use the matrix route up to {MATRIX_MAX_DOF}")
+                f"dof {dof}: the symbolic N-DOF derivation (derive --symbolic) is limited "
+                f"to dof <= {MAX_DOF}, because SymPy inverts {dof}x{dof} matrices of symbols "
+                "(about a minute already at 6); derive (numeric), stability, boundary and "
+                f"design use the matrix route, and simulate numeric inverses, up to "
+                f"{MATRIX_MAX_DOF}")
         return MODELS[model_id](dof)
     if dof not in (None, 1):
         raise HybridOptError(f"model {model_id} has one degree of freedom; --dof must be 1")
