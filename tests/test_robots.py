@@ -305,8 +305,6 @@ def test_panda_is_the_full_model_with_fingers_locked():
 
 
 @needs_panda
-@pytest.mark.xfail(reason="derive at dof 7 needs the matrix route (issue 12 item 1, "
-                          "'matrix-route:' commits); remove once merged", strict=False)
 def test_cli_derive_panda_is_pinocchio_called_directly(capsys):
     """``derive --robot panda``: M(q*), dg/dq, k_e = J^T K J and the admittance plant block
     against pinocchio on the full URDF (fingers at 0), at a configuration given by --q."""
