@@ -1,25 +1,24 @@
-"""Execute every ``notebooks/*.ipynb`` with nbclient; any cell error fails the test.
+"""Execute every chapter notebook ``notebooks/ch*.py`` with nbclient; any cell error fails.
 
-Kernel ``python3``, at most 300 s per cell, working directory the notebooks folder.
-Nothing is skipped: a missing kernel or a missing notebook is a failure with a message.
-The stored notebooks must also be exactly what ``notebooks/make_notebooks.py`` writes
-(no outputs, no execution counts).
+The notebooks are jupytext percent-format sources (``# %%`` cells), read with
+``jupytext.read``. Kernel ``python3``, at most 300 s per cell, working directory the
+notebooks folder. Nothing is skipped: a missing kernel or a missing notebook is a failure
+with a message.
 """
 
 from __future__ import annotations
 
 import importlib.util
-import json
 from pathlib import Path
 
-import nbformat
+import jupytext
 import pytest
 from nbclient import NotebookClient
 
 NB_DIR = Path(__file__).resolve().parents[1] / "notebooks"
-EXPECTED = ("ch2_rigid_1dof.ipynb", "ch3_preliminary.ipynb", "ch4_ndof.ipynb",
-            "ch5_flexible.ipynb", "ch6_lwr.ipynb")
-NOTEBOOKS = sorted(set(EXPECTED) | {p.name for p in NB_DIR.glob("*.ipynb")})
+EXPECTED = ("ch2_rigid_1dof.py", "ch3_preliminary.py", "ch4_ndof.py", "ch5_flexible.py",
+            "ch6_lwr.py")
+NOTEBOOKS = sorted(set(EXPECTED) | {p.name for p in NB_DIR.glob("ch*.py")})
 KERNEL = "python3"
 CELL_TIMEOUT = 300
 
@@ -37,19 +36,20 @@ def _require_kernel() -> None:
                     "(python -m ipykernel install --sys-prefix)")
 
 
-def _load_generator():
-    spec = importlib.util.spec_from_file_location("make_notebooks", NB_DIR / "make_notebooks.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def read_notebook(name: str):
+    """The notebook ``notebooks/<name>`` as an nbformat notebook (jupytext percent format)."""
+    path = NB_DIR / name
+    assert path.is_file(), f"{path} is missing"
+    nb = jupytext.read(path, fmt="py:percent")
+    assert nb.cells and nb.cells[0].cell_type == "markdown", f"{name}: no title cell"
+    return nb
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", NOTEBOOKS)
 def test_notebook_executes(name: str) -> None:
-    path = NB_DIR / name
-    assert path.is_file(), f"{path} is missing (run python notebooks/make_notebooks.py)"
+    nb = read_notebook(name)
     _require_kernel()
-    nb = nbformat.read(path, as_version=4)
     client = NotebookClient(nb, timeout=CELL_TIMEOUT, kernel_name=KERNEL,
                             resources={"metadata": {"path": str(NB_DIR)}})
     client.execute()  # raises CellExecutionError on the first failing cell
@@ -58,15 +58,13 @@ def test_notebook_executes(name: str) -> None:
     assert not errors, errors
 
 
-def test_notebooks_are_generated_and_clean() -> None:
-    built = _load_generator().build()
-    assert set(built) == set(EXPECTED)
-    for name, nb in built.items():
-        path = NB_DIR / name
-        assert path.is_file(), f"{path} is missing (run python notebooks/make_notebooks.py)"
-        stored = json.loads(path.read_text())
-        for cell in stored["cells"]:
-            if cell["cell_type"] == "code":
-                assert cell["outputs"] == [] and cell["execution_count"] is None, name
-        assert stored == json.loads(nbformat.writes(nb)), (
-            f"{name} differs from what make_notebooks.py writes; rerun it")
+@pytest.mark.parametrize("name", NOTEBOOKS)
+def test_notebook_is_a_percent_source(name: str) -> None:
+    """Each notebook parses as percent cells, has code and Markdown, and stores no outputs."""
+    text = (NB_DIR / name).read_text()
+    assert "# %% [markdown]" in text and "\n# %%\n" in text, name
+    nb = read_notebook(name)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert len(code) >= 5, name
+    assert all(not c.get("outputs") for c in code), name
+    compile(text, name, "exec")  # the source is plain Python
