@@ -287,6 +287,13 @@ class PointAnalysis:
     des: DES | None
     max_real_part: float | None = None
 
+    def to_statespace(self):
+        """``A_dis``, ``B_dis`` as a discrete ``control.StateSpace``, ``dt = delta``
+        (:func:`hybrid_opt.interop.to_statespace`; needs python-control)."""
+        from hybrid_opt.interop import to_statespace
+
+        return to_statespace(self)
+
 
 def analyse_point(model, *, delta: float, n: float, k_e: float | None = None,
                   preset: str | None = None, **params) -> PointAnalysis:

@@ -97,6 +97,14 @@ class EigenMatchGain:
     spectral_radius_open: float
     params: dict
 
+    def to_statespace(self, closed: bool = False):
+        """The one-period map as a discrete ``control.StateSpace``, ``dt = delta``: open
+        (``A_dis``, input ``B_dis``) or ``closed`` (``A_closed``, no input)
+        (:func:`hybrid_opt.interop.to_statespace`; needs python-control)."""
+        from hybrid_opt.interop import to_statespace
+
+        return to_statespace(self, closed=closed)
+
 
 def faddeev_leverrier(A):
     """Coefficients ``[1, c_1, ..., c_n]`` of ``det(s I - A)`` (Faddeev-LeVerrier).

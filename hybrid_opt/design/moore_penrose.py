@@ -116,6 +116,14 @@ class MoorePenroseGain:
     params: dict
     K_switch: np.ndarray
 
+    def to_statespace(self, closed: bool = False):
+        """The one-period map as a discrete ``control.StateSpace``, ``dt = delta``: open
+        (``A_dis``, input ``B_dis``) or ``closed`` (``A_closed``, no input)
+        (:func:`hybrid_opt.interop.to_statespace`; needs python-control)."""
+        from hybrid_opt.interop import to_statespace
+
+        return to_statespace(self, closed=closed)
+
 
 def to_switch_gain(K_h, A_i, *, delta: float, n: float) -> np.ndarray:
     """``K_h expm(-A_i (1 - n) delta)`` (3.94): ``K_h`` of ``X_i(t_k)`` as the gain on
