@@ -102,7 +102,13 @@ def period_function(mf: ModelFunction) -> ca.Function:
 
 
 def spectral_radius_of(A: np.ndarray) -> float:
-    """Largest eigenvalue modulus of a square matrix (Theorem 2: stable iff < 1)."""
+    """Largest eigenvalue modulus of a square matrix (Theorem 2: stable iff < 1).
+
+    Examples
+    --------
+    >>> spectral_radius_of([[0.5, 1.0], [0.0, -0.8]])
+    0.8
+    """
     return float(np.abs(np.linalg.eigvals(np.asarray(A, dtype=float))).max())
 
 

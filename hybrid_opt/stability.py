@@ -223,6 +223,14 @@ def spectral_radius(model, *, delta: float, n: float, k_e: float | None = None,
     -------
     float
         ``rho(A_dis)``; for the convex model (3.23) ``rho(expm(A delta))``.
+
+    Examples
+    --------
+    The rigid mass at preset (2.33), 20 % admittance, a soft spring (Theorem 2: stable):
+
+    >>> rho = spectral_radius("rigid-1dof", delta=0.05, n=0.2, k_e=100, preset="2.33")
+    >>> round(rho, 6)
+    0.705116
     """
     ctx = _context(model, preset, params)
     _check(ctx, delta, n, k_e)
@@ -249,6 +257,14 @@ def stability_map(model, *, delta: float, n, k_e, preset: str | None = None,
     numpy.ndarray
         Shape ``(len(n), len(k_e))``; ``rho(A_dis)`` (for the convex model
         ``rho(expm(A delta)) = exp(delta max Re eig A)``, below one iff (3.23) is Hurwitz).
+
+    Examples
+    --------
+    >>> rho = stability_map("rigid-1dof", delta=0.05, n=[0.2, 0.5], k_e=[100, 177828],
+    ...                     preset="2.33")
+    >>> rho.round(4)
+    array([[0.7051, 1.454 ],
+           [0.7059, 5.0624]])
     """
     ctx = _context(model, preset, params)
     n = np.atleast_1d(np.asarray(n, dtype=float)).ravel()

@@ -168,7 +168,20 @@ def numeric_model(model_id: str, *, preset: str | None = None,
                   overrides: dict[str, object] | None = None,
                   dof: int | None = None) -> tuple[dict[str, Value], DerivedModel,
                                                    dict[str, np.ndarray]]:
-    """(parameter values, derivation, float matrices) of a model at given parameters."""
+    """(parameter values, derivation, float matrices) of a model at given parameters.
+
+    Examples
+    --------
+    ``A_i`` of the rigid mass (2.18) at preset (2.33) with ``k_e = 100`` N/m:
+
+    >>> values, derived, mats = numeric_model("rigid-1dof", preset="2.33",
+    ...                                       overrides={"k_e": 100})
+    >>> mats["A_i"]
+    array([[   0.,    1.],
+           [-200.,  -14.]])
+    >>> values["D_theta"], derived.state_names("impedance")
+    (14.0, ['e', 'edot'])
+    """
     spec = get_spec(model_id, dof)
     values = resolve(spec, preset, overrides)
     subs = substitution(spec, values)
@@ -182,7 +195,15 @@ def numeric_model(model_id: str, *, preset: str | None = None,
 
 
 def mode_stability(mats: dict[str, np.ndarray]) -> dict[str, dict]:
-    """Whether each mode alone is stable (Hurwitz), with its slowest/fastest eigenvalues."""
+    """Whether each mode alone is stable (Hurwitz), with its slowest/fastest eigenvalues.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> s = mode_stability({"A_i": np.array([[0.0, 1.0], [-200.0, -14.0]])})
+    >>> s["impedance"]["stable"], round(s["impedance"]["max_real_part"], 9)
+    (True, -7.0)
+    """
     out = {}
     for mode, key in (("impedance", "A_i"), ("admittance", "A_a"), ("convex", "A")):
         if key not in mats:

@@ -5,7 +5,7 @@ The thesis combines the passive gain ``K_h1`` (5.96) and the rigid gain ``K_h2``
 ``gamma = (1 - n)^2`` by trial and error (6.21).  Here ``gamma`` is chosen by an NLP.
 
 Objective ``J(gamma; n)`` (``flexible-1dof-pd``)
------------------------------------------------
+------------------------------------------------
 For fixed ``(n, delta, k_e)`` the gains ``K_h1``, ``K_h2`` are numbers, so the closed
 one-period map ``A(gamma) = A_dis + B_dis (gamma K_h1 + (1 - gamma) K_h2)`` is affine in
 ``gamma`` and ``J`` below is a polynomial (smooth CasADi expression) of ``gamma``::

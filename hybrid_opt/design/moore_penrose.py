@@ -290,6 +290,17 @@ def moore_penrose_gain(model, *, delta: float, n: float, k_e: float, desired: st
         At ``n = 0`` where ``K_h`` has no finite limit (see module docstring).
     hybrid_opt.monodromy.StabilityInputError
         ``delta``, ``n`` or ``k_e`` out of range.
+
+    Examples
+    --------
+    The rigid PD model at preset (3.26): the gain (3.58) brings the closed loop's
+    spectral radius to that of the desired behaviour (3.53).
+
+    >>> g = moore_penrose_gain("rigid-1dof-pd", delta=0.05, n=0.5, k_e=100, preset="3.26")
+    >>> g.K_h.round(4)
+    array([[-3.8616,  0.6699]])
+    >>> round(g.spectral_radius_closed, 4), round(g.spectral_radius_desired, 4)
+    (0.7047, 0.7047)
     """
     desired = resolve_desired(model, desired)
     if gamma is not None and desired != "combined":

@@ -75,7 +75,7 @@ DT = 0.0005
 DURATION = {False: 3.0, True: 2.0}
 #: window (s) at the end of a run over which the steady-state amplitude is measured
 TAIL = 0.5
-#: a run whose |q| exceeds this (deg) without blowing up counts as unbounded
+#: a run whose ``|q|`` exceeds this (deg) without blowing up counts as unbounded
 UNBOUNDED_DEG = 90.0
 #: n sweeps (6.3, 6.6, ...: 1 to 0 in steps of 0.1) and K_pa sweeps (6.5, 6.7, ...)
 N_SWEEP = {False: tuple(round(1.0 - 0.1 * k, 1) for k in range(11)), True: (1.0, 0.5, 0.0)}

@@ -43,7 +43,7 @@ DELAY = 0.002
 DELTA = 0.05
 #: unmodeled (viscous N s/m, Coulomb N) friction on the link in 5.1.6
 FRICTION = (1.0, 0.5)
-#: a run whose |x| exceeds this multiple of x_0 without blowing up counts as unbounded
+#: a run whose ``|x|`` exceeds this multiple of x_0 without blowing up counts as unbounded
 GROWTH = 10.0
 #: run length (s): default and fast
 DURATION = {False: 2.0, True: 1.0}

@@ -30,7 +30,7 @@ def overshoot(x: np.ndarray, final: float, start: float) -> float:
 
 
 def switch_jumps(jumps_ai: np.ndarray, jumps_ia: np.ndarray) -> dict[str, float]:
-    """Largest |command jump| at impedance->admittance and admittance->impedance switches."""
+    """Largest ``|command jump|`` at impedance->admittance and admittance->impedance switches."""
     ai = float(np.max(np.abs(jumps_ai))) if jumps_ai.size else 0.0
     ia = float(np.max(np.abs(jumps_ia))) if jumps_ia.size else 0.0
     return {"max_switch_jump": max(ai, ia), "switch_jump_impedance_to_admittance": ai,
@@ -46,7 +46,7 @@ def run_metrics(t: np.ndarray, x: np.ndarray, x_ideal: np.ndarray, force: np.nda
     (the ideal's steady state with the same environment; in contact it differs from x_0,
     ``final_error_vs_x0`` gives ``x(T) - x_0``). Overshoot and 2 % settling time are
     measured against the run's own final value; ``rms_vs_ideal`` is the RMS of
-    ``x - x_ideal`` over the run; ``peak_force`` the largest |F_ext|.
+    ``x - x_ideal`` over the run; ``peak_force`` the largest ``|F_ext|``.
     """
     final = float(x[-1])
     out = {

@@ -39,9 +39,9 @@ from .steps import (
     rest_newton,
 )
 
-#: |state| beyond this multiple of the problem's length scale counts as divergence
+#: ``|state|`` beyond this multiple of the problem's length scale counts as divergence
 DIVERGENCE_FACTOR = 1e6
-#: target |lambda_max| h of the automatic substep choice
+#: target ``|lambda_max| h`` of the automatic substep choice
 STEP_TARGET = 0.05
 #: most integrator substeps per output step (they are unrolled in the compiled kernel)
 MAX_SUBSTEPS = 256

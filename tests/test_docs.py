@@ -1,0 +1,103 @@
+"""The documentation: docstring examples run as doctests, and the Sphinx site builds
+with warnings as errors (``sphinx-build -W docs docs/_build``, README)."""
+
+from __future__ import annotations
+
+import doctest
+import importlib
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("symbolic", "hybrid_opt")
+#: modules whose public docstrings carry Examples sections (at least these many examples)
+WITH_EXAMPLES = {"hybrid_opt.interop": 4, "hybrid_opt.notebook": 5, "hybrid_opt.stability": 2,
+                 "hybrid_opt.design.moore_penrose": 1, "hybrid_opt.monodromy": 1,
+                 "hybrid_opt.expm": 1, "symbolic.numeric": 2}
+
+
+def _modules() -> list[str]:
+    out = []
+    for pkg in PACKAGES:
+        for f in sorted((ROOT / pkg).rglob("*.py")):
+            parts = list(f.relative_to(ROOT).with_suffix("").parts)
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            out.append(".".join(parts))
+    return out
+
+
+MODULES = _modules()
+FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
+
+
+def _examples(name: str) -> list[doctest.DocTest]:
+    module = importlib.import_module(name)
+    tests = doctest.DocTestFinder(exclude_empty=True).find(module, name)
+    return [t for t in tests if t.examples
+            and (getattr(t, "filename", None) is None
+                 or Path(t.filename).resolve() == Path(module.__file__).resolve())]
+
+
+@pytest.mark.parametrize("name", sorted(WITH_EXAMPLES))
+def test_docstring_examples_run(name: str, monkeypatch) -> None:
+    monkeypatch.setenv("HYBRID_OPT_NO_COMPILE", "1")
+    tests = _examples(name)
+    count = sum(len(t.examples) for t in tests)
+    assert count >= WITH_EXAMPLES[name], f"{name}: {count} examples"
+    runner = doctest.DocTestRunner(optionflags=FLAGS)
+    for t in tests:
+        runner.run(t)
+    result = runner.summarize(verbose=False)
+    assert result.failed == 0, f"{name}: {result.failed} of {result.attempted} examples failed"
+
+
+def test_every_module_with_examples_is_listed() -> None:
+    """A module that gains an Examples section is run above (grep, no imports)."""
+    have = set()
+    for m in MODULES:
+        path = ROOT / (m.replace(".", "/") + ".py")
+        if not path.is_file():
+            path = ROOT / m.replace(".", "/") / "__init__.py"
+        if ">>> " in path.read_text():
+            have.add(m)
+    assert have <= set(WITH_EXAMPLES), sorted(have - set(WITH_EXAMPLES))
+
+
+def test_a_wrong_example_fails() -> None:
+    """The runner does report a wrong expected output (the doctests can fail)."""
+    parser = doctest.DocTestParser()
+    test = parser.get_doctest(">>> 1 + 1\n3\n", {}, "wrong", None, 0)
+    runner = doctest.DocTestRunner(optionflags=FLAGS)
+    with open(os.devnull, "w") as sink:
+        runner.run(test, out=sink.write)
+    assert runner.summarize(verbose=False).failed == 1
+
+
+@pytest.mark.slow
+def test_sphinx_builds_without_warnings(tmp_path: Path) -> None:
+    """The site from a copy of ``docs/`` (so the build leaves nothing in the tree)."""
+    pytest.importorskip("sphinx")
+    src = tmp_path / "docs"
+    shutil.copytree(ROOT / "docs", src, symlinks=True,
+                    ignore=shutil.ignore_patterns("_build", "api", "notebooks"))
+    (src / "notebooks").symlink_to(ROOT / "notebooks", target_is_directory=True)
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "HYBRID_OPT_NO_COMPILE": "1"}
+    done = subprocess.run(
+        [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
+         "-d", str(tmp_path / "doctrees"), str(src), str(tmp_path / "html")],
+        capture_output=True, text=True, env=env, cwd=tmp_path, timeout=900)
+    assert done.returncode == 0, done.stderr[-4000:]
+    html = tmp_path / "html"
+    pages = {p.stem for p in (html / "api").glob("*.html")}
+    for module in ("hybrid_opt.interop", "hybrid_opt.notebook", "hybrid_opt.stability",
+                   "hybrid_opt.design.moore_penrose", "symbolic.engine", "symbolic.numeric"):
+        assert module in pages, sorted(pages)
+    assert len(pages) >= len(MODULES) - 5, (len(pages), len(MODULES))
+    for nb in ("ch2_rigid_1dof", "ch3_preliminary", "ch4_ndof", "ch5_flexible", "ch6_lwr"):
+        assert "show_" in (html / "notebooks" / f"{nb}.html").read_text(), nb
