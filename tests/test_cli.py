@@ -75,6 +75,7 @@ def test_symbolic_derive_text_and_latex(capsys):
     assert json.loads(out)["matrices"]["B_ai"][2] == ["-K_d/K_p"]
 
 
+@pytest.mark.slow
 def test_check_json_schema_and_counts(capsys):
     code, out, _ = run(capsys, "check", "rigid-1dof", "--json")
     rows = json.loads(out)

@@ -59,6 +59,7 @@ def _same(f: ca.Function, g: ca.Function, args) -> None:
 
 
 @needs_cc
+@pytest.mark.slow
 def test_compiled_expm_equals_vm(cache_env):
     f = expm_function(4)
     g = compiled(f)

@@ -66,6 +66,7 @@ def test_bounded_states_and_box():
 
 # ---------------------------------------------------------------- Lyapunov (Theorem 2)
 
+@pytest.mark.slow
 def test_stable_point_certified_and_independent_check():
     rho = hybrid_opt.spectral_radius("rigid-1dof", preset="2.33", k_e=100.0, **PT)
     assert rho < 1

@@ -20,6 +20,7 @@ def cmap():
     return certificate_map("rigid-1dof-pd", **CM)
 
 
+@pytest.mark.slow
 def test_certificate_inside_spectral_stability(cmap, vm_env):
     assert cmap.rho.shape == (2, 40) and cmap.gain == "none"
     for n, k in zip(cmap.n, cmap.k_cert, strict=True):
@@ -34,6 +35,7 @@ def test_certificate_inside_spectral_stability(cmap, vm_env):
     assert 1e4 < cmap.k_rho[1] < 2e4 and cmap.k_rho[0] == 1e5
 
 
+@pytest.mark.slow
 def test_figure_and_cli(cmap, tmp_path, capsys, vm_env):
     fig = certificate_figure(cmap, mark=(0.3, 1e3))
     path = tmp_path / "cert.png"

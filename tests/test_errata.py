@@ -20,15 +20,18 @@ def rows():
     return errata.ledger()
 
 
+@pytest.mark.slow
 def test_every_required_equation_is_covered(rows):
     seen = {r.equation for r in rows}
     assert not [eq for eq in REQUIRED if eq not in seen]
 
 
+@pytest.mark.slow
 def test_no_difference_is_unexplained(rows):
     assert [r for r in rows if r.verdict == "unexplained"] == []
 
 
+@pytest.mark.slow
 def test_every_recorded_reason_is_used(rows):
     used = {(r.model, r.equation, r.entry) for r in rows if r.verdict != "agrees"}
     assert set(REASONS) <= used
@@ -42,6 +45,7 @@ def test_every_recorded_reason_is_used(rows):
     (("rigid-1dof", "2.25", "s22"), "agrees"),
     (("rigid-1dof-measured", "3.63", "A_i[2,2]"), "thesis-typo"),
 ])
+@pytest.mark.slow
 def test_known_verdicts(rows, key, verdict):
     match = [r for r in rows if (r.model, r.equation, r.entry) == key]
     assert match and match[0].verdict == verdict

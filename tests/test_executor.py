@@ -20,6 +20,7 @@ def _same(a, b):
     assert a.to_dict() == b.to_dict()
 
 
+@pytest.mark.slow
 def test_run_map_order_and_task_forms():
     tasks = [(i, 10 - i) for i in range(10)]
     assert run_map(operator.sub, tasks, executor="serial") == [2 * i - 10 for i in range(10)]
@@ -30,6 +31,7 @@ def test_run_map_order_and_task_forms():
         run_map(abs, [1], executor="threads")
 
 
+@pytest.mark.slow
 def test_serial_pool_dask_identical(vm_env):
     distributed = pytest.importorskip("distributed")
     serial = montecarlo_robustness("rigid-1dof", executor="serial", seed=7, **MC)
@@ -69,6 +71,7 @@ def test_spread_is_validated(vm_env):
     assert np.all(zero.rho == zero.rho[0])  # no error: every sample is the nominal map
 
 
+@pytest.mark.slow
 def test_bad_scheduler_is_one_line_error_quickly(capsys):
     pytest.importorskip("distributed")
     t = time.perf_counter()
@@ -96,6 +99,7 @@ def test_cli_json(vm_env, capsys):
     assert main(["design", "rigid-1dof", "--method", "moore-penrose", "--samples", "3"]) == 2
 
 
+@pytest.mark.slow
 def test_gamma_grid_and_robust_sweep_identical_serial_pool_dask(vm_env):
     """The per-n NLPs of optimal_gamma and a robust sweep give the same numbers anywhere."""
     distributed = pytest.importorskip("distributed")

@@ -28,6 +28,7 @@ def result():
     return hybrid_opt.optimal_gamma("flexible-1dof-pd", delta=0.025, n=NS, k_e=KE)
 
 
+@pytest.mark.slow
 def test_brute_force_scan(result):
     ctx = context("flexible-1dof-pd", None, {})
     grid = np.linspace(0.0, 1.0, 2001)
@@ -42,6 +43,7 @@ def test_brute_force_scan(result):
         assert prob(result.gamma[i])[0][0] == pytest.approx(result.objective[i], rel=1e-12)
 
 
+@pytest.mark.slow
 def test_better_than_thesis_and_stable(result):
     assert np.all(result.objective <= result.objective_thesis_gamma + 1e-14)
     assert np.all(result.feasible) and np.all(result.spectral_radius <= 0.99)
@@ -71,6 +73,7 @@ def test_bad_input():
         hybrid_opt.optimal_gamma(n=[0.5], periods=0)
 
 
+@pytest.mark.slow
 def test_cli_json(capsys, tmp_path):
     f = tmp_path / "g.json"
     code = main(["design", "flexible-1dof-pd", "--method", "gamma", "--n", "0.3,0.6",

@@ -16,6 +16,7 @@ def passive():
     return optimal_kpa(desired="passive")
 
 
+@pytest.mark.slow
 def test_search_succeeds_and_beats_every_thesis_value(passive):
     r = passive
     assert r.solver["success"] and r.bounds[0] <= r.k_pa <= r.bounds[1]
@@ -31,6 +32,7 @@ def test_search_succeeds_and_beats_every_thesis_value(passive):
     assert r.model["objective"] > r.objective
 
 
+@pytest.mark.slow
 def test_brute_force_scan_confirms_the_optimum(passive):
     """An independent grid (offset from the search's) finds nothing better, near and far."""
     r = passive
@@ -44,6 +46,7 @@ def test_brute_force_scan_confirms_the_optimum(passive):
     assert r.objective <= vals.min() * 1.01, (vals.min(), r.objective)
 
 
+@pytest.mark.slow
 def test_linear_bilateral_model_is_unstable_in_hard_contact(passive):
     """Why the search runs on the nonlinear simulation: the bilateral linear one-period map
     has rho > 1 for hard contact at every thesis K_pa (the vibration of Fig 6.7), rho < 1
@@ -89,6 +92,7 @@ def run(capsys, *argv):
     return code, out, err
 
 
+@pytest.mark.slow
 def test_cli_json_plot_and_export(capsys, tmp_path):
     js, png, cdir = tmp_path / "k.json", tmp_path / "k.png", tmp_path / "c"
     code, out, err = run(capsys, "design", "lwr-joint", "--method", "kpa", "--json", str(js),

@@ -15,6 +15,7 @@ def made(tmp_path_factory):
 
 
 @pytest.mark.parametrize("number", list(lf.FIGURES))
+@pytest.mark.slow
 def test_figure_writes_png_and_caption_names_number(made, number):
     r = made[number]
     with open(r["path"], "rb") as fh:
@@ -30,6 +31,7 @@ def test_every_chapter6_figure_is_made():
 
 
 @pytest.mark.parametrize("number", ["6.4", "6.11"])
+@pytest.mark.slow
 def test_gravity_free_figures_report_measured_sag(made, number):
     """6.4, 6.11: controller without gravity terms; the caption gives the measured sag."""
     r = made[number]
@@ -51,6 +53,7 @@ def test_gravity_free_figures_report_measured_sag(made, number):
     assert g["hybrid_q_final_deg"]["0"] == pytest.approx(imp, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_fact_matches_independent_simulation(made):
     """q(T) of the soft-contact run n = 1, K_pa = -0.005 (Fig. 6.5), recomputed directly."""
     import hybrid_opt

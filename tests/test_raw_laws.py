@@ -37,8 +37,13 @@ def _cases():
     return out
 
 
-CASES = _cases()
-IDS = [f"{m}-{p}" + (f"-dof{d}" if d else "") for m, p, d in CASES]
+def _param(m, p, d):
+    slow = (m, d) == ("rigid-ndof-nonlinear", 3)
+    return pytest.param(m, p, d, marks=pytest.mark.slow) if slow else (m, p, d)
+
+
+CASES = [_param(*c) for c in _cases()]
+IDS = [f"{m}-{p}" + (f"-dof{d}" if d else "") for m, p, d in _cases()]
 
 
 def check_flow(raw, A, B, states, forces, *, rtol=RTOL, label=""):

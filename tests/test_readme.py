@@ -3,6 +3,8 @@
 import re
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -15,6 +17,7 @@ def test_readme_commands_are_the_ci_commands():
     assert tail == block
 
 
+@pytest.mark.slow
 def test_readme_python_api_block_runs_as_a_plain_script(tmp_path):
     """The guide's API block, run as a user would: a script without a __main__ guard (the
     sweeps' process pool must not re-run it in its workers)."""

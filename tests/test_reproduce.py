@@ -64,6 +64,7 @@ def run(tmp_path_factory):
     return rc, out, err.getvalue()
 
 
+@pytest.mark.slow
 def test_writes_figures_and_reports(run):
     rc, out, err = run
     assert rc == 0
@@ -83,6 +84,7 @@ def test_writes_figures_and_reports(run):
         ["fig-2.3.png", "fig-3.5.png"] if STABILITY else ["fig-3.5.png"])
 
 
+@pytest.mark.slow
 def test_index_references_every_figure_and_is_well_formed(run):
     _, out, _ = run
     page = (out / "index.html").read_text()
@@ -98,6 +100,7 @@ def test_index_references_every_figure_and_is_well_formed(run):
     assert "http" not in " ".join(srcs) and "<style>" in page  # self-contained
 
 
+@pytest.mark.slow
 def test_ledger_counts_and_disagreeing_rows(run):
     _, out, _ = run
     page = (out / "index.html").read_text()
@@ -112,6 +115,7 @@ def test_ledger_counts_and_disagreeing_rows(run):
         "| unexplained |") == len(bad)
 
 
+@pytest.mark.slow
 def test_report_has_disagreement_section_from_computed_facts(run):
     _, out, _ = run
     md = (out / "report.md").read_text()
@@ -126,6 +130,7 @@ def test_report_has_disagreement_section_from_computed_facts(run):
         assert section in md
 
 
+@pytest.mark.slow
 def test_boundary_table_matches_api(run):
     import hybrid_opt
 
@@ -189,6 +194,7 @@ def test_failing_figure_is_reported_and_exits_2(tmp_path, monkeypatch, capsys, n
     assert not [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]
 
 
+@pytest.mark.slow
 def test_design_studies_in_both_reports(run):
     rc, out, _ = run
     md, page = (out / "report.md").read_text(), (out / "index.html").read_text()
@@ -220,6 +226,7 @@ def test_failing_study_is_reported_and_the_rest_runs(tmp_path):
     assert "**failed** - RuntimeError: no <solve>" in "\n".join(_md_studies(got))
 
 
+@pytest.mark.slow
 def test_written_files_have_the_users_mode(run):
     import stat
 

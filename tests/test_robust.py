@@ -45,6 +45,7 @@ def _rho_closed(K, n, delta, kes):
     return np.array(out)
 
 
+@pytest.mark.slow
 def test_widest_range_is_stable_and_wider(widest):
     r = widest
     assert r.solver["success"] and r.solver["return_status"] == "Solve_Succeeded"
@@ -125,6 +126,7 @@ def test_cli_json_and_errors(tmp_path, capsys):
                  "--objective", "range"]) == 2
 
 
+@pytest.mark.slow
 def test_range_delta_free_confirmed_by_stability_map():
     from hybrid_opt.stability import stability_map
 
@@ -147,6 +149,7 @@ def test_range_delta_free_confirmed_by_stability_map():
     assert free.k_max > 1.2 * fixed.k_max  # the period is a real lever here (2.33)
 
 
+@pytest.mark.slow
 def test_cli_delta_bounds(tmp_path, capsys, monkeypatch):
     from hybrid_opt.design import robust
 

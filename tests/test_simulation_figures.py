@@ -28,6 +28,7 @@ def test_registry_covers_every_figure():
 
 
 @pytest.mark.parametrize("number", NUMBERS)
+@pytest.mark.slow
 def test_figure_writes_png_and_captions_its_number(made, number):
     result, path = made[number]
     assert result["path"] == str(path)
@@ -40,6 +41,7 @@ def test_figure_writes_png_and_captions_its_number(made, number):
     assert any(k.startswith("hybrid n = ") for k in runs)
 
 
+@pytest.mark.slow
 def test_chapter2_admittance_blow_up_time_matches_rerun(made):
     facts = made["2.5"][0]["facts"]
     r = hybrid_opt.simulate("rigid-1dof", controller="admittance", k_e=100.0, preset="2.34",
@@ -50,6 +52,7 @@ def test_chapter2_admittance_blow_up_time_matches_rerun(made):
     assert f"admittance diverges at t = {r.diverged_at:.3g} s" in made["2.5"][0]["caption"]
 
 
+@pytest.mark.slow
 def test_chapter3_hybrid_steady_state_error_matches_rerun(made):
     facts = made["3.5"][0]["facts"]
     r = hybrid_opt.simulate("rigid-1dof", controller="hybrid", n=0.5, k_e=100.0,
@@ -60,6 +63,7 @@ def test_chapter3_hybrid_steady_state_error_matches_rerun(made):
     assert got == pytest.approx(r.metrics["steady_state_error"], rel=1e-9, abs=1e-12)
 
 
+@pytest.mark.slow
 def test_chapter5_impedance_without_delay_matches_rerun(made):
     facts = made["5.6"][0]["facts"]
     flex = dict(k_e=1000.0, preset="5.58", m_hat=0.8 * 3.6, friction=(1.0, 0.5))
