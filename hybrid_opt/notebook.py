@@ -41,6 +41,13 @@ def _markdown(text: str) -> Any:
     return Markdown(text)
 
 
+def _text(*parts: object) -> None:
+    """Display ``parts`` as one line of plain text (what ``print`` would show)."""
+    from IPython.display import Pretty
+
+    _display(Pretty(" ".join(str(p) for p in parts)))
+
+
 # ------------------------------------------------------------------ Markdown text
 def code_span(s: object) -> str:
     """``s`` as a Markdown code span.
@@ -123,7 +130,7 @@ def show_declaration(spec: Any) -> None:
         _display(_markdown(f"**{mode} states**"))
         _display(sp.Eq(sp.Matrix([s for s, _ in states]), sp.Matrix([d for _, d in states]),
                        evaluate=False))
-    print("reset continuity:", spec.reset.conditions, "  free reset input:", spec.reset.free)
+    _text("reset continuity:", spec.reset.conditions, "  free reset input:", spec.reset.free)
 
 
 def show_matrices(derived: Any, simplify: bool = True,
@@ -139,7 +146,7 @@ def show_matrices(derived: Any, simplify: bool = True,
     subs
         Substitutions made before simplifying (e.g. an equilibrium ``q_0 = 0``).
     """
-    print(f"{derived.id}: states {derived.states}; exact (not a linearisation): "
+    _text(f"{derived.id}: states {derived.states}; exact (not a linearisation): "
           f"{derived.exact}")
     for name, mat in derived.matrices.items():
         _display(_markdown(f"**{name}**"))
@@ -195,15 +202,15 @@ def show_ledger(models: Iterable[str]) -> list[LedgerRow]:
 
 
 def check_ledger(models: Iterable[str], rows: Sequence[LedgerRow]) -> dict[str, int]:
-    """Print the verdict counts per model and over all ``rows``; return the total.
+    """Show the verdict counts per model and over all ``rows``; return the total.
 
     The notebooks assert that ``"unexplained"`` is not a key of the result: every entry
     where printed and derived differ must carry a reason.
     """
     for model in models:
-        print(f"{model:24s}", counts([r for r in rows if r.model == model]))
+        _text(f"{model:24s}", counts([r for r in rows if r.model == model]))
     total = counts(rows)
-    print(f"{'all':24s}", total)
+    _text(f"{'all':24s}", total)
     return total
 
 
@@ -265,7 +272,7 @@ def show_figure(number: str, fig_dir: str, *, fast: bool = True) -> dict:
     png = os.path.join(fig_dir, f"fig-{number}.png")
     r = reg.figures[number](png, fast=fast)
     _display(Image(png))
-    print(r["caption"])
+    _text(r["caption"])
     return r
 
 
@@ -283,10 +290,10 @@ def show_chapter_figures(chapter: str, shown: str, fig_dir: str, *,
     others = [k for k in reg.ids if k.split(".")[0] == chapter and k != shown]
     for k in others:
         if k in reg.unavailable:
-            print(f"Figure {k}: {reg.unavailable[k]}")
+            _text(f"Figure {k}: {reg.unavailable[k]}")
             continue
         png = os.path.join(fig_dir, f"fig-{k}.png")
         r = reg.figures[k](png, fast=fast)
         _display(Image(png))
-        print(f"Figure {k}. {r['caption']}")
+        _text(f"Figure {k}. {r['caption']}")
     return others
