@@ -33,6 +33,7 @@ def test_walk_fails_loudly(bad):
         sympy_to_casadi(bad, {x: ca.SX.sym("x")})
 
 
+@pytest.mark.slow
 def test_disk_cache_is_used_and_a_corrupt_entry_is_rebuilt(tmp_path):
     bridge.model_function.cache_clear()
     mf = model_function("rigid-1dof")

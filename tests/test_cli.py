@@ -30,6 +30,7 @@ def test_models_json_lists_every_model(capsys):
 
 
 @pytest.mark.parametrize("model", [m for m in MODELS if m != "rigid-ndof-nonlinear"])
+@pytest.mark.slow
 def test_derive_json_with_each_fitting_preset(capsys, model):
     for preset in [p for p, v in PRESETS.items() if model in v.models]:
         code, out, err = run(capsys, "derive", model, "--preset", preset, "--format", "json")
@@ -107,6 +108,7 @@ def test_bad_input_is_one_line_exit_2(capsys, argv, needle):
     assert len(err.strip().splitlines()) == 1 and needle in err
 
 
+@pytest.mark.slow
 def test_console_script_exit_status():
     proc = subprocess.run([sys.executable, "-m", "hybrid_opt.cli", "derive", "nope"],
                           capture_output=True, text=True)

@@ -55,6 +55,7 @@ def test_grid_json_file_and_csv(capsys, tmp_path):
     assert len(c.read_text().strip().splitlines()) == 13
 
 
+@pytest.mark.slow
 def test_boundary_json(capsys):
     code, out, err = run(capsys, "boundary", "rigid-1dof", "--delta", "0.05", "--n", "0.5,1",
                          "--ke-range", "1:1e6", "--preset", "2.33", "--json")
@@ -87,6 +88,7 @@ def test_bad_input_one_line_exit_2_nothing_written(capsys, tmp_path, argv):
     assert list(tmp_path.glob("*.tmp")) == [] and list(tmp_path.glob(".*")) == []
 
 
+@pytest.mark.slow
 def test_lwr_joint_needs_no_ke_and_others_do(capsys):
     from hybrid_opt.cli import main
     from hybrid_opt.stability import spectral_radius

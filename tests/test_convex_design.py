@@ -24,6 +24,7 @@ def run(capsys, *argv):
 @pytest.mark.parametrize(("model", "preset", "k_e"), [
     ("rigid-1dof-pd", "3.26", 1e5), ("rigid-1dof-pd", "3.26", 100.0),
     ("flexible-1dof-pd", "5.58", 100.0)])
+@pytest.mark.slow
 def test_bounded_inactive_is_moore_penrose(model, preset, k_e):
     r = hybrid_opt.bounded_gain(model, preset=preset, k_e=k_e, u_max=1e12, **PT)
     mp = moore_penrose_gain(model, preset=preset, k_e=k_e, **PT)
@@ -85,6 +86,7 @@ def test_stable_point_certified_and_independent_check():
         x = y
 
 
+@pytest.mark.slow
 def test_unstable_point_not_certified():
     rho = hybrid_opt.spectral_radius("rigid-1dof", preset="2.33", k_e=1e5, **PT)
     assert rho > 1
@@ -105,6 +107,7 @@ def test_point_with_moore_penrose_gain(model, preset):
     np.testing.assert_allclose(given["A_closed"], mp.A_closed, rtol=1e-9, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_common_p_small_range_and_verification():
     r = hybrid_opt.lyapunov_certificate("rigid-1dof-pd", preset="3.26", k_e=(0.0, 100.0),
                                         gain="moore-penrose", ke_points=11, **PT)
@@ -126,6 +129,7 @@ def test_common_p_small_range_and_verification():
     assert not verify_certificate(P, [2.0 * A[0]])["certified"]
 
 
+@pytest.mark.slow
 def test_common_p_fails_where_pointwise_stable():
     """[0, 1e3] with K_h(k_e): every A is stable (rho <= 0.71) yet no common quadratic P."""
     r = hybrid_opt.lyapunov_certificate("rigid-1dof-pd", preset="3.26", k_e=(0.0, 1e3),

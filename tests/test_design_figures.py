@@ -57,6 +57,7 @@ def test_figure_and_cli(cmap, tmp_path, capsys, vm_env):
         certificate_map("rigid-1dof-pd", delta=0.05, n=[0.5], ke_range=(0.0, 1.0))
 
 
+@pytest.mark.slow
 def test_robust_figure(tmp_path, vm_env):
     from hybrid_opt.design import robust_range
     from hybrid_opt.figures.design_figures import robust_figure
@@ -86,6 +87,7 @@ def _design(method, *extra):
 
 
 @pytest.mark.parametrize("method", list(PLOT_CASES))
+@pytest.mark.slow
 def test_plot_every_method(method, tmp_path, capsys, vm_env):
     png, js = tmp_path / "fig.png", tmp_path / "out.json"
     assert _design(method, "--plot", str(png), "--json", str(js)) == 0
@@ -117,6 +119,7 @@ def test_plot_missing_folder(method, tmp_path, capsys, vm_env, monkeypatch):
     assert list(tmp_path.iterdir()) == [] or [p.name for p in tmp_path.iterdir()] == ["cache"]
 
 
+@pytest.mark.slow
 def test_gain_figure_data_equals_json(tmp_path, capsys, vm_env, monkeypatch):
     """The closed-loop rho lines of the moore-penrose figure are the JSON's numbers."""
     from hybrid_opt.figures import design_figures
@@ -144,6 +147,7 @@ def test_gain_figure_data_equals_json(tmp_path, capsys, vm_env, monkeypatch):
     assert rho_ax.get_xscale() == "symlog"  # k_e = 0 with decades: symlog
 
 
+@pytest.mark.slow
 def test_figures_direct(tmp_path, vm_env):
     """gamma_figure / montecarlo_figure on results (line plot for a single n)."""
     from hybrid_opt.design.montecarlo import montecarlo_robustness

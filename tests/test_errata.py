@@ -60,6 +60,7 @@ def test_a_wrong_printed_entry_is_caught():
     assert not errata.is_zero(printed - derived)
 
 
+@pytest.mark.slow
 def test_block_order_matters():
     entry = next(e for e in PRINTED if (e.model, e.equation) == ("rigid-ndof-linear", "4.26"))
     agree, _ = errata._block_compare(entry)

@@ -61,6 +61,7 @@ def test_estimate_bounds_the_error(name):
     np.testing.assert_allclose(mixed, ref, rtol=1e-12, atol=0)
 
 
+@pytest.mark.slow
 def test_flexible_map_matches_eigvals_and_mostly_takes_the_fast_path(vm_env):
     ctx = _context("flexible-1dof", "5.58", {})
     n = np.linspace(0, 1, 15)

@@ -216,6 +216,7 @@ def _mp_fd_jacobian(n: int, kev: float, tv: float) -> np.ndarray:
 
 @pytest.mark.parametrize("method", ["auto", "taylor18"])
 @pytest.mark.parametrize("n", [2, 4, 6])
+@pytest.mark.slow
 def test_gradients_vs_mpmath_finite_differences(n, method):
     ke, t = ca.SX.sym("ke"), ca.SX.sym("t")
     E = expm(sym(n, ke) * t, method=method)

@@ -106,6 +106,7 @@ def test_discrete_weights_converge_to_the_integral(hold, order):
     assert np.all(rates > order - 0.3), rates
 
 
+@pytest.mark.slow
 def test_causal_weights_exact_for_force_held_over_admittance():
     """span="impedance": samples of the impedance phase only, the admittance-phase force
     predicted as F(T_i) (6.19); exact (foh) for a force linear in the impedance phase and

@@ -165,6 +165,7 @@ def test_out_that_is_a_file_is_an_error(tmp_path, capsys):
     assert f.read_text() == "x"
 
 
+@pytest.mark.slow
 def test_stability_figures_missing_are_not_available(tmp_path, monkeypatch, no_studies):
     monkeypatch.setitem(sys.modules, "hybrid_opt.figures.stability_figures", None)
     reg = report.registries()
@@ -179,6 +180,7 @@ def test_stability_figures_missing_are_not_available(tmp_path, monkeypatch, no_s
     assert "not available" in (tmp_path / "index.html").read_text()
 
 
+@pytest.mark.slow
 def test_failing_figure_is_reported_and_exits_2(tmp_path, monkeypatch, capsys, no_studies):
     def broken(out_path, *, fast=False):
         raise RuntimeError("boom <b>")

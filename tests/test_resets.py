@@ -36,12 +36,18 @@ def _cases():
     return out
 
 
-CASES = _cases()
-IDS = [f"{m}-{p}" + (f"-dof{d}" if d else "") for m, p, d in CASES]
-RATE_CASES = [c for c in CASES if c[0] in laws.RATE_RESET]
-RATE_IDS = [i for c, i in zip(CASES, IDS, strict=True) if c[0] in laws.RATE_RESET]
-FREE_CASES = [c for c in CASES if c[0] not in laws.RATE_RESET]
-FREE_IDS = [i for c, i in zip(CASES, IDS, strict=True) if c[0] not in laws.RATE_RESET]
+def _param(m, p, d):
+    slow = (m, d) == ("rigid-ndof-nonlinear", 3)  # minutes to derive: the slow tier
+    return pytest.param(m, p, d, marks=pytest.mark.slow) if slow else (m, p, d)
+
+
+PLAIN = _cases()
+CASES = [_param(*c) for c in PLAIN]
+IDS = [f"{m}-{p}" + (f"-dof{d}" if d else "") for m, p, d in PLAIN]
+RATE_CASES = [_param(*c) for c in PLAIN if c[0] in laws.RATE_RESET]
+RATE_IDS = [i for c, i in zip(PLAIN, IDS, strict=True) if c[0] in laws.RATE_RESET]
+FREE_CASES = [_param(*c) for c in PLAIN if c[0] not in laws.RATE_RESET]
+FREE_IDS = [i for c, i in zip(PLAIN, IDS, strict=True) if c[0] not in laws.RATE_RESET]
 
 
 class Case:

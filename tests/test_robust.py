@@ -76,6 +76,7 @@ def test_range_without_gain_matches_boundary():
     assert r.baseline["k_max"] == pytest.approx(crit, rel=1e-4)
 
 
+@pytest.mark.slow
 def test_minimax_confirmed_densely():
     r = robust_minimax("rigid-1dof-pd", n=0.5, n_bounds=(0.05, 1.0), ke_range=(0.0, 1e4),
                        points=9, executor="serial", **PD)

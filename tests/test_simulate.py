@@ -76,6 +76,7 @@ def test_ideal_is_the_closed_form_of_2_2():
     assert np.max(np.abs(r.states["x"] - exact)) < 1e-9
 
 
+@pytest.mark.slow
 def test_sampled_exact_and_runge_kutta_plants_agree():
     # K_p = 1e4 (3.26): the 1e6 position loop of 2.34 does not survive any sensor delay
     kw = dict(controller="hybrid", n=0.5, delta=0.05, k_e=100.0, duration=0.5,

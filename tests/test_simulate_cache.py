@@ -181,6 +181,7 @@ def test_vm_results_match_the_pre_cache_implementation(vm_env, name):
 
 
 @needs_cc
+@pytest.mark.slow
 def test_compiled_results_match_and_load_from_the_disk_cache(cc_env):
     names = ("rigid_exact_delay", "lwr_hybrid", "pd_continuous")
     built = codegen.build_count()

@@ -70,6 +70,7 @@ def _r(values, k_e, rest, r0, t):
     return np.array([scipy.linalg.expm(a * tk) @ (r0 - ss) for tk in t]).T + ss[:, None]
 
 
+@pytest.mark.slow
 def test_nonlinear_arm_error_dynamics_are_the_linear_map(vm_env):
     """(4.45)-(4.68): with e = q - r, e_d = q_d - r the two-link arm's M(q), C, G cancel;
     the error follows A_dis of the derived (linear) error dynamics, whatever the arm."""

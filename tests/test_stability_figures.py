@@ -47,6 +47,7 @@ def test_registry():
     assert "60 ms" in sf.CAPTIONS["3.3"] and "50 ms" in sf.CAPTIONS["3.3"]
 
 
+@pytest.mark.slow
 def test_fig_2_3(tmp_path):
     f = _draw("2.3", tmp_path)
     for key, k in f["critical_ke_n1"].items():
@@ -58,6 +59,7 @@ def test_fig_2_3(tmp_path):
     assert min(f["critical_ke_n1"].values()) > adm  # the reset (2.24) moves the boundary
 
 
+@pytest.mark.slow
 def test_fig_2_4(tmp_path):
     f = _draw("2.4", tmp_path)
     ex = f["example"]
@@ -69,6 +71,7 @@ def test_fig_2_4(tmp_path):
     assert _rho("rigid-1dof", 0.01, ex["n_edge_10ms"] + dn, ex["k_e"], "2.33") >= 1
 
 
+@pytest.mark.slow
 def test_fig_3_1(tmp_path):
     f = _draw("3.1", tmp_path)
     n = f["n_probe"]
@@ -79,6 +82,7 @@ def test_fig_3_1(tmp_path):
     assert f["stable_fraction_convex"] < f["stable_fraction_switching_10ms"]
 
 
+@pytest.mark.slow
 def test_fig_3_2(tmp_path):
     f = _draw("3.2", tmp_path)
     ks = [sf.KE_LO, *f["crossings_n1"], sf.KE_HI]
