@@ -37,7 +37,10 @@ def _cases():
 
 
 def _param(m, p, d):
-    slow = (m, d) == ("rigid-ndof-nonlinear", 3)  # minutes to derive: the slow tier
+    # minutes (N = 3 nonlinear) or seconds (random N-DOF sets) to derive: the slow tier
+    big = 2 if m == "rigid-ndof-nonlinear" else 3
+    slow = (m, d) == ("rigid-ndof-nonlinear", 3) or (
+        m.startswith("rigid-ndof") and p.startswith("random") and d >= big)
     return pytest.param(m, p, d, marks=pytest.mark.slow) if slow else (m, p, d)
 
 

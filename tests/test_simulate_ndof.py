@@ -108,6 +108,7 @@ def test_step_halving_converges_at_the_integrator_order(vm_env, method, order, d
 
 @pytest.mark.parametrize("model, over", [("rigid-ndof-linear", LINEAR),
                                          ("rigid-ndof-nonlinear", NONLINEAR)])
+@pytest.mark.slow
 def test_ideal_is_the_expm_solution_of_4_2(vm_env, model, over):
     k_e, rest, q_init = 100.0, np.array([0.2, -0.3]), np.array([0.0, 0.4])
     r = simulate(model, dof=2, controller="ideal", k_e=k_e, duration=1.0, overrides=over,
