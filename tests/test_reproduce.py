@@ -8,7 +8,8 @@ from html.parser import HTMLParser
 import pytest
 
 import hybrid_opt.report as report
-from hybrid_opt.cli import cached_ledger, main
+from hybrid_opt.cli import main
+from hybrid_opt.ledger import cached_ledger
 from symbolic.errata import counts
 from symbolic.numeric import mode_stability, numeric_model
 
@@ -237,3 +238,30 @@ def test_written_files_have_the_users_mode(run):
     _, out, _ = run
     for p in [*out.glob("*.png"), out / "index.html", out / "report.md"]:
         assert stat.S_IMODE(p.stat().st_mode) == user_mode(), p.name
+
+
+def test_findings_are_the_captions_own_sentences(run):
+    """The disagreement section states the figures' structured ``findings``: the thesis's
+    claim and the toolkit's measurement are the caption's own sentences, not re-worded."""
+    _, out, _ = run
+    md = (out / "report.md").read_text()
+    figures, dis = md.split("## Where the toolkit disagrees with the thesis")
+    dis = dis.split("\n## ")[0]
+    lines = figures.splitlines()  # "![Figure N](fig-N.png)", "", caption
+    captions = {line[len("![Figure "):line.index("]")]: lines[i + 2]
+                for i, line in enumerate(lines) if line.startswith("![Figure ")}
+    said = [line for line in dis.splitlines() if line.startswith("- **Figure 3.5.**")]
+    assert len(said) == 1
+    thesis, toolkit = said[0][len("- **Figure 3.5.** Thesis: "):].split(" Toolkit: ")
+    cap = captions["3.5"]
+    assert thesis and f"Thesis: {thesis} Simulation: " in cap
+    assert "under the thesis's setting" in toolkit or f"Simulation: {toolkit}" in cap
+    whys = [line for line in dis.splitlines() if "Why they differ:" in line]
+    assert whys and all(line.split(": ", 1)[1] in cap for line in whys if "3.5" in line)
+    if STABILITY:
+        said = [line for line in dis.splitlines() if line.startswith("- **Figure 2.3.**")]
+        claim = said[0][len("- **Figure 2.3.** "):]
+        cap = captions["2.3"]
+        i = claim.index(" Measured")
+        assert claim.startswith("The text claims") and claim[:i] in cap
+        assert cap.endswith(claim[i + 1:])

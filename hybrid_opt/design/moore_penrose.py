@@ -54,10 +54,11 @@ import numpy as np
 import scipy.linalg
 
 from hybrid_opt.design._common import DesignError, context, point_matrices, resolve_desired
+from hybrid_opt.jsonable import float_list
 from hybrid_opt.monodromy import validate_inputs
 
 __all__ = ["MoorePenroseGain", "UnboundedGainError", "moore_penrose_gain", "least_squares_gain",
-           "switch_gain", "to_switch_gain"]
+           "switch_gain", "to_switch_gain", "gain_at_point"]
 
 #: relative size of ``W (A_d - A_dis(0))`` below which the ``n -> 0`` limit is taken to exist
 ZERO_RESIDUAL_TOL = 1e-9
@@ -115,6 +116,17 @@ class MoorePenroseGain:
     limit: bool
     params: dict
     K_switch: np.ndarray
+
+    def to_dict(self) -> dict:
+        """The JSON row of ``hybrid-opt design --method moore-penrose`` (lists of floats)."""
+        return {"n": self.n, "k_e": self.k_e, "K_h": float_list(self.K_h.reshape(-1)),
+                "K_switch": float_list(self.K_switch.reshape(-1)),  # (3.94): simulate's --k-h
+                "B_dis": float_list(self.B_dis.reshape(-1)), "A_dis": float_list(self.A_dis),
+                "A_d": float_list(self.A_d),
+                "spectral_radius_closed": self.spectral_radius_closed,
+                "spectral_radius_desired": self.spectral_radius_desired,
+                "spectral_radius_open": self.spectral_radius_open, "gamma": self.gamma,
+                "limit": self.limit}
 
     def to_statespace(self, closed: bool = False):
         """The one-period map as a discrete ``control.StateSpace``, ``dt = delta``: open
@@ -224,9 +236,11 @@ def _taylor(ctx, k_e: float, delta: float, order: int) -> tuple[list, list, list
     return dA, dB, sA, sB
 
 
-def _single(m: dict, desired: str, ctx, n: float, k_e: float,
+def gain_at_point(m: dict, desired: str, ctx, n: float, k_e: float,
             delta: float) -> tuple[np.ndarray, bool]:
-    """``K_h`` for a non-combined desired behaviour, with the ``n = 0`` limit rule."""
+    """``(K_h, limit)`` for a non-combined desired behaviour at one point (3.58), (5.96),
+    (5.109), with the ``n = 0`` limit rule; ``m`` holds ``A_dis, B_dis, A_d, W`` of
+    :func:`hybrid_opt.design._common.point_matrices` and ``ctx`` is the resolved loop."""
     W = m["W"]
     B = W @ m["B_dis"]
     D = W @ m["A_d"] - W @ m["A_dis"]
@@ -316,14 +330,14 @@ def moore_penrose_gain(model, *, delta: float, n: float, k_e: float, desired: st
             raise DesignError(f"gamma must lie in [0, 1] (5.111), got {g:g}")
         mp = point_matrices(ctx, "passive", delta=delta, n=n, k_e=k_e)
         mr = point_matrices(ctx, "rigid", delta=delta, n=n, k_e=k_e)
-        K1, l1 = _single(mp, "passive", ctx, float(n), k_e, delta) if g > 0 else (0.0, False)
-        K2, l2 = _single(mr, "rigid", ctx, float(n), k_e, delta) if g < 1 else (0.0, False)
+        K1, l1 = gain_at_point(mp, "passive", ctx, float(n), k_e, delta) if g > 0 else (0.0, False)
+        K2, l2 = gain_at_point(mr, "rigid", ctx, float(n), k_e, delta) if g < 1 else (0.0, False)
         K = g * K1 + (1.0 - g) * K2  # (5.111)
         m, limit = mr, l1 or l2
     else:
         g = None
         m = point_matrices(ctx, desired, delta=delta, n=n, k_e=k_e)
-        K, limit = _single(m, desired, ctx, float(n), k_e, delta)
+        K, limit = gain_at_point(m, desired, ctx, float(n), k_e, delta)
     K = np.asarray(K, dtype=float).reshape(1, -1)
     A_dis, B_dis, A_d = m["A_dis"], m["B_dis"].reshape(-1), m["A_d"]
     A_cl = A_dis + np.outer(B_dis, K)  # (3.60), (5.98), (5.110)
