@@ -18,7 +18,7 @@ PACKAGES = ("symbolic", "hybrid_opt")
 #: modules whose public docstrings carry Examples sections (at least these many examples)
 WITH_EXAMPLES = {"hybrid_opt.interop": 4, "hybrid_opt.notebook": 5, "hybrid_opt.stability": 2,
                  "hybrid_opt.design.moore_penrose": 1, "hybrid_opt.monodromy": 1,
-                 "hybrid_opt.expm": 1, "symbolic.numeric": 2}
+                 "hybrid_opt.expm": 1, "symbolic.numeric": 2, "hybrid_opt.loop": 2}
 
 
 def _modules() -> list[str]:
