@@ -240,6 +240,7 @@ def test_written_files_have_the_users_mode(run):
         assert stat.S_IMODE(p.stat().st_mode) == user_mode(), p.name
 
 
+@pytest.mark.slow
 def test_findings_are_the_captions_own_sentences(run):
     """The disagreement section states the figures' structured ``findings``: the thesis's
     claim and the toolkit's measurement are the caption's own sentences, not re-worded."""
