@@ -30,6 +30,7 @@ def test_models_json_lists_every_model(capsys):
 
 
 @pytest.mark.parametrize("model", [m for m in MODELS if m != "rigid-ndof-nonlinear"])
+@pytest.mark.slow
 def test_derive_json_with_each_fitting_preset(capsys, model):
     for preset in [p for p, v in PRESETS.items() if model in v.models]:
         code, out, err = run(capsys, "derive", model, "--preset", preset, "--format", "json")
@@ -75,6 +76,7 @@ def test_symbolic_derive_text_and_latex(capsys):
     assert json.loads(out)["matrices"]["B_ai"][2] == ["-K_d/K_p"]
 
 
+@pytest.mark.slow
 def test_check_json_schema_and_counts(capsys):
     code, out, _ = run(capsys, "check", "rigid-1dof", "--json")
     rows = json.loads(out)
@@ -106,6 +108,7 @@ def test_bad_input_is_one_line_exit_2(capsys, argv, needle):
     assert len(err.strip().splitlines()) == 1 and needle in err
 
 
+@pytest.mark.slow
 def test_console_script_exit_status():
     proc = subprocess.run([sys.executable, "-m", "hybrid_opt.cli", "derive", "nope"],
                           capture_output=True, text=True)

@@ -70,6 +70,7 @@ def _r(values, k_e, rest, r0, t):
     return np.array([scipy.linalg.expm(a * tk) @ (r0 - ss) for tk in t]).T + ss[:, None]
 
 
+@pytest.mark.slow
 def test_nonlinear_arm_error_dynamics_are_the_linear_map(vm_env):
     """(4.45)-(4.68): with e = q - r, e_d = q_d - r the two-link arm's M(q), C, G cancel;
     the error follows A_dis of the derived (linear) error dynamics, whatever the arm."""
@@ -107,6 +108,7 @@ def test_step_halving_converges_at_the_integrator_order(vm_env, method, order, d
 
 @pytest.mark.parametrize("model, over", [("rigid-ndof-linear", LINEAR),
                                          ("rigid-ndof-nonlinear", NONLINEAR)])
+@pytest.mark.slow
 def test_ideal_is_the_expm_solution_of_4_2(vm_env, model, over):
     k_e, rest, q_init = 100.0, np.array([0.2, -0.3]), np.array([0.0, 0.4])
     r = simulate(model, dof=2, controller="ideal", k_e=k_e, duration=1.0, overrides=over,

@@ -112,6 +112,14 @@ class EigenMatchGain:
                 "eig_closed": [[float(z.real), float(z.imag)] for z in self.eig_closed],
                 "eig_desired": [[float(z.real), float(z.imag)] for z in self.eig_desired]}
 
+    def to_statespace(self, closed: bool = False):
+        """The one-period map as a discrete ``control.StateSpace``, ``dt = delta``: open
+        (``A_dis``, input ``B_dis``) or ``closed`` (``A_closed``, no input)
+        (:func:`hybrid_opt.interop.to_statespace`; needs python-control)."""
+        from hybrid_opt.interop import to_statespace
+
+        return to_statespace(self, closed=closed)
+
 
 def faddeev_leverrier(A):
     """Coefficients ``[1, c_1, ..., c_n]`` of ``det(s I - A)`` (Faddeev-LeVerrier).

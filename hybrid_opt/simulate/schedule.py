@@ -12,7 +12,7 @@ from .options import Options, SimulationDivergedError, whole
 __all__ = ["DIVERGENCE_FACTOR", "step_grid", "switch_schedule", "check_divergence",
            "divergence_time"]
 
-#: |state| beyond this multiple of the problem's length scale counts as divergence
+#: ``|state|`` beyond this multiple of the problem's length scale counts as divergence
 DIVERGENCE_FACTOR = 1e6
 
 
