@@ -459,6 +459,13 @@ class LiftedMap(tuple):
     def stable(self) -> bool:
         return bool(self.spectral_radius < 1)
 
+    def to_statespace(self):
+        """Φ as a discrete ``control.StateSpace`` with ``dt = delta`` (python-control extra;
+        :func:`hybrid_opt.interop.lifted_statespace`)."""
+        from hybrid_opt.interop import lifted_statespace
+
+        return lifted_statespace(self)
+
 
 def stiffness_arg(lp: SampledLoop, k_e) -> float | None:
     """``k_e`` checked against the model: a number >= 0, or None for ``lwr-joint``."""

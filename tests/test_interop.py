@@ -193,6 +193,7 @@ def test_lifted_map_of_the_digital_loop() -> None:
     sys_ = interop.to_statespace(lm)
     assert sys_.dt == 0.05
     np.testing.assert_array_equal(sys_.A, lm.phi)
+    np.testing.assert_array_equal(lm.to_statespace().A, lm.phi)
 
 
 def test_bad_input_and_missing_control(monkeypatch) -> None:
