@@ -17,9 +17,9 @@ import pytest
 import hybrid_opt as ho
 from hybrid_opt import interop
 from hybrid_opt.design import lyapunov_certificate, verify_certificate
-from hybrid_opt.simulate.laws import model_laws
+from hybrid_opt.digital.laws import model_laws
+from hybrid_opt.digital.steps import n_sim, plant_linearisation
 from hybrid_opt.simulate.run import zoh_discretisation
-from hybrid_opt.simulate.steps import n_sim, plant_linearisation
 from symbolic.models import get_spec
 from symbolic.numeric import mode_stability, numeric_model, resolve
 
