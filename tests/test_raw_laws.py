@@ -37,8 +37,16 @@ def _cases():
     return out
 
 
-CASES = _cases()
-IDS = [f"{m}-{p}" + (f"-dof{d}" if d else "") for m, p, d in CASES]
+def _param(m, p, d):
+    # minutes (N = 3 nonlinear) or seconds (random N-DOF sets) to derive: the slow tier
+    big = 2 if m == "rigid-ndof-nonlinear" else 3
+    slow = (m, d) == ("rigid-ndof-nonlinear", 3) or (
+        m.startswith("rigid-ndof") and p.startswith("random") and d >= big)
+    return pytest.param(m, p, d, marks=pytest.mark.slow) if slow else (m, p, d)
+
+
+CASES = [_param(*c) for c in _cases()]
+IDS = [f"{m}-{p}" + (f"-dof{d}" if d else "") for m, p, d in _cases()]
 
 
 def check_flow(raw, A, B, states, forces, *, rtol=RTOL, label=""):

@@ -65,6 +65,7 @@ def run(tmp_path_factory):
     return rc, out, err.getvalue()
 
 
+@pytest.mark.slow
 def test_writes_figures_and_reports(run):
     rc, out, err = run
     assert rc == 0
@@ -84,6 +85,7 @@ def test_writes_figures_and_reports(run):
         ["fig-2.3.png", "fig-3.5.png"] if STABILITY else ["fig-3.5.png"])
 
 
+@pytest.mark.slow
 def test_index_references_every_figure_and_is_well_formed(run):
     _, out, _ = run
     page = (out / "index.html").read_text()
@@ -99,6 +101,7 @@ def test_index_references_every_figure_and_is_well_formed(run):
     assert "http" not in " ".join(srcs) and "<style>" in page  # self-contained
 
 
+@pytest.mark.slow
 def test_ledger_counts_and_disagreeing_rows(run):
     _, out, _ = run
     page = (out / "index.html").read_text()
@@ -113,6 +116,7 @@ def test_ledger_counts_and_disagreeing_rows(run):
         "| unexplained |") == len(bad)
 
 
+@pytest.mark.slow
 def test_report_has_disagreement_section_from_computed_facts(run):
     _, out, _ = run
     md = (out / "report.md").read_text()
@@ -127,6 +131,7 @@ def test_report_has_disagreement_section_from_computed_facts(run):
         assert section in md
 
 
+@pytest.mark.slow
 def test_boundary_table_matches_api(run):
     import hybrid_opt
 
@@ -161,6 +166,7 @@ def test_out_that_is_a_file_is_an_error(tmp_path, capsys):
     assert f.read_text() == "x"
 
 
+@pytest.mark.slow
 def test_stability_figures_missing_are_not_available(tmp_path, monkeypatch, no_studies):
     monkeypatch.setitem(sys.modules, "hybrid_opt.figures.stability_figures", None)
     reg = report.registries()
@@ -175,6 +181,7 @@ def test_stability_figures_missing_are_not_available(tmp_path, monkeypatch, no_s
     assert "not available" in (tmp_path / "index.html").read_text()
 
 
+@pytest.mark.slow
 def test_failing_figure_is_reported_and_exits_2(tmp_path, monkeypatch, capsys, no_studies):
     def broken(out_path, *, fast=False):
         raise RuntimeError("boom <b>")
@@ -190,6 +197,7 @@ def test_failing_figure_is_reported_and_exits_2(tmp_path, monkeypatch, capsys, n
     assert not [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]
 
 
+@pytest.mark.slow
 def test_design_studies_in_both_reports(run):
     rc, out, _ = run
     md, page = (out / "report.md").read_text(), (out / "index.html").read_text()
@@ -221,6 +229,7 @@ def test_failing_study_is_reported_and_the_rest_runs(tmp_path):
     assert "**failed** - RuntimeError: no <solve>" in "\n".join(_md_studies(got))
 
 
+@pytest.mark.slow
 def test_written_files_have_the_users_mode(run):
     import stat
 
@@ -231,6 +240,7 @@ def test_written_files_have_the_users_mode(run):
         assert stat.S_IMODE(p.stat().st_mode) == user_mode(), p.name
 
 
+@pytest.mark.slow
 def test_findings_are_the_captions_own_sentences(run):
     """The disagreement section states the figures' structured ``findings``: the thesis's
     claim and the toolkit's measurement are the caption's own sentences, not re-worded."""
