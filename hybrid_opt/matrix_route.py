@@ -14,9 +14,11 @@ the impedance -> admittance switch solved for the reference states), each checke
 way (affinity at a random point; the flow independent of the exogenous signals and of
 signals the state vector does not hold; the origin an equilibrium).
 
-Interface (for model plug-ins: the rigid N-DOF models in :mod:`hybrid_opt.matrix_rigid`,
-the flexible-joint arm, the URDF front end)
--------------------------------------------------------------------------------------
+Interface
+---------
+For model plug-ins: the rigid N-DOF models in :mod:`hybrid_opt.matrix_rigid`, the
+flexible-joint arm in :mod:`hybrid_opt.matrix_flexible`, the URDF front end.
+
 * This module is the engine: :class:`MatrixSpec` (a declaration at numeric values),
   :func:`derive_matrices`, :func:`mode_matrices` (one mode alone, for desired
   behaviours) and :class:`Route` (a plug-in: ``params(dof)`` gives the

@@ -51,7 +51,8 @@ __all__ = ["FlexibleRun", "FlexibleSimulationError", "simulate_flexible_ndof",
            "arm_overrides", "CONTROLLERS"]
 
 CONTROLLERS = ("hybrid", "impedance", "admittance")
-#: |lambda| h of the RK4 steps (accuracy, well inside the stability region |lambda h| < 2.8)
+#: ``|lambda| h`` of the RK4 steps (accuracy, well inside the stability region
+#: ``|lambda h| < 2.8``)
 STEP_TARGET = 0.5
 MAX_SUBSTEPS = 200
 MODELS = ("flexible-ndof-linear", "flexible-ndof-nonlinear")
