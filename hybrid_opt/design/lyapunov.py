@@ -46,8 +46,8 @@ import scipy.linalg
 
 from hybrid_opt.design._common import DesignError
 
-__all__ = ["lyapunov_certificate", "verify_certificate", "ke_grids", "T_MAX", "MARGIN_TOL",
-           "P_TOL"]
+__all__ = ["lyapunov_certificate", "verify_certificate", "certify_maps", "ke_grids", "T_MAX",
+           "MARGIN_TOL", "P_TOL"]
 
 #: largest condition number bound ``t`` of ``P`` allowed in the SDP
 T_MAX = 1e9
@@ -171,6 +171,31 @@ def _certify(A_list, fine_list=None) -> dict:
         ok = ok and fb["certified"] and fo["certified"]
     out["certified"] = bool(ok)
     return out
+
+
+def certify_maps(A_list, fine_list=None) -> dict:
+    """Common ``P`` for any list of one-period maps: scale, SDP, verify (module doc).
+
+    Parameters
+    ----------
+    A_list : sequence of array_like
+        The maps ``A_j`` (same square size) of the SDP.
+    fine_list : sequence of array_like, optional
+        Further maps the certificate is only checked on.
+
+    Returns
+    -------
+    dict
+        ``P`` (None when the SDP found none), ``certified``, ``margin``, ``margins``,
+        ``worst_index``, ``p_margin``, ``margin_original``, ``decay_bound``, ``scaling``,
+        ``t``, ``solver``, ``status`` (and ``margin_fine`` with ``fine_list``).
+    """
+    A_list = [np.asarray(A, dtype=float) for A in A_list]
+    if not A_list or any(A.ndim != 2 or A.shape != A_list[0].shape or A.shape[0] != A.shape[1]
+                         or not np.all(np.isfinite(A)) for A in A_list):
+        raise DesignError("maps must be a non-empty list of finite square matrices of one size")
+    fine = None if fine_list is None else [np.asarray(A, dtype=float) for A in fine_list]
+    return _certify(A_list, fine)
 
 
 def ke_grids(k_e, points: int = KE_POINTS) -> tuple[np.ndarray, np.ndarray]:

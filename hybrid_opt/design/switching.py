@@ -1,0 +1,342 @@
+"""Stability of a loop whose one-period map switches: common certificate or dwell time.
+
+A scheduled controller changes its gains (and ``n``) with the estimated ``k_e``, and the true
+``k_e`` changes too, so the sampled state obeys ``X_{k+1} = Phi_{sigma(k)} X_k`` with
+``sigma(k)`` switching among the one-period maps ``Phi_j`` of Theorem 2, (3.4)-(3.18), (3.60)
+of the schedule's cells.  The maps are given as plain matrices (this module knows nothing of
+the model); a *cell* is the set of maps that can occur while one gain set is active (the map
+at the cell's nominal ``k_e`` and, for the estimator's error, the maps at ``k_e`` +- that
+error, :func:`certify_switching` ``neighbours=``).
+
+(a) Common quadratic Lyapunov function (:func:`common_certificate`)
+    ``P > 0`` with ``Phi_j^T P Phi_j - P < 0`` for every map of every cell, by the SDP of
+    :mod:`hybrid_opt.design.lyapunov` (:func:`~hybrid_opt.design.lyapunov.certify_maps`:
+    balanced, solved, verified by eigenvalues in both coordinates), with a required margin.
+    It proves stability under *arbitrary* switching.
+
+(b) Dwell time (:func:`dwell_time`), where no common ``P`` exists
+    Per cell ``j`` a certificate ``P_j`` (common to the cell's maps) and, with
+    ``V_j = X^T P_j X``,
+
+    * ``lambda_j = max_{Phi in cell j} |Phi|_{P_j}`` (induced norm, ``sqrt`` of the largest
+      generalised eigenvalue of ``(Phi^T P_j Phi, P_j)``), ``< 1``;
+    * ``c_j(tau)`` = bound of ``|product of tau maps of cell j|^2_{P_j}``: ``|Phi_j^tau|^2``
+      exactly for a one-map cell, ``lambda_j^(2 tau)`` otherwise (submultiplicativity);
+    * ``mu_ij = lambda_max(P_j^-1 P_i)``, so ``V_i <= mu_ij V_j`` at a switch ``j -> i``.
+
+    Over a stay of ``m >= tau`` periods in cell ``j`` followed by a switch to ``i``,
+    ``V_i(end) <= mu_ij c_j(m) V_j(start) <= mu_ij c_j(tau) V_j(start)`` (``c_j`` does not
+    increase, since ``lambda_j < 1``).  So every switching signal whose stays last at least
+    ``tau`` periods is exponentially stable when ``max_ij mu_ij c_j(tau) < 1``; the dwell
+    time is the least such ``tau``.  With ``c_j = lambda^(2 tau)`` this is the textbook bound
+    ``tau > ln(mu) / (-2 ln(lambda))`` (``dwell_bound_closed_form``).
+
+    It is verified independently by :func:`verify_dwell`: periodic switching ``j^tau i^tau``
+    (spectral radius of the product, a necessary condition) and random switching sequences
+    with stays ``>= tau`` (growth rate of the state-transition norm), seeded.
+
+The estimator's worst-case error enters through ``neighbours``: the maps at
+``k_e +- error`` with the cell's gains join the cell, and both (a) and (b) are recomputed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg
+
+from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.lyapunov import MARGIN_TOL, certify_maps, verify_certificate
+
+__all__ = ["common_certificate", "cell_certificates", "dwell_time", "verify_dwell",
+           "certify_switching", "induced_norm", "TAU_MAX"]
+
+#: largest dwell time (periods) searched
+TAU_MAX = 100_000
+
+
+def _cells(cells) -> list[list[np.ndarray]]:
+    """Normalise ``cells``: a list of matrices (one map per cell) or of lists of matrices."""
+    if not isinstance(cells, list | tuple) or not cells:
+        raise DesignError("cells must be a non-empty list of maps (or of lists of maps)")
+    out = []
+    for j, c in enumerate(cells):
+        maps = [c] if np.ndim(c) == 2 else list(c)
+        try:
+            maps = [np.asarray(A, dtype=float) for A in maps]
+        except (TypeError, ValueError):
+            raise DesignError(f"cell {j}: maps must be matrices of numbers") from None
+        if not maps:
+            raise DesignError(f"cell {j} has no map")
+        out.append(maps)
+    shape = out[0][0].shape
+    for j, maps in enumerate(out):
+        for A in maps:
+            if A.ndim != 2 or A.shape != shape or shape[0] != shape[1]:
+                raise DesignError(f"cell {j}: every map must be square of one size {shape}")
+            if not np.all(np.isfinite(A)):
+                raise DesignError(f"cell {j}: a map has non-finite entries")
+    return out
+
+
+def induced_norm(A, P) -> float:
+    """``|A|_P = max_x sqrt(x^T A^T P A x / x^T P x)`` (generalised eigenvalue, ``P > 0``)."""
+    A, P = np.asarray(A, dtype=float), np.asarray(P, dtype=float)
+    P = 0.5 * (P + P.T)
+    Q = A.T @ P @ A
+    ev = scipy.linalg.eigh(0.5 * (Q + Q.T), P, eigvals_only=True)
+    return float(np.sqrt(max(float(ev.max()), 0.0)))
+
+
+def common_certificate(cells, *, min_margin: float = MARGIN_TOL) -> dict:
+    """(a) One ``P`` for every map of every cell (module doc).
+
+    Parameters
+    ----------
+    cells : list
+        Maps, or lists of maps per cell (all square, one size).
+    min_margin : float
+        Least verified decrease ``-max_j lambda_max(Phi_j^T P Phi_j - P) / lambda_max(P)``.
+
+    Returns
+    -------
+    dict
+        ``certified``, ``P``, ``margin`` (verified, original coordinates), ``contraction``
+        (``max |Phi|_P``, < 1 when certified), ``solver``, ``status``, ``maps`` (count).
+    """
+    if not (isinstance(min_margin, int | float) and math.isfinite(min_margin)
+            and min_margin > 0):
+        raise DesignError(f"min_margin must be a finite number > 0, got {min_margin!r}")
+    maps = [A for c in _cells(cells) for A in c]
+    res = certify_maps(maps)
+    P = res["P"]
+    out = {"certified": False, "P": None, "margin": None, "contraction": None,
+           "solver": res["solver"], "status": res["status"], "maps": len(maps)}
+    if P is None:
+        return out
+    v = verify_certificate(P, maps)
+    lam = max(induced_norm(A, P) for A in maps)
+    ok = bool(res["certified"] and v["certified"] and v["margin"] >= min_margin and lam < 1)
+    out.update(certified=ok, P=P, margin=float(v["margin"]), contraction=lam)
+    return out
+
+
+def cell_certificates(cells) -> list[dict]:
+    """Per cell a ``P_j`` common to the cell's maps and its rate ``lambda_j`` (module doc)."""
+    out = []
+    for maps in _cells(cells):
+        res = certify_maps(maps)
+        P = res["P"]
+        if P is None or not res["certified"]:
+            out.append({"certified": False, "P": None, "rate": None,
+                        "spectral_radius": max(float(np.abs(np.linalg.eigvals(A)).max())
+                                               for A in maps)})
+            continue
+        P = 0.5 * (P + P.T) / float(np.linalg.eigvalsh(P).max())  # scale: lambda_max(P) = 1
+        rate = max(induced_norm(A, P) for A in maps)
+        out.append({"certified": bool(rate < 1), "P": P, "rate": rate,
+                    "spectral_radius": max(float(np.abs(np.linalg.eigvals(A)).max())
+                                           for A in maps)})
+    return out
+
+
+def _mu(Pi: np.ndarray, Pj: np.ndarray) -> float:
+    """``lambda_max(P_j^-1 P_i)``: ``V_i <= mu V_j``."""
+    return float(scipy.linalg.eigh(Pi, Pj, eigvals_only=True).max())
+
+
+def dwell_time(cells, *, tau_max: int = TAU_MAX, certificates: list[dict] | None = None) -> dict:
+    """(b) Least number of periods between switches that guarantees stability (module doc).
+
+    Parameters
+    ----------
+    cells : list
+        Maps, or lists of maps per cell.
+    tau_max : int
+        Largest dwell time searched.
+    certificates : list of dict, optional
+        Per-cell certificates from :func:`cell_certificates` (computed when absent).
+
+    Returns
+    -------
+    dict
+        ``dwell_periods`` (int, None when a cell has no certificate or none ``<= tau_max``
+        works), ``per_cell`` (least ``tau_j`` per cell), ``mu`` (max ratio), ``mu_ij``
+        (matrix), ``rates`` (``lambda_j``), ``closed_form`` (``ln mu / -2 ln lambda`` rounded
+        up, the textbook bound with ``lambda = max lambda_j``), ``factor`` (``max mu_ij
+        c_j(tau)`` at the dwell time, < 1), ``certificates``.
+    """
+    cl = _cells(cells)
+    if isinstance(tau_max, bool) or not isinstance(tau_max, int) or tau_max < 1:
+        raise DesignError(f"tau_max must be an integer >= 1, got {tau_max!r}")
+    certs = cell_certificates(cl) if certificates is None else certificates
+    if len(certs) != len(cl):
+        raise DesignError("certificates must have one entry per cell")
+    out = {"dwell_periods": None, "per_cell": None, "mu": None, "mu_ij": None,
+           "rates": [c["rate"] for c in certs], "closed_form": None, "factor": None,
+           "certificates": certs}
+    if not all(c["certified"] for c in certs):
+        return out
+    m = len(cl)
+    if m == 1:
+        out.update(dwell_periods=1, per_cell=[1], mu=1.0, mu_ij=[[1.0]], closed_form=1,
+                   factor=max(c["rate"] for c in certs) ** 2)
+        return out
+    mu = np.ones((m, m))
+    for i in range(m):
+        for j in range(m):
+            if i != j:
+                mu[i, j] = _mu(certs[i]["P"], certs[j]["P"])
+    mu_out = mu.max(axis=0)  # leaving cell j: the worst next cell i
+    per_cell, factors = [], []
+    for j, maps in enumerate(cl):
+        P, lam = certs[j]["P"], certs[j]["rate"]
+        power = np.eye(P.shape[0])
+        tau, found = 0, None
+        while tau < tau_max:
+            tau += 1
+            if len(maps) == 1:
+                power = maps[0] @ power
+                c = induced_norm(power, P) ** 2
+            else:
+                c = lam ** (2 * tau)
+            if mu_out[j] * c < 1:
+                found = tau
+                factors.append(mu_out[j] * c)
+                break
+            if len(maps) == 1 and not np.all(np.isfinite(power)):
+                break
+        if found is None:
+            out.update(mu=float(mu.max()), mu_ij=mu.tolist())
+            return out
+        per_cell.append(found)
+    lam = max(c["rate"] for c in certs)
+    mu_max = float(mu.max())
+    closed = 1 if mu_max <= 1 else int(math.floor(math.log(mu_max) / (-2 * math.log(lam)))) + 1
+    out.update(dwell_periods=int(max(per_cell)), per_cell=per_cell, mu=mu_max,
+               mu_ij=mu.tolist(), closed_form=closed, factor=float(max(factors)))
+    return out
+
+
+def verify_dwell(cells, tau: int, *, sequences: int = 200, length: int | None = None,
+                 seed: int = 0) -> dict:
+    """Check a dwell time by brute force (module doc): periodic and random switching.
+
+    Parameters
+    ----------
+    cells : list
+        Maps, or lists of maps per cell.
+    tau : int
+        Dwell time (periods) to check: every stay lasts ``tau + G`` periods with ``G``
+        geometric (mean 1) and the next cell drawn among the others; inside a multi-map cell
+        each period's map is drawn at random (``numpy.random.default_rng(seed)``).
+    sequences : int
+        Number of random switching sequences.
+    length : int, optional
+        Periods per sequence (default ``max(200, 40 tau)``).
+
+    Returns
+    -------
+    dict
+        ``periodic_radius`` (max over pairs ``j != i`` of ``rho(Phi_i^tau Phi_j^tau)^(1/2tau)``
+        with the cells' first maps), ``growth_rate`` (max over sequences of
+        ``log |Pi_N|_F / N``), ``max_final_norm``, ``stable`` (both < 1 / < 0).
+    """
+    cl = _cells(cells)
+    if isinstance(tau, bool) or not isinstance(tau, int | np.integer) or tau < 1:
+        raise DesignError(f"tau must be an integer >= 1, got {tau!r}")
+    tau = int(tau)
+    length = max(200, 40 * tau) if length is None else int(length)
+    rng = np.random.default_rng(seed)
+    m = len(cl)
+    per = 0.0
+    for j in range(m):
+        for i in range(m):
+            if i != j:
+                M = np.linalg.matrix_power(cl[i][0], tau) @ np.linalg.matrix_power(cl[j][0], tau)
+                per = max(per, float(np.abs(np.linalg.eigvals(M)).max()) ** (1 / (2 * tau)))
+    if m == 1:
+        per = float(np.abs(np.linalg.eigvals(cl[0][0])).max())
+    # all sequences at once: the map index of every period of every sequence
+    flat = np.array([A for c in cl for A in c])
+    offset = np.cumsum([0] + [len(c) for c in cl])
+    sizes = np.array([len(c) for c in cl])
+    S = int(sequences)
+    index = np.empty((S, length), dtype=np.int64)
+    for q in range(S):
+        stays = tau + rng.geometric(0.5, size=length // tau + 1) - 1
+        steps = rng.integers(1, m, size=stays.size) if m > 1 else np.zeros(stays.size, int)
+        cell_of = (int(rng.integers(m)) + np.concatenate([[0], np.cumsum(steps[1:])])) % m
+        cell = np.repeat(cell_of, stays)[:length]
+        pick = np.floor(rng.random(length) * sizes[cell]).astype(np.int64)
+        index[q] = offset[cell] + pick
+    nx = flat.shape[1]
+    X = np.broadcast_to(np.eye(nx), (S, nx, nx)).copy()
+    log_scale = np.zeros(S)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        for k in range(length):
+            X = flat[index[:, k]] @ X
+            nrm = np.sqrt(np.einsum("sij,sij->s", X, X))  # Frobenius: same growth rate
+            log_scale += np.log(nrm)
+            X /= np.where(nrm > 0, nrm, 1.0)[:, None, None]
+    log_scale = np.where(np.isnan(log_scale), np.inf, log_scale)
+    worst_rate = float(log_scale.max()) / length
+    worst_norm = float(np.exp(min(float(log_scale.max()), 700.0)))
+    return {"tau": tau, "periodic_radius": per, "growth_rate": float(worst_rate),
+            "max_final_norm": worst_norm, "sequences": int(sequences), "length": length,
+            "seed": int(seed), "stable": bool(per < 1 and worst_rate < 0)}
+
+
+def certify_switching(cells, *, neighbours=None, min_margin: float = MARGIN_TOL,
+                      tau_max: int = TAU_MAX, verify: bool = True, seed: int = 0) -> dict:
+    """(a), else (b), for the schedule's cells, nominal and with the estimator's error.
+
+    Parameters
+    ----------
+    cells : list
+        One-period maps per cell (a matrix or a list of matrices each), e.g.
+        ``Phi(k_e_j, gains_j)`` at the cell centres and edges.
+    neighbours : list, optional
+        Per cell, the maps under the estimator's worst-case error: ``Phi(k_e_j +- err,
+        gains_j)`` (the true stiffness differs from the one the gains were scheduled on).
+        When given, the result carries ``"with_error"``: (a) and (b) with each cell's
+        neighbours added to it.
+    min_margin, tau_max : float, int
+        See :func:`common_certificate`, :func:`dwell_time`.
+    verify : bool
+        Run :func:`verify_dwell` on a dwell time found.
+    seed : int
+        Seed of the brute-force check.
+
+    Returns
+    -------
+    dict
+        ``certified`` (a common ``P`` exists), ``dwell_periods`` (None when certified - no
+        dwell needed - or when none was found), ``common``, ``dwell`` (None when certified),
+        ``verification`` and, with ``neighbours``, ``with_error`` (the same keys).  These are
+        the ``"certified"`` / ``"dwell_periods"`` of the schedule JSON (issue 13).
+    """
+    def one(cl) -> dict:
+        common = common_certificate(cl, min_margin=min_margin)
+        if common["certified"]:
+            return {"certified": True, "dwell_periods": None, "common": common, "dwell": None,
+                    "verification": None}
+        dw = dwell_time(cl, tau_max=tau_max)
+        ver = None
+        if verify and dw["dwell_periods"] is not None:
+            ver = verify_dwell(cl, dw["dwell_periods"], seed=seed)
+        return {"certified": False, "dwell_periods": dw["dwell_periods"], "common": common,
+                "dwell": dw, "verification": ver}
+
+    cl = _cells(cells)
+    out = one(cl)
+    if neighbours is not None:
+        nb = list(neighbours)
+        if len(nb) != len(cl):
+            raise DesignError(f"neighbours must have one entry per cell ({len(cl)}), got "
+                              f"{len(nb)}")
+        nbc = _cells([n if len(n) else cl[j] for j, n in enumerate(nb)])
+        merged = [cl[j] + nbc[j] for j in range(len(cl))]
+        out["with_error"] = one(merged)
+    return out
