@@ -37,7 +37,8 @@ import numpy as np
 from hybrid_opt.codegen import find_compiler
 from hybrid_opt.design._common import DesignError
 
-__all__ = ["ExportError", "reset_functions", "export_reset_c", "build_harness", "run_harness"]
+__all__ = ["ExportError", "reset_functions", "export_reset_c", "build_harness", "run_harness",
+           "write_export_folder"]
 
 
 class ExportError(DesignError):
@@ -190,7 +191,6 @@ def export_reset_c(out_dir, K_h, weights, *, name: str = "hybrid_reset",
     ft = _vec(f_test, "f_test") if f_test is not None else -np.linspace(1.0, 2.0, w.size)
     if xt.size != kh.size or ft.size != w.size:
         raise ExportError("x_test / f_test must match the sizes of K_h / weights")
-    par, baked = reset_functions(kh, w, name)
     uh, up = float(kh @ xt), float(w @ ft)
     doc = {"name": name, "casadi": ca.__version__, "nx": int(kh.size), "nf": int(w.size),
            "K_h": kh.tolist(), "weights": w.tolist(), "x_test": xt.tolist(),
@@ -201,21 +201,42 @@ def export_reset_c(out_dir, K_h, weights, *, name: str = "hybrid_reset",
         text = json.dumps(doc, indent=1, allow_nan=False)
     except (TypeError, ValueError) as exc:
         raise ExportError(f"metadata is not JSON-serialisable: {exc}") from None
+    par, baked = reset_functions(kh, w, name)
+    params = (f"/* constants of {name} (hybrid-opt) */\n#ifndef {name.upper()}_PARAMS_H\n"
+              f"#define {name.upper()}_PARAMS_H\n#define NX {kh.size}\n#define NF {w.size}\n"
+              + _carray("K_H", kh) + _carray("W_F", w) + _carray("X_TEST", xt)
+              + _carray("F_TEST", ft) + "#endif\n")
+    return write_export_folder(out, name, [par, baked], {
+        f"{name}_params.h": params, "main.c": _HARNESS.replace("@NAME@", name),
+        "Makefile": _MAKEFILE.replace("@NAME@", name), f"{name}.json": text + "\n"})
+
+
+def write_export_folder(out_dir, name: str, functions, files: dict[str, str]) -> list[Path]:
+    """Generate ``<name>.c/.h`` of CasADi ``functions`` plus text ``files`` into ``out_dir``.
+
+    Everything is written to a temporary sibling folder first and moved into place only
+    when complete (one rename of the folder when ``out_dir`` is new), so an error leaves
+    nothing half-written.  Returns the files written.
+
+    Raises
+    ------
+    ExportError
+        ``out_dir`` is not a folder or its parent does not exist, or a write fails.
+    """
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ExportError(f"--export-c: {str(out)!r} exists and is not a folder")
+    if not out.resolve().parent.is_dir():
+        raise ExportError(f"--export-c: the parent folder of {str(out)!r} does not exist")
     parent = out.resolve().parent
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=parent))
     try:
         gen = ca.CodeGenerator(f"{name}.c", {"with_header": True})
-        gen.add(par)
-        gen.add(baked)
+        for fun in functions:
+            gen.add(fun)
         gen.generate(str(tmp) + os.sep)
-        params = (f"/* constants of {name} (hybrid-opt) */\n#ifndef {name.upper()}_PARAMS_H\n"
-                  f"#define {name.upper()}_PARAMS_H\n#define NX {kh.size}\n#define NF {w.size}\n"
-                  + _carray("K_H", kh) + _carray("W_F", w) + _carray("X_TEST", xt)
-                  + _carray("F_TEST", ft) + "#endif\n")
-        (tmp / f"{name}_params.h").write_text(params, encoding="utf-8")
-        (tmp / "main.c").write_text(_HARNESS.replace("@NAME@", name), encoding="utf-8")
-        (tmp / "Makefile").write_text(_MAKEFILE.replace("@NAME@", name), encoding="utf-8")
-        (tmp / f"{name}.json").write_text(text + "\n", encoding="utf-8")
+        for fname, body in files.items():
+            (tmp / fname).write_text(body, encoding="utf-8")
         names = sorted(p.name for p in tmp.iterdir())
         if not out.exists():
             os.replace(tmp, out)  # one atomic rename of the complete folder
@@ -230,8 +251,10 @@ def export_reset_c(out_dir, K_h, weights, *, name: str = "hybrid_reset",
     return [out / fname for fname in names]
 
 
-def build_harness(folder, *, cc: str | None = None, flags: tuple[str, ...] = ("-O2",)) -> Path:
-    """Compile ``main.c`` + the generated C in ``folder`` into ``reset_bench``.
+def build_harness(folder, *, cc: str | None = None, flags: tuple[str, ...] = ("-O2",),
+                  exe: str = "reset_bench") -> Path:
+    """Compile ``main.c`` + the generated C in ``folder`` into ``exe`` (its one ``*.json``
+    names the generated file).
 
     Raises
     ------
@@ -243,7 +266,7 @@ def build_harness(folder, *, cc: str | None = None, flags: tuple[str, ...] = ("-
     if cc is None:
         raise ExportError("no C compiler found (set CC or install cc/gcc)")
     meta = json.loads((folder / next(p.name for p in folder.glob("*.json"))).read_text())
-    exe = folder / "reset_bench"
+    exe = folder / exe
     cmd = [cc, *flags, "-o", str(exe), "main.c", f"{meta['name']}.c", "-lm"]
     proc = subprocess.run(cmd, cwd=folder, capture_output=True, text=True, timeout=300,
                           check=False)
