@@ -31,7 +31,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from hybrid_opt.design.export_c import build_harness, run_harness  # noqa: E402
-from hybrid_opt.design.export_estimator import EXE, export_estimator_c, test_signal  # noqa: E402
+from hybrid_opt.design.export_estimator import EXE, export_estimator_c, recorded_signal  # noqa: E402
 from hybrid_opt.estimate import RLSEstimator  # noqa: E402
 
 
@@ -59,7 +59,7 @@ def main() -> None:
     ap.add_argument("--regressor", choices=("affine", "rate"), default="affine")
     a = ap.parse_args()
     est = RLSEstimator(forgetting=0.98, regressor=a.regressor)
-    sig = test_signal()
+    sig = recorded_signal()
     with tempfile.TemporaryDirectory() as tmp:
         export_estimator_c(Path(tmp) / "c", est, signal=sig)
         exe = build_harness(Path(tmp) / "c", exe=EXE)

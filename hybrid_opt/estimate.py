@@ -14,7 +14,9 @@ Contact detector (hysteresis, :class:`ContactDetector`)
     Contact is declared after ``n_on`` consecutive samples with ``|F| > f_on`` and released
     after ``n_off`` consecutive samples with ``|F| < f_off`` (``0 <= f_off < f_on``).  In free
     space the estimate is ``k_e = 0`` (and ``x_c`` is NaN).  At every contact onset the
-    estimator restarts from its prior (a new surface may be another one).
+    estimator restarts from its prior (a new surface may be another one), centred on the
+    previous sample when that one was already a contact sample (``|F| >= f_off``; with
+    ``n_on >= 2`` it always is), so the first update already sees two contact samples.
 
 Recursive least squares with forgetting (:class:`RLSEstimator`)
     ``regressor="affine"``: ``F = phi^T theta`` with ``phi = [-(x - x_r), 1]``,
@@ -203,7 +205,9 @@ class RLSEstimator:
         Prior ``k_e`` (N/m, >= 0) the estimate restarts from at each contact onset.
     k_std, f_std : float
         Prior standard deviations of ``k_e`` (N/m) and of the force at ``x_r`` (N), relative
-        to a unit residual: ``P_0 = diag(k_std^2, f_std^2)``.
+        to a unit residual: ``P_0 = diag(k_std^2, f_std^2)``.  The force at ``x_r`` is a
+        measured sample, so ``f_std`` is of the order of the force noise; a loose ``f_std``
+        lets the first samples' force change go into the offset instead of ``k_e``.
     trace_max : float or None
         Bounded-trace anti-windup (None: ``trace(P_0)``; ``inf``: off).
     """
@@ -213,7 +217,7 @@ class RLSEstimator:
     detector: ContactDetector = field(default_factory=ContactDetector)
     k_prior: float = 0.0
     k_std: float = 1e4
-    f_std: float = 100.0
+    f_std: float = 1.0
     trace_max: float | None = None
 
     def __post_init__(self) -> None:
@@ -260,14 +264,16 @@ class RLSEstimator:
         contact, count, changed = d.step(contact, count, abs(f))
         onset = changed and contact
         lam = self.forgetting
+        prev_ok = abs(s[4]) >= d.f_off  # the previous sample is a contact sample
         if onset:  # restart from the prior at the new contact point
-            s[2] = x
-            s[5], s[6] = self.k_prior, f if self.regressor == "affine" else 0.0
+            s[2] = s[3] if prev_ok else x
+            s[5] = self.k_prior
+            s[6] = (s[4] if prev_ok else f) if self.regressor == "affine" else 0.0
             s[7], s[8] = self.k_std ** 2, 0.0
             s[9] = self.f_std ** 2 if self.regressor == "affine" else 0.0
         use = contact and abs(f) >= d.f_off
         if self.regressor == "rate":
-            use = use and was and abs(s[4]) >= d.f_off
+            use = use and (was or onset) and prev_ok
         if use:
             P = np.array([[s[7], s[8]], [s[8], s[9]]])
             th = s[5:7].copy()
@@ -357,9 +363,10 @@ def rls_step_function(regressor: str = "affine", name: str = "ke_rls_step"):
     contact = ca.if_else(was, ca.if_else(release, 0, 1), ca.if_else(onset, 1, 0))
     count = ca.if_else(was, ca.if_else(release, 0, cnt_cont), ca.if_else(onset, 0, cnt_free))
     # restart at onset
-    x_ref = ca.if_else(onset, x, s[2])
+    prev_ok = ca.fabs(s[4]) >= f_off
+    x_ref = ca.if_else(onset, ca.if_else(prev_ok, s[3], x), s[2])
     th_k = ca.if_else(onset, k_prior, s[5])
-    th_b = ca.if_else(onset, f if affine else 0, s[6])
+    th_b = ca.if_else(onset, ca.if_else(prev_ok, s[4], f) if affine else 0, s[6])
     P_kk = ca.if_else(onset, p_k, s[7])
     P_kb = ca.if_else(onset, 0, s[8])
     P_bb = ca.if_else(onset, p_b if affine else 0, s[9])
@@ -367,7 +374,7 @@ def rls_step_function(regressor: str = "affine", name: str = "ke_rls_step"):
     if affine:
         phi0, phi1, y = -(x - x_ref), 1.0, f
     else:
-        use = ca.logic_and(use, ca.logic_and(was, ca.fabs(s[4]) >= f_off))
+        use = ca.logic_and(use, ca.logic_and(ca.logic_or(was, onset), prev_ok))
         phi0, phi1, y = -(x - s[3]), 0.0, f - s[4]
     lam_k = ca.if_else(P_kk + P_bb <= trace_max, lam, 1)
     q0 = P_kk * phi0 + P_kb * phi1
@@ -413,8 +420,12 @@ class KalmanEstimator:
         Contact detection with hysteresis.
     k_prior, k_std : float
         Prior ``k_e`` (N/m, >= 0) and its standard deviation (> 0) at each contact onset.
-    f_std : float
-        Prior standard deviation (N, > 0) of ``f_r`` about the force measured at the onset.
+    f_std : float or None
+        Prior standard deviation (N, > 0) of ``f_r`` about the force measured at ``x_r``
+        (None: ``sigma_f``, the noise of that sample).
+
+    The onset position ``x_r`` is the previous sample's when that was already a contact
+    sample (as for :class:`RLSEstimator`).
     """
 
     q_k: float = 1e2
@@ -424,11 +435,13 @@ class KalmanEstimator:
     detector: ContactDetector = field(default_factory=ContactDetector)
     k_prior: float = 0.0
     k_std: float = 1e4
-    f_std: float = 10.0
+    f_std: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("q_k", "q_c", "sigma_x"):
             setattr(self, name, _finite(name, getattr(self, name), lo=0.0))
+        if self.f_std is None:
+            self.f_std = _finite("sigma_f", self.sigma_f, lo=0.0, strict=True)
         for name in ("sigma_f", "k_std", "f_std"):
             setattr(self, name, _finite(name, getattr(self, name), lo=0.0, strict=True))
         self.k_prior = _finite("k_prior (stiffness)", self.k_prior, lo=0.0)
@@ -439,7 +452,7 @@ class KalmanEstimator:
     def reset(self) -> None:
         """Back to free space."""
         self.contact, self.count = False, 0
-        self.x_ref = 0.0
+        self.x_ref, self.x_prev, self.f_prev = 0.0, 0.0, 0.0
         self.theta = np.zeros(2)
         self.P = np.zeros((2, 2))
 
@@ -447,10 +460,12 @@ class KalmanEstimator:
         """Process one controller sample ``(x, xdot, F)``; the estimate after it."""
         d = self.detector
         self.contact, self.count, changed = d.step(self.contact, self.count, abs(f))
+        prev_ok = abs(self.f_prev) >= d.f_off
         if changed and self.contact:
-            self.x_ref = x
-            self.theta = np.array([self.k_prior, f])
+            self.x_ref = self.x_prev if prev_ok else x
+            self.theta = np.array([self.k_prior, self.f_prev if prev_ok else f])
             self.P = np.diag([self.k_std ** 2, self.f_std ** 2])
+        self.x_prev, self.f_prev = x, f
         if not self.contact:
             return StiffnessEstimate(0.0, float("nan"), False)
         k, fr = self.theta

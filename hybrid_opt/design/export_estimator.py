@@ -30,7 +30,7 @@ import numpy as np
 from hybrid_opt.design.export_c import ExportError, write_export_folder
 from hybrid_opt.estimate import RLS_PARAMS, RLS_STATE, RLSEstimator, rls_step_function
 
-__all__ = ["estimator_functions", "export_estimator_c", "test_signal", "EXE"]
+__all__ = ["estimator_functions", "export_estimator_c", "recorded_signal", "EXE"]
 
 #: name of the harness executable built by :func:`hybrid_opt.design.export_c.build_harness`
 EXE = "estimator_bench"
@@ -52,7 +52,7 @@ def estimator_functions(estimator: RLSEstimator,
     return par, baked
 
 
-def test_signal(samples: int = 400, *, k_e: float = 2000.0, x_c: float = 0.5,
+def recorded_signal(samples: int = 400, *, k_e: float = 2000.0, x_c: float = 0.5,
                 dt: float = 1e-3, noise_f: float = 0.2, seed: int = 0) -> np.ndarray:
     """A deterministic ``(samples, 3)`` signal ``[x, xdot, F]``: approach, contact, release.
 
@@ -212,7 +212,7 @@ def export_estimator_c(out_dir, estimator: RLSEstimator | None = None, *,
         C name of the function (an identifier).
     signal : array_like, optional
         ``(N, 3)`` test samples ``[x, xdot, F]`` of the harness (default
-        :func:`test_signal`).
+        :func:`recorded_signal`).
     meta : dict, optional
         Extra metadata for ``<name>.json`` (JSON-serialisable).
 
@@ -224,7 +224,7 @@ def export_estimator_c(out_dir, estimator: RLSEstimator | None = None, *,
     """
     est = RLSEstimator() if estimator is None else estimator
     par, baked = estimator_functions(est, name)
-    sig = test_signal() if signal is None else np.asarray(signal, dtype=float)
+    sig = recorded_signal() if signal is None else np.asarray(signal, dtype=float)
     if sig.ndim != 2 or sig.shape[1] != 3 or sig.shape[0] < 1 or not np.all(np.isfinite(sig)):
         raise ExportError("signal must be an (N, 3) array of finite [x, xdot, F] samples")
     trace = est.run(sig[:, 0], sig[:, 1], sig[:, 2], engine="numpy")
