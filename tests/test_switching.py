@@ -12,6 +12,7 @@ from hybrid_opt.design.switching import (
     certify_switching,
     common_certificate,
     dwell_time,
+    dwell_time_lmi,
     induced_norm,
     verify_dwell,
 )
@@ -49,7 +50,7 @@ def test_contractive_maps_have_a_common_certificate():
 
 def test_no_common_certificate_but_a_dwell_time():
     assert common_certificate([A1, A2])["certified"] is False
-    res = certify_switching([A1, A2])
+    res = certify_switching([A1, A2], lmi_tau_max=8)
     assert res["certified"] is False
     tau = res["dwell_periods"]
     lower = periodic_min_dwell(A1, A2)
@@ -100,7 +101,7 @@ def test_random_pairs_dwell_is_valid():
 
 def test_unstable_cell_has_neither():
     bad = np.array([[1.05, 0.0], [0.0, 0.5]])
-    res = certify_switching([A1, bad])
+    res = certify_switching([A1, bad], lmi_tau_max=4)
     assert res["certified"] is False and res["dwell_periods"] is None
     assert cell_certificates([bad])[0]["certified"] is False
 
@@ -114,11 +115,11 @@ def test_estimator_error_on_both():
     assert res["certified"] and res["with_error"]["certified"]
     # error that makes a neighbour unstable: nothing survives
     far = [[np.diag([1.1, 0.2])], []]
-    res = certify_switching(maps, neighbours=far)
+    res = certify_switching(maps, neighbours=far, lmi_tau_max=4)
     assert res["certified"] and not res["with_error"]["certified"]
     assert res["with_error"]["dwell_periods"] is None
     # the Jordan pair: its dwell time grows with the neighbours (a multi-map cell bound)
-    res = certify_switching([A1, A2], neighbours=[[0.98 * A1], [0.98 * A2]])
+    res = certify_switching([A1, A2], neighbours=[[0.98 * A1], [0.98 * A2]], lmi_tau_max=8)
     assert res["with_error"]["dwell_periods"] >= res["dwell_periods"]
     assert res["with_error"]["verification"]["stable"]
 
@@ -155,3 +156,14 @@ def test_bad_options():
         verify_dwell([A1], 0)
     with pytest.raises(DesignError, match="min_margin must be a finite number > 0"):
         common_certificate([A1], min_margin=-1)
+
+
+def test_lmi_dwell_is_tight_on_the_jordan_pair():
+    """(b') finds the periodic lower bound 4 itself; (b) is more conservative (5)."""
+    res = certify_switching([A1, A2], lmi_tau_max=8)
+    assert res["dwell_lmi"]["dwell_periods"] == periodic_min_dwell(A1, A2) == 4
+    assert res["dwell"]["dwell_periods"] == 5 and res["dwell_periods"] == 4
+    assert res["verification"]["tau"] == 4 and res["verification"]["stable"]
+    assert dwell_time_lmi([A1, A2], tau_max=3)["dwell_periods"] is None
+    with pytest.raises(DesignError, match="one map per cell"):
+        dwell_time_lmi([[A1, A2], A2])

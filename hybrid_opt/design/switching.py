@@ -31,7 +31,15 @@ error, :func:`certify_switching` ``neighbours=``).
     time is the least such ``tau``.  With ``c_j = lambda^(2 tau)`` this is the textbook bound
     ``tau > ln(mu) / (-2 ln(lambda))`` (``dwell_bound_closed_form``).
 
-    It is verified independently by :func:`verify_dwell`: periodic switching ``j^tau i^tau``
+(b') Dwell time by LMIs (:func:`dwell_time_lmi`), one map per cell
+    The least ``tau`` for which ``P_j > 0`` exist with ``Phi_j^T P_j Phi_j - P_j < 0`` and
+    ``(Phi_j^tau)^T P_i Phi_j^tau - P_j < 0`` for all ``i != j`` (Geromel and Colaneri's
+    discrete-time dwell-time condition; ``V_sigma`` decreases over every stay of ``>= tau``
+    periods, since ``(Phi_j^m)^T P_i Phi_j^m < (Phi_j^(m-tau))^T P_j Phi_j^(m-tau) <= P_j``).
+    The ``P_j`` are chosen jointly with the switch, so it is never larger than (b) and usually
+    smaller; each solve is verified by eigenvalues.
+
+    Both are verified independently by :func:`verify_dwell`: periodic switching ``j^tau i^tau``
     (spectral radius of the product, a necessary condition) and random switching sequences
     with stays ``>= tau`` (growth rate of the state-transition norm), seeded.
 
@@ -49,7 +57,8 @@ import scipy.linalg
 from hybrid_opt.design._common import DesignError
 from hybrid_opt.design.lyapunov import MARGIN_TOL, certify_maps, verify_certificate
 
-__all__ = ["common_certificate", "cell_certificates", "dwell_time", "verify_dwell",
+__all__ = ["common_certificate", "cell_certificates", "dwell_time", "dwell_time_lmi",
+           "verify_dwell",
            "certify_switching", "induced_norm", "TAU_MAX"]
 
 #: largest dwell time (periods) searched
@@ -219,6 +228,105 @@ def dwell_time(cells, *, tau_max: int = TAU_MAX, certificates: list[dict] | None
     return out
 
 
+def _lmi_feasible(maps: list[np.ndarray], tau: int) -> tuple[list[np.ndarray] | None, float]:
+    """``P_j`` of (b') at ``tau`` (scaled to ``I <= P_j <= t I``), verified; or None."""
+    import cvxpy as cp
+
+    m, nx = len(maps), maps[0].shape[0]
+    eye = np.eye(nx)
+    powers = [np.linalg.matrix_power(A, tau) for A in maps]
+    P = [cp.Variable((nx, nx), symmetric=True) for _ in range(m)]
+    t = cp.Variable()
+    cons = [t <= 1e9]
+    for j in range(m):
+        cons += [P[j] >> eye, P[j] << t * eye]
+        Q = maps[j].T @ P[j] @ maps[j] - P[j]
+        cons.append(0.5 * (Q + Q.T) << -eye)
+        for i in range(m):
+            if i != j:
+                Q = powers[j].T @ P[i] @ powers[j] - P[j]
+                cons.append(0.5 * (Q + Q.T) << -eye)
+    prob = cp.Problem(cp.Minimize(t), cons)
+    for name in ("CLARABEL", "SCS"):
+        if name not in cp.installed_solvers():
+            continue
+        try:
+            prob.solve(solver=name)
+        except cp.error.SolverError:
+            continue
+        if prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE, cp.INFEASIBLE):
+            break
+    if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or any(p.value is None for p in P):
+        return None, math.inf
+    Ps = [0.5 * (p.value + p.value.T) for p in P]
+    # verification by eigenvalues (never the solver status alone)
+    worst = -math.inf
+    for j in range(m):
+        scale = float(np.linalg.eigvalsh(Ps[j]).max())
+        if np.linalg.eigvalsh(Ps[j]).min() <= 0:
+            return None, math.inf
+        Q = maps[j].T @ Ps[j] @ maps[j] - Ps[j]
+        worst = max(worst, float(np.linalg.eigvalsh(0.5 * (Q + Q.T)).max()) / scale)
+        for i in range(m):
+            if i != j:
+                Q = powers[j].T @ Ps[i] @ powers[j] - Ps[j]
+                worst = max(worst, float(np.linalg.eigvalsh(0.5 * (Q + Q.T)).max()) / scale)
+    if not worst < -MARGIN_TOL:
+        return None, math.inf
+    return Ps, -worst
+
+
+def dwell_time_lmi(cells, *, tau_max: int = 64) -> dict:
+    """(b') Least ``tau <= tau_max`` with the dwell-time LMIs feasible (module doc).
+
+    Parameters
+    ----------
+    cells : list
+        One map per cell (a multi-map cell would need every product of ``tau`` maps; such
+        cells are refused).
+    tau_max : int
+        Largest dwell time tried (bisection over ``1 .. tau_max``; feasibility at ``tau``
+        implies it at ``tau + 1`` only approximately, so the least feasible ``tau`` found by
+        bisection is then confirmed by a downward scan of a few steps).
+
+    Returns
+    -------
+    dict
+        ``dwell_periods`` (None when none ``<= tau_max`` is feasible), ``P`` (per cell),
+        ``margin`` (verified worst relative decrease), ``tried``.
+    """
+    cl = _cells(cells)
+    if any(len(c) != 1 for c in cl):
+        raise DesignError("dwell_time_lmi takes one map per cell")
+    if isinstance(tau_max, bool) or not isinstance(tau_max, int) or tau_max < 1:
+        raise DesignError(f"tau_max must be an integer >= 1, got {tau_max!r}")
+    maps = [c[0] for c in cl]
+    tried: dict[int, bool] = {}
+    sols: dict[int, tuple] = {}
+
+    def ok(tau: int) -> bool:
+        if tau not in tried:
+            P, margin = _lmi_feasible(maps, tau)
+            tried[tau] = P is not None
+            if P is not None:
+                sols[tau] = (P, margin)
+        return tried[tau]
+
+    if not ok(tau_max):
+        return {"dwell_periods": None, "P": None, "margin": None, "tried": sorted(tried)}
+    lo, hi = 0, tau_max  # ok(hi), not ok(lo) (tau = 0 means nothing)
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if ok(mid):
+            hi = mid
+        else:
+            lo = mid
+    while hi > 1 and ok(hi - 1):  # not exactly monotone: scan down while feasible
+        hi -= 1
+    P, margin = sols[hi]
+    return {"dwell_periods": int(hi), "P": P, "margin": float(margin), "tried": sorted(tried)}
+
+
 def verify_dwell(cells, tau: int, *, sequences: int = 200, length: int | None = None,
                  seed: int = 0) -> dict:
     """Check a dwell time by brute force (module doc): periodic and random switching.
@@ -289,7 +397,8 @@ def verify_dwell(cells, tau: int, *, sequences: int = 200, length: int | None = 
 
 
 def certify_switching(cells, *, neighbours=None, min_margin: float = MARGIN_TOL,
-                      tau_max: int = TAU_MAX, verify: bool = True, seed: int = 0) -> dict:
+                      tau_max: int = TAU_MAX, lmi_tau_max: int = 64, verify: bool = True,
+                      seed: int = 0) -> dict:
     """(a), else (b), for the schedule's cells, nominal and with the estimator's error.
 
     Parameters
@@ -304,6 +413,8 @@ def certify_switching(cells, *, neighbours=None, min_margin: float = MARGIN_TOL,
         neighbours added to it.
     min_margin, tau_max : float, int
         See :func:`common_certificate`, :func:`dwell_time`.
+    lmi_tau_max : int
+        Largest ``tau`` of :func:`dwell_time_lmi` (tried when every cell has one map).
     verify : bool
         Run :func:`verify_dwell` on a dwell time found.
     seed : int
@@ -313,30 +424,37 @@ def certify_switching(cells, *, neighbours=None, min_margin: float = MARGIN_TOL,
     -------
     dict
         ``certified`` (a common ``P`` exists), ``dwell_periods`` (None when certified - no
-        dwell needed - or when none was found), ``common``, ``dwell`` (None when certified),
-        ``verification`` and, with ``neighbours``, ``with_error`` (the same keys).  These are
-        the ``"certified"`` / ``"dwell_periods"`` of the schedule JSON (issue 13).
+        dwell needed - or when none was found; else the smaller of (b) and (b'), both
+        sufficient), ``common``, ``dwell`` ((b), None when certified), ``dwell_lmi`` ((b'),
+        None when certified or a cell has several maps), ``verification`` and, with
+        ``neighbours``, ``with_error`` (the same keys).  These are the ``"certified"`` /
+        ``"dwell_periods"`` of the schedule JSON (issue 13).
     """
     def one(cl) -> dict:
         common = common_certificate(cl, min_margin=min_margin)
         if common["certified"]:
             return {"certified": True, "dwell_periods": None, "common": common, "dwell": None,
-                    "verification": None}
+                    "dwell_lmi": None, "verification": None}
         dw = dwell_time(cl, tau_max=tau_max)
-        ver = None
-        if verify and dw["dwell_periods"] is not None:
-            ver = verify_dwell(cl, dw["dwell_periods"], seed=seed)
-        return {"certified": False, "dwell_periods": dw["dwell_periods"], "common": common,
-                "dwell": dw, "verification": ver}
+        lmi = None
+        if all(len(c) == 1 for c in cl):
+            lmi = dwell_time_lmi(cl, tau_max=min(tau_max, lmi_tau_max))
+        found = [d["dwell_periods"] for d in (dw, lmi) if d and d["dwell_periods"] is not None]
+        tau = min(found) if found else None
+        ver = verify_dwell(cl, tau, seed=seed) if verify and tau is not None else None
+        return {"certified": False, "dwell_periods": tau, "common": common, "dwell": dw,
+                "dwell_lmi": lmi, "verification": ver}
 
     cl = _cells(cells)
-    out = one(cl)
-    if neighbours is not None:
+    merged = None
+    if neighbours is not None:  # validated before any solve
         nb = list(neighbours)
         if len(nb) != len(cl):
             raise DesignError(f"neighbours must have one entry per cell ({len(cl)}), got "
                               f"{len(nb)}")
         nbc = _cells([n if len(n) else cl[j] for j, n in enumerate(nb)])
         merged = [cl[j] + nbc[j] for j in range(len(cl))]
+    out = one(cl)
+    if merged is not None:
         out["with_error"] = one(merged)
     return out
