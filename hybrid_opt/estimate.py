@@ -53,6 +53,7 @@ exported to C, and checked against the numpy :meth:`RLSEstimator.update`).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -73,6 +74,8 @@ RLS_PARAMS = ("forgetting", "f_on", "f_off", "n_on", "n_off", "k_prior", "p_k", 
               "trace_max")
 #: regressors of the RLS
 REGRESSORS = ("affine", "rate")
+#: longest fold of the offline run (longer signals are run in chunks, the state carried)
+FOLD_CHUNK = 512
 #: a stiffness estimate below this counts as zero when dividing by it (N/m)
 K_MIN = 1e-9
 
@@ -313,7 +316,8 @@ class RLSEstimator:
             Samples as the controller sees them (same length).
         engine : {"casadi", "numpy"}
             ``"casadi"``: :func:`rls_step_function` folded over the signal with
-            ``mapaccum`` (one call); ``"numpy"``: :meth:`update` per sample.
+            ``mapaccum`` (one call per chunk of up to :data:`FOLD_CHUNK` samples);
+            ``"numpy"``: :meth:`update` per sample.
         """
         x = _signal("x", x)
         xdot, f = _signal("xdot", xdot, x.size), _signal("f", f, x.size)
@@ -324,12 +328,22 @@ class RLSEstimator:
                                  np.array([float(o.contact) for o in out]))
         if engine != "casadi":
             raise EstimatorError(f"engine must be casadi or numpy, got {engine!r}")
-        step = rls_step_function(self.regressor)
-        fold = step.mapaccum("rls_run", x.size)
-        S, Y = fold(self.state, np.vstack([x, xdot, f]), self.params)
-        self.state = np.array(S[:, -1], dtype=float).ravel()
-        Y = np.array(Y, dtype=float)
+        U = np.vstack([x, xdot, f])
+        Y = np.empty((3, x.size))
+        k = 0
+        while k < x.size:  # folds of power-of-two lengths, built once each (module cache)
+            n = min(FOLD_CHUNK, 1 << int(math.log2(x.size - k)))
+            S, out = _fold(self.regressor, n)(self.state, U[:, k:k + n], self.params)
+            self.state = np.array(S[:, -1], dtype=float).ravel()
+            Y[:, k:k + n] = np.array(out, dtype=float)
+            k += n
         return EstimateTrace(Y[0], Y[1], Y[2])
+
+
+@functools.lru_cache(maxsize=32)
+def _fold(regressor: str, n: int):
+    """:func:`rls_step_function` folded over ``n`` samples (``mapaccum``), cached."""
+    return rls_step_function(regressor).mapaccum("rls_run", n)
 
 
 def rls_step_function(regressor: str = "affine", name: str = "ke_rls_step"):

@@ -196,3 +196,14 @@ def test_bad_input_is_one_line(call, text):
     assert isinstance(exc.value, HybridOptError)
     msg = str(exc.value)
     assert text in msg and "\n" not in msg
+
+
+def test_offline_run_in_chunks_carries_the_state():
+    """A signal longer than FOLD_CHUNK runs in several folds; the result is one run."""
+    from hybrid_opt.estimate import FOLD_CHUNK
+
+    x, v, f = signal(2 * FOLD_CHUNK + 77, noise=0.2, seed=4, bounce=True)
+    est = RLSEstimator(forgetting=0.99)
+    a, b = est.run(x, v, f, engine="numpy"), est.run(x, v, f)
+    np.testing.assert_array_equal(a.contact, b.contact)
+    np.testing.assert_allclose(a.k_e, b.k_e, rtol=1e-11, atol=1e-8)
