@@ -49,6 +49,14 @@ Both have a one-sample :meth:`update` (what the controller calls each sample) an
 offline :meth:`run` over a recorded signal (the same arithmetic; for the RLS the offline run
 is the CasADi step of :func:`rls_step_function` folded with ``mapaccum``, the function that is
 exported to C, and checked against the numpy :meth:`RLSEstimator.update`).
+
+Entry points for the CLI (not wired here): build the estimator from the options with
+``RLSEstimator(forgetting=..., regressor=..., detector=ContactDetector(...))`` or
+``KalmanEstimator(...)``; a bad option (forgetting factor outside (0, 1], a negative
+stiffness, thresholds without hysteresis) raises :class:`EstimatorError` (a
+``HybridOptError``: one line, exit 2) before anything runs.  The scheduled controller calls
+``update(x, xdot, F)`` once per control sample on the delayed, noisy measurements and uses
+``.k_e``; :mod:`hybrid_opt.design.export_estimator` gives the same step in C.
 """
 
 from __future__ import annotations

@@ -207,3 +207,16 @@ def test_offline_run_in_chunks_carries_the_state():
     a, b = est.run(x, v, f, engine="numpy"), est.run(x, v, f)
     np.testing.assert_array_equal(a.contact, b.contact)
     np.testing.assert_allclose(a.k_e, b.k_e, rtol=1e-11, atol=1e-8)
+
+
+@pytest.mark.parametrize("make", [lambda: RLSEstimator(), lambda: KalmanEstimator(sigma_f=0.05)])
+def test_contact_from_the_other_side(make):
+    """Approach from above: F = -k_e (x - x_c) > 0 for x < x_c, the same model."""
+    x, v, f = signal()
+    x2 = 2 * X_C - x  # mirror: penetrates downwards, force positive
+    f2 = -f
+    tr = make().run(x2, -v, f2)
+    k = np.flatnonzero(tr.contact)
+    mid = k[k.size // 2]
+    assert abs(tr.k_e[mid] - K_E) / K_E < 1e-5 and abs(tr.x_c[mid] - X_C) < 1e-6
+    assert np.all(f2 >= 0)
