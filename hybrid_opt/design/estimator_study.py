@@ -22,7 +22,9 @@ every noise level and delay and reports, per row (medians / means over the seeds
   cannot be seen), ``inf`` if never; the median over seeds;
 * ``bias``: mean of ``(k_hat - k_e) / k_e`` over the second half of the time in contact
   (samples with true ``|F| >= f_on`` where the detector reports contact), averaged over
-  seeds; ``rms``: its root mean square over that window and the seeds;
+  seeds; ``rms``: its root mean square over that window and the seeds; ``p99``: the 99th
+  percentile of ``|k_hat - k_e| / k_e`` there (the estimator's error to certify against,
+  :func:`hybrid_opt.design.switching.certify_switching` ``neighbours=``);
 * ``converged``: fraction of seeds that converged.
 """
 
@@ -187,7 +189,7 @@ def convergence_table(*, k_e=(1000.0, 5000.0), source: str = "simulate",
     list of dict
         One row per (method, k_e, noise, delay): ``method``, ``k_e``, ``noise_f``,
         ``noise_x``, ``delay_x``, ``delay_f``, ``detect_s``, ``converge_s``, ``bias``,
-        ``rms``, ``converged``, ``source``, ``seeds``.
+        ``rms``, ``p99``, ``converged``, ``source``, ``seeds``.
     """
     if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
         raise EstimatorError(f"seeds must be an integer >= 1, got {seeds!r}")
@@ -225,6 +227,7 @@ def convergence_table(*, k_e=(1000.0, 5000.0), source: str = "simulate",
                                  "converge_s": float(np.median(conv)),
                                  "bias": float(np.mean(bias)),
                                  "rms": float(np.sqrt(np.mean(allw ** 2))),
+                                 "p99": float(np.percentile(np.abs(allw), 99)),
                                  "converged": float(np.mean(np.isfinite(conv))),
                                  "source": sig.source, "seeds": int(seeds)})
     return rows
@@ -233,12 +236,12 @@ def convergence_table(*, k_e=(1000.0, 5000.0), source: str = "simulate",
 def format_table(rows: list[dict]) -> str:
     """The rows of :func:`convergence_table` as a fixed-width text table."""
     head = (f"{'method':<11}{'k_e':>7}{'sigF':>6}{'sigx':>8}{'dx':>4}{'df':>4}"
-            f"{'detect ms':>11}{'conv ms':>9}{'bias %':>9}{'rms %':>8}{'conv':>6}")
+            f"{'detect ms':>11}{'conv ms':>9}{'bias %':>9}{'rms %':>8}{'p99 %':>8}{'conv':>6}")
     lines = [head]
     for r in rows:
         conv = "inf" if math.isinf(r["converge_s"]) else f"{1e3 * r['converge_s']:.0f}"
         lines.append(f"{r['method']:<11}{r['k_e']:>7g}{r['noise_f']:>6g}{r['noise_x']:>8g}"
                      f"{r['delay_x']:>4d}{r['delay_f']:>4d}{1e3 * r['detect_s']:>11.0f}"
-                     f"{conv:>9}{100 * r['bias']:>9.2f}{100 * r['rms']:>8.2f}"
+                     f"{conv:>9}{100 * r['bias']:>9.2f}{100 * r['rms']:>8.2f}{100 * r['p99']:>8.2f}"
                      f"{r['converged']:>6.2f}")
     return "\n".join(lines)
