@@ -29,8 +29,9 @@ Recursive least squares with forgetting (:class:`RLSEstimator`)
         e = F - phi^T theta,  g = P phi / (lambda + phi^T P phi),
         theta <- theta + g e,  P <- (P - g phi^T P) / lambda
 
-    i.e. ``theta_N`` minimises ``sum_k lambda^(N-k) e_k^2 + lambda^N |theta - theta_0|^2_(P_0^-1)``
-    (checked against that batch weighted least squares in the tests).  Bounded-trace
+    i.e. (bound inactive) ``theta_N`` minimises
+    ``sum_k lambda^(N-k) e_k^2 + lambda^N |theta - theta_0|^2_(P_0^-1)`` (checked against that
+    batch weighted least squares in the tests).  Bounded-trace
     anti-windup: while ``trace(P) > trace_max`` the step uses ``lambda = 1`` (in steady
     contact ``x`` is constant, one direction of ``theta`` is not excited and ``P`` would grow
     as ``lambda^-k``).  Samples with ``|F| < f_off`` inside a contact are not used (the spring
@@ -45,10 +46,11 @@ Kalman filter (:class:`KalmanEstimator`)
     onset (``k_e = 0``, ``x_c`` unknown) its covariance collapses and it needs ~100 samples
     where this one needs a few.
 
-Both have a one-sample :meth:`update` (what the controller calls each sample) and a vectorised
-offline :meth:`run` over a recorded signal (the same arithmetic; for the RLS the offline run
-is the CasADi step of :func:`rls_step_function` folded with ``mapaccum``, the function that is
-exported to C, and checked against the numpy :meth:`RLSEstimator.update`).
+Both have a one-sample :meth:`update` (what the controller calls each sample) and an offline
+:meth:`run` over a recorded signal (arrays in, arrays out).  For the RLS the offline run is
+vectorised: the CasADi step of :func:`rls_step_function` (the function exported to C)
+folded with ``mapaccum``, checked against the numpy :meth:`RLSEstimator.update`; for the
+Kalman filter it loops over :meth:`KalmanEstimator.update`.
 
 Entry points for the CLI (not wired here): build the estimator from the options with
 ``RLSEstimator(forgetting=..., regressor=..., detector=ContactDetector(...))`` or
