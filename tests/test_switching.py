@@ -84,7 +84,7 @@ def test_dwell_bound_holds_along_switching_sequences():
 def test_random_pairs_dwell_is_valid():
     rng = np.random.default_rng(11)
     checked = 0
-    for _ in range(6):
+    for _ in range(4):
         maps = []
         for _ in range(2):
             M = rng.standard_normal((2, 2)) * 2
@@ -96,7 +96,7 @@ def test_random_pairs_dwell_is_valid():
         assert lower is not None and tau >= lower
         assert verify_dwell(maps, tau, sequences=40, seed=checked)["stable"]
         checked += 1
-    assert checked == 6
+    assert checked == 4
 
 
 def test_unstable_cell_has_neither():

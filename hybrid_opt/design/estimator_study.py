@@ -212,8 +212,7 @@ def convergence_table(*, k_e=(1000.0, 5000.0), source: str = "simulate",
                                                     delay_f=int(df), noise_x=nx,
                                                     noise_v=nx / (10 * dt), noise_f=nf,
                                                     seed=seed)
-                        tr = (est.run(xs, vs, fs, engine="numpy") if isinstance(est, RLSEstimator)
-                              else est.run(xs, vs, fs))
+                        tr = est.run(xs, vs, fs)
                         d, c, b, w = _metrics(sig, tr.k_e, tr.contact, tol,
                                               est.detector.f_on)
                         det.append(d)
