@@ -125,6 +125,9 @@ def common_certificate(cells, *, min_margin: float = MARGIN_TOL) -> dict:
     if P is None:
         return out
     v = verify_certificate(P, maps)
+    if not v["p_margin"] > 0:  # not positive definite: no induced norm
+        out.update(margin=float(v["margin"]))
+        return out
     lam = max(induced_norm(A, P) for A in maps)
     ok = bool(res["certified"] and v["certified"] and v["margin"] >= min_margin and lam < 1)
     out.update(certified=ok, P=P, margin=float(v["margin"]), contraction=lam)
