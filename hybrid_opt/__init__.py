@@ -11,6 +11,7 @@ from symbolic.numeric import mode_stability, numeric_model, resolve
 from . import simulate  # the subpackage, callable as hybrid_opt.simulate(model, ...)
 from .design import (
     bounded_gain,
+    design_schedule,
     eigen_match_gain,
     export_reset_c,
     lyapunov_certificate,
@@ -32,5 +33,5 @@ __all__ = ["HybridOptError", "mode_stability", "numeric_model", "resolve", "simu
            "moore_penrose_gain", "switch_gain", "eigen_match_gain", "optimal_gamma",
            "bounded_gain", "lyapunov_certificate", "montecarlo_robustness", "optimal_kpa",
            "reset_kernels", "export_reset_c", "robust_range", "robust_minimax", "lifted_map",
-           "margins"]
+           "margins", "design_schedule"]
 __version__ = "0.1.0"

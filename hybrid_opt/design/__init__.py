@@ -16,6 +16,8 @@
 * :func:`reset_kernels`, :func:`discrete_weights`, :func:`constant_kpa` - the measured-force
   reset ``u_p`` (3.99)-(3.101), (5.151)-(5.154) and its constant-force limit (6.20);
 * :func:`optimal_kpa` - ``K_pa`` of (6.20) minimising soft/hard contact tracking in simulation;
+* :func:`design_schedule` - the design tabulated over ``k_e`` cells for an online estimate,
+  with a common certificate or a dwell time of the scheduled loop;
 * :func:`export_reset_c` - the online reset ``u_h + u_p`` as standalone C (CasADi codegen).
 """
 
@@ -47,6 +49,7 @@ from hybrid_opt.design.robust import (
     robust_minimax,
     robust_range,
 )
+from hybrid_opt.design.schedule import GainSchedule, design_schedule, load_schedule
 
 __all__ = ["DesignError", "EigenMatchError", "EigenMatchGain", "MoorePenroseGain",
            "UnboundedGainError", "eigen_match_gain", "moore_penrose_gain", "switch_gain",
@@ -55,4 +58,5 @@ __all__ = ["DesignError", "EigenMatchError", "EigenMatchGain", "MoorePenroseGain
            "montecarlo_robustness", "ResetKernels", "reset_kernels", "discrete_weights",
            "constant_kpa", "u_p_continuous", "KpaDesign", "KpaSolveError", "optimal_kpa",
            "ExportError", "export_reset_c", "RobustRange", "RobustMinimax", "RobustSolveError",
-           "robust_range", "robust_minimax"]
+           "robust_range", "robust_minimax", "GainSchedule", "design_schedule",
+           "load_schedule"]

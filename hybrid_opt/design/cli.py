@@ -12,12 +12,13 @@ from pathlib import Path
 import numpy as np
 
 from hybrid_opt.cache import emit_text
+from hybrid_opt.design import schedule_cli
 from hybrid_opt.design._common import DesignError, context, resolve_desired
 from hybrid_opt.monodromy import validate_inputs
 from hybrid_opt.spec import SpecError, parse_spec
 
 IMPLEMENTED = ("moore-penrose", "eigen-match", "gamma", "bounded", "lyapunov", "montecarlo",
-               "kpa", "robust")
+               "kpa", "robust", "schedule")
 PLANNED: tuple[str, ...] = ()
 #: methods with an online reset that --export-c can write as C
 EXPORT_C = ("kpa",)
@@ -77,6 +78,7 @@ def add_parser(sub) -> None:
     d.add_argument("--export-c", default=None, metavar="DIR",
                    help="kpa: write the online reset u_h + u_p as standalone C + harness")
     d.add_argument("--json", nargs="?", const="-", default=None, metavar="FILE")
+    schedule_cli.add_arguments(d)
     d.set_defaults(func=cmd_design)
 
 
@@ -149,6 +151,9 @@ def cmd_design(args) -> None:
     if args.json not in (None, "-") and not Path(args.json).resolve().parent.is_dir():
         raise SpecError(f"--json: folder of {args.json!r} does not exist")
     check_plot(args)  # output paths first: nothing is computed for an unusable destination
+    if args.method == "schedule":
+        return schedule_cli.cmd_schedule(args)
+    schedule_cli.refuse_unused(args)
     if getattr(args, "export_c", None) is not None and args.method not in EXPORT_C:
         raise DesignError(f"--export-c is for --method {' or '.join(EXPORT_C)} (the methods "
                           f"with an online measured-force reset), not {args.method}")
