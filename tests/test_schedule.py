@@ -204,6 +204,10 @@ def test_certificate_verified_independently(name, request):
         for c in allc:
             for A in c:
                 assert np.linalg.eigvalsh(A.T @ P @ A - P).max() < 0
+        assert cert["fine_grid"]["verified"] is True
+        for j, c in enumerate(sched.cells):  # between the grid points too
+            for A in applied_maps(sched, j, cell_grid(c.ke_lo, c.ke_hi, 9)):
+                assert np.linalg.eigvalsh(A.T @ P @ A - P).max() < 0
     else:
         tau = sched.dwell_periods
         assert tau is not None and cert["kind"] == "dwell"

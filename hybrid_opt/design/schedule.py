@@ -23,7 +23,10 @@ Design per cell
     ``periods`` periods, the desired map (3.53), (5.92), (5.103) at each ``k_e``) among the
     ``n`` whose applied maps are stable (``rho < 1``) on the cell's grid *and* at the
     estimator's error points; if no ``n`` is, the least worst ``rho`` is kept (and the
-    schedule will not certify).  The flexible joint's reset has no ``K_pa`` (``"k_pa":
+    schedule will not certify).  ``J`` is taken on the grid only; it has narrow peaks where
+    the period aliases the contact frequency (``rigid-1dof-pd`` at preset 3.26, ``delta =
+    0.05``: ``J`` 0.2 near ``k_e = 3.9e3`` N/m against 1e-3 at the cell's grid points), so
+    more ``cell_points`` see more of them.  The flexible joint's reset has no ``K_pa`` (``"k_pa":
     null``: the measured-force gain belongs to the ``-measured`` models and ``lwr-joint``).
 
 The map a cell applies (what the certificate is about)
@@ -59,7 +62,10 @@ Certification (:func:`certify_schedule`)
     quadratic certificate ``P`` for all of them (stability under arbitrary switching of
     ``k_e`` and of the cells) or else (b) a dwell time: gain changes at least
     ``dwell_periods`` periods apart keep the loop stable (the controller must
-    enforce it: :class:`GainSelector`).  ``"certified"`` and ``"dwell_periods"`` of the
+    enforce it: :class:`GainSelector`).  The certificate found is then re-checked on cell
+    grids :data:`FINE` times finer (``"fine_grid"``): the common ``P`` by eigenvalues, each
+    cell's ``P_j`` of the dwell bound by its rate; where that fails, nothing is claimed
+    (``certified`` false, ``dwell_periods`` null).  ``"certified"`` and ``"dwell_periods"`` of the
     schedule are those *with* the estimator's error (nominal ones under ``"certificate"``
     ``"nominal"``); ``dwell_periods`` is null where a common certificate makes it
     unnecessary or where none was found.  Not covered: the detection delay (``k_hat = 0``
@@ -94,8 +100,9 @@ import numpy as np
 from hybrid_opt.cache import atomic_write_text
 from hybrid_opt.design._common import DesignError, context, point_matrices, resolve_desired
 from hybrid_opt.design.gamma import DEFAULT_X0
+from hybrid_opt.design.lyapunov import verify_certificate
 from hybrid_opt.design.moore_penrose import UnboundedGainError, moore_penrose_gain
-from hybrid_opt.design.switching import certify_switching
+from hybrid_opt.design.switching import certify_switching, induced_norm
 from hybrid_opt.expm import expm
 
 __all__ = ["ScheduleError", "ScheduleCell", "Gains", "GainSchedule", "GainSelector",
@@ -113,6 +120,8 @@ CELL_POINTS = 5
 KE_ERROR = 0.1
 #: periods of the tracking objective
 PERIODS = 20
+#: refinement of the cell grids on which a certificate is re-checked
+FINE = 4
 #: file format tag
 FORMAT = "hybrid-opt-schedule/1"
 #: largest |Phi[active, inactive]| accepted as "the inactive states are not read"
@@ -471,12 +480,31 @@ def applied_maps(s: GainSchedule, cell: int, kes, *, preset: str | None = None
     return _builder(s, preset).maps(kes, c.n, np.array([c.k_switch]))
 
 
-def _summary(res: dict) -> tuple[str, dict]:
-    if res["certified"]:
-        return "common", {}
-    if res["dwell_periods"] is not None:
-        return "dwell", {}
-    return "none", {}
+def _fine_maps(s: GainSchedule, mb: _MapBuilder, j: int) -> list[np.ndarray]:
+    """Cell ``j``'s maps on a grid :data:`FINE` times finer, with its error points."""
+    c = s.cells[j]
+    grid = cell_grid(c.ke_lo, c.ke_hi, FINE * (s.cell_points - 1) + 1)
+    K = np.array([c.k_switch])
+    return mb.maps(grid, c.n, K) + mb.maps(_error_points(grid, s.ke_error), c.n, K)
+
+
+def _fine_check(s: GainSchedule, final: dict, preset: str | None) -> dict:
+    """The certificate found on the cell grids, re-checked on grids :data:`FINE` times
+    finer (the maps between the grid points): the common ``P`` by eigenvalues
+    (:func:`~hybrid_opt.design.lyapunov.verify_certificate`), or each cell's ``P_j`` of the
+    dwell bound by its rate ``lambda_j`` (the bound holds if no finer map contracts less)."""
+    mb = _builder(s, preset)
+    fine = [_fine_maps(s, mb, j) for j in range(len(s.cells))]
+    out = {"factor": FINE, "maps": sum(len(f) for f in fine), "verified": None}
+    if final["certified"]:
+        out["verified"] = bool(verify_certificate(final["common"]["P"],
+                                                  [A for f in fine for A in f])["certified"])
+    elif final["dwell_periods"] is not None:
+        certs = final["dwell"]["certificates"]
+        out["verified"] = all(
+            max(induced_norm(A, certs[j]["P"]) for A in f) <= certs[j]["rate"] * (1 + 1e-9)
+            for j, f in enumerate(fine))
+    return out
 
 
 def certify_schedule(s: GainSchedule, *, seed: int = 0, tau_max: int = 10_000,
@@ -500,15 +528,19 @@ def certify_schedule(s: GainSchedule, *, seed: int = 0, tau_max: int = 10_000,
     res = certify_switching(cells, neighbours=nbs if with_err else None, seed=seed,
                             tau_max=tau_max, lmi_tau_max=16)
     final = res["with_error"] if with_err else res
-    kind, _ = _summary(final)
+    fine = _fine_check(s, final, preset)
+    proven = fine["verified"] is not False
+    certified = bool(final["certified"]) and proven
+    dwell = final["dwell_periods"] if proven else None
+    kind = "common" if certified else "dwell" if dwell is not None else "none"
     common = final["common"]
     ver = final["verification"]
     cert = {"kind": kind,
             "margin": common["margin"], "contraction": common["contraction"],
-            "P": None if common["P"] is None or not final["certified"]
+            "P": None if common["P"] is None or not certified
             else np.asarray(common["P"]).tolist(),
             "solver": common["solver"], "maps": common["maps"],
-            "with_estimator_error": bool(with_err),
+            "with_estimator_error": bool(with_err), "fine_grid": fine,
             "nominal": {"certified": bool(res["certified"]),
                         "dwell_periods": res["dwell_periods"]},
             "verification": None if ver is None else
@@ -519,8 +551,7 @@ def certify_schedule(s: GainSchedule, *, seed: int = 0, tau_max: int = 10_000,
         cert["dwell"] = {"rates": d["rates"], "mu": d["mu"], "closed_form": d["closed_form"],
                          "per_cell": d["per_cell"]}
     fields = {k: getattr(s, k) for k in s.__dataclass_fields__}
-    fields.update(certified=bool(final["certified"]), dwell_periods=final["dwell_periods"],
-                  certificate=cert)
+    fields.update(certified=certified, dwell_periods=dwell, certificate=cert)
     return GainSchedule(**fields)
 
 
