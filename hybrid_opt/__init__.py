@@ -25,6 +25,7 @@ from .design import (
     switch_gain,
 )
 from .lifted import lifted_map
+from .loop import Loop, loop
 from .margins import margins
 from .stability import analyse_point, boundary, max_real_part, spectral_radius, stability_map
 
@@ -32,6 +33,6 @@ __all__ = ["HybridOptError", "mode_stability", "numeric_model", "resolve", "simu
            "spectral_radius", "stability_map", "boundary", "analyse_point", "max_real_part",
            "moore_penrose_gain", "switch_gain", "eigen_match_gain", "optimal_gamma",
            "bounded_gain", "lyapunov_certificate", "montecarlo_robustness", "optimal_kpa",
-           "reset_kernels", "export_reset_c", "robust_range", "robust_minimax", "lifted_map",
-           "margins", "design_schedule"]
+           "reset_kernels", "export_reset_c", "robust_range", "robust_minimax", "Loop", "loop",
+           "lifted_map", "margins", "design_schedule"]
 __version__ = "0.1.0"

@@ -6,7 +6,7 @@ sensor delay of ``d`` whole samples (thesis 2.8: x, xdot and F_ext delayed by 2 
 module gives the exact linear(ised) map of that loop over one switching period
 ``delta = P T_s``; the loop is stable iff ``rho(Phi) < 1``.
 
-Convention (the one the simulator runs, :func:`hybrid_opt.simulate.steps.sampled_step`)
+Convention (the one the simulator runs, :func:`hybrid_opt.digital.steps.sampled_step`)
 ----------------------------------------------------------------------------------------
 Samples ``t_k = k T_s``; a period starts at a sample. Its first ``P_i = P - P_a`` samples
 are impedance, its last ``P_a = round(n P)`` admittance (the whole-sample ``n`` actually
@@ -19,7 +19,7 @@ used is ``P_a / P``). At every sample ``k``:
    all delayed by ``d`` samples (``d = 0``: the current ones).
 2. **Reset** (only at the first admittance sample of the period, ``k mod P = P_i``,
    also at ``n = 1``): the reference ``w = (x_d, xdot_d)`` is set from ``y_{k-d}`` by the
-   model's continuity conditions on its actual laws (:mod:`hybrid_opt.simulate.laws`):
+   model's continuity conditions on its actual laws (:mod:`hybrid_opt.digital.laws`):
    the admittance command equals the impedance command at ``y_{k-d}``; for
    ``rigid-1dof`` and ``flexible-1dof`` its rate too, with the force rate
    ``dF_ext/dt = -k_e xdot_{k-d}`` (the controller's spring model with the true ``k_e``,
@@ -30,7 +30,7 @@ used is ``P_a / P``). At every sample ``k``:
    (5.24), (6.11) with the just-reset ``w``) on ``y_{k-d}`` gives ``u_k``; the controller
    holds ``u_k`` and the force reading ``F_{k-d}`` over ``[t_k, t_{k+1})`` (ZOH).
 4. **Advance.** The plant moves exactly under the held ``u_k`` (ZOH, augmented-matrix
-   ``expm``, :mod:`hybrid_opt.simulate.discretise`); in an admittance sample the
+   ``expm``, :mod:`hybrid_opt.digital.discretise`); in an admittance sample the
    reference ODE (2.10), (5.28), (6.12) moves exactly under the held ``F_{k-d}``
    (``w_{k+1} = Phi_r w + Gamma_r [F_{k-d}; 1]``, what a digital admittance filter runs);
    in an impedance sample the reference is held.
@@ -48,6 +48,10 @@ product of many contracting and expanding maps loses, DESIGN.md section 7). ``lw
 is linearised about its free-space equilibrium ``q = q_d = q_0``, ``theta = q_0 +
 g(q_0)/K_m`` (gravity compensated), as the continuous analysis is.
 
+For the measured-force models (``-measured``) the loop closes through the spring
+environment, as the simulator does (their continuous ``A_dis`` keeps ``F_ext`` an input),
+so their ``Phi`` equals the PD model's and tends to its ``A_dis`` as ``T_s -> 0``.
+
 The spectral radius is taken over the states the loop uses: the held command and force
 are overwritten at every sample (zero columns of ``Phi``, eigenvalues 0), and so is the
 reference at the reset; at ``n = 0`` the reference is never read and its held value
@@ -64,12 +68,12 @@ from functools import cache, lru_cache
 import casadi as ca
 import numpy as np
 
-from hybrid_opt.simulate.discretise import (
+from hybrid_opt.digital.discretise import (
     sample_vector,
     zoh_discretisation_stack,
 )
-from hybrid_opt.simulate.laws import GRAVITY_PARAM, SUPPORTED, ModelLaws, model_laws
-from hybrid_opt.simulate.steps import (
+from hybrid_opt.digital.laws import GRAVITY_PARAM, SUPPORTED, ModelLaws, model_laws
+from hybrid_opt.digital.steps import (
     N_ENV,
     n_sim,
     plant_linearisation,
@@ -80,7 +84,7 @@ from symbolic.errors import HybridOptError
 from symbolic.numeric import resolve
 
 __all__ = ["LiftedInputError", "LiftedMap", "Schedule", "lifted_map", "schedule",
-           "sampled_rho", "sampled_rho_grid", "Loop", "loop", "step_matrices",
+           "sampled_rho", "sampled_rho_grid", "SampledLoop", "sampled_loop", "step_matrices",
            "period_map", "loop_rho", "MAX_STATE"]
 
 #: longest loop state (plant + reference + 2 held + d measurement vectors) accepted
@@ -223,11 +227,11 @@ def _map_function(model: str, delay: int) -> ca.Function:
 
 
 @dataclass(frozen=True, eq=False)
-class Loop:
+class SampledLoop:
     """One model's digital loop at fixed parameters (everything but ``k_e`` and the grid).
 
     ``p`` and ``s`` are the sampled step's parameter and environment vectors
-    (:mod:`hybrid_opt.simulate.steps`); ``z_lin`` the plant's linearisation point.
+    (:mod:`hybrid_opt.digital.steps`); ``z_lin`` the plant's linearisation point.
     """
 
     model: str
@@ -248,8 +252,8 @@ class Loop:
         return p, s
 
 
-def loop(model, preset: str | None = None, *, k_h=None, k_pa: float = 0.0,
-         **params) -> Loop:
+def sampled_loop(model, preset: str | None = None, *, k_h=None, k_pa: float = 0.0,
+                 **params) -> SampledLoop:
     """Resolve a model's parameters for the digital loop (``k_h``, ``k_pa``: reset gains of
     the free reference input, module doc).
 
@@ -299,11 +303,11 @@ def loop(model, preset: str | None = None, *, k_h=None, k_pa: float = 0.0,
         z_lin[:half] = [x0] + [x0 - values[GRAVITY_PARAM] * math.sin(x0) / values["K_m"]
                                ] * (half - 1)
         u_lin = float(laws.law_i(z_lin, 0.0, p))
-    return Loop(model_id, laws, {k: v for k, v in values.items() if k != "k_e"}, p, s,
+    return SampledLoop(model_id, laws, {k: v for k, v in values.items() if k != "k_e"}, p, s,
                 ke_index, z_lin, u_lin)
 
 
-def _lin_point(lp: Loop, delay: int) -> np.ndarray:
+def _lin_point(lp: SampledLoop, delay: int) -> np.ndarray:
     laws = lp.laws
     meas = np.concatenate([lp.z_lin, [0.0]])
     w = np.zeros(laws.nw)
@@ -311,20 +315,43 @@ def _lin_point(lp: Loop, delay: int) -> np.ndarray:
     return np.concatenate([lp.z_lin, w, [lp.u_lin, 0.0], np.tile(meas, delay)])
 
 
+class _Dense:
+    """A CasADi function called through its buffer API on numpy arrays, dense outputs
+    (no DM conversion: that costs more than the evaluation on large maps)."""
+
+    def __init__(self, fun: ca.Function) -> None:
+        ins = [ca.MX.sym(fun.name_in(i), fun.sparsity_in(i)) for i in range(fun.n_in())]
+        outs = [ca.densify(o) for o in fun.call(ins)]
+        self.fun = ca.Function(f"{fun.name()}_dense", ins, outs)
+        self.shapes = [self.fun.size_out(i) for i in range(self.fun.n_out())]
+        self.buf, self.trigger = self.fun.buffer()
+
+    def __call__(self, *args) -> list[np.ndarray]:
+        keep = [np.asfortranarray(np.broadcast_to(np.asarray(a, dtype=float),
+                                                  self.fun.size_in(i)))
+                for i, a in enumerate(args)]
+        for i, a in enumerate(keep):
+            self.buf.set_arg(i, memoryview(a.ravel(order="K")))
+        outs = [np.empty(sh, order="F") for sh in self.shapes]
+        for i, o in enumerate(outs):
+            self.buf.set_res(i, memoryview(o.reshape(-1, order="F")))
+        self.trigger()
+        return outs
+
+
 @lru_cache(maxsize=64)
-def _mapped(model: str, delay: int, K: int) -> tuple[ca.Function, ...]:
-    return (_map_function(model, delay).map(K), plant_linearisation(model).map(K),
-            reference_linearisation(model).map(K))
+def _mapped(model: str, delay: int, K: int) -> tuple[_Dense, ...]:
+    return (_Dense(_map_function(model, delay).map(K)),
+            _Dense(plant_linearisation(model).map(K)),
+            _Dense(reference_linearisation(model).map(K)))
 
 
-def _blocks(m, K: int) -> np.ndarray:
-    """``(rows, K cols)`` horizontally concatenated CasADi blocks as a ``(K, rows, cols)``
-    stack."""
-    a = np.array(m, dtype=float)
-    return a.reshape(a.shape[0], K, -1).transpose(1, 0, 2)
+def _blocks(a: np.ndarray, K: int) -> np.ndarray:
+    """``(rows, K cols)`` horizontally concatenated blocks as a ``(K, rows, cols)`` stack."""
+    return a.reshape(a.shape[0], -1, K, order="F").transpose(2, 0, 1)
 
 
-def step_stack(lp: Loop, kes: list, sample_time: float, delay: int):
+def step_stack(lp: SampledLoop, kes: list, sample_time: float, delay: int):
     """The per-sample maps ``(A_imp, R, A_adm)`` (module doc) at each stiffness of ``kes``
     as stacks ``(K, N, N)``."""
     K = len(kes)
@@ -335,7 +362,7 @@ def step_stack(lp: Loop, kes: list, sample_time: float, delay: int):
     return step_stack_columns(lp, P, S, sample_time, delay)
 
 
-def step_stack_columns(lp: Loop, P: np.ndarray, S: np.ndarray, sample_time: float,
+def step_stack_columns(lp: SampledLoop, P: np.ndarray, S: np.ndarray, sample_time: float,
                        delay: int):
     """:func:`step_stack` at parameter columns ``P`` and environment columns ``S`` (one
     per point): the plant's and the reference's ZOH in batched ``expm`` calls, the
@@ -353,12 +380,12 @@ def step_stack_columns(lp: Loop, P: np.ndarray, S: np.ndarray, sample_time: floa
     return tuple(_blocks(m, K) for m in out[:3])
 
 
-def step_matrices(lp: Loop, k_e: float | None, sample_time: float, delay: int,
+def step_matrices(lp: SampledLoop, k_e: float | None, sample_time: float, delay: int,
                   affine: bool = False):
     """The per-sample maps ``(A_imp, R, A_adm)`` at ``k_e`` (module doc); with ``affine``
     also their offsets ``(c_imp, c_R, c_adm)`` (``X -> A X + c`` about the linearisation
     point) and that point, from the same ``e`` the simulator uses
-    (:func:`hybrid_opt.simulate.discretise.sample_vector`)."""
+    (:func:`hybrid_opt.digital.discretise.sample_vector`)."""
     if not affine:
         return tuple(m[0] for m in step_stack(lp, [k_e], sample_time, delay))
     p, s = lp.at(k_e)
@@ -433,7 +460,7 @@ class LiftedMap(tuple):
         return bool(self.spectral_radius < 1)
 
 
-def stiffness_arg(lp: Loop, k_e) -> float | None:
+def stiffness_arg(lp: SampledLoop, k_e) -> float | None:
     """``k_e`` checked against the model: a number >= 0, or None for ``lwr-joint``."""
     if lp.ke_index is None:
         if k_e is not None:
@@ -447,7 +474,7 @@ def stiffness_arg(lp: Loop, k_e) -> float | None:
     return v
 
 
-def lifted_map(model, *, delta: float, n: float, k_e: float | None, sample_time: float,
+def lifted_map(model, *, delta: float, n: float, k_e: float | None = None, sample_time: float,
                delay: float = 0.0, preset: str | None = None, k_h=None, k_pa: float = 0.0,
                **params) -> LiftedMap:
     """The lifted one-period map ``Phi`` of the digital loop and its state names.
@@ -481,7 +508,7 @@ def lifted_map(model, *, delta: float, n: float, k_e: float | None, sample_time:
         ``(phi, state_names)`` with the schedule and ``spectral_radius`` attached.
     """
     sch = schedule(delta, n, sample_time, delay)
-    lp = loop(model, preset, k_h=k_h, k_pa=k_pa, **params)
+    lp = sampled_loop(model, preset, k_h=k_h, k_pa=k_pa, **params)
     ke = stiffness_arg(lp, k_e)
     check_size(lp.laws, sch.delay)
     A = step_matrices(lp, ke, sch.sample_time, sch.delay)
@@ -495,7 +522,7 @@ def lifted_map(model, *, delta: float, n: float, k_e: float | None, sample_time:
                      active=active_states(lp.laws, sch.delay, sch))
 
 
-def sampled_rho(lp: Loop, delta: float, n: float, k_e: float | None, sample_time: float,
+def sampled_rho(lp: SampledLoop, delta: float, n: float, k_e: float | None, sample_time: float,
                 delay: int) -> float:
     """``rho(Phi)`` at one point of a resolved loop (delay in samples)."""
     sch = schedule(delta, n, sample_time, delay * sample_time)
@@ -503,7 +530,7 @@ def sampled_rho(lp: Loop, delta: float, n: float, k_e: float | None, sample_time
     return float(loop_rho(phi, lp.laws, delay, sch))
 
 
-def sampled_rho_grid(lp: Loop, delta: float, n, k_e, sample_time: float, delay: int
+def sampled_rho_grid(lp: SampledLoop, delta: float, n, k_e, sample_time: float, delay: int
                      ) -> tuple[np.ndarray, np.ndarray]:
     """``rho(Phi)`` on the grid ``n x k_e`` and the whole-sample n used per row.
 
@@ -552,7 +579,7 @@ def sampled_stability_map(model, *, delta: float, n, k_e, sample_time: float,
     whole-sample n used per row."""
     _sampled_args(sample_time, delay)
     k_h, k_pa = params.pop("k_h", None), params.pop("k_pa", 0.0)
-    lp = loop(model, preset, k_h=k_h, k_pa=k_pa, **params)
+    lp = sampled_loop(model, preset, k_h=k_h, k_pa=k_pa, **params)
     ns = np.atleast_1d(np.asarray(n, dtype=float)).ravel()
     sch = schedule(delta, float(ns[0]) if ns.size else 0.0, sample_time,
                    0.0 if delay is None else delay)

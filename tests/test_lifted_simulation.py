@@ -4,7 +4,7 @@ saturation off a sampled run lands on Phi^k X_0 (affine) at every period boundar
 import numpy as np
 import pytest
 
-from hybrid_opt.lifted import loop, schedule, step_matrices
+from hybrid_opt.lifted import sampled_loop, schedule, step_matrices
 from hybrid_opt.simulate import simulate
 
 TS = 1e-3
@@ -31,7 +31,7 @@ def _homogeneous(A, c):
 
 
 def _period(model, preset, k_e, ts, d, n, delta=DELTA):
-    lp = loop(model, preset)
+    lp = sampled_loop(model, preset)
     sch = schedule(delta, n, ts, d * ts)
     (Ai, R, Aa), (ci, cr, ca), _ = step_matrices(lp, k_e, ts, d, affine=True)
     Mi, Mr, Ma = _homogeneous(Ai, ci), _homogeneous(R, cr), _homogeneous(Aa, ca)

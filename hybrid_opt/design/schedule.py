@@ -351,7 +351,7 @@ class _MapBuilder:
         if self.lifted is None:
             return [self.continuous(k, n, k_switch) for k in kes]
         lf = self.lifted
-        lp = lf.loop(self.model, self.preset, k_h=np.ravel(k_switch), **self.params)
+        lp = lf.sampled_loop(self.model, self.preset, k_h=np.ravel(k_switch), **self.params)
         d = self.delay_samples
         sch = lf.schedule(self.delta, n, self.sample_time, d * self.sample_time)
         phi = lf.period_map(*lf.step_stack(lp, kes, self.sample_time, d), sch)

@@ -12,9 +12,11 @@ shadowing each other (``import hybrid_opt.simulate as sim`` still gives the pack
 import sys
 import types
 
-from .laws import SUPPORTED, UnsupportedModelError, model_laws
+from hybrid_opt.digital.laws import SUPPORTED, UnsupportedModelError, model_laws
+
+from .api import simulate
 from .options import Options, SimulationDivergedError, SimulationInputError
-from .run import SimulationResult, simulate
+from .result import SimulationResult
 
 __all__ = [
     "SUPPORTED",
