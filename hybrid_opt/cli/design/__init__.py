@@ -9,12 +9,13 @@ before every input is checked, and files are written atomically after the comput
 from __future__ import annotations
 
 from hybrid_opt.cli._args import check_outputs
+from hybrid_opt.cli.design import schedule
 from hybrid_opt.design import DesignError
 
 __all__ = ["IMPLEMENTED", "EXPORT_C", "add_parser", "cmd_design"]
 
 IMPLEMENTED = ("moore-penrose", "eigen-match", "gamma", "bounded", "lyapunov", "montecarlo",
-               "kpa", "robust")
+               "kpa", "robust", "schedule")
 #: methods with an online reset that --export-c can write as C
 EXPORT_C = ("kpa",)
 
@@ -73,6 +74,7 @@ def add_parser(sub) -> None:
     d.add_argument("--json", nargs="?", const="-", default=None, metavar="FILE")
     d.add_argument("--quiet", action="store_true",
                    help="no progress bar on stderr (grids, sweeps, multi-starts)")
+    schedule.add_arguments(d)
     d.set_defaults(func=cmd_design)
 
 
@@ -97,6 +99,9 @@ def cmd_design(args) -> None:
 
 
 def _dispatch(args) -> None:
+    if args.method == "schedule":
+        return schedule.cmd_schedule(args)
+    schedule.refuse_schedule_options(args)
     if args.method == "robust":
         from hybrid_opt.cli.design.robust import cmd_robust
 
