@@ -9,6 +9,7 @@ before every input is checked, and files are written atomically after the comput
 from __future__ import annotations
 
 from hybrid_opt.cli._args import check_dof_option, check_outputs
+from hybrid_opt.cli.design import schedule
 from hybrid_opt.cli.robot import add_robot_arguments
 from hybrid_opt.design import DesignError
 from symbolic.models import FLEXIBLE_NDOF
@@ -16,7 +17,7 @@ from symbolic.models import FLEXIBLE_NDOF
 __all__ = ["IMPLEMENTED", "EXPORT_C", "add_parser", "cmd_design"]
 
 IMPLEMENTED = ("moore-penrose", "eigen-match", "gamma", "bounded", "lyapunov", "montecarlo",
-               "kpa", "robust")
+               "kpa", "robust", "schedule")
 #: methods with an online reset that --export-c can write as C
 EXPORT_C = ("kpa",)
 
@@ -78,6 +79,7 @@ def add_parser(sub) -> None:
     d.add_argument("--quiet", action="store_true",
                    help="no progress bar on stderr (grids, sweeps, multi-starts)")
     add_robot_arguments(d)
+    schedule.add_arguments(d)
     d.set_defaults(func=cmd_design)
 
 
@@ -109,6 +111,9 @@ def _dispatch(args) -> None:
         from hybrid_opt.cli.design.flexible import cmd_flexible_design
 
         return cmd_flexible_design(args)
+    if args.method == "schedule":
+        return schedule.cmd_schedule(args)
+    schedule.refuse_schedule_options(args)
     if args.method == "robust":
         from hybrid_opt.cli.design.robust import cmd_robust
 
