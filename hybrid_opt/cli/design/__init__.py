@@ -10,13 +10,14 @@ from __future__ import annotations
 
 from hybrid_opt.cli._args import check_outputs
 from hybrid_opt.design import DesignError
+from hybrid_opt.design.measured_reset import MEASURED_MODELS
 
 __all__ = ["IMPLEMENTED", "EXPORT_C", "add_parser", "cmd_design"]
 
 IMPLEMENTED = ("moore-penrose", "eigen-match", "gamma", "bounded", "lyapunov", "montecarlo",
                "kpa", "robust")
 #: methods with an online reset that --export-c can write as C
-EXPORT_C = ("kpa",)
+EXPORT_C = ("kpa", "moore-penrose", "eigen-match", "gamma", "bounded", "robust")
 
 
 def add_parser(sub) -> None:
@@ -61,7 +62,8 @@ def add_parser(sub) -> None:
     d.add_argument("--kpa-range", default=None, metavar="LO:HI",
                    help="kpa: search interval of K_pa (default -0.02:0.02)")
     d.add_argument("--dt", type=float, default=None, metavar="S",
-                   help="kpa: controller sample time of the exported reset (default 0.0005)")
+                   help="kpa and the measured-force models: controller sample time of the "
+                        "exported reset (default 0.0005)")
     d.add_argument("--plot", default=None, metavar="FILE",
                    help="PNG figure. kpa: objective vs K_pa; robust: before/after; "
                         "lyapunov: certificate map over --n; moore-penrose, eigen-match, "
@@ -69,7 +71,9 @@ def add_parser(sub) -> None:
                         "gamma(n) and J; montecarlo: stable fraction and max rho over "
                         "(n, k_e)")
     d.add_argument("--export-c", default=None, metavar="DIR",
-                   help="kpa: write the online reset u_h + u_p as standalone C + harness")
+                   help="write the online reset u_h + u_p as standalone C + harness (every "
+                        "method but lyapunov and montecarlo; a grid: one subfolder "
+                        "n=<n>_ke=<k_e> per point)")
     d.add_argument("--json", nargs="?", const="-", default=None, metavar="FILE")
     d.add_argument("--quiet", action="store_true",
                    help="no progress bar on stderr (grids, sweeps, multi-starts)")
@@ -109,8 +113,11 @@ def _dispatch(args) -> None:
         from hybrid_opt.cli.design.kpa import cmd_kpa
 
         return cmd_kpa(args)
-    if any(getattr(args, k, None) is not None for k in ("kpa_range", "dt")):
+    if getattr(args, "kpa_range", None) is not None:
         raise DesignError("--kpa-range and --dt are for --method kpa")
+    if getattr(args, "dt", None) is not None and args.model not in MEASURED_MODELS:
+        raise DesignError("--dt is for --method kpa and the measured-force models "
+                          f"({', '.join(MEASURED_MODELS)})")
     if args.method == "montecarlo":
         from hybrid_opt.cli.design.montecarlo import cmd_montecarlo
 
@@ -124,6 +131,10 @@ def _dispatch(args) -> None:
         from hybrid_opt.cli.design.lyapunov import cmd_lyapunov
 
         return cmd_lyapunov(args)
+    if args.model in MEASURED_MODELS:
+        from hybrid_opt.cli.design.measured import cmd_measured
+
+        return cmd_measured(args)
     from hybrid_opt.cli.design.gains import cmd_gains
 
     return cmd_gains(args)

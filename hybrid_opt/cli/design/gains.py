@@ -86,8 +86,13 @@ def cmd_gains(args) -> None:
 
         return cmd_gamma(args, ns, kes, params)
     points = [(float(nv), float(kv)) for nv in ns for kv in kes]
-    rows = [_design(args, nv, kv, params).to_dict()
-            for nv, kv in track(points, f"design {args.method}")]
+    results = [_design(args, nv, kv, params)
+               for nv, kv in track(points, f"design {args.method}")]
+    rows = [r.to_dict() for r in results]
+    if getattr(args, "export_c", None) is not None:
+        from hybrid_opt.design.reset_export import export_points_c
+
+        export_points_c(results, args.export_c, method=args.method)
     head = {"model": ctx.model_id, "method": args.method, "desired": desired,
             "params": ctx.values, "delta": float(args.delta)}
     if len(rows) == 1:

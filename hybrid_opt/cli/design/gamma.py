@@ -22,6 +22,10 @@ def cmd_gamma(args, ns, kes, params) -> None:
                       **executor_from(args), **params)
     text = None if args.json is None else json.dumps(to_json(r), indent=1, allow_nan=False)
     write_plot(args, "gamma_figure", r)  # --plot's folder: checked in cmd_design
+    if getattr(args, "export_c", None) is not None:
+        from hybrid_opt.design.reset_export import export_points_c, gamma_gains
+
+        export_points_c(gamma_gains(r, preset=args.preset), args.export_c, method="gamma")
     if text is not None:
         emit_text(text, args.json)
         return

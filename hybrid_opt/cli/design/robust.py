@@ -63,6 +63,10 @@ def cmd_robust(args) -> None:
                                       delta_bounds=delta_bounds, desired=args.desired, **run,
                                       **params)
     text = json.dumps(robust_api.to_json(r), indent=1, allow_nan=False)  # before any write
+    if getattr(args, "export_c", None) is not None:
+        from hybrid_opt.design.reset_export import export_design_c
+
+        export_design_c(r, args.export_c, method="robust")
     if getattr(args, "plot", None) is not None:
         from hybrid_opt.figures.design_figures import robust_figure, save_figure
 
