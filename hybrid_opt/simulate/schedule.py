@@ -7,18 +7,44 @@ import numpy as np
 
 from hybrid_opt.digital.laws import ModelLaws
 
-from .options import Options, SimulationDivergedError, whole
+from .options import Options, SimulationDivergedError, SimulationInputError, whole
 
-__all__ = ["DIVERGENCE_FACTOR", "step_grid", "switch_schedule", "check_divergence",
+__all__ = ["DIVERGENCE_FACTOR", "MAX_OUTPUT_BYTES", "output_bytes", "step_grid", "switch_schedule", "check_divergence",
            "divergence_time"]
 
 #: |state| beyond this multiple of the problem's length scale counts as divergence
 DIVERGENCE_FACTOR = 1e6
 
 
+#: largest estimated size of a run's arrays (schedules, states, outputs) before refusing
+MAX_OUTPUT_BYTES = 2 * 1024**3
+
+
+def output_bytes(steps: int, nz: int) -> int:
+    """Estimated bytes of a run's arrays: ``8 (24 + 6 nz)`` per step (float64 schedules,
+    states, controls and outputs; measured 275 B/step for ``rigid-1dof-pd``, nz = 2)."""
+    return 8 * (24 + 6 * int(nz)) * (int(steps) + 1)
+
+
+def _size(b: float) -> str:
+    for unit in ("B", "KB", "MB", "GB", "TB", "PB"):
+        if b < 1000 or unit == "PB":
+            return f"{b:.3g} {unit}"
+        b /= 1000
+    return f"{b:.3g} PB"
+
+
 def step_grid(o: Options, laws: ModelLaws) -> dict:
-    """Step counts and schedules; every inconsistency is a one-line error."""
+    """Step counts and schedules; every inconsistency is a one-line error (a run whose
+    arrays would exceed :data:`MAX_OUTPUT_BYTES` too, before anything is allocated)."""
     steps = whole(o.duration, o.dt, "duration", "dt")
+    need = output_bytes(steps, 8 if laws is None else laws.nz)
+    if need > MAX_OUTPUT_BYTES:
+        raise SimulationInputError(
+            f"duration {o.duration:g} s at dt {o.dt:g} s is {steps:.3g} steps: the run would "
+            f"need about {_size(need)} of memory (limit {_size(MAX_OUTPUT_BYTES)}); shorten "
+            f"--duration or coarsen --dt (at most {MAX_OUTPUT_BYTES // (need // (steps + 1)):.3g} "
+            "steps)")
     sample = 1 if o.continuous else whole(o.sample_time, o.dt, "sample_time", "dt")
     ts = o.dt * sample
     delay = 0 if o.continuous else whole(o.delay, ts, "delay", "sample_time")
