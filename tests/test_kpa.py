@@ -111,8 +111,8 @@ def test_cli_json_plot_and_export(capsys, tmp_path):
     (["lwr-joint", "--method", "kpa", "--n", "0.5,1"], "one --n"),
     (["lwr-joint", "--method", "kpa", "--u-max", "1"], "--u-max is not"),
     (["lwr-joint", "--method", "kpa", "--export-c", "/nonexistent/dir/c"], "--export-c"),
-    (["flexible-1dof-pd", "--method", "moore-penrose", "--export-c", "X"],
-     "--export-c is for --method kpa"),
+    (["flexible-1dof-pd", "--method", "lyapunov", "--export-c", "X"],
+     "--export-c is for --method kpa, moore-penrose"),
     (["flexible-1dof-pd", "--method", "moore-penrose", "--plot", "/nonexistent/dir/X.png"],
      "--plot: folder of"),
 ])

@@ -200,11 +200,21 @@ def _optimise_one(prob: GammaProblem, bound: float, options) -> float:
 
 
 def _gamma_task(model_id: str, preset: str | None, params: dict, delta: float, n: float,
-                k_e: tuple, periods: int, weight: float, bound: float, ipopt) -> float:
-    """Worker task of :func:`optimal_gamma`: the optimal ``gamma`` at one ``n`` (IPOPT)."""
+                k_e: tuple, periods: int, weight: float, bound: float,
+                ipopt) -> tuple[float, str | None]:
+    """Worker task of :func:`optimal_gamma`: ``(gamma, None)``, the optimal ``gamma`` at one
+    ``n`` (IPOPT), or ``(gamma, reason)`` for an infeasible point: the ``gamma`` of the scan
+    with the smallest surrogate (the best ``rho`` reached) and why no optimum exists."""
     ctx = context(model_id, preset, dict(params))
     prob = gamma_problem(ctx, delta=delta, n=n, k_e=k_e, periods=periods, weight=weight)
-    return 1.0 if prob.fixed else _optimise_one(prob, bound, ipopt)
+    if prob.fixed:
+        return 1.0, None
+    try:
+        return _optimise_one(prob, bound, ipopt), None
+    except GammaSolveError as exc:
+        grid = np.linspace(0.0, 1.0, SCAN_POINTS)
+        _, sur = prob(grid)
+        return float(grid[int(np.argmin(sur.max(axis=1)))]), str(exc)
 
 
 @dataclass(frozen=True)
@@ -216,6 +226,9 @@ class OptimalGamma:
     ``*_thesis``: at ``gamma = (1 - n)^2`` (6.21); ``*_fit``: at the smooth law
     ``gamma_fit(n) = (1 - n)(1 + sum_k fit_coefficients[k-1] n^k)``.  ``feasible``: true
     ``rho <= 1 - margin`` at the optimum for all ``k_e``; ``fixed``: ``n = 0`` (gamma = 1).
+    ``reason``: per ``n``, None or why no ``gamma`` meets the bound (then ``gamma`` is the
+    scan point of the smallest surrogate, ``spectral_radius`` the best ``rho`` reached, the
+    point is left out of the fit and ``feasible`` is false).
     """
 
     model: str
@@ -240,6 +253,7 @@ class OptimalGamma:
     feasible_fit: np.ndarray
     settings: dict
     params: dict
+    reason: tuple = ()
 
     def gamma_law(self, n):
         """The fitted smooth ``gamma(n)`` (not clipped)."""
@@ -322,7 +336,9 @@ def optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=DEFAULT_N
     Raises
     ------
     GammaSolveError
-        IPOPT failed (``stats()['success']`` false) or no feasible ``gamma`` exists.
+        At no ``n`` of the sweep a feasible ``gamma`` exists or IPOPT succeeded (an
+        infeasible point among feasible ones is a row with ``feasible`` false and its
+        ``reason``).
     DesignError, hybrid_opt.monodromy.StabilityInputError
         Invalid inputs.
     """
@@ -345,9 +361,16 @@ def optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=DEFAULT_N
               float(weight), bound, ipopt) for v in ns]
     if len(tasks) == 1 and scheduler is None:
         executor = "serial"
-    gam = np.array(run_map(_gamma_task, tasks, executor=executor, scheduler=scheduler,
-                           workers=workers, desc="gamma per n"), dtype=float)
-    coef = _fit(probs, gam, degree, bound, ipopt)
+    out = run_map(_gamma_task, tasks, executor=executor, scheduler=scheduler,
+                  workers=workers, desc="gamma per n")
+    gam = np.array([g for g, _ in out], dtype=float)
+    reasons = tuple(r for _, r in out)
+    if all(r is not None for r in reasons):
+        raise GammaSolveError(reasons[0] if len(reasons) == 1 else
+                              f"no n of the sweep has a feasible gamma ({reasons[0]})")
+    ok = [r is None for r in reasons]  # the fit runs through the feasible points only
+    coef = _fit([p for p, k in zip(probs, ok, strict=True) if k], gam[ok], degree, bound,
+                ipopt)
     thesis = (1.0 - ns) ** 2
     gfit = np.clip(fit_law(coef, ns), 0.0, 1.0)
     mo = [p.metrics(g) for p, g in zip(probs, gam, strict=True)]
@@ -361,7 +384,7 @@ def optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=DEFAULT_N
         model=ctx.model_id, delta=float(delta), k_e=kes, n=ns, gamma=gam,
         objective=col(mo, "objective"), spectral_radius=col(mo, "spectral_radius"),
         gain_norm=col(mo, "gain_norm"), surrogate=col(mo, "surrogate"),
-        feasible=col(mo, "spectral_radius") <= bound + 1e-9,
+        feasible=(col(mo, "spectral_radius") <= bound + 1e-9) & np.array(ok),
         fixed=np.array([p.fixed for p in probs]), gamma_thesis=thesis,
         objective_thesis_gamma=col(mt, "objective"),
         spectral_radius_thesis=col(mt, "spectral_radius"),
@@ -371,7 +394,7 @@ def optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=DEFAULT_N
         settings={"periods": int(periods), "weight": float(weight), "margin": float(margin),
                   "degree": int(degree), "surrogate_power": 2 ** SQUARINGS,
                   "x0": [list(x) for x in DEFAULT_X0]},
-        params=dict(ctx.values))
+        params=dict(ctx.values), reason=reasons)
 
 
 def to_json(r: OptimalGamma) -> dict:
@@ -392,4 +415,5 @@ def to_json(r: OptimalGamma) -> dict:
             "fit_coefficients": fl(r.fit_coefficients), "gamma_fit": fl(r.gamma_fit),
             "objective_fit": fl(r.objective_fit),
             "spectral_radius_fit": fl(r.spectral_radius_fit),
-            "feasible_fit": [bool(v) for v in r.feasible_fit]}
+            "feasible_fit": [bool(v) for v in r.feasible_fit],
+            **({"reason": list(r.reason)} if any(v is not None for v in r.reason) else {})}

@@ -163,7 +163,8 @@ def reset_of(result) -> tuple[np.ndarray, np.ndarray, dict]:
         result, "K_h", None)
     if gain is None or kind not in ("MoorePenroseGain", "BoundedGain", "EigenMatchGain",
                                     "RobustRange", "RobustMinimax"):
-        what = "no reset gain" if gain is None else "no online reset"
+        what = "no reset gain" if kind in ("RobustRange", "RobustMinimax") else \
+            "no online reset"
         raise ExportError(f"--export-c: a {kind} result has {what} to export")
     return (np.asarray(gain, float).ravel(), np.zeros(1), {
         "u_p_form": "none: the contact force is a state of the model, not a measured input "

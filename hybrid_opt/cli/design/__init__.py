@@ -89,8 +89,8 @@ def cmd_design(args) -> None:
                           f"{', '.join(IMPLEMENTED)}")
     check_outputs(args, ("json", "plot"))  # nothing is computed for an unusable destination
     if getattr(args, "export_c", None) is not None and args.method not in EXPORT_C:
-        raise DesignError(f"--export-c is for --method {' or '.join(EXPORT_C)} (the methods "
-                          f"with an online measured-force reset), not {args.method}")
+        raise DesignError(f"--export-c is for --method {', '.join(EXPORT_C)} (the methods "
+                          f"with a reset), not {args.method}")
     if args.method != "robust" and (getattr(args, "objective", None) is not None
                                     or getattr(args, "n_bounds", None) is not None
                                     or getattr(args, "delta_bounds", None) is not None):

@@ -32,7 +32,8 @@ def cmd_gamma(args, ns, kes, params) -> None:
     print(f"{'n':>6} {'gamma':>8} {'J':>10} {'rho':>8} {'|K_h|':>10}   {'(1-n)^2':>8} "
           f"{'J':>10} {'rho':>8} {'|K_h|':>10}")
     for i, nv in enumerate(r.n):
-        flag = "" if r.feasible[i] else "  rho > 1 - margin"
+        why = r.reason[i] if i < len(r.reason) else None
+        flag = "" if r.feasible[i] else f"  infeasible: {why}" if why else "  rho > 1 - margin"
         print(f"{nv:6.3g} {r.gamma[i]:8.4f} {r.objective[i]:10.4g} {r.spectral_radius[i]:8.5f} "
               f"{r.gain_norm[i]:10.5g}   {r.gamma_thesis[i]:8.4f} "
               f"{r.objective_thesis_gamma[i]:10.4g} {r.spectral_radius_thesis[i]:8.5f} "
