@@ -68,11 +68,35 @@ def _scalar_table(model_id: str) -> dict[str, sp.Expr]:
     return table
 
 
+#: names of a printed reset relation (2.22)-(2.23) (an entry with ``col = 0``)
+RESET_NAMES = ("e", "edot", "F_i", "Fdot_i", "F_ext", "F_1")
+
+
+def _reset_form(model_id: str, text: str) -> sp.Expr:
+    """A printed reset relation such as (2.22), ``e + (F_i + K_d edot)/K_p``, as a linear
+    form in ``e, edot`` at the switch: ``F_i`` from (2.7) (``xddot_0 = 0``), ``F_ext =
+    -k_e e`` (2.14), ``eddot = (F_i + F_ext)/m`` (2.5), ``Fdot_i`` its time derivative along
+    the impedance phase; ``F_1`` (printed in (2.23)) is read as ``F_i``."""
+    t = _scalar_table(model_id)
+    e, ed, edd = sp.symbols("e edot eddot")
+    m, Mt, Dt, Kt, ke = (t[k] for k in ("m", "M_theta", "D_theta", "K_theta", "k_e"))
+    f_ext, fdot_ext = -ke * e, -ke * ed
+    f_i = (m / Mt - 1) * f_ext - m / Mt * (Dt * ed + Kt * e)  # (2.7)
+    fdot_i = (m / Mt - 1) * fdot_ext - m / Mt * (Dt * edd + Kt * ed)
+    names = {"e": e, "edot": ed, "F_i": f_i, "Fdot_i": fdot_i, "F_ext": f_ext, "F_1": f_i}
+    form = sp.sympify(text, locals={**t, **names}).xreplace({edd: (f_i + f_ext) / m})
+    return sp.expand(form)
+
+
 def _exact_scalar(model_id: str, e: PrintedEntry) -> tuple[sp.Expr, sp.Expr]:
     derived = get_derived(model_id)
     spec = derived.spec
     mat = derived.matrices[_derived_matrix_name(e)]
     est = {p.symbol: spec.param("m").symbol for p in spec.params if p.name == "m_hat"}
+    if e.col == 0:  # a whole row as a relation in the state (2.22)-(2.23)
+        x = sp.Matrix(sp.symbols("e edot"))
+        d = sp.expand((mat[e.row - 1, :].xreplace(est) @ x)[0, 0])
+        return _reset_form(model_id, e.printed), d
     d = sp.cancel(mat[e.row - 1, e.col - 1].xreplace(est))
     printed = sp.sympify(e.printed, locals=_scalar_table(model_id))
     return printed, d

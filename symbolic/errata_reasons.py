@@ -40,6 +40,13 @@ B_I4 = ("dimensions: the F_ext term enters B_d yddot, so the entry is "
         "(M M_theta^-1 - 1)/B_d (1/kg); the printed entry is dimensionless")
 
 REASONS: dict[tuple[str, str, str], tuple[str, str]] = {
+    ("rigid-1dof", "2.23", "edot_d"): (
+        "thesis-typo",
+        "missing 1/m: K_d xddot with xddot = (F_i + F_ext)/m (2.5) is K_d (F_i + F_ext)/m; "
+        "dimensions: K_d (F_i + F_ext)/K_p as printed is in N s, not m/s; with /m restored "
+        "(and F_1 read as F_i) the relation agrees with rows 4 of S_ai, i.e. s21, s22 of "
+        "(2.25), which agree with the derivation",
+    ),
     ("rigid-1dof-pd", "3.36", "A_a[4,4]"): ("thesis-typo", SIGN_D),
     ("rigid-1dof-measured", "3.63", "A_i[2,2]"): (
         "thesis-typo",
@@ -140,6 +147,7 @@ REASONS: dict[tuple[str, str, str], tuple[str, str]] = {
 }
 
 ALIAS_NOTES: dict[tuple[str, str, str], str] = {
+    ("rigid-1dof", "2.22", "e_d"): "agrees with row 3 of S_ai, F_i from (2.7), F_ext = -k_e e",
     ("rigid-1dof", "2.25", "s11"): "agrees, reading the printed K_e as k_e",
     ("rigid-1dof", "2.25", "s21"): "agrees (the OCR shows M_{theta} as text)",
     ("rigid-1dof-pd", "3.42", "S_11"): (

@@ -7,8 +7,9 @@ from symbolic import errata
 from symbolic.errata_reasons import REASONS
 from symbolic.printed import PRINTED, PrintedEntry
 
-REQUIRED = ["2.18", "2.21", "2.25", "2.26", "3.23", "3.24", "3.25", "3.33", "3.36", "3.42",
-            "3.43", "3.44", "3.63", "3.64", "3.67", "3.68", "3.77", "3.78", "3.79", "3.80",
+REQUIRED = ["2.18", "2.21", "2.22", "2.23", "2.25", "2.26", "3.23", "3.24", "3.25", "3.33",
+            "3.36", "3.42", "3.43", "3.44", "3.63", "3.64", "3.67", "3.68", "3.77", "3.78",
+            "3.79", "3.80",
             "4.19", "4.20", "4.25", "4.26", "4.27", "4.28", "4.49", "4.53", "4.54", "4.55",
             "4.56", "4.64", "5.16", "5.39", "5.40", "5.43", "5.44", "5.48", "5.53", "5.65",
             "5.69", "5.75", "5.80", "5.81", "5.89", "5.90", "5.114", "5.115", "5.117",
@@ -40,6 +41,8 @@ def test_every_recorded_reason_is_used(rows):
     (("rigid-ndof-linear", "4.26", "S_12"), "thesis-typo"),
     (("rigid-ndof-linear", "4.28", "S_22"), "agrees"),
     (("rigid-1dof", "2.25", "s22"), "agrees"),
+    (("rigid-1dof", "2.22", "e_d"), "agrees"),
+    (("rigid-1dof", "2.23", "edot_d"), "thesis-typo"),
     (("rigid-1dof-measured", "3.63", "A_i[2,2]"), "thesis-typo"),
 ])
 def test_known_verdicts(rows, key, verdict):

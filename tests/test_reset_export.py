@@ -61,7 +61,7 @@ def run_c(folder, xs, fs):
     exe = folder / "driver"
     subprocess.run([cc, "-O2", "-o", str(exe), "driver.c", "hybrid_reset.c", "-lm"],
                    cwd=folder, check=True, capture_output=True)
-    lines = "\n".join(" ".join(f"{v:.17g}" for v in (*x, *f)) for x, f in zip(xs, fs))
+    lines = "\n".join(" ".join(f"{v:.17g}" for v in (*x, *f)) for x, f in zip(xs, fs, strict=True))
     out = subprocess.run([str(exe)], input=lines + "\n", capture_output=True, text=True,
                          check=True).stdout
     return np.array([[float(v) for v in line.split()] for line in out.splitlines()])
@@ -84,7 +84,7 @@ def test_measured_reset_is_the_least_squares_input(measured):
     |X_des - X_i|(t_k + delta) over u on the one-period map (independent path)."""
     kern = reset_kernels("flexible-1dof-measured", **MEASURED)
     xs, fs = states(4, 1, 3)
-    for x, (F,) in zip(xs, fs):
+    for x, (F,) in zip(xs, fs, strict=True):
         X0 = period_response(kern, x, 0.0, [F])
         G = period_response(kern, x, 1.0, [F]) - X0
         (_, W, Xd), = desired_response(kern, x, [F])
@@ -101,7 +101,7 @@ def test_measured_c_equals_python_on_several_states(measured, tmp_path):
     export_design_c(measured, tmp_path / "c", method="moore-penrose")
     xs, fs = states(4, measured.weights.size)
     got = run_c(tmp_path / "c", xs, fs)
-    for row, x, f in zip(got, xs, fs):
+    for row, x, f in zip(got, xs, fs, strict=True):
         uh, up = online_reset(measured.K_h, measured.weights, x, f)
         np.testing.assert_allclose(row, [uh + up, uh, up], rtol=1e-12, atol=1e-15)
     meta = json.loads((tmp_path / "c" / "hybrid_reset.json").read_text())

@@ -9,8 +9,8 @@ from hybrid_opt.digital.laws import ModelLaws
 
 from .options import Options, SimulationDivergedError, SimulationInputError, whole
 
-__all__ = ["DIVERGENCE_FACTOR", "MAX_OUTPUT_BYTES", "output_bytes", "step_grid", "switch_schedule", "check_divergence",
-           "divergence_time"]
+__all__ = ["DIVERGENCE_FACTOR", "MAX_OUTPUT_BYTES", "output_bytes", "step_grid",
+           "switch_schedule", "check_divergence", "divergence_time"]
 
 #: |state| beyond this multiple of the problem's length scale counts as divergence
 DIVERGENCE_FACTOR = 1e6

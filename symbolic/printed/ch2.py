@@ -1,4 +1,5 @@
-"""Chapter 2 (rigid 1-DOF, model ``rigid-1dof``): matrices as printed in (2.18)-(2.26).
+"""Chapter 2 (rigid 1-DOF, model ``rigid-1dof``): matrices and the reset relations
+(2.22)-(2.23) as printed in (2.18)-(2.26).
 
 Transcribed entry by entry exactly as the thesis prints them (typos included): this is
 check data, never used for numbers.
@@ -37,6 +38,17 @@ CH2: list[PrintedEntry] = [
     PrintedEntry(_RIGID_1DOF, "2.21", "A_a[2,2]", "A_a", 2, 2, "-K_d/m"),
     PrintedEntry(_RIGID_1DOF, "2.21", "A_a[2,3]", "A_a", 2, 3, "K_p/m"),
     PrintedEntry(_RIGID_1DOF, "2.21", "A_a[2,4]", "A_a", 2, 4, "0"),
+    # (2.22)-(2.23) the reset of e_d, edot_d at the switch (rows 3-4 of S_ai as relations
+    # in e, edot, F_i, Fdot_i, F_ext; col 0: the whole row)
+    PrintedEntry(
+        _RIGID_1DOF, "2.22", "e_d", "S_ai", 3, 0, "e + 1/K_p*(F_i + K_d*edot)",
+        note="printed after x_d = x + (F_i + K_d xdot)/K_p from (2.9)",
+    ),
+    PrintedEntry(
+        _RIGID_1DOF, "2.23", "edot_d", "S_ai", 4, 0, "edot + 1/K_p*(Fdot_i + K_d*(F_1 + F_ext))",
+        note=("printed after xdot_d = xdot + (Fdot_i + K_d xddot)/K_p; the force is printed "
+              "F_1 (read as F_i)"),
+    ),
     # (2.24)-(2.25) S_ai = [I; S]
     PrintedEntry(
         _RIGID_1DOF,
