@@ -86,9 +86,20 @@ def cmd_gains(args) -> None:
 
         return cmd_gamma(args, ns, kes, params)
     points = [(float(nv), float(kv)) for nv in ns for kv in kes]
-    results = [_design(args, nv, kv, params)
-               for nv, kv in track(points, f"design {args.method}")]
-    rows = [r.to_dict() for r in results]
+    results, rows = [], []
+    for nv, kv in track(points, f"design {args.method}"):
+        try:
+            r = _design(args, nv, kv, params)
+        except DesignError as exc:  # one point of a grid: a row, not an abort
+            if len(points) == 1:
+                raise
+            rows.append({"n": nv, "k_e": kv, "feasible": False, "reason": str(exc),
+                         "spectral_radius_closed": None})
+            continue
+        results.append(r)
+        rows.append(r.to_dict())
+    if not results:
+        raise DesignError(f"no point of the grid could be designed ({rows[0]['reason']})")
     if getattr(args, "export_c", None) is not None:
         from hybrid_opt.design.reset_export import export_points_c
 
@@ -100,12 +111,15 @@ def cmd_gains(args) -> None:
     else:
         doc = [{**head, **row} for row in rows]
     text = None if args.json is None else json.dumps(doc, indent=1, allow_nan=False)
-    write_plot(args, "gain_figure", rows, args.method)
+    write_plot(args, "gain_figure", [r.to_dict() for r in results], args.method)
     if text is not None:
         emit_text(text, args.json)
         return
     gain = "K_ei" if args.method == "eigen-match" else "K_h"
     for row in rows[:50]:
+        if row.get("feasible") is False:
+            print(f"n={row['n']:<8.4g} k_e={row['k_e']:<10.6g} infeasible: {row['reason']}")
+            continue
         k = ", ".join(f"{v:.6g}" for v in row[gain])
         print(f"n={row['n']:<8.4g} k_e={row['k_e']:<10.6g} {gain}=[{k}]  rho closed "
               f"{row['spectral_radius_closed']:.6g}  desired {row['spectral_radius_desired']:.6g}"
