@@ -128,6 +128,14 @@ class MoorePenroseGain:
                 "spectral_radius_open": self.spectral_radius_open, "gamma": self.gamma,
                 "limit": self.limit}
 
+    def to_statespace(self, closed: bool = False):
+        """The one-period map as a discrete ``control.StateSpace``, ``dt = delta``: open
+        (``A_dis``, input ``B_dis``) or ``closed`` (``A_closed``, no input)
+        (:func:`hybrid_opt.interop.to_statespace`; needs python-control)."""
+        from hybrid_opt.interop import to_statespace
+
+        return to_statespace(self, closed=closed)
+
 
 def to_switch_gain(K_h, A_i, *, delta: float, n: float) -> np.ndarray:
     """``K_h expm(-A_i (1 - n) delta)`` (3.94): ``K_h`` of ``X_i(t_k)`` as the gain on
@@ -296,6 +304,17 @@ def moore_penrose_gain(model, *, delta: float, n: float, k_e: float, desired: st
         At ``n = 0`` where ``K_h`` has no finite limit (see module docstring).
     hybrid_opt.monodromy.StabilityInputError
         ``delta``, ``n`` or ``k_e`` out of range.
+
+    Examples
+    --------
+    The rigid PD model at preset (3.26): the gain (3.58) brings the closed loop's
+    spectral radius to that of the desired behaviour (3.53).
+
+    >>> g = moore_penrose_gain("rigid-1dof-pd", delta=0.05, n=0.5, k_e=100, preset="3.26")
+    >>> g.K_h.round(4)
+    array([[-3.8616,  0.6699]])
+    >>> round(g.spectral_radius_closed, 4), round(g.spectral_radius_desired, 4)
+    (0.7047, 0.7047)
     """
     desired = resolve_desired(model, desired)
     if gamma is not None and desired != "combined":

@@ -46,7 +46,7 @@ from .schedule import check_divergence as _check_divergence
 from .schedule import divergence_time, switch_schedule
 from .schedule import step_grid as _grid
 
-#: target |lambda_max| h of the automatic substep choice
+#: target ``|lambda_max| h`` of the automatic substep choice
 STEP_TARGET = 0.05
 #: most integrator substeps per output step (they are unrolled in the compiled kernel)
 MAX_SUBSTEPS = 256

@@ -12,7 +12,7 @@ from .options import Options, SimulationDivergedError, SimulationInputError, who
 __all__ = ["DIVERGENCE_FACTOR", "MAX_OUTPUT_BYTES", "output_bytes", "step_grid",
            "switch_schedule", "check_divergence", "divergence_time"]
 
-#: |state| beyond this multiple of the problem's length scale counts as divergence
+#: ``|state|`` beyond this multiple of the problem's length scale counts as divergence
 DIVERGENCE_FACTOR = 1e6
 
 
