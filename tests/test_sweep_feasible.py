@@ -56,3 +56,14 @@ def test_output_size_estimate_and_refusal(capsys):
     assert err.count("\n") == 1 and "288 TB" in err and "--duration" in err
     # just under the limit is accepted by the check (not run here)
     assert output_bytes(MAX_OUTPUT_BYTES // (8 * 36) - 2, 2) <= MAX_OUTPUT_BYTES
+
+
+def test_gamma_export_skips_the_infeasible_point(sweep, tmp_path):
+    from hybrid_opt.design.reset_export import export_points_c, gamma_gains
+
+    gains = gamma_gains(sweep, preset="5.58")
+    assert [(g.n, g.k_e) for g in gains] == [(0.5, 100.0), (0.5, 1000.0)]
+    assert all(g.gamma == pytest.approx(sweep.gamma[0]) for g in gains)
+    export_points_c(gains, tmp_path / "c", method="gamma")
+    assert sorted(p.name for p in (tmp_path / "c").iterdir()) == ["n=0.5_ke=100",
+                                                                  "n=0.5_ke=1000"]
