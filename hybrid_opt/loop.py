@@ -17,7 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hybrid_opt.bridge import ModelFunction, model_function, ndof_model_function
+from hybrid_opt.bridge import ModelFunction, model_function
+from hybrid_opt.matrix_models import KeFamily, ke_family
+from hybrid_opt.matrix_rho import family_function
 from hybrid_opt.monodromy import StabilityInputError, validate_inputs
 from symbolic.errors import HybridOptError
 from symbolic.models import NDOF, check_model_id, get_derived
@@ -53,6 +55,10 @@ class Loop:
     ke_index, n_index : int or None
         Index of ``k_e`` / ``n`` in ``p0`` (None: the model has no such parameter; ``n`` is
         a parameter only of the convex model (3.23)).
+    family : hybrid_opt.matrix_models.KeFamily or None
+        N-DOF models: the matrices as affine functions of the stiffness scale ``s``
+        (``k_e = s E``), the batched fast path of :mod:`hybrid_opt.matrix_rho`; None for
+        the 1-DOF models.
     """
 
     id: str
@@ -61,6 +67,7 @@ class Loop:
     values: dict
     ke_index: int | None
     n_index: int | None
+    family: KeFamily | None = None
 
     @property
     def model_id(self) -> str:
@@ -74,21 +81,27 @@ class Loop:
 
     @classmethod
     def resolve(cls, model, preset: str | None = None, params: dict | None = None, *,
-                dof: int | None = None) -> Loop:
+                dof: int | None = None, ke_shape=None) -> Loop:
         """Resolve ``model`` at ``preset`` and ``params`` (values by parameter name).
 
         ``dof`` is the number of joints of the N-DOF models (one-line error for a 1-DOF
-        model unless 1).  Unknown parameter names are a one-line error of
-        :func:`symbolic.numeric.resolve`.
+        model unless 1), 1..12 through the matrix route (:mod:`hybrid_opt.matrix_route`).
+        ``ke_shape`` (N-DOF only) makes the stiffness ``k_e ke_shape`` instead of
+        ``k_e I`` (``J^T K J`` of a Cartesian stiffness, :mod:`hybrid_opt.robots`).
+        Unknown parameter names are a one-line error of :func:`symbolic.numeric.resolve`.
         """
         model_id = model_id_of(model)
         params = dict(params or {})
-        if model_id in NDOF:
-            mf, values = ndof_model_function(model_id, preset=preset, overrides=params,
-                                             dof=None if dof is None else int(dof))
-            return cls(model_id, mf, np.zeros(1), values, 0, None)
+        if ke_shape is None:
+            ke_shape = params.pop("ke_shape", None)
+        if model_id in NDOF:  # the matrix route, k_e = s ke_shape
+            fam = ke_family(model_id, dof=dof, preset=preset, overrides=params,
+                            ke_shape=ke_shape)
+            return cls(model_id, family_function(fam), np.zeros(1), fam.values, 0, None, fam)
         if dof not in (None, 1):
             raise HybridOptError(f"model {model_id} has one degree of freedom; dof must be 1")
+        if ke_shape is not None:
+            raise HybridOptError(f"ke_shape is for the N-DOF models, not {model_id}")
         mf = model_function(model_id)
         spec = get_derived(model_id).spec
         values = resolve(spec, preset, params)
@@ -136,7 +149,8 @@ class Loop:
 def loop(model, preset: str | None = None, **params) -> Loop:
     """The :class:`Loop` of ``model`` at ``preset`` and parameter overrides.
 
-    ``dof=N`` selects the joints of an N-DOF model; ``n``, ``k_e`` and ``delta`` are
+    ``dof=N`` selects the joints of an N-DOF model, ``ke_shape=E`` its stiffness
+    ``k_e E`` (default ``E = I``); ``n``, ``k_e`` and ``delta`` are
     arguments of the algorithms, not parameters (one-line error).
 
     Examples
@@ -151,10 +165,11 @@ def loop(model, preset: str | None = None, **params) -> Loop:
                                  "and parameters to loop() once")
         return model
     dof = params.pop("dof", None)
+    ke_shape = params.pop("ke_shape", None)
     for name in ("n", "k_e", "delta"):
         if name in params:
             raise StabilityInputError(f"{name} is an argument of its own, not a parameter")
-    return Loop.resolve(model, preset, params, dof=dof)
+    return Loop.resolve(model, preset, params, dof=dof, ke_shape=ke_shape)
 
 
 def as_loop(model, preset: str | None, params: dict) -> Loop:

@@ -113,7 +113,12 @@ def resolve(spec: ModelSpec, preset: str | None = None,
         raise ParameterError(f"cannot compute {', '.join(p.name for p in pending)}")
     for p in spec.params:
         _check_rule(p, values[p.name])
-    if "K_m" in values and "K_theta" in values and values["K_m"] <= values["K_theta"]:
+    if "K_m" in values and "K_theta" in values and spec.dof_matrices:
+        low = float(np.linalg.eigvalsh(values["K_m"] - values["K_theta"]).min())
+        if low <= 0:
+            raise ParameterError("K_m - K_theta must be positive definite (K_c = (K_theta^-1 "
+                                 f"- K_m^-1)^-1 > 0, 5.16); smallest eigenvalue {low:g}")
+    elif "K_m" in values and "K_theta" in values and values["K_m"] <= values["K_theta"]:
         raise ParameterError("K_m must exceed K_theta (K_c = (1/K_theta - 1/K_m)^-1 > 0, 5.16)")
     return {p.name: values[p.name] for p in spec.params}
 
@@ -164,6 +169,20 @@ def to_float(m: sp.Matrix) -> np.ndarray:
     return np.array([[float(sp.N(v, 30)) for v in row] for row in m.tolist()], dtype=float)
 
 
+def derive_numeric(spec: ModelSpec, subs: dict) -> tuple[DerivedModel, dict[str, np.ndarray]]:
+    """Derive ``spec`` with the parameter values ``subs`` substituted first (N-DOF route).
+
+    Where the reset asks for a continuous force rate and the controller's model differs
+    from the plant (``estimates``, e.g. ``M -> M_hat``), the estimated parameters stay
+    symbols through the derivation (the engine replaces them by their estimates in the
+    reset computation) and are substituted at the end.
+    """
+    late = set(spec.estimates) if "force_rate" in spec.reset.conditions else set()
+    derived = derive(specialise(spec, {k: v for k, v in subs.items() if k not in late}))
+    rest = {k: v for k, v in subs.items() if k in late}
+    return derived, {k: to_float(v.xreplace(rest)) for k, v in derived.matrices.items()}
+
+
 def numeric_model(model_id: str, *, preset: str | None = None,
                   overrides: dict[str, object] | None = None,
                   dof: int | None = None) -> tuple[dict[str, Value], DerivedModel,
@@ -186,8 +205,7 @@ def numeric_model(model_id: str, *, preset: str | None = None,
     values = resolve(spec, preset, overrides)
     subs = substitution(spec, values)
     if model_id in NDOF:
-        derived = derive(specialise(spec, subs))
-        mats = {k: to_float(v) for k, v in derived.matrices.items()}
+        derived, mats = derive_numeric(spec, subs)
     else:
         derived = get_derived(model_id, None)
         mats = {k: to_float(v.xreplace(subs)) for k, v in derived.matrices.items()}

@@ -19,8 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from symbolic.errors import HybridOptError
+from symbolic.models import NDOF
 
-__all__ = ["UsageError", "SpecError", "Parser", "MAX_COUNT", "parse_set", "parse_spec",
+__all__ = ["UsageError", "SpecError", "Parser", "MAX_COUNT", "parse_set", "check_dof_option",
+           "model_params", "parse_spec",
            "parse_range", "parse_pair", "parse_ke_count", "parse_bounds", "number_or_list",
            "numbers", "check_delta", "check_outputs", "executor_from", "refuse_unused"]
 
@@ -63,6 +65,21 @@ def parse_set(items: Sequence[str] | None) -> dict[str, object]:
                 raise UsageError(f"--set {name}: {text!r} is not a numeric matrix") from None
         out[name] = value
     return out
+
+
+def check_dof_option(args) -> None:
+    """``--dof`` only for the N-DOF models (one line, exit 2, otherwise)."""
+    if getattr(args, "dof", None) is not None and args.model not in NDOF:
+        raise UsageError(f"--dof applies to the N-DOF models only, not {args.model}")
+
+
+def model_params(args) -> dict[str, object]:
+    """The model parameters of a command line: ``--set`` pairs and ``--dof`` as ``dof``."""
+    check_dof_option(args)
+    params = parse_set(args.set)
+    if getattr(args, "dof", None) is not None:
+        params["dof"] = args.dof
+    return params
 
 
 def _num(text: str, what: str) -> float:

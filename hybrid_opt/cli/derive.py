@@ -7,9 +7,10 @@ import json
 import numpy as np
 import sympy as sp
 
-from hybrid_opt.cli._args import UsageError, parse_set
+from hybrid_opt.cli._args import UsageError, check_dof_option, parse_set
 from hybrid_opt.cli._io import plain_number
-from symbolic.models import check_model_id, get_derived
+from hybrid_opt.cli.robot import add_robot_arguments, merge, robot_setup
+from symbolic.models import NDOF, check_model_id, get_derived
 from symbolic.numeric import mode_stability, numeric_model
 
 __all__ = ["add_parser", "cmd_derive"]
@@ -21,10 +22,12 @@ def add_parser(sub) -> None:
     d.add_argument("model")
     d.add_argument("--preset", choices=None)
     d.add_argument("--set", action="append", metavar="NAME=VALUE")
-    d.add_argument("--dof", type=int, help="number of joints of the N-DOF models (default 2)")
+    d.add_argument("--dof", type=int, help="number of joints of the N-DOF models, 1..12 "
+                                           "(default 2; --symbolic: 1..6)")
     d.add_argument("--format", choices=["text", "latex", "json"], default="text")
     d.add_argument("--symbolic", action="store_true",
                    help="SymPy expressions instead of numbers (slow for N-DOF with dof > 2)")
+    add_robot_arguments(d)
     d.set_defaults(func=cmd_derive)
 
 
@@ -54,15 +57,23 @@ def _latex_name(name: str) -> str:
 def cmd_derive(args) -> None:
     """``hybrid-opt derive MODEL``: text, LaTeX or JSON; ``--symbolic`` for expressions."""
     check_model_id(args.model)
-    overrides = parse_set(args.set)
-    dof = args.dof
+    check_dof_option(args)
+    arm = robot_setup(args, args.model)
+    overrides = merge(arm, parse_set(args.set), ke="value")
+    dof = args.dof if arm is None else arm.dof
     if args.symbolic and (args.preset or overrides):
         raise UsageError("--symbolic cannot be combined with --preset or --set")
     if args.symbolic:
         print(_symbolic_output(args.model, dof, args.format))
         return
-    values, derived, mats = numeric_model(args.model, preset=args.preset,
-                                          overrides=overrides, dof=dof)
+    if args.model in NDOF:  # the matrix route: numeric linear algebra on the laws, N <= 12
+        from hybrid_opt.matrix_models import matrix_model
+
+        derived = matrix_model(args.model, dof=dof, preset=args.preset, overrides=overrides)
+        values, mats = derived.values, derived.matrices
+    else:
+        values, derived, mats = numeric_model(args.model, preset=args.preset,
+                                              overrides=overrides, dof=dof)
     stability = mode_stability(mats)
     if args.format == "json":
         print(json.dumps({

@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from symbolic.models import NDOF
+from symbolic.models import FLEXIBLE_NDOF, NDOF
 
 from .ndof import simulate_ndof
 from .result import SimulationResult
@@ -58,6 +58,11 @@ def simulate(model: str, *, controller: str = "hybrid", n: float = 0.5, delta: f
         The run blew up (with ``on_diverge="raise"``, the default); the message gives the
         time.
     """
-    run = simulate_ndof if model in NDOF else simulate_1dof
+    if model in FLEXIBLE_NDOF:  # the N-DOF flexible arm (hybrid_opt.simulate.flexible_ndof)
+        from .flexible_ndof_result import simulate_flexible_result
+
+        run = simulate_flexible_result
+    else:
+        run = simulate_ndof if model in NDOF else simulate_1dof
     return run(model, controller=controller, n=n, delta=delta, k_e=k_e, duration=duration,
                dt=dt, preset=preset, overrides=overrides, metrics=metrics, **options)

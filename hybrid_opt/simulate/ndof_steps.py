@@ -47,12 +47,12 @@ def _symbols(laws: NdofLaws, nx: int, nc: int | None):
 
 @cache
 def continuous_step(model_id: str, dof: int, dt: float, substeps: int,
-                    method: str) -> ca.Function:
+                    method: str, arm=None) -> ca.Function:
     """``(X = [z; w], c = [mode, reset], p, s) -> (X1, y)``: laws inside the integrator.
 
     ``y = [tau, tau_i, tau_a, tau_a before the reset, tau_ext]`` at the step's start.
     """
-    laws = ndof_laws(model_id, dof)
+    laws = ndof_laws(model_id, dof, arm)
     n = dof
     X, c, p, s = _symbols(laws, 4 * n, 2)
     mode, reset = c[0], c[1]
@@ -79,7 +79,7 @@ def continuous_step(model_id: str, dof: int, dt: float, substeps: int,
 
 @cache
 def sampled_step(model_id: str, dof: int, dt: float, substeps: int, method: str,
-                 delay: int, exact: bool) -> ca.Function:
+                 delay: int, exact: bool, arm=None) -> ca.Function:
     """``(X = [z; w; tau_held; f_held; buffer], c = [mode, reset, update, noise], p, s, e)``.
 
     At an update the controller samples the (delayed, noisy) ``q, qdot, tau_ext``, resets
@@ -87,7 +87,7 @@ def sampled_step(model_id: str, dof: int, dt: float, substeps: int, method: str,
     advanced under the held command by ``e = [Phi, Gamma]`` (``exact``, a linear plant) or
     by Runge-Kutta substeps (``e`` unused). ``y = [tau, tau_ext]``.
     """
-    laws = ndof_laws(model_id, dof)
+    laws = ndof_laws(model_id, dof, arm)
     n = dof
     nm = 3 * n
     X, c, p, s = _symbols(laws, 6 * n + delay * nm, 3 + nm)
@@ -132,9 +132,10 @@ def plant_linearisation(model_id: str, dof: int) -> ca.Function:
 
 
 @cache
-def ideal_step(model_id: str, dof: int, dt: float, substeps: int, method: str) -> ca.Function:
+def ideal_step(model_id: str, dof: int, dt: float, substeps: int, method: str,
+               arm=None) -> ca.Function:
     """The desired impedance (4.2) / (4.36) with the environment, on ``(q, qdot)``."""
-    laws = ndof_laws(model_id, dof)
+    laws = ndof_laws(model_id, dof, arm)
     n = dof
     X, _, p, s = _symbols(laws, 2 * n, None)
     X1 = integrate(lambda Y: laws.reference(Y, _env(Y[:n], s, n), p), X, dt, substeps, method)
@@ -143,10 +144,10 @@ def ideal_step(model_id: str, dof: int, dt: float, substeps: int, method: str) -
 
 
 @cache
-def jacobians(model_id: str, dof: int) -> ca.Function:
+def jacobians(model_id: str, dof: int, arm=None) -> ca.Function:
     """``(X = [z; w], p, s) ->`` Jacobians of the impedance and admittance closed loops, of
     the plant alone (``u`` fixed) and of the ideal dynamics, for the substep choice."""
-    laws = ndof_laws(model_id, dof)
+    laws = ndof_laws(model_id, dof, arm)
     n = dof
     X, _, p, s = _symbols(laws, 4 * n, None)
     z, w = X[:2 * n], X[2 * n:]
@@ -161,11 +162,19 @@ def jacobians(model_id: str, dof: int) -> ca.Function:
     return ca.Function("ndof_jacobians", [X, p, s], outs)
 
 
+#: step functions with more SX nodes than this run on the CasADi VM: a URDF arm's full
+#: M(q), C(q, qdot), g(q) inlined in every Runge-Kutta stage (the 7-DOF Panda: about 7e5
+#: nodes) takes gcc many minutes, while the VM runs a second of contact in seconds
+COMPILE_MAX_NODES = 200_000
+
+
 @lru_cache(maxsize=64)
 def _kernel(kind: str, args: tuple, no_compile: bool) -> Accumulator:
     del no_compile  # part of the key (see hybrid_opt.simulate.kernels.accumulator)
     builder = {"continuous": continuous_step, "sampled": sampled_step, "ideal": ideal_step}
-    return Accumulator(builder[kind](*args), mapped=kind != "ideal")
+    step = builder[kind](*args)
+    return Accumulator(step, mapped=kind != "ideal",
+                       compile_c=step.n_nodes() <= COMPILE_MAX_NODES)
 
 
 def kernel(kind: str, *args) -> Accumulator:

@@ -9,6 +9,7 @@ from ..engine import derive
 from ..errors import HybridOptError
 from ..model import DerivedModel, ModelSpec
 from .flexible import flexible_1dof, flexible_1dof_measured, flexible_1dof_pd
+from .flexible_ndof import flexible_ndof_linear, flexible_ndof_nonlinear
 from .lwr import lwr_joint
 from .ndof import rigid_ndof_linear, rigid_ndof_nonlinear
 from .rigid import rigid_1dof, rigid_1dof_convex, rigid_1dof_measured, rigid_1dof_pd
@@ -25,9 +26,17 @@ MODELS: dict[str, Callable[..., ModelSpec]] = {
     "flexible-1dof-pd": flexible_1dof_pd,
     "flexible-1dof-measured": flexible_1dof_measured,
     "lwr-joint": lwr_joint,
+    "flexible-ndof-linear": flexible_ndof_linear,
+    "flexible-ndof-nonlinear": flexible_ndof_nonlinear,
 }
-NDOF = {"rigid-ndof-linear", "rigid-ndof-nonlinear"}
+NDOF = {"rigid-ndof-linear", "rigid-ndof-nonlinear", "flexible-ndof-linear",
+        "flexible-ndof-nonlinear"}
+FLEXIBLE_NDOF = ("flexible-ndof-linear", "flexible-ndof-nonlinear")
+#: largest dof of the symbolic N-DOF declarations (SymPy inverts N x N matrices of symbols:
+#: about a minute at 6); the numeric matrix route (hybrid_opt.matrix_route) goes to 12
 MAX_DOF = 6
+#: largest dof of the matrix route (hybrid_opt.matrix_route.MAX_DOF)
+MATRIX_MAX_DOF = 12
 
 
 class UnknownModelError(HybridOptError):
@@ -47,8 +56,15 @@ def get_spec(model_id: str, dof: int | None = None) -> ModelSpec:
     check_model_id(model_id)
     if model_id in NDOF:
         dof = 2 if dof is None else dof
-        if not 1 <= dof <= MAX_DOF:
-            raise HybridOptError(f"dof must be an integer in 1..{MAX_DOF}, got {dof}")
+        if not 1 <= dof <= MATRIX_MAX_DOF:
+            raise HybridOptError(f"dof must be an integer in 1..{MATRIX_MAX_DOF}, got {dof}")
+        if dof > MAX_DOF:
+            raise HybridOptError(
+                f"dof {dof}: the symbolic N-DOF derivation (derive --symbolic) is limited "
+                f"to dof <= {MAX_DOF}, because SymPy inverts {dof}x{dof} matrices of symbols "
+                "(about a minute already at 6); derive (numeric), stability, boundary and "
+                f"design use the matrix route, and simulate numeric inverses, up to "
+                f"{MATRIX_MAX_DOF}")
         return MODELS[model_id](dof)
     if dof not in (None, 1):
         raise HybridOptError(f"model {model_id} has one degree of freedom; --dof must be 1")

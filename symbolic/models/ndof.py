@@ -84,6 +84,22 @@ def _params(names: list[str], n: int) -> tuple[list[Param], dict[str, sp.Matrix]
     return params, mats
 
 
+#: parameter names of each N-DOF model, in declaration order
+PARAM_NAMES = {
+    "rigid-ndof-linear": ["M", "C", "G", "M_theta", "D_theta", "K_theta", "K_p", "K_d", "k_e"],
+    "rigid-ndof-nonlinear": ["M_theta", "D_theta", "K_theta", "K_p", "K_d", "M_d", "k_e"],
+}
+
+
+def ndof_params(model_id: str, dof: int) -> list[Param]:
+    """The parameters of an N-DOF model (N x N matrices of entry symbols), without its laws.
+
+    Cheap at any ``dof`` (the matrix route of :mod:`hybrid_opt.matrix_route` resolves them);
+    the laws of :func:`rigid_ndof_linear` need symbolic inverses and are not built.
+    """
+    return _params(PARAM_NAMES[model_id], dof)[0]
+
+
 def _coords(name: str, n: int, sub: str = "") -> list[Coord]:
     """Coordinates ``q_i`` (or ``q_d_i``) with velocities ``qdot_i`` (``qdot_d_i``) ..."""
     q, qd, qdd = vec(name + sub, n), vec(f"{name}dot{sub}", n), vec(f"{name}ddot{sub}", n)
@@ -101,10 +117,20 @@ def _states(n: int, plant: list[Coord], ref: list[Coord], origin: sp.Matrix,
     return states, [str(s) for s, _ in states]
 
 
-def rigid_ndof_linear(dof: int = 2) -> ModelSpec:
-    """Linear N-DOF rigid joints (4.1)-(4.30)."""
+def inverse_of(m: sp.Matrix, name: str) -> sp.Matrix:
+    """``m^-1`` by SymPy (the default of the builders' ``inverse``)."""
+    return m.inv()
+
+
+def rigid_ndof_linear(dof: int = 2, inverse=inverse_of) -> ModelSpec:
+    """Linear N-DOF rigid joints (4.1)-(4.30).
+
+    ``inverse(matrix, name)`` gives ``M_theta^-1``: by default SymPy's inverse; the
+    simulator passes a matrix of new symbols that it binds to a numeric inverse (no
+    symbolic inverse of N x N symbols, which is slow beyond N = 4).
+    """
     n = dof
-    params, P = _params(["M", "C", "G", "M_theta", "D_theta", "K_theta", "K_p", "K_d", "k_e"], n)
+    params, P = _params(PARAM_NAMES["rigid-ndof-linear"], n)
     plant, ref = _coords("q", n), _coords("q", n, "_d")
     q = sp.Matrix([c.pos for c in plant])
     qd = sp.Matrix([c.vel for c in plant])
@@ -113,7 +139,7 @@ def rigid_ndof_linear(dof: int = 2) -> ModelSpec:
     qd_d = sp.Matrix([c.vel for c in ref])
     tau, tau_ext, q0 = vec("tau", n), vec("tau_ext", n), vec("q_0", n)
     M, C, G = P["M"], P["C"], P["G"]
-    Mt_inv = P["M_theta"].inv()
+    Mt_inv = inverse(P["M_theta"], "M_theta")
     eye = sp.eye(n)
     # (4.3) with q0 constant (4.11)
     tau_i = C * qd + G * q + M * Mt_inv * (-P["K_theta"] * (q - q0) - P["D_theta"] * qd) \
@@ -143,10 +169,11 @@ def rigid_ndof_linear(dof: int = 2) -> ModelSpec:
     )
 
 
-def rigid_ndof_nonlinear(dof: int = 2) -> ModelSpec:
-    """Nonlinear N-DOF rigid joints with computed-torque laws (4.35)-(4.66)."""
+def rigid_ndof_nonlinear(dof: int = 2, inverse=inverse_of) -> ModelSpec:
+    """Nonlinear N-DOF rigid joints with computed-torque laws (4.35)-(4.66); ``inverse`` as
+    for :func:`rigid_ndof_linear`."""
     n = dof
-    params, P = _params(["M_theta", "D_theta", "K_theta", "K_p", "K_d", "M_d", "k_e"], n)
+    params, P = _params(PARAM_NAMES["rigid-ndof-nonlinear"], n)
     plant, ref = _coords("q", n), _coords("q", n, "_d")
     q = sp.Matrix([c.pos for c in plant])
     qd = sp.Matrix([c.vel for c in plant])
@@ -167,7 +194,7 @@ def rigid_ndof_nonlinear(dof: int = 2) -> ModelSpec:
     M = fmat("M", args_q)
     C = fmat("C", args_qd, symmetric=False)
     G = sp.Matrix([sp.Function(f"G_{i + 1}")(*args_q) for i in range(n)])
-    Mt_inv, Md_inv = P["M_theta"].inv(), P["M_d"].inv()
+    Mt_inv, Md_inv = inverse(P["M_theta"], "M_theta"), inverse(P["M_d"], "M_d")
     K_t, D_t, k_e = P["K_theta"], P["D_theta"], P["k_e"]
     eye = sp.eye(n)
     ref_acc = q0dd + Mt_inv * (tau_ext - D_t * (qd_d - q0d) - K_t * (q_d - q0))  # (4.41)

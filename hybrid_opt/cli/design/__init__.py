@@ -8,10 +8,12 @@ before every input is checked, and files are written atomically after the comput
 
 from __future__ import annotations
 
-from hybrid_opt.cli._args import check_outputs
+from hybrid_opt.cli._args import check_dof_option, check_outputs
 from hybrid_opt.cli.design import schedule
+from hybrid_opt.cli.robot import add_robot_arguments
 from hybrid_opt.design import DesignError
 from hybrid_opt.design.measured_reset import MEASURED_MODELS
+from symbolic.models import FLEXIBLE_NDOF
 
 __all__ = ["IMPLEMENTED", "EXPORT_C", "add_parser", "cmd_design"]
 
@@ -35,6 +37,8 @@ def add_parser(sub) -> None:
                    help="environment stiffness SPEC in N/m (default 100; 0,100,1000 for gamma)")
     d.add_argument("--preset")
     d.add_argument("--set", action="append", metavar="NAME=VALUE")
+    d.add_argument("--dof", type=int, default=None,
+                   help="number of joints of the N-DOF models, 1..12 (default 2)")
     d.add_argument("--desired", help="passive, rigid or combined (default: the model's)")
     d.add_argument("--gamma", type=float, help="weight of K_h1 for --desired combined (5.111); "
                                                "default (1 - n)^2 (6.21)")
@@ -78,6 +82,7 @@ def add_parser(sub) -> None:
     d.add_argument("--json", nargs="?", const="-", default=None, metavar="FILE")
     d.add_argument("--quiet", action="store_true",
                    help="no progress bar on stderr (grids, sweeps, multi-starts)")
+    add_robot_arguments(d)
     schedule.add_arguments(d)
     d.set_defaults(func=cmd_design)
 
@@ -89,6 +94,9 @@ def cmd_design(args) -> None:
     if args.method not in IMPLEMENTED:
         raise DesignError(f"--method {args.method!r}: implemented methods are "
                           f"{', '.join(IMPLEMENTED)}")
+    check_dof_option(args)
+    if args.dof is not None:  # a model parameter of the N-DOF models, as --set dof=N
+        args.set = [*(args.set or []), f"dof={args.dof}"]
     check_outputs(args, ("json", "plot"))  # nothing is computed for an unusable destination
     if getattr(args, "export_c", None) is not None and args.method not in EXPORT_C:
         raise DesignError(f"--export-c is for --method {', '.join(EXPORT_C)} (the methods "
@@ -103,6 +111,10 @@ def cmd_design(args) -> None:
 
 
 def _dispatch(args) -> None:
+    if args.model in FLEXIBLE_NDOF:  # the N-DOF flexible arm: its own Moore-Penrose design
+        from hybrid_opt.cli.design.flexible import cmd_flexible_design
+
+        return cmd_flexible_design(args)
     if args.method == "schedule":
         return schedule.cmd_schedule(args)
     schedule.refuse_schedule_options(args)
