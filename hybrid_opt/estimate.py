@@ -432,7 +432,9 @@ class KalmanEstimator:
     x_r) + f_r + v`` is linear (so the update is exact, not a linearisation).  The random
     walks of ``k_e`` and ``x_c`` enter through the Jacobian ``J = d theta / d(k_e, x_c) =
     [[1, 0], [x_c - x_r, k_e]]`` at the current estimate: ``Q_theta = J diag(q_k, q_c) J^T``
-    per sample.  Measurement variance ``R = sigma_f^2 + k_e^2 sigma_x^2``.
+    per sample.  Measurement variance ``R = sigma_f^2 + k_e^2 sigma_x^2``.  The onset
+    position ``x_r`` is the previous sample's when that was already a contact sample (as for
+    :class:`RLSEstimator`).
 
     Parameters
     ----------
@@ -447,9 +449,6 @@ class KalmanEstimator:
     f_std : float or None
         Prior standard deviation (N, > 0) of ``f_r`` about the force measured at ``x_r``
         (None: ``sigma_f``, the noise of that sample).
-
-    The onset position ``x_r`` is the previous sample's when that was already a contact
-    sample (as for :class:`RLSEstimator`).
     """
 
     q_k: float = 1e2

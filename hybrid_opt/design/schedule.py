@@ -124,7 +124,7 @@ PERIODS = 20
 FINE = 4
 #: file format tag
 FORMAT = "hybrid-opt-schedule/1"
-#: largest |Phi[active, inactive]| accepted as "the inactive states are not read"
+#: largest ``|Phi[active, inactive]|`` accepted as "the inactive states are not read"
 LEAK_TOL = 1e-12
 
 
