@@ -59,8 +59,10 @@ class ReproduceError(HybridOptError):
     """Bad input to ``reproduce`` (an unknown figure id, an unusable output folder)."""
 
 
-def _key(number: str) -> tuple[int, ...]:
-    return tuple(int(p) for p in number.split("."))
+def _key(number: str) -> tuple:
+    """Thesis order; a suffixed id (``2.3-digital``) sorts after the figure it redraws."""
+    parts = number.replace("-", ".", 1).split(".")
+    return tuple((0, int(p), "") if p.isdigit() else (1, 0, p) for p in parts)
 
 
 @dataclass
@@ -88,6 +90,10 @@ def registries() -> Registry:
             reg.figures[k], reg.kinds[k] = f, "simulation"
             reg.captions[k] = module.CAPTIONS.get(k, "")
     reg.unavailable.update(lwrf.UNAVAILABLE)
+    from hybrid_opt.figures import digital_figures as digf  # the digital loop (issue 11)
+
+    for k, f in digf.FIGURES.items():
+        reg.figures[k], reg.kinds[k], reg.captions[k] = f, "digital", digf.CAPTIONS[k]
     try:
         stabf = importlib.import_module("hybrid_opt.figures.stability_figures")
     except (ImportError, SyntaxError) as exc:
@@ -339,7 +345,7 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
     ReproduceError
         An unknown figure id or an unusable output folder (nothing is written).
     """
-    from hybrid_opt import report_studies
+    from hybrid_opt import report_digital, report_studies
     from hybrid_opt.cache import atomic_write_text
     from hybrid_opt.report_html import render_html, render_markdown
 
@@ -351,23 +357,30 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
     out_dir.mkdir(parents=True, exist_ok=True)
     todo = sum(k not in reg.unavailable for k in ids)
     bar = Progress(todo + len(BOUNDARY_DELTAS) + len(DESIGN_CASES)
-                   + len(report_studies.STUDIES) + 1, "reproduce", enabled=progress)
+                   + len(report_studies.STUDIES) + 2, "reproduce", enabled=progress)
     figs = figures_section(reg, ids, out_dir, fast, bar)
     bar.step("errata ledger")
     led = ledger_section()
     bounds = boundary_section(fast, bar)
     design = design_section(bar)
     studies = report_studies.studies_section(out_dir, fast, bar, report_studies.STUDIES)
+    bar.step("the controller as it runs")
+    try:
+        digital = report_digital.digital_section(out_dir, fast, figs)
+    except Exception as exc:  # noqa: BLE001 - the section must not lose the report
+        digital = {"id": "digital", "title": "The controller as it runs", "status": "failed",
+                   "reason": f"{type(exc).__name__}: {exc}", "columns": [], "rows": [],
+                   "findings": []}
     bar.finish()
     modes = mode_section()
     data = {"fast": fast, "figures": figs, "ledger": led, "boundaries": bounds,
-            "design": design, "studies": studies, "modes": modes,
+            "design": design, "studies": studies, "digital": digital, "modes": modes,
             "disagreements": disagreements(figs, led, modes, studies)}
     data["seconds"] = time.monotonic() - t0
     files = {"index.html": render_html(data), "report.md": render_markdown(data)}
     for name, text in files.items():
         atomic_write_text(out_dir / name, text, shared=True)
-    study_files = [out_dir / st["figure"] for st in studies if st.get("figure")]
+    study_files = [out_dir / st["figure"] for st in [*studies, digital] if st.get("figure")]
     data["files"] = [str(out_dir / f["path"]) for f in figs if f["status"] == "ok"]
     data["files"] += [str(p) for p in study_files] + [str(out_dir / name) for name in files]
     return data

@@ -114,6 +114,9 @@ def render_markdown(data: dict) -> str:
               f"delta = {_ms(d['delta'])}, k_e = {d['k_e']:g} N/m", ""]
         L += _md_table(["n", "K_h", "rho closed loop", "rho open loop"],
                        [_design_cells(r) for r in d["rows"]])
+    if data.get("digital"):  # the controller as it runs (issue 11)
+        L += _md_studies([data["digital"]])[2:]
+        L += [f"- {_md(t)}" for t in data["digital"].get("findings", [])] + [""]
     L += _md_studies(data.get("studies", []))
     L += _md_disagreements(data["disagreements"])
     return "\n".join(L).rstrip() + "\n"
@@ -185,6 +188,7 @@ def render_html(data: dict) -> str:
          '<li><a href="#ledger">Errata ledger</a></li>',
          '<li><a href="#boundaries">Stability boundaries</a></li>',
          '<li><a href="#design">Design</a></li>',
+         '<li><a href="#study-digital">The controller as it runs</a></li>',
          '<li><a href="#studies">Design studies</a></li>',
          '<li><a href="#disagreements">Where the toolkit disagrees with the thesis</a></li>',
          "</ul></nav>", '<h2 id="figures">Figures</h2>']
@@ -227,6 +231,9 @@ def render_html(data: dict) -> str:
               f"{d['k_e']:g} N/m</h3>",
               _table(["n", "K_h", "rho closed loop", "rho open loop"],
                      [_design_cells(r) for r in d["rows"]], {0, 2, 3})]
+    if data.get("digital"):  # the controller as it runs (issue 11)
+        H += _html_studies([data["digital"]])[1:]
+        H += [f"<p>{_e(t)}</p>" for t in data["digital"].get("findings", [])]
     H += _html_studies(data.get("studies", []))
     H += _html_disagreements(data["disagreements"])
     H += ["</body>", "</html>"]

@@ -22,7 +22,7 @@ length (:data:`DURATION`) and the "range of n" of Figs 2.8 and 2.12 (:data:`N_RA
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -207,9 +207,14 @@ def _draw(ax, curves: list[tuple[str, object, dict]], title: str, ylabel: str) -
     ax.legend(fontsize=7, loc="best")
 
 
-def _figure(number: str, out_path, *, fast: bool = False) -> dict:
-    """The generic figure: runs, plot, facts and caption of ``SETTINGS[number]``."""
+def _figure(number: str, out_path, *, fast: bool = False, overrides: dict | None = None
+            ) -> dict:
+    """The generic figure: runs, plot, facts and caption of ``SETTINGS[number]``
+    (``overrides``: parameter values replacing the setting's, e.g. a lower ``K_p``)."""
     s = SETTINGS[number]
+    if overrides:
+        s = replace(s, options=s.options | {"overrides": s.options.get("overrides", {})
+                                            | dict(overrides)})
     runs = _runs(s, fast)
     main = {label: _simulate(s, c, n, fast) for label, c, n in runs}
     facts = {"runs": {label: _facts(r) for label, r in main.items()}}
@@ -234,7 +239,8 @@ def _figure(number: str, out_path, *, fast: bool = False) -> dict:
     ns_text = ("a range of n" if s.ns is None else f"n = {s.ns[0]:g}")
     headline = f"{s.contact} position response for delta = {DELTA * 1e3:g} ms and {ns_text}"
     case = (f"{s.model}, preset {s.preset}"
-            + (", K_p = 1e4 N/m" if "overrides" in s.options else "")
+            + (", K_p = 1e4 N/m" if "overrides" in SETTINGS[number].options else "")
+            + "".join(f", {k} = {v:.4g}" for k, v in (overrides or {}).items())
             + f", k_e = {s.k_e:g} N/m, m_hat = 80 % m, {DELAY * 1e3:g} ms delay, "
             f"noise {NOISE:g} N (seed {SEED})"
             + (f", friction {FRICTION[0]:g} N s/m + {FRICTION[1]:g} N" if flexible else ""))
@@ -310,6 +316,14 @@ CAPTIONS = {
         + (", K_p = 10000 N/m" if k.startswith("3.") else "") + f". Thesis: {s.thesis}")
     for k, s in SETTINGS.items()
 }
+
+
+def redraw(number: str, out_path, *, fast: bool = False, overrides: dict) -> dict:
+    """Figure ``number`` of :data:`SETTINGS` drawn with parameter ``overrides`` (e.g. the
+    largest ``K_p`` the digital loop survives); returns what the figure functions return."""
+    if number not in SETTINGS:
+        raise KeyError(number)
+    return _figure(number, out_path, fast=fast, overrides=overrides)
 
 
 def make_all(out_dir, *, fast: bool = False) -> dict[str, dict]:
