@@ -17,6 +17,7 @@ Each ``fig_*(out_path, *, fast=False)`` writes a PNG and returns ``{"path", "cap
 
 from __future__ import annotations
 
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -51,6 +52,8 @@ POINT_2_34 = {"model": "rigid-1dof", "preset": "2.34", "delta": 0.05, "n": 0.5, 
 #: grids (n points, k_e points): default and fast, those of the continuous figures (one
 #: compiled grid kernel serves both)
 GRID = {False: (N_FINE, KE_FINE), True: (N_FAST, KE_FAST)}
+#: grids of the sampled maps (the continuous boundary is drawn on :data:`GRID`)
+SAMPLED_GRID = {False: (101, 201), True: (26, 51)}
 #: deltas drawn in the fast variant
 FAST_DELTAS = {"2.3": (0.010, 0.030, 0.060), "2.4": (0.010, 0.040)}
 #: critical-delay map: cap (s) and grid, default and fast
@@ -103,8 +106,8 @@ def _findings(number: str, measured: str) -> dict:
     return {"claim": cap[i:].strip() if i >= 0 else "", "measured": measured.strip()}
 
 
-def _grid(fast: bool):
-    nn, nk = GRID[fast]
+def _grid(fast: bool, grid: dict | None = None):
+    nn, nk = (grid or GRID)[fast]
     return np.linspace(0.0, 1.0, nn), np.geomspace(KE_LO, KE_HI, nk)
 
 
@@ -121,14 +124,22 @@ def _axes(ax, title: str) -> None:
     ax.set_title(title, fontsize=10)
 
 
+@lru_cache(maxsize=64)
+def _sampled(delta: float, delay: float, fast: bool) -> np.ndarray:
+    n, ke = _grid(fast, SAMPLED_GRID)
+    return stability_map(_MODEL, delta=delta, n=n, k_e=ke, preset=_PRESET,
+                         sample_time=SAMPLE_TIME, delay=delay)
+
+
 def boundary_maps(deltas, fast: bool) -> dict:
-    """Continuous and sampled maps of rigid-1dof at (2.33) for each delta and delay."""
+    """Continuous and sampled maps of rigid-1dof at (2.33) for each delta and delay (the
+    sampled ones on :data:`SAMPLED_GRID`, shared by Figs 2.3 and 2.4 digital)."""
     n, ke = _grid(fast)
     cont = {d: stability_map(_MODEL, delta=d, n=n, k_e=ke, preset=_PRESET) for d in deltas}
-    samp = {(d, t): stability_map(_MODEL, delta=d, n=n, k_e=ke, preset=_PRESET,
-                                  sample_time=SAMPLE_TIME, delay=t)
-            for d in deltas for t in DELAYS}
-    return {"n": n, "k_e": ke, "continuous": cont, "sampled": samp}
+    samp = {(d, t): _sampled(d, t, fast) for d in deltas for t in DELAYS}
+    ns, kes = _grid(fast, SAMPLED_GRID)
+    return {"n": n, "k_e": ke, "continuous": cont, "sampled": samp, "n_sampled": ns,
+            "k_e_sampled": kes}
 
 
 def _boundary_figure(num: str, deltas, out_path, fast: bool):
@@ -142,7 +153,8 @@ def _boundary_figure(num: str, deltas, out_path, fast: bool):
                        linewidths=0.9, linestyles="--")
             r = maps["sampled"][(d, t)]
             if (r < 1).any() and (r >= 1).any():
-                ax.contour(n, ke, r.T, levels=[1.0], colors=[c], linewidths=1.4)
+                ax.contour(maps["n_sampled"], maps["k_e_sampled"], r.T, levels=[1.0],
+                           colors=[c], linewidths=1.4)
             handles.append(Line2D([], [], color=c, label=f"$\\delta$ = {d * 1e3:.0f} ms"))
         handles.append(Line2D([], [], color="k", ls="--", label="continuous (2.28)"))
         _axes(ax, f"Fig. {num} digital: 1 kHz, delay {t * 1e3:.0f} ms")
@@ -189,7 +201,8 @@ def fig_2_3_digital(out_path, *, fast: bool = False) -> dict:
              "stable_fraction_continuous": cont, "stable_fraction_sampled": samp,
              "stable_region_grows_as_delta_decreases_continuous": _grows(cont, deltas),
              "stable_region_grows_as_delta_decreases_sampled": grows,
-             "grid": [int(maps["n"].size), int(maps["k_e"].size)]}
+             "grid": [int(maps["n"].size), int(maps["k_e"].size)],
+             "grid_sampled": [int(maps["n_sampled"].size), int(maps["k_e_sampled"].size)]}
     parts = [f"delay {t}: " + ", ".join(f"{d} {v:.3f}" for d, v in fr.items())
              + f" (grows as delta decreases: {'yes' if grows[t] else 'no'})"
              for t, fr in samp.items()]
@@ -221,7 +234,8 @@ def fig_2_4_digital(out_path, *, fast: bool = False) -> dict:
     cont, samp = _fractions(maps, deltas)
     lead = {}
     for t in DELAYS:
-        edges = np.array([regions.n_edge(maps["sampled"][(d, t)] < 1, n) for d in deltas])
+        edges = np.array([regions.n_edge(maps["sampled"][(d, t)] < 1, maps["n_sampled"])
+                          for d in deltas])
         ref = edges[0]
         which = ~np.isinf(ref) & (edges[1:].max(axis=0) > ref)
         lead[_ms(t)] = float(which.mean())
@@ -229,7 +243,8 @@ def fig_2_4_digital(out_path, *, fast: bool = False) -> dict:
              "delays_s": list(DELAYS), "deltas_s": list(deltas),
              "stable_fraction_continuous": cont, "stable_fraction_sampled": samp,
              "fraction_of_ke_where_smallest_delta_not_largest_n": lead,
-             "grid": [int(n.size), int(ke.size)]}
+             "grid": [int(n.size), int(ke.size)],
+             "grid_sampled": [int(maps["n_sampled"].size), int(maps["k_e_sampled"].size)]}
     measured = ("Measured share of the k_e grid where a larger delta reaches a larger n_edge "
                 "than 10 ms, sampled at 1 kHz: "
                 + ", ".join(f"delay {t} {v:.1%}" for t, v in lead.items())

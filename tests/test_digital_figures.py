@@ -1,0 +1,75 @@
+"""The digital-loop figures return their facts, re-checked at single points with
+spectral_radius(..., sample_time=, delay=) (issue 11 item 3)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hybrid_opt.digital_maps import critical_delay_map, gain_delay_map
+from hybrid_opt.report import valid_ids
+from hybrid_opt.stability import spectral_radius
+
+TS = 0.001
+
+
+def test_gain_delay_map_matches_spectral_radius():
+    kps = np.array([1e4, 3e5, 1e6])
+    g = gain_delay_map("rigid-1dof", delta=0.05, n=0.5, k_e=100.0, sample_time=TS, k_p=kps,
+                       delays=[0.0, 0.002], preset="2.34")
+    for i, kp in enumerate(kps):
+        for j, d in enumerate(g.delay):
+            ref = spectral_radius("rigid-1dof", delta=0.05, n=0.5, k_e=100.0, preset="2.34",
+                                  sample_time=TS, delay=float(d), K_p=float(kp),
+                                  K_d=1.4 * np.sqrt(kp * 1.0))
+            assert g.spectral_radius[i, j] == pytest.approx(ref, rel=1e-9)
+    # the thesis point: stable without delay, unstable with 2 ms (issue 11's finding)
+    assert g.spectral_radius[2, 0] < 1 < g.spectral_radius[2, 1]
+
+
+def test_critical_delay_map_pointwise():
+    m = critical_delay_map("rigid-1dof", delta=0.05, n=[0.1, 0.5], k_e=[100.0, 1e6],
+                           sample_time=TS, max_delay=0.003, preset="2.34")
+    for i, nv in enumerate(m.n_used):
+        for j, ke in enumerate(m.k_e):
+            rhos = [spectral_radius("rigid-1dof", delta=0.05, n=float(nv), k_e=float(ke),
+                                    preset="2.34", sample_time=TS, delay=d * TS)
+                    for d in range(4)]
+            ok = [r < 1 for r in rhos]
+            if not ok[0]:
+                assert np.isnan(m.critical_delay[i, j])
+                continue
+            D = next((d - 1 for d in range(4) if not ok[d]), 3)
+            assert m.critical_delay[i, j] == pytest.approx(D * TS)
+            assert m.capped[i, j] == all(ok)
+    # (2.34) point: stable at d = 0 only
+    assert m.critical_delay[1, 0] == 0.0
+
+
+def test_ids_sort_after_the_redrawn_figure():
+    ids = valid_ids()
+    for k in ("2.3-digital", "2.4-digital", "2.34-delay", "2.34-gain-delay"):
+        assert k in ids
+    assert ids.index("2.3") + 1 == ids.index("2.3-digital") < ids.index("2.4")
+    assert ids.index("2.12") < ids.index("2.34-delay") < ids.index("3.1")
+
+
+@pytest.mark.slow
+def test_figures_facts(tmp_path):
+    from hybrid_opt.figures.digital_figures import fig_2_4_digital, fig_gain_delay_map
+
+    r = fig_gain_delay_map(tmp_path / "g.png", fast=True)
+    assert (tmp_path / "g.png").stat().st_size > 0
+    f = r["facts"]
+    ref = spectral_radius("rigid-1dof", delta=0.05, n=0.5, k_e=100.0, preset="2.34",
+                          sample_time=TS, delay=0.002)
+    assert f["rho_at_thesis_gain"]["2ms"] == pytest.approx(ref, rel=1e-9)
+    kp = f["largest_stable_k_p"]["2ms"]
+    assert spectral_radius("rigid-1dof", delta=0.05, n=0.5, k_e=100.0, preset="2.34",
+                           sample_time=TS, delay=0.002, K_p=kp,
+                           K_d=1.4 * np.sqrt(kp)) < 1
+    assert r["findings"]["measured"]
+    r = fig_2_4_digital(tmp_path / "b.png", fast=True)
+    fr = r["facts"]["stable_fraction_sampled"]
+    assert fr["2ms"]["10ms"] < fr["0ms"]["10ms"] <= r["facts"]["stable_fraction_continuous"][
+        "10ms"]
