@@ -107,7 +107,8 @@ def digital_section(out_dir: Path, fast: bool, figures: list[dict] | None = None
     """
     from hybrid_opt.figures.simulation_figures import redraw
 
-    points = [_point(*pt, fast) for pt in POINTS]
+    # --fast: the rigid rows only (the flexible loop's compile alone costs ~10 s)
+    points = [_point(*pt, fast) for pt in POINTS if not (fast and pt[1] != "rigid-1dof")]
     rows = [[", ".join(p["figures"]), p["model"], f"{p['n']:g}", f"{p['k_e']:g}",
              _f(p["continuous_spectral_radius"]), _f(p["sampled_spectral_radius"]),
              "none" if p["critical_delay"] is None else f"{p['critical_delay'] * 1e3:.0f}",
@@ -137,8 +138,10 @@ def digital_section(out_dir: Path, fast: bool, figures: list[dict] | None = None
             "preset, delta = 50 ms, T_s = 1 ms, delay 2 ms) the continuous rho(A_dis), "
             "rho(Phi), the critical delay (largest stable delay at the preset gain, ms) and "
             "the largest stable K_p at 2 ms (hybrid_opt.margins; K_d follows K_p by the "
-            "model's rule). Rerun one row: hybrid-opt margins rigid-1dof --preset 2.34 "
-            "--delta 0.05 --n 0.5 --ke 100 --sample-time 0.001 --delay 0.002.")
+            "model's rule)." + (" --fast: chapter-5 rows omitted (full report has them)."
+                                if fast else "")
+            + " Rerun one row: hybrid-opt margins rigid-1dof --preset 2.34 --delta 0.05 "
+            "--n 0.5 --ke 100 --sample-time 0.001 --delay 0.002.")
     if redrawn:
         text += (f" The figure: Fig. {REDRAW} redrawn with the thesis's simulation settings "
                  f"(2 ms delay, noise, 80 % mass) at K_p = {redrawn['k_p']:.3g} N/m "

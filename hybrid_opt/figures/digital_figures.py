@@ -53,16 +53,16 @@ POINT_2_34 = {"model": "rigid-1dof", "preset": "2.34", "delta": 0.05, "n": 0.5, 
 #: compiled grid kernel serves both)
 GRID = {False: (N_FINE, KE_FINE), True: (N_FAST, KE_FAST)}
 #: grids of the sampled maps (the continuous boundary is drawn on :data:`GRID`)
-SAMPLED_GRID = {False: (101, 201), True: (26, 51)}
+SAMPLED_GRID = {False: (101, 201), True: (21, 41)}
 #: deltas drawn in the fast variant
-FAST_DELTAS = {"2.3": (0.010, 0.030, 0.060), "2.4": (0.010, 0.040)}
+FAST_DELTAS = {"2.3": (0.010, 0.060), "2.4": (0.010, 0.040)}
 #: critical-delay map: cap (s) and grid, default and fast
-DELAY_CAP = {False: 0.010, True: 0.004}
-DELAY_GRID = {False: (51, 101), True: (15, 31)}
+DELAY_CAP = {False: 0.010, True: 0.003}
+DELAY_GRID = {False: (51, 101), True: (11, 21)}
 #: gain-delay map: K_p range (N/m), points, delays (samples)
 KP_RANGE = (1e3, 1e7)
-KP_POINTS = {False: 161, True: 41}
-GAIN_DELAYS = {False: tuple(range(0, 11)), True: (0, 1, 2, 3, 4)}
+KP_POINTS = {False: 161, True: 21}
+GAIN_DELAYS = {False: tuple(range(0, 11)), True: (0, 1, 2, 3)}
 
 _MODEL, _PRESET = "rigid-1dof", "2.33"
 _COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
@@ -185,7 +185,7 @@ def fig_2_3_digital(out_path, *, fast: bool = False) -> dict:
     out_path : str or Path
         PNG to write.
     fast : bool
-        Coarse grid and three deltas.
+        Coarse grid and two deltas.
 
     Returns
     -------
