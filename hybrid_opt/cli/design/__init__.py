@@ -70,6 +70,12 @@ def add_parser(sub) -> None:
                         "(n, k_e)")
     d.add_argument("--export-c", default=None, metavar="DIR",
                    help="kpa: write the online reset u_h + u_p as standalone C + harness")
+    d.add_argument("--sample-time", type=float, default=None, metavar="T_S",
+                   help="moore-penrose: design on the digital loop sampled at T_S (s), "
+                        "compared with the continuous design applied to it")
+    d.add_argument("--delay", type=float, default=None, metavar="T_D",
+                   help="sensor delay of the digital loop (s, whole samples; needs "
+                        "--sample-time)")
     d.add_argument("--json", nargs="?", const="-", default=None, metavar="FILE")
     d.add_argument("--quiet", action="store_true",
                    help="no progress bar on stderr (grids, sweeps, multi-starts)")
@@ -97,6 +103,10 @@ def cmd_design(args) -> None:
 
 
 def _dispatch(args) -> None:
+    if getattr(args, "sample_time", None) is not None or getattr(args, "delay", None) is not None:
+        from hybrid_opt.cli.design.digital import cmd_digital
+
+        return cmd_digital(args)
     if args.method == "robust":
         from hybrid_opt.cli.design.robust import cmd_robust
 
