@@ -126,6 +126,7 @@ LAYERS = (
     ("hybrid_opt.cli_stability", 7),
     ("hybrid_opt.spec", 7),  # CLI value strings (cli/_args.py after the move)
     ("hybrid_opt.report", 6),  # report, report_studies, report_html, report/
+    ("hybrid_opt.notebook", 6),  # the chapter notebooks' display helpers (show_figure: report)
     ("hybrid_opt.figures", 5),
     ("hybrid_opt.design", 3),
     ("hybrid_opt.simulate", 2),

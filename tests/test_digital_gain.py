@@ -133,4 +133,4 @@ def test_cli_design_sampled(capsys):
         err = capsys.readouterr().err
         assert code == 2 and msg in err and len(err.strip().splitlines()) == 1, err
     code = main(["design", MODEL, "--method", "gamma", "--sample-time", "0.001"])
-    assert code == 2 and "--method moore-penrose" in capsys.readouterr().err
+    assert code == 2 and "--method schedule" in capsys.readouterr().err

@@ -9,12 +9,13 @@ before every input is checked, and files are written atomically after the comput
 from __future__ import annotations
 
 from hybrid_opt.cli._args import check_outputs
+from hybrid_opt.cli.design import schedule
 from hybrid_opt.design import DesignError
 
 __all__ = ["IMPLEMENTED", "EXPORT_C", "add_parser", "cmd_design"]
 
 IMPLEMENTED = ("moore-penrose", "eigen-match", "gamma", "bounded", "lyapunov", "montecarlo",
-               "kpa", "robust")
+               "kpa", "robust", "schedule")
 #: methods with an online reset that --export-c can write as C
 EXPORT_C = ("kpa",)
 
@@ -70,15 +71,10 @@ def add_parser(sub) -> None:
                         "(n, k_e)")
     d.add_argument("--export-c", default=None, metavar="DIR",
                    help="kpa: write the online reset u_h + u_p as standalone C + harness")
-    d.add_argument("--sample-time", type=float, default=None, metavar="T_S",
-                   help="moore-penrose: design on the digital loop sampled at T_S (s), "
-                        "compared with the continuous design applied to it")
-    d.add_argument("--delay", type=float, default=None, metavar="T_D",
-                   help="sensor delay of the digital loop (s, whole samples; needs "
-                        "--sample-time)")
     d.add_argument("--json", nargs="?", const="-", default=None, metavar="FILE")
     d.add_argument("--quiet", action="store_true",
                    help="no progress bar on stderr (grids, sweeps, multi-starts)")
+    schedule.add_arguments(d)
     d.set_defaults(func=cmd_design)
 
 
@@ -103,10 +99,14 @@ def cmd_design(args) -> None:
 
 
 def _dispatch(args) -> None:
-    if getattr(args, "sample_time", None) is not None or getattr(args, "delay", None) is not None:
+    if args.method == "schedule":
+        return schedule.cmd_schedule(args)
+    if args.method == "moore-penrose" and (args.sample_time is not None
+                                           or args.delay is not None):
         from hybrid_opt.cli.design.digital import cmd_digital
 
-        return cmd_digital(args)
+        return cmd_digital(args)  # K_h designed on the digital loop's Phi (issue 11)
+    schedule.refuse_schedule_options(args)
     if args.method == "robust":
         from hybrid_opt.cli.design.robust import cmd_robust
 
