@@ -74,7 +74,7 @@ def _point(figs, model, preset, n, k_e, fast: bool) -> dict:
             "continuous_spectral_radius": m.continuous_spectral_radius,
             "sampled_spectral_radius": m.sampled_spectral_radius,
             "reproducible": bool(m.sampled_spectral_radius < 1),
-            "critical_delay": m.critical_delay,
+            "critical_delay": m.critical_delay, "critical_delay_capped": m.delay_capped,
             "largest_stable_k_p": m.critical_gain if m.sampled_spectral_radius >= 1
             else m.largest_stable_gain}
 
@@ -111,7 +111,8 @@ def digital_section(out_dir: Path, fast: bool, figures: list[dict] | None = None
     points = [_point(*pt, fast) for pt in POINTS if not (fast and pt[1] != "rigid-1dof")]
     rows = [[", ".join(p["figures"]), p["model"], f"{p['n']:g}", f"{p['k_e']:g}",
              _f(p["continuous_spectral_radius"]), _f(p["sampled_spectral_radius"]),
-             "none" if p["critical_delay"] is None else f"{p['critical_delay'] * 1e3:.0f}",
+             "none" if p["critical_delay"] is None else
+             (">= " if p["critical_delay_capped"] else "") + f"{p['critical_delay'] * 1e3:.0f}",
              _f(p["largest_stable_k_p"]), _verdict(p)] for p in points]
     claims = [{"figure": f["number"], **(f.get("findings") or {})} for f in figures or ()
               if f.get("kind") == "digital" and f.get("status") == "ok"]

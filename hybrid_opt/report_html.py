@@ -115,7 +115,7 @@ def render_markdown(data: dict) -> str:
         L += _md_table(["n", "K_h", "rho closed loop", "rho open loop"],
                        [_design_cells(r) for r in d["rows"]])
     if data.get("digital"):  # the controller as it runs (issue 11)
-        L += _md_studies([data["digital"]])[2:]
+        L += ["## The controller as it runs", ""] + _md_studies([data["digital"]])[4:]
         L += [f"- {_md(t)}" for t in data["digital"].get("findings", [])] + [""]
     L += _md_studies(data.get("studies", []))
     L += _md_disagreements(data["disagreements"])
@@ -232,7 +232,8 @@ def render_html(data: dict) -> str:
               _table(["n", "K_h", "rho closed loop", "rho open loop"],
                      [_design_cells(r) for r in d["rows"]], {0, 2, 3})]
     if data.get("digital"):  # the controller as it runs (issue 11)
-        H += _html_studies([data["digital"]])[1:]
+        H += ['<h2 id="study-digital">The controller as it runs</h2>']
+        H += _html_studies([data["digital"]])[2:]
         H += [f"<p>{_e(t)}</p>" for t in data["digital"].get("findings", [])]
     H += _html_studies(data.get("studies", []))
     H += _html_disagreements(data["disagreements"])
