@@ -21,10 +21,10 @@ from hybrid_opt.cli._args import (
     check_delta,
     check_outputs,
     parse_range,
-    parse_set,
     parse_spec,
 )
 from hybrid_opt.cli._io import emit_text
+from hybrid_opt.cli.robot import add_robot_arguments, arm_params
 from hybrid_opt.lifted import check_size, sampled_stability_map, schedule
 from hybrid_opt.lifted import sampled_loop as lifted_loop
 from hybrid_opt.loop import Loop, loop
@@ -129,7 +129,7 @@ def cmd_stability(args) -> None:
         raise SpecError(f"grid of {ns.size} x {kes.size} = {points} points would need about "
                         f"{need / 2**30:.1f} GiB; the limit is {limit / 2**30:.1f} GiB")
     check_outputs(args)
-    params = parse_set(args.set)
+    params = arm_params(args)
     ctx = _model_values(args, params)
     if no_ke and ctx.ke_index is not None:
         raise SpecError(f"--ke is required for {args.model} (SPEC of k_e values in N/m)")
@@ -160,7 +160,7 @@ def cmd_stability(args) -> None:
 
 def _cmd_stability_sampled(args, ns, kes, no_ke, sampled) -> None:
     """``stability --sample-time``: rho(Phi) of the digital loop (:mod:`hybrid_opt.lifted`)."""
-    params = parse_set(args.set)
+    params = arm_params(args)
     lp = lifted_loop(args.model, args.preset, **params)
     if no_ke and lp.ke_index is not None:
         raise SpecError(f"--ke is required for {args.model} (SPEC of k_e values in N/m)")
@@ -231,7 +231,7 @@ def cmd_boundary(args) -> None:
     if ns.size > 10000:
         raise SpecError(f"--n: {ns.size} values; at most 10000 per boundary run")
     check_outputs(args)
-    params = parse_set(args.set)
+    params = arm_params(args)
     ctx = _model_values(args, params)
     sampled = _sampled(args, ns)
     kw = {} if sampled is None else {"sample_time": sampled["sample_time"],
@@ -278,10 +278,13 @@ def add_parsers(sub) -> None:
     s.add_argument("--ke", help="SPEC of k_e values (N/m); omit for lwr-joint")
     s.add_argument("--preset")
     s.add_argument("--set", action="append", metavar="NAME=VALUE")
+    s.add_argument("--dof", type=int, help="number of joints of the N-DOF models, 1..12 "
+                                           "(default 2)")
     _add_sampled_options(s)
     s.add_argument("--json", nargs="?", const="-", default=None, metavar="F")
     s.add_argument("--csv", metavar="F")
     s.add_argument("--plot", metavar="F")
+    add_robot_arguments(s)
     s.set_defaults(func=cmd_stability)
 
     b = sub.add_parser("boundary", help="every stability crossing in k_e, per n")
@@ -291,8 +294,11 @@ def add_parsers(sub) -> None:
     b.add_argument("--ke-range", default="1:1e7", help="LO:HI (default 1:1e7)")
     b.add_argument("--preset")
     b.add_argument("--set", action="append", metavar="NAME=VALUE")
+    b.add_argument("--dof", type=int, help="number of joints of the N-DOF models, 1..12 "
+                                           "(default 2)")
     _add_sampled_options(b)
     b.add_argument("--json", nargs="?", const="-", default=None, metavar="F")
     b.add_argument("--plot", metavar="F")
     b.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    add_robot_arguments(b)
     b.set_defaults(func=cmd_boundary)

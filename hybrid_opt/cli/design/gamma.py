@@ -22,13 +22,18 @@ def cmd_gamma(args, ns, kes, params) -> None:
                       **executor_from(args), **params)
     text = None if args.json is None else json.dumps(to_json(r), indent=1, allow_nan=False)
     write_plot(args, "gamma_figure", r)  # --plot's folder: checked in cmd_design
+    if getattr(args, "export_c", None) is not None:
+        from hybrid_opt.design.reset_export import export_points_c, gamma_gains
+
+        export_points_c(gamma_gains(r, preset=args.preset), args.export_c, method="gamma")
     if text is not None:
         emit_text(text, args.json)
         return
     print(f"{'n':>6} {'gamma':>8} {'J':>10} {'rho':>8} {'|K_h|':>10}   {'(1-n)^2':>8} "
           f"{'J':>10} {'rho':>8} {'|K_h|':>10}")
     for i, nv in enumerate(r.n):
-        flag = "" if r.feasible[i] else "  rho > 1 - margin"
+        why = r.reason[i] if i < len(r.reason) else None
+        flag = "" if r.feasible[i] else f"  infeasible: {why}" if why else "  rho > 1 - margin"
         print(f"{nv:6.3g} {r.gamma[i]:8.4f} {r.objective[i]:10.4g} {r.spectral_radius[i]:8.5f} "
               f"{r.gain_norm[i]:10.5g}   {r.gamma_thesis[i]:8.4f} "
               f"{r.objective_thesis_gamma[i]:10.4g} {r.spectral_radius_thesis[i]:8.5f} "
