@@ -252,6 +252,6 @@ def test_cli_unbounded_writes_nothing(capsys, tmp_path):
     # issue 14: in a grid the unbounded point is a row (feasible false, the reason), exit 0
     code, out, err = run(capsys, "design", "flexible-1dof-pd", "--method", "moore-penrose",
                          "--desired", "rigid", "--n", "0,1", "--json", str(f))
-    rows = json.loads(f.read_text())["points"]
+    rows = json.loads(f.read_text())
     assert code == 0 and [r["feasible"] for r in rows if "feasible" in r] == [False]
     assert "unbounded" in rows[0]["reason"] and rows[1]["K_h"]
