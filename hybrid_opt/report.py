@@ -90,10 +90,6 @@ def registries() -> Registry:
             reg.figures[k], reg.kinds[k] = f, "simulation"
             reg.captions[k] = module.CAPTIONS.get(k, "")
     reg.unavailable.update(lwrf.UNAVAILABLE)
-    from hybrid_opt.figures import digital_figures as digf  # the digital loop (issue 11)
-
-    for k, f in digf.FIGURES.items():
-        reg.figures[k], reg.kinds[k], reg.captions[k] = f, "digital", digf.CAPTIONS[k]
     try:
         stabf = importlib.import_module("hybrid_opt.figures.stability_figures")
     except (ImportError, SyntaxError) as exc:
@@ -101,6 +97,12 @@ def registries() -> Registry:
         for k in STABILITY_IDS:
             reg.unavailable[k] = why
         return reg
+    from hybrid_opt.figures import (
+        digital_figures as digf,  # the digital loop (issue 11; draws on stability_figures)
+    )
+
+    for k, f in digf.FIGURES.items():
+        reg.figures[k], reg.kinds[k], reg.captions[k] = f, "digital", digf.CAPTIONS[k]
     funcs = getattr(stabf, "FIGURES", {})
     caps = getattr(stabf, "CAPTIONS", {})
     for k in STABILITY_IDS:

@@ -45,10 +45,15 @@ class _Balance(HTMLParser):
 
 @pytest.fixture
 def no_studies(monkeypatch):
-    """Skip the design studies (they have their own test) in reproduce runs."""
-    from hybrid_opt import report_studies
+    """Skip the design studies and the digital-loop section (they have their own tests) in
+    reproduce runs; the section then takes the report's failed-section path."""
+    from hybrid_opt import report_digital, report_studies
+
+    def skipped(*args, **kwargs):
+        raise RuntimeError("skipped in this test")
 
     monkeypatch.setattr(report_studies, "STUDIES", ())
+    monkeypatch.setattr(report_digital, "digital_section", skipped)
 
 
 @pytest.fixture(scope="module")
