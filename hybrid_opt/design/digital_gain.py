@@ -17,7 +17,7 @@ the loop state (the delayed measurement; found from ``R(e_j) - R_0 = r H_j``, a 
 difference checked to rounding). Derived the same way as (3.57): with ``T = dX_i/dz``
 (the impedance state of the plant signals, (2.17), (5.36)), the plant rows ``E_z`` of the
 loop state and the active loop states (:func:`hybrid_opt.lifted.active_states`), minimise
-the one-period error over all initial loop states
+the one-period error over all initial loop states::
 
     | W T E_z Phi(K) - W A_d T E_z |_F  =  | G K L - D |_F,
     G = W T E_z g,  D = W (A_d T E_z - T E_z Phi_0),
