@@ -65,6 +65,9 @@ P_TOL = 1e-12
 KE_POINTS = 21
 #: refinement factor of the verification grid
 FINE = 10
+#: entries of ``sum_j |A_j|`` below ``ROUNDING nx eps`` times its largest are rounding
+#: noise for the scaling of :func:`_balance` (the SDP and the checks use the maps as given)
+ROUNDING = 16.0
 
 
 def verify_certificate(P, A_list) -> dict:
@@ -109,9 +112,18 @@ def verify_certificate(P, A_list) -> dict:
 
 
 def _balance(A_list) -> np.ndarray:
-    """Diagonal power-of-two scaling ``T`` (vector) balancing ``sum_j |A_j|``."""
+    """Diagonal power-of-two scaling ``T`` (vector) balancing ``sum_j |A_j|``.
+
+    Entries at rounding level (``<= ROUNDING nx eps max |S|``) are set to zero first: a
+    state that the switch overwrites (the reference ``e_d, edot_d`` of the rigid models
+    at ``n < 1``, kept columns only in ``S_ai``) has an exactly zero column in ``A_dis``,
+    which a numerically computed exponential fills with ~1e-16 noise; balancing that
+    noise scaled the state by ~2^25, so ``P = T^-T P~ T^-1`` was ~1e-15 there and failed
+    :data:`P_TOL` (LAPACK's balancing skips a zero column, leaving its scale at 1).
+    """
     S = sum(np.abs(np.asarray(A, dtype=float)) for A in A_list)
     S = S / max(float(S.max()), 1e-300)
+    S[S <= ROUNDING * S.shape[0] * np.finfo(float).eps] = 0.0
     _, (t, _perm) = scipy.linalg.matrix_balance(S, permute=False, separate=True)
     return np.asarray(t, dtype=float)
 
