@@ -35,7 +35,7 @@ from hybrid_opt.matrix_models import KeFamily
 from hybrid_opt.rho_kernel import spectral_radius
 
 __all__ = ["expm_stack", "kept_columns", "a_dis", "rho_points", "rho_grid", "rho_reduced",
-           "family_function", "CHUNK"]
+           "family_function", "uniform_step", "CHUNK"]
 
 #: k_e values per stack (bounds memory: CHUNK x m x m floats per matrix)
 CHUNK = 64
@@ -138,7 +138,9 @@ def rho_points(fam: KeFamily, delta: float, n: np.ndarray, s: np.ndarray) -> np.
     return out
 
 
-def _uniform(n: np.ndarray) -> tuple[float, float] | None:
+def uniform_step(n: np.ndarray) -> tuple[float, float] | None:
+    """``(n_0, dn)`` when the 1-D grid ``n`` (3 or more values) is uniform and increasing,
+    else None: the grids on which the period maps are stepped (module docstring)."""
     if n.size < 3:
         return None
     d = np.diff(n)
@@ -152,7 +154,7 @@ def rho_grid(fam: KeFamily, delta: float, n: np.ndarray, s: np.ndarray) -> np.nd
     """rho(A_dis) on the grid ``n x s``, shape ``(len n, len s)`` (uniform-n fast path)."""
     n = np.asarray(n, dtype=float).ravel()
     s = np.asarray(s, dtype=float).ravel()
-    uni = _uniform(n)
+    uni = uniform_step(n)
     if uni is None:
         nn, ss = np.meshgrid(n, s, indexing="ij")
         return rho_points(fam, delta, nn.ravel(), ss.ravel()).reshape(n.size, s.size)

@@ -42,8 +42,10 @@ import casadi as ca
 import numpy as np
 
 from symbolic.errors import HybridOptError
+from symbolic.models.flexible_ndof import LWR_JOINT_STIFFNESS
 
-__all__ = ["Arm", "ArmParameters", "ArmPlant", "PANDA_EE", "PANDA_Q", "RobotInputError",
+__all__ = ["ARM_MODELS", "FLEXIBLE_JOINT_STIFFNESS", "Arm", "ArmParameters", "ArmPlant",
+           "PANDA_EE", "PANDA_Q", "RobotInputError",
            "arm_parameters", "load_urdf", "panda", "panda_urdf_path", "parse_numbers",
            "stiffness_matrix"]
 
@@ -55,6 +57,14 @@ PANDA_EE = "panda_hand_tcp"
 PANDA_Q = (0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4)
 _PANDA_URDF = "robots/panda_description/urdf/panda.urdf"
 _PANDA_FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
+
+
+#: the models an arm gives parameters to
+ARM_MODELS = ("rigid-ndof-linear", "rigid-ndof-nonlinear", "flexible-ndof-linear",
+              "flexible-ndof-nonlinear")
+#: joint stiffness of the flexible models on an arm (Nm/rad, every joint), the KUKA-DLR
+#: LWR's of (6.5); ``--set K_m=...`` replaces it
+FLEXIBLE_JOINT_STIFFNESS = LWR_JOINT_STIFFNESS
 
 
 class RobotInputError(HybridOptError):
@@ -398,7 +408,8 @@ class ArmParameters:
     overrides : dict
         Model parameters: ``M = M(q*)``, ``C = 0``, ``G = dg/dq (q*)`` for
         ``rigid-ndof-linear``; nothing for ``rigid-ndof-nonlinear`` (its M, C, g are the
-        arm's functions, which cancel).
+        arm's functions, which cancel); ``M = M(q*)`` for ``flexible-ndof-linear``, and
+        ``G = dg/dq (q*)`` (symmetrised) too for ``flexible-ndof-nonlinear``.
     ke_shape : numpy.ndarray or None
         ``J^T K J`` of ``--ke-cartesian`` (None: not given, ``k_e`` stays ``k_e I``);
         the environment is ``k_e * ke_shape`` where a command takes ``--ke``, and
@@ -410,6 +421,9 @@ class ArmParameters:
     dof: int
     overrides: dict
     ke_shape: np.ndarray | None
+    #: parameters the arm sets unless ``--set`` gives them (the flexible models' joint
+    #: stiffness ``K_m``, :data:`FLEXIBLE_JOINT_STIFFNESS` I)
+    defaults: dict = field(default_factory=dict)
 
     def k_e(self, scale: float = 1.0) -> np.ndarray | None:
         return None if self.ke_shape is None else float(scale) * self.ke_shape
@@ -436,16 +450,16 @@ def arm_parameters(model_id: str, arm: Arm, q=None, ke_cartesian=None) -> ArmPar
     Parameters
     ----------
     model_id : str
-        ``rigid-ndof-linear`` or ``rigid-ndof-nonlinear``.
+        One of :data:`ARM_MODELS`.
     arm : Arm
     q : sequence of float, optional
         ``q*``, one value per joint (rad or m).
     ke_cartesian : sequence of 3 or 6 floats, optional
         Cartesian stiffness at the end effector; mapped to joint space as ``J^T K J``.
     """
-    if model_id not in ("rigid-ndof-linear", "rigid-ndof-nonlinear"):
-        raise RobotInputError(f"--urdf/--robot apply to rigid-ndof-linear and "
-                              f"rigid-ndof-nonlinear, not {model_id}")
+    if model_id not in ARM_MODELS:
+        raise RobotInputError(f"--urdf/--robot apply to {', '.join(ARM_MODELS)}, not "
+                              f"{model_id}")
     if q is None:
         q = PANDA_Q if arm.name == "panda" else np.zeros(arm.dof)
     qs = arm._q(q)
@@ -453,10 +467,17 @@ def arm_parameters(model_id: str, arm: Arm, q=None, ke_cartesian=None) -> ArmPar
     mass = arm.mass(qs)
     _check_spd("M(q*)", mass, where)
     over: dict[str, np.ndarray] = {}
+    defaults: dict[str, np.ndarray] = {}
     if model_id == "rigid-ndof-linear":
         over = {"M": mass, "C": np.zeros((arm.dof, arm.dof)), "G": arm.gravity_jacobian(qs)}
+    elif model_id.startswith("flexible-ndof"):  # M(q*) (and dg/dq) of the linearisation
+        over = {"M": mass}
+        if model_id == "flexible-ndof-nonlinear":
+            G = arm.gravity_jacobian(qs)
+            over["G"] = (G + G.T) / 2  # a Hessian of the potential: symmetric
+        defaults = {"K_m": FLEXIBLE_JOINT_STIFFNESS * np.eye(arm.dof)}
     shape = None
     if ke_cartesian is not None:
         shape = arm.stiffness(qs, ke_cartesian)
         shape = (shape + shape.T) / 2
-    return ArmParameters(arm, qs, arm.dof, over, shape)
+    return ArmParameters(arm, qs, arm.dof, over, shape, defaults)

@@ -107,21 +107,11 @@ def _rho_points(ctx: Loop, delta: float, n: np.ndarray, k_e: np.ndarray | None) 
     return out
 
 
-def _uniform(n: np.ndarray) -> tuple[float, float] | None:
-    if n.size < 3:
-        return None
-    d = np.diff(n)
-    dn = (n[-1] - n[0]) / (n.size - 1)
-    if dn <= 0 or not np.allclose(d, dn, rtol=1e-9, atol=1e-14):
-        return None
-    return float(n[0]), float(dn)
-
-
 def _rho_grid(ctx: Loop, delta: float, n: np.ndarray, ke: np.ndarray) -> np.ndarray:
     """(len n, len k_e) map; the uniform-n fast path of :mod:`hybrid_opt._evaluator`."""
     if ctx.family is not None:
         return matrix_rho.rho_grid(ctx.family, delta, n, ke)
-    uni = None if ctx.convex else _uniform(n)
+    uni = None if ctx.convex else matrix_rho.uniform_step(n)
     if uni is None or n.size > 1000:
         nn, kk = np.meshgrid(n, ke, indexing="ij")
         return _rho_points(ctx, delta, nn.ravel(), kk.ravel()).reshape(n.size, ke.size)

@@ -13,6 +13,8 @@ import scipy.linalg
 
 pin = pytest.importorskip("pinocchio")
 
+from urdf_chain import write_urdf  # noqa: E402
+
 from hybrid_opt.cli import main  # noqa: E402
 from hybrid_opt.robots import (  # noqa: E402
     PANDA_Q,
@@ -23,42 +25,6 @@ from hybrid_opt.robots import (  # noqa: E402
 )
 from hybrid_opt.simulate import simulate  # noqa: E402
 from symbolic.numeric import numeric_model  # noqa: E402
-
-_INERTIAL = ('<inertial><origin xyz="{c}" rpy="{r}"/><mass value="{m}"/><inertia ixx="{i[0]}" '
-             'ixy="{i[3]}" ixz="{i[4]}" iyy="{i[1]}" iyz="{i[5]}" izz="{i[2]}"/></inertial>')
-_LINKS = [  # (mass, com, com rpy, inertia xx yy zz xy xz yz), skewed on purpose
-    (2.0, "0 0.02 0.2", "0 0 0", (0.03, 0.025, 0.01, 0.001, 0.0, 0.002)),
-    (1.5, "0.15 0 0", "0.1 0.2 0.3", (0.01, 0.02, 0.02, 0.0, 0.0, 0.0)),
-    (0.8, "0.1 0.02 0", "0 0 0", (0.004, 0.006, 0.005, 0.0, 0.0005, 0.0)),
-]
-_JOINTS = [  # (type, origin xyz, origin rpy, axis)
-    ("revolute", "0 0 0.1", "0 0 0", "0 1 0"),
-    ("revolute", "0 0 0.4", "0.3 0 0", "0 1 1"),
-    ("prismatic", "0.3 0 0", "0 0.2 0", "1 0 0"),
-]
-
-
-def write_urdf(path, dof: int, masses=None) -> str:
-    """A serial chain of ``dof`` joints (revolute, revolute, prismatic) ending in ``tool``."""
-    links = ['<link name="base"/>']
-    joints = []
-    for k in range(dof):
-        m, c, r, i = _LINKS[k]
-        m = m if masses is None else masses[k]
-        inertial = _INERTIAL.format(c=c, r=r, m=m, i=i) if m > 0 else ""
-        links.append(f'<link name="l{k + 1}">{inertial}</link>')
-        kind, xyz, rpy, axis = _JOINTS[k]
-        parent = "base" if k == 0 else f"l{k}"
-        joints.append(f'<joint name="j{k + 1}" type="{kind}"><parent link="{parent}"/>'
-                      f'<child link="l{k + 1}"/><origin xyz="{xyz}" rpy="{rpy}"/>'
-                      f'<axis xyz="{axis}"/><limit lower="-3" upper="3" effort="100" '
-                      'velocity="2"/></joint>')
-    links.append('<link name="tool"/>')
-    joints.append(f'<joint name="tool_joint" type="fixed"><parent link="l{dof}"/>'
-                  '<child link="tool"/><origin xyz="0.2 0 0.05" rpy="0 0 0"/></joint>')
-    text = '<?xml version="1.0"?>\n<robot name="chain">' + "".join(links + joints) + "</robot>"
-    path.write_text(text)
-    return str(path)
 
 
 @pytest.fixture(scope="module")
@@ -262,7 +228,7 @@ def test_panda_without_example_robot_data_says_how_to_install(monkeypatch, capsy
 def test_nonlinear_model_takes_no_mass_matrix(urdf3):
     ap = arm_parameters("rigid-ndof-nonlinear", load_urdf(urdf3, "tool"), None, (0, 0, 1))
     assert ap.overrides == {} and ap.ke_shape.shape == (3, 3)
-    with pytest.raises(RobotInputError, match="rigid-ndof-linear and rigid-ndof-nonlinear"):
+    with pytest.raises(RobotInputError, match="apply to rigid-ndof-linear, rigid-ndof-nonlinear"):
         arm_parameters("rigid-1dof", load_urdf(urdf3, "tool"))
 
 
@@ -279,18 +245,21 @@ needs_panda = pytest.mark.skipif(not _example_robot_data(),
                                  reason="example-robot-data is not installed")
 
 
+def _full_panda(q):
+    """The full 9-joint Panda of example-robot-data read by pinocchio directly, its data and
+    the configuration ``q`` with the fingers at 0."""
+    path = next(str(f.locate()) for f in importlib.metadata.files("example-robot-data")
+                if str(f).endswith("panda_description/urdf/panda.urdf"))
+    full = pin.buildModelFromUrdf(path)
+    return full, full.createData(), np.concatenate([np.asarray(q, dtype=float), [0.0, 0.0]])
+
+
 @needs_panda
 def test_panda_is_the_full_model_with_fingers_locked():
     """The reduced 7-DOF Panda against pinocchio on the full 9-joint URDF, fingers at 0."""
     arm = panda()
     assert arm.dof == 7 and arm.ee == "panda_hand_tcp"
-    import importlib.metadata as md
-
-    path = next(str(f.locate()) for f in md.files("example-robot-data")
-                if str(f).endswith("panda_description/urdf/panda.urdf"))
-    full = pin.buildModelFromUrdf(path)
-    data = full.createData()
-    qf = np.concatenate([PANDA_Q, [0.0, 0.0]])
+    full, data, qf = _full_panda(PANDA_Q)
     m = pin.crba(full, data, qf)
     m = np.triu(m) + np.triu(m, 1).T
     assert np.allclose(arm.mass(PANDA_Q), m[:7, :7], atol=1e-12)
@@ -314,13 +283,7 @@ def test_cli_derive_panda_is_pinocchio_called_directly(capsys):
                  "--set", "K_p=1e4", "--format", "json"])
     assert code == 0, capsys.readouterr().err
     doc = json.loads(capsys.readouterr().out)
-    import importlib.metadata as md
-
-    path = next(str(f.locate()) for f in md.files("example-robot-data")
-                if str(f).endswith("panda_description/urdf/panda.urdf"))
-    full = pin.buildModelFromUrdf(path)
-    data = full.createData()
-    qf = np.concatenate([q, [0.0, 0.0]])
+    full, data, qf = _full_panda(q)
     m = pin.crba(full, data, qf)
     m = (np.triu(m) + np.triu(m, 1).T)[:7, :7]
     J = pin.computeFrameJacobian(full, data, qf, full.getFrameId("panda_hand_tcp"),

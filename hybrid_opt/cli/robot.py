@@ -11,6 +11,8 @@ import numpy as np
 
 from hybrid_opt.cli._args import check_dof_option, parse_set
 from hybrid_opt.robots import (
+    ARM_MODELS,
+    FLEXIBLE_JOINT_STIFFNESS,
     PANDA_EE,
     ArmParameters,
     RobotInputError,
@@ -30,7 +32,10 @@ def add_robot_arguments(parser: argparse.ArgumentParser) -> None:
     src.add_argument("--urdf", metavar="FILE",
                      help="joint-space model of this URDF at --q (pinocchio): M(q*) for "
                           "rigid-ndof-linear, M(q), C(q, qdot), g(q) as the simulated plant "
-                          "of rigid-ndof-nonlinear")
+                          "of rigid-ndof-nonlinear; M(q*) (and dg/dq for -nonlinear) for "
+                          "flexible-ndof-*, joint stiffness K_m = "
+                          f"{FLEXIBLE_JOINT_STIFFNESS:g} Nm/rad I (the LWR's, (6.5); "
+                          "--set K_m=... to change)")
     src.add_argument("--robot", choices=ROBOTS,
                      help="a shipped arm: panda (example-robot-data, 7 joints, fingers locked)")
     g.add_argument("--q", metavar="Q1,...,QN",
@@ -57,6 +62,9 @@ def robot_setup(args, model_id: str) -> ArmParameters | None:
         return None
     if getattr(args, "symbolic", False):
         raise RobotInputError("--urdf/--robot give numbers at q*; drop --symbolic")
+    if model_id not in ARM_MODELS:  # before pinocchio reads anything
+        raise RobotInputError(f"--urdf/--robot apply to {', '.join(ARM_MODELS)}, not "
+                              f"{model_id}")
     dof = getattr(args, "dof", None)
     arm = load_urdf(urdf, args.ee) if urdf is not None else panda(args.ee)
     if dof is not None and dof != arm.dof:
@@ -81,6 +89,7 @@ def merge(setup: ArmParameters | None, params: dict, *, ke: str) -> dict:
         raise RobotInputError(f"--set {', '.join(clash)}: given by the arm (--urdf/--robot, "
                               "--ke-cartesian); drop it from --set")
     out |= {k: np.asarray(v) for k, v in setup.overrides.items()}
+    out |= {k: np.asarray(v) for k, v in setup.defaults.items() if k not in params}
     if setup.ke_shape is not None:
         out["k_e" if ke == "value" else "ke_shape"] = setup.ke_shape
     return out

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import sys
 
+import numpy as np
+
 from hybrid_opt.cache import atomic_write_text
 from hybrid_opt.cli._args import UsageError, check_outputs, number_or_list, numbers, parse_set
 from hybrid_opt.cli._io import emit_text
 from hybrid_opt.cli.robot import add_robot_arguments, merge, robot_setup
-from symbolic.models import NDOF, check_model_id
+from symbolic.models import FLEXIBLE_NDOF, NDOF, check_model_id
 
 __all__ = ["add_parser", "cmd_simulate"]
 
@@ -88,6 +90,24 @@ def _options(args) -> dict[str, object]:
     return options
 
 
+def _flexible_arm(args, arm, overrides: dict, options: dict) -> tuple[dict, object]:
+    """The flexible arm on a URDF: ``q*`` plus the offsets ``--x0``/``--x-init``/
+    ``--env-rest`` (absolute positions for this simulator), the arm's links as the plant of
+    ``flexible-ndof-nonlinear``, ``k_e = --ke J^T K J`` with ``--ke-cartesian``."""
+    q = np.asarray(arm.q, dtype=float)
+    out = dict(options)
+    out["dof"] = arm.dof
+    out["x0"] = q + (0.0 if args.x0 is None else np.asarray(args.x0, dtype=float))
+    out["x_init"] = q + np.asarray(args.x_init, dtype=float)
+    if out.get("env_rest") is not None:
+        out["env_rest"] = q + np.asarray(out["env_rest"], dtype=float)
+    if args.model == "flexible-ndof-nonlinear":
+        out["arm"] = arm.arm  # M(q), C, g along the run; M, M_hat, G at q* from it
+    shape = overrides.pop("ke_shape", None)
+    ke = args.ke if shape is None else float(args.ke) * np.asarray(shape, dtype=float)
+    return out, ke
+
+
 def cmd_simulate(args) -> None:
     """``hybrid-opt simulate MODEL``: metrics per controller, or ``--json``/``--csv``/``--plot``."""
     from hybrid_opt.figures.runs import plot_runs
@@ -98,7 +118,10 @@ def cmd_simulate(args) -> None:
     arm = robot_setup(args, args.model)
     overrides = merge(arm, parse_set(args.set), ke="shape")
     options = _options(args)
-    if arm is not None:  # --urdf/--robot: dof, K_e = k_e J^T K J, the arm as the plant
+    ke = args.ke
+    if arm is not None and args.model in FLEXIBLE_NDOF:
+        options, ke = _flexible_arm(args, arm, overrides, options)
+    elif arm is not None:  # --urdf/--robot: dof, K_e = k_e J^T K J, the arm as the plant
         options |= {"dof": arm.dof, "ke_shape": overrides.pop("ke_shape", None)}
         if args.model == "rigid-ndof-nonlinear":
             options["arm"] = arm.plant
@@ -107,7 +130,7 @@ def cmd_simulate(args) -> None:
                    else [args.controller])
     runs = []
     for c in controllers:  # every run first: nothing is written on an error
-        runs.append(simulate(args.model, controller=c, n=args.n, delta=args.delta, k_e=args.ke,
+        runs.append(simulate(args.model, controller=c, n=args.n, delta=args.delta, k_e=ke,
                              duration=args.duration, dt=args.dt, preset=args.preset,
                              overrides=overrides,
                              on_diverge="truncate" if len(controllers) > 1 else "raise",

@@ -50,8 +50,33 @@ DESIRED_CHOICES = ("passive", "rigid", "combined")
 Context = Loop
 
 
+#: why the rigid N-DOF models of chapter 4 have no switching gain (one line each)
+NO_RESET_INPUT = {
+    "rigid-ndof-linear": "its reset (4.21)-(4.22) fixes e_d and edot_d by continuity of tau "
+                         "and dtau/dt",
+    "rigid-ndof-nonlinear": "its reset (4.64) sets q_d = q, qdot_d = qdot (continuity of tau "
+                            "and all its derivatives)",
+}
+#: the design methods that apply to each of them
+NO_GAIN_METHODS = {
+    "rigid-ndof-linear": "moore-penrose (frees edot_d, keeping (4.21): "
+                         "hybrid_opt.design.rigid_ndof) or lyapunov (gain none)",
+    "rigid-ndof-nonlinear": "lyapunov (gain none)",
+}
+
+
+def no_reset_input(model_id: str) -> str:
+    """The one-line reason a model has no free reset input, naming what applies instead."""
+    return (f"{model_id} has no free reset input: {NO_RESET_INPUT[model_id]}, so there is no "
+            f"K_h (3.58) of this kind to design; for it use --method "
+            f"{NO_GAIN_METHODS[model_id]}; the 1-DOF switching gains are for "
+            f"{', '.join(SUPPORTED)}")
+
+
 def _model_id(model) -> str:
     model_id = model_id_of(model)
+    if model_id in NO_RESET_INPUT:
+        raise DesignError(no_reset_input(model_id))
     if model_id not in SUPPORTED:
         raise DesignError(f"switching-gain design is implemented for {', '.join(SUPPORTED)}; "
                           f"not for {model_id}")

@@ -29,7 +29,7 @@ import numpy as np
 import scipy.linalg
 
 from hybrid_opt.design._common import DesignError
-from hybrid_opt.design.moore_penrose import least_squares_gain, to_switch_gain
+from hybrid_opt.design.moore_penrose import combined_weight, least_squares_gain, to_switch_gain
 from hybrid_opt.matrix_models import matrix_model
 from hybrid_opt.monodromy import spectral_radius_of, validate_inputs
 
@@ -149,13 +149,7 @@ def flexible_ndof_gain(model: str = "flexible-ndof-linear", *, delta: float, n: 
     A_dis, B_dis = period_maps(mats, delta=delta, n=n)
     g = None
     if desired == "combined":
-        g = (1.0 - n) ** 2 if gamma is None else gamma
-        try:
-            g = float(g)
-        except (TypeError, ValueError):
-            raise DesignError(f"gamma must be a number in [0, 1], got {gamma!r}") from None
-        if not 0.0 <= g <= 1.0:
-            raise DesignError(f"gamma must lie in [0, 1] (5.111), got {g:g}")
+        g = combined_weight(n, gamma)
         K1, _ = _single(mats, "passive", A_dis, B_dis, delta)
         K2, A_d = _single(mats, "rigid", A_dis, B_dis, delta)
         K = g * K1 + (1.0 - g) * K2  # (5.111)

@@ -45,7 +45,7 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from hybrid_opt.design._common import DesignError
+from hybrid_opt.design._common import NO_RESET_INPUT, DesignError, no_reset_input
 from hybrid_opt.design.moore_penrose import moore_penrose_gain
 from hybrid_opt.loop import as_loop
 from hybrid_opt.monodromy import period_function, validate_inputs
@@ -277,6 +277,8 @@ class PeriodMaps:
         else:
             self.kind = "given"
             self.K = np.asarray(gain, dtype=float).reshape(-1)
+        if self.kind != "none" and self.ctx.model_id in NO_RESET_INPUT:
+            raise DesignError(no_reset_input(self.ctx.model_id))
         if self.kind != "none" and not self.has_b:
             raise DesignError(f"{self.ctx.model_id} has no free reset input (B_ai): use "
                               "gain=None")

@@ -58,6 +58,7 @@ from hybrid_opt.jsonable import float_list
 from hybrid_opt.monodromy import validate_inputs
 
 __all__ = ["MoorePenroseGain", "UnboundedGainError", "moore_penrose_gain", "least_squares_gain",
+           "combined_weight",
            "switch_gain", "to_switch_gain", "gain_at_point"]
 
 #: relative size of ``W (A_d - A_dis(0))`` below which the ``n -> 0`` limit is taken to exist
@@ -183,6 +184,20 @@ def switch_gain(model, K_h, *, delta: float, n: float, k_e: float, preset: str |
     ctx = context(model, preset, params)
     A_i = np.asarray(ctx.mf.matrices(ctx.p(k_e))["A_i"], dtype=float)
     return to_switch_gain(K_h, A_i, delta=delta, n=n)
+
+
+def combined_weight(n: float, gamma=None) -> float:
+    """The weight ``gamma`` of the passive gain in ``K_h = gamma K_h1 + (1 - gamma) K_h2``
+    (5.111): ``gamma`` itself (checked to lie in [0, 1]) or the default ``(1 - n)^2`` (6.21).
+    """
+    g = (1.0 - float(n)) ** 2 if gamma is None else gamma
+    try:
+        g = float(g)
+    except (TypeError, ValueError):
+        raise DesignError(f"gamma must be a number in [0, 1], got {gamma!r}") from None
+    if not 0.0 <= g <= 1.0:
+        raise DesignError(f"gamma must lie in [0, 1] (5.111), got {g:g}")
+    return g
 
 
 def _rho(A: np.ndarray) -> float:
@@ -321,13 +336,7 @@ def moore_penrose_gain(model, *, delta: float, n: float, k_e: float, desired: st
         raise DesignError("gamma is only used with desired='combined' (5.111)")
     ctx = context(model, preset, params)
     if desired == "combined":
-        g = (1.0 - float(n)) ** 2 if gamma is None else gamma
-        try:
-            g = float(g)
-        except (TypeError, ValueError):
-            raise DesignError(f"gamma must be a number in [0, 1], got {gamma!r}") from None
-        if not 0.0 <= g <= 1.0:
-            raise DesignError(f"gamma must lie in [0, 1] (5.111), got {g:g}")
+        g = combined_weight(n, gamma)
         mp = point_matrices(ctx, "passive", delta=delta, n=n, k_e=k_e)
         mr = point_matrices(ctx, "rigid", delta=delta, n=n, k_e=k_e)
         K1, l1 = gain_at_point(mp, "passive", ctx, float(n), k_e, delta) if g > 0 else (0.0, False)

@@ -9,30 +9,22 @@ Two arms with the methods of the URDF front end's ``Arm`` (``mass``, ``coriolis`
   form;
 * :func:`pinocchio_arm`: any URDF through pinocchio (``crba``, ``computeCoriolisMatrix``,
   ``computeGeneralizedGravity``, ``computeGeneralizedGravityDerivatives``); :func:`panda`
-  is the 7-DOF Franka Panda of ``example-robot-data`` with its fingers locked. (The
-  URDF front end's ``hybrid_opt.robots`` offers the same arms; this small module stands in
-  where it is absent.)
+  is the 7-DOF Franka Panda of ``example-robot-data`` with its fingers locked. Both are the
+  URDF front end's :class:`hybrid_opt.robots.Arm` (one loader, in the lower layer);
+  :data:`ArmError` is its :class:`~hybrid_opt.robots.RobotInputError`.
 """
 
 from __future__ import annotations
 
-import importlib.metadata
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from symbolic.errors import HybridOptError
+from hybrid_opt.robots import PANDA_Q, Arm, load_urdf, panda
+from hybrid_opt.robots import RobotInputError as ArmError
 
-__all__ = ["ArmError", "TwoLinkArm", "PinocchioArm", "pinocchio_arm", "panda", "PANDA_Q"]
-
-INSTALL_HINT = "pip install -e '.[robots]'"
-#: the Panda's "default" pose of example-robot-data's SRDF (rad): elbow up, tool down
-PANDA_Q = (0.0, -math.pi / 4, 0.0, -3 * math.pi / 4, 0.0, math.pi / 2, math.pi / 4)
-
-
-class ArmError(HybridOptError):
-    """An arm that cannot be built (missing extra, bad URDF, wrong configuration length)."""
+__all__ = ["ArmError", "TwoLinkArm", "pinocchio_arm", "panda", "PANDA_Q"]
 
 
 @dataclass(frozen=True)
@@ -72,82 +64,7 @@ class TwoLinkArm:
         return np.array([[-(m1 + m2) * g * l1 * s1 + a, a], [a, a]])
 
 
-@dataclass(frozen=True, eq=False)
-class PinocchioArm:
-    """A fixed-base pinocchio model (one DOF per joint)."""
-
-    name: str
-    model: object
-    _data: object = field(repr=False, default=None)
-
-    @property
-    def dof(self) -> int:
-        return int(self.model.nv)
-
-    def _q(self, q) -> np.ndarray:
-        a = np.asarray(q, dtype=float).ravel()
-        if a.shape != (self.dof,):
-            raise ArmError(f"{self.name} has {self.dof} joints, got a configuration of "
-                           f"{a.size} values")
-        return a
-
-    def mass(self, q) -> np.ndarray:
-        import pinocchio as pin
-
-        m = np.array(pin.crba(self.model, self._data, self._q(q)))
-        return np.triu(m) + np.triu(m, 1).T  # crba fills the upper triangle
-
-    def coriolis(self, q, qd) -> np.ndarray:
-        import pinocchio as pin
-
-        return np.array(pin.computeCoriolisMatrix(self.model, self._data, self._q(q),
-                                                  np.asarray(qd, dtype=float)))
-
-    def gravity(self, q) -> np.ndarray:
-        import pinocchio as pin
-
-        return np.array(pin.computeGeneralizedGravity(self.model, self._data, self._q(q)))
-
-    def gravity_jacobian(self, q) -> np.ndarray:
-        import pinocchio as pin
-
-        return np.array(pin.computeGeneralizedGravityDerivatives(self.model, self._data,
-                                                                 self._q(q)))
-
-
-def _pin():
-    try:
-        import pinocchio
-    except ImportError:
-        raise ArmError(f"arms from a URDF need pinocchio (PyPI pin); install the optional "
-                       f"extra: {INSTALL_HINT}") from None
-    return pinocchio
-
-
-def pinocchio_arm(path: str, *, lock: tuple[str, ...] = ()) -> PinocchioArm:
-    """The arm of a URDF file, with the joints named in ``lock`` fixed at 0."""
-    pin = _pin()
-    try:
-        model = pin.buildModelFromUrdf(str(path))
-    except (RuntimeError, ValueError, OSError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ArmError(f"URDF {path} does not parse: {first}") from None
-    ids = [model.getJointId(j) for j in lock if model.existJointName(j)]
-    if ids:
-        model = pin.buildReducedModel(model, ids, pin.neutral(model))
-    return PinocchioArm(str(path), model, model.createData())
-
-
-def panda() -> PinocchioArm:
-    """The 7-DOF Franka Panda shipped by ``example-robot-data`` (fingers locked at 0)."""
-    hint = f"the Panda needs example-robot-data; install the optional extra: {INSTALL_HINT}"
-    try:
-        files = importlib.metadata.files("example-robot-data") or []
-    except importlib.metadata.PackageNotFoundError:
-        raise ArmError(hint) from None
-    for f in files:
-        if str(f).endswith("robots/panda_description/urdf/panda.urdf"):
-            arm = pinocchio_arm(str(f.locate()),
-                                lock=("panda_finger_joint1", "panda_finger_joint2"))
-            return PinocchioArm("panda", arm.model, arm._data)
-    raise ArmError(hint)
+def pinocchio_arm(path: str) -> Arm:
+    """The arm of a URDF file: :func:`hybrid_opt.robots.load_urdf` (pinocchio's ``crba``,
+    ``computeCoriolisMatrix``, ``computeGeneralizedGravity``, ...)."""
+    return load_urdf(str(path))

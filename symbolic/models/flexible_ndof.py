@@ -59,7 +59,7 @@ import sympy as sp
 from ..engine import mode_matrices
 from ..errors import HybridOptError
 from ..model import Coord, DerivedModel, Law, ModelSpec, Param, Reference, Reset
-from .ndof import sym_matrix, vec
+from .ndof import matrix_params, vec
 
 #: the joint stiffness default, of the order of the KUKA-DLR LWR's (6.5): 24000 Nm/rad
 LWR_JOINT_STIFFNESS = 24000.0
@@ -97,13 +97,7 @@ def _inv(a: sp.Matrix) -> sp.Matrix:
 
 
 def _params(names: list[str], n: int) -> tuple[list[Param], dict[str, sp.Matrix]]:
-    mats, params = {}, []
-    for name in names:
-        unit, rule, doc, default = MATRIX_DOC[name]
-        mats[name] = sym_matrix(name, n, symmetric=rule != "real")
-        params.append(Param(name, mats[name], unit, rule, doc + " (scalar = multiple of I)",
-                            default, DERIVED.get(name)))
-    return params, mats
+    return matrix_params(names, n, MATRIX_DOC, DERIVED)
 
 
 def _coords(name: str, n: int) -> list[Coord]:

@@ -74,14 +74,24 @@ DERIVED = {
 }
 
 
-def _params(names: list[str], n: int) -> tuple[list[Param], dict[str, sp.Matrix]]:
+def matrix_params(names: list[str], n: int, table: dict, derived: dict
+                  ) -> tuple[list[Param], dict[str, sp.Matrix]]:
+    """N x N matrix parameters ``names`` (symmetric unless the rule is ``"real"``).
+
+    ``table[name] = (unit, rule, description, default)``; ``derived[name]`` computes a
+    default from the other values. Returns the :class:`Param` list and the matrices.
+    """
     mats, params = {}, []
     for name in names:
-        unit, rule, doc, default = MATRIX_DOC[name]
+        unit, rule, doc, default = table[name]
         mats[name] = sym_matrix(name, n, symmetric=rule != "real")
         params.append(Param(name, mats[name], unit, rule, doc + " (scalar = multiple of I)",
-                            default, DERIVED.get(name)))
+                            default, derived.get(name)))
     return params, mats
+
+
+def _params(names: list[str], n: int) -> tuple[list[Param], dict[str, sp.Matrix]]:
+    return matrix_params(names, n, MATRIX_DOC, DERIVED)
 
 
 #: parameter names of each N-DOF model, in declaration order

@@ -111,7 +111,9 @@ def cmd_design(args) -> None:
 
 
 def _dispatch(args) -> None:
-    if args.model in FLEXIBLE_NDOF:  # the N-DOF flexible arm: its own Moore-Penrose design
+    if args.model in FLEXIBLE_NDOF or (args.model == "rigid-ndof-linear"
+                                       and args.method == "moore-penrose"):
+        # the N-DOF matrix-route Moore-Penrose designs (flexible arm; rigid, edot_d freed)
         from hybrid_opt.cli.design.flexible import cmd_flexible_design
 
         return cmd_flexible_design(args)

@@ -12,11 +12,11 @@ from hybrid_opt.cli._args import (
     executor_from,
     parse_ke_count,
     parse_pair,
-    parse_set,
     parse_spec,
     refuse_unused,
 )
 from hybrid_opt.cli._io import emit_text, jsonable
+from hybrid_opt.cli.robot import arm_params
 from hybrid_opt.design import lyapunov_certificate
 from hybrid_opt.design.lyapunov import KE_POINTS
 
@@ -43,7 +43,7 @@ def cmd_lyapunov(args) -> None:
     gain = "none" if args.gain is None else args.gain
     res = lyapunov_certificate(args.model, delta=delta, n=float(ns[0]), k_e=k_e,
                                preset=args.preset, gain=gain, ke_points=points,
-                               **parse_set(args.set))
+                               **arm_params(args))
     doc = jsonable({"method": "lyapunov", **res})
     if args.json is not None:
         text = json.dumps(doc, indent=1, allow_nan=False)
@@ -82,7 +82,7 @@ def cmd_certificate_map(args) -> None:
         raise SpecError("--ke-range: LO must be > 0 for the certificate map (log axis)")
     cm = certificate_map(args.model, delta=delta, n=ns, ke_range=(lo, hi), preset=args.preset,
                          gain="none" if args.gain is None else args.gain,
-                         **executor_from(args), **parse_set(args.set))
+                         **executor_from(args), **arm_params(args))
     text = json.dumps({"method": "lyapunov", **cm.to_dict()}, indent=1, allow_nan=False)
     save_figure(certificate_figure(cm), args.plot)
     if args.json is not None:

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import json
 
-from hybrid_opt.cli._args import check_delta, executor_from, parse_set, parse_spec, refuse_unused
+from hybrid_opt.cli._args import check_delta, executor_from, parse_spec, refuse_unused
 from hybrid_opt.cli._io import emit_text, write_plot
+from hybrid_opt.cli.robot import arm_params
 from hybrid_opt.design import montecarlo_robustness
 
 __all__ = ["cmd_montecarlo"]
@@ -21,7 +22,7 @@ def cmd_montecarlo(args) -> None:
     r = montecarlo_robustness(args.model, delta=delta, n=ns, k_e=kes,
                               samples=100 if args.samples is None else args.samples,
                               seed=0 if args.seed is None else args.seed, preset=args.preset,
-                              **executor_from(args), **parse_set(args.set))
+                              **executor_from(args), **arm_params(args))
     text = None if args.json is None else json.dumps(r.to_dict(), indent=1, allow_nan=False)
     write_plot(args, "montecarlo_figure", r)
     if text is not None:

@@ -10,11 +10,11 @@ from hybrid_opt.cli._args import (
     check_delta,
     executor_from,
     parse_pair,
-    parse_set,
     parse_spec,
     refuse_unused,
 )
 from hybrid_opt.cli._io import emit_text
+from hybrid_opt.cli.robot import arm_params
 from hybrid_opt.design import DesignError, RobustMinimax, RobustRange
 from hybrid_opt.design import robust as robust_api
 
@@ -44,7 +44,7 @@ def cmd_robust(args) -> None:
     delta_bounds = None if db is None else parse_pair(db, "--delta-bounds")
     if delta_bounds is not None and delta_bounds[0] <= 0:
         raise SpecError(f"--delta-bounds: the period must be > 0, got {db!r}")
-    params = parse_set(args.set)
+    params = arm_params(args)
     run = executor_from(args)
     # robust_api.<design> looked up at call time (tests replace it there)
     if objective == "range":

@@ -25,6 +25,7 @@ from hybrid_opt.design.nlp import (
 )
 from hybrid_opt.loop import as_loop, model_id_of
 from hybrid_opt.monodromy import period_function
+from symbolic.models import NDOF
 
 __all__ = ["RobustSolveError", "RobustModel", "first_crossing", "period_variables",
            "decode_period", "solve_delta", "SQUARINGS", "POINTS", "VERIFY_POINTS", "TINY", "REFINE",
@@ -117,6 +118,9 @@ class RobustModel:
             self.mf, self.p0, self.ke_index = ctx.mf, ctx.p0, ctx.ke_index
             self.model_id, self.values = ctx.model_id, dict(ctx.values)
         else:
+            if model_id in NDOF:
+                raise DesignError(f"the robust design is for the 1-DOF models (a CasADi "
+                                  f"one-period map), not {model_id}")
             if desired is not None:
                 raise DesignError(f"{model_id} has no reset input and no desired map: "
                                   "desired is not used")
