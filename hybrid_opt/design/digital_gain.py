@@ -51,7 +51,8 @@ from hybrid_opt.lifted import (
     stiffness_arg,
 )
 
-__all__ = ["DigitalGain", "digital_moore_penrose_gain", "lifted_gain_structure"]
+__all__ = ["DigitalGain", "digital_moore_penrose_gain", "lifted_gain_structure", "phi_gain",
+           "closed_phi"]
 
 #: relative size of the rank-one residual of ``R(e_j) - R_0`` accepted
 RANK_ONE_TOL = 1e-8
@@ -142,11 +143,12 @@ def lifted_gain_structure(model, *, delta: float, n: float, k_e: float, sample_t
          - np.array(lp.laws.states_i(z - h * np.eye(nz)[k], p), dtype=float).ravel()) / (2 * h)
         for k in range(nz)])
     return {"phi0": phi0, "g": g, "L": L, "T": T, "schedule": sch, "loop": lp, "k_e": ke,
-            "active": active_states(lp.laws, d, sch)}
+            "active": active_states(lp.laws, d, sch), "A_imp": Ai}
 
 
-def _gain(st: dict, W: np.ndarray, A_d: np.ndarray) -> tuple[np.ndarray, float, float]:
-    """``(K, tracking_open, target_norm)`` minimising ``|G K L - D|_F`` (module doc)."""
+def phi_gain(st: dict, W: np.ndarray, A_d: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """``(K, tracking_open, target_norm)`` minimising ``|G K L - D|_F`` (module doc) on the
+    structure ``st`` of :func:`lifted_gain_structure`."""
     act, nz = st["active"], st["T"].shape[1]
     TEz = st["T"] @ np.eye(st["phi0"].shape[0])[:nz]
     G = (W @ TEz @ st["g"]).reshape(-1, 1)
@@ -155,6 +157,13 @@ def _gain(st: dict, W: np.ndarray, A_d: np.ndarray) -> tuple[np.ndarray, float, 
     K = least_squares_gain(G, D) @ np.linalg.pinv(st["L"][:, act])
     norm = float(np.linalg.norm(target[:, act]))
     return K.reshape(1, -1), float(np.linalg.norm(D)) / norm, norm
+
+
+def closed_phi(st: dict, K) -> np.ndarray:
+    """``Phi(K) = Phi_0 + g K L`` restricted to the active loop states (module doc)."""
+    act = st["active"]
+    phi = st["phi0"] + np.outer(st["g"], np.ravel(K) @ st["L"])
+    return phi[np.ix_(act, act)]
 
 
 def _tracking(st: dict, W, A_d, K) -> float:
@@ -201,7 +210,7 @@ def digital_moore_penrose_gain(model, *, delta: float, n: float, k_e: float,
     for des, w in parts:
         m = point_matrices(ctx, des, delta=delta, n=sch.n, k_e=ke)
         if w > 0:
-            Kp, _, _ = _gain(st, m["W"], m["A_d"])
+            Kp, _, _ = phi_gain(st, m["W"], m["A_d"])
             K = K + w * Kp
         track_w.append((m["W"], m["A_d"]))
     W, A_d = track_w[-1] if desired != "combined" else track_w[0]

@@ -73,7 +73,8 @@ from hybrid_opt.executor import run_map
 from hybrid_opt.monodromy import validate_inputs
 
 __all__ = ["GammaSolveError", "OptimalGamma", "GammaProblem", "gamma_problem",
-           "optimal_gamma", "tracking_error", "DEFAULT_N", "DEFAULT_KE"]
+           "optimal_gamma", "optimise_gamma", "fit_gamma", "fit_law", "with_function",
+           "tracking_error", "DEFAULT_N", "DEFAULT_KE", "DEFAULT_X0", "SCAN_POINTS"]
 
 DEFAULT_N = tuple(round(0.1 * i, 10) for i in range(1, 10))
 DEFAULT_KE = (0.0, 100.0, 1000.0)
@@ -97,7 +98,10 @@ class GammaProblem:
     """``J(gamma; n)`` and the surrogate at one ``n`` for all ``k_e`` (see module doc).
 
     ``A0[i] + gamma * dA[i]`` is the closed map at ``k_e[i]``; ``K2[i] + gamma * dK[i]`` the
-    gain.  ``fixed`` is True at ``n = 0`` (only ``gamma = 1`` is defined).
+    gain.  ``fixed`` is True at ``n = 0`` (only ``gamma = 1`` is defined).  ``loop``: for a
+    larger one-period map (the digital loop's ``Phi``, :mod:`hybrid_opt.design.digital_gamma`)
+    one ``(x0, C)`` per ``k_e``: the initial loop states (columns) and the rows ``C`` that
+    read ``(e, edot)`` off the loop state; empty: ``x0`` and ``C = [I 0]``.
     """
 
     n: float
@@ -113,14 +117,16 @@ class GammaProblem:
     weight: float
     fixed: bool
     _fun: ca.Function = field(repr=False, compare=False)
+    loop: tuple = ()
 
     def expr(self, g):
         """``(J, [log r_P per k_e])`` as CasADi expressions of the scalar ``g``."""
         track, surr, pen = 0, [], 0
-        for A0, dA, K2, dK, k1, Ad1 in zip(self.A0, self.dA, self.K2, self.dK, self.K1norm2,
-                                           self.A_d1, strict=True):
+        for i, (A0, dA, K2, dK, k1, Ad1) in enumerate(zip(
+                self.A0, self.dA, self.K2, self.dK, self.K1norm2, self.A_d1, strict=True)):
             A = ca.DM(A0) + g * ca.DM(dA)
-            track += tracking_error(A, Ad1, self.x0, self.periods)
+            x0, C = self.loop[i] if self.loop else (self.x0, None)
+            track += tracking_error(A, Ad1, x0, self.periods, C)
             pen += ca.sumsqr(ca.DM(K2) + g * ca.DM(dK)) / k1
             surr.append(log_root_norm(A, SQUARINGS))
         nk = len(self.k_e)
@@ -168,10 +174,16 @@ def gamma_problem(ctx, *, delta: float, n: float, k_e, periods: int = 20,
         Ad1s.append(mr["A_d"][:2, :2])  # A_d1 (5.103)
     if x0.shape[0] != A0s[0].shape[0]:
         raise DesignError(f"initial conditions must have {A0s[0].shape[0]} entries")
-    g = ca.SX.sym("gamma")
     proto = GammaProblem(float(n), tuple(float(v) for v in k_e), tuple(A0s), tuple(dAs),
                          tuple(K2s), tuple(dKs), tuple(k1s), tuple(Ad1s), x0, int(periods),
                          float(weight), fixed, None)
+    return with_function(proto)
+
+
+def with_function(proto: GammaProblem) -> GammaProblem:
+    """``proto`` with its compiled ``(J, log r_P)`` function (``_fun`` of a prototype built
+    with ``None``)."""
+    g = ca.SX.sym("gamma")
     J, s = proto.expr(g)
     fun = ca.Function("gamma_objective", [g], [J, ca.vertcat(*s)])
     return GammaProblem(**{**proto.__dict__, "_fun": fun})
@@ -183,7 +195,9 @@ def _solve(x, f, gcon, x0, lbx, ubx, lbg, ubg, options, what: str) -> np.ndarray
                          name="gamma_nlp")[0]
 
 
-def _optimise_one(prob: GammaProblem, bound: float, options) -> float:
+def optimise_gamma(prob: GammaProblem, bound: float, options) -> float:
+    """The optimal ``gamma`` at one ``n``: IPOPT on ``J`` s.t. the surrogate bound, started
+    from the best feasible scan point (module doc); :class:`GammaSolveError` if none."""
     grid = np.linspace(0.0, 1.0, SCAN_POINTS)
     J, s = prob(grid)
     ok = s.max(axis=1) <= bound
@@ -210,7 +224,7 @@ def _gamma_task(model_id: str, preset: str | None, params: dict, delta: float, n
     if prob.fixed:
         return 1.0, None
     try:
-        return _optimise_one(prob, bound, ipopt), None
+        return optimise_gamma(prob, bound, ipopt), None
     except GammaSolveError as exc:
         grid = np.linspace(0.0, 1.0, SCAN_POINTS)
         _, sur = prob(grid)
@@ -266,7 +280,8 @@ def fit_law(c, n):
     return (1.0 - n) * (1.0 + sum(ck * n ** (k + 1) for k, ck in enumerate(c)))
 
 
-def _fit(probs, gammas, degree, bound, options) -> np.ndarray:
+def fit_gamma(probs, gammas, degree, bound, options) -> np.ndarray:
+    """Coefficients of the smooth law through the interior ``n`` (module doc)."""
     inner = [(p, g) for p, g in zip(probs, gammas, strict=True) if 0.0 < p.n < 1.0]
     d = min(int(degree), len(inner))
     if d == 0:
@@ -369,7 +384,7 @@ def optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=DEFAULT_N
         raise GammaSolveError(reasons[0] if len(reasons) == 1 else
                               f"no n of the sweep has a feasible gamma ({reasons[0]})")
     ok = [r is None for r in reasons]  # the fit runs through the feasible points only
-    coef = _fit([p for p, k in zip(probs, ok, strict=True) if k], gam[ok], degree, bound,
+    coef = fit_gamma([p for p, k in zip(probs, ok, strict=True) if k], gam[ok], degree, bound,
                 ipopt)
     thesis = (1.0 - ns) ** 2
     gfit = np.clip(fit_law(coef, ns), 0.0, 1.0)

@@ -66,7 +66,7 @@ def log_root_norm(A, squarings: int):
     return (L + 0.5 * ca.log(ca.sumsqr(M))) / 2 ** squarings
 
 
-def tracking_error(A, A_d1, x0: np.ndarray, periods: int):
+def tracking_error(A, A_d1, x0: np.ndarray, periods: int, output: np.ndarray | None = None):
     """Tracking term of ``J`` (:mod:`hybrid_opt.design.gamma`): ``sum_x0 sum_k
     |C A^k x0 - A_d1^k C x0|^2 / sum_k |A_d1^k C x0|^2``.
 
@@ -82,6 +82,10 @@ def tracking_error(A, A_d1, x0: np.ndarray, periods: int):
         Initial conditions as columns (``nx x m``).
     periods : int
         Number ``K`` of periods.
+    output : numpy.ndarray, optional
+        The matched states ``C X`` read off a larger state (``r x nx``): for the digital
+        loop's lifted map ``Phi`` (:mod:`hybrid_opt.design.digital_gamma`) ``C`` takes
+        ``(e, edot)`` from the plant rows of the loop state. Default ``C = [I 0]``.
 
     Returns
     -------
@@ -90,15 +94,18 @@ def tracking_error(A, A_d1, x0: np.ndarray, periods: int):
     """
     r = A_d1.shape[0]
     symbolic = not isinstance(A_d1, np.ndarray)
+    C = None if output is None else np.asarray(output, dtype=float)
     track = 0
     for x0c in x0.T:
         x = ca.DM(x0c)
-        y = ca.DM(x0c[:r]) if symbolic else x0c[:r] + 0.0  # C x0 with C = [I 0] (5.105)
+        y0 = x0c[:r] if C is None else C @ x0c  # C x0 with C = [I 0] (5.105) by default
+        y = ca.DM(y0) if symbolic else y0 + 0.0
         num, den = 0, 0.0
         for _ in range(periods):
             x = A @ x
             y = A_d1 @ y
-            num += ca.sumsqr(x[:r] - (y if symbolic else ca.DM(y)))
+            cx = x[:r] if C is None else ca.DM(C) @ x
+            num += ca.sumsqr(cx - (y if symbolic else ca.DM(y)))
             den += ca.sumsqr(y) if symbolic else float(y @ y)
         track += num / den
     return track

@@ -117,11 +117,10 @@ def _dispatch(args) -> None:
         return cmd_flexible_design(args)
     if args.method == "schedule":
         return schedule.cmd_schedule(args)
-    if args.method == "moore-penrose" and (args.sample_time is not None
-                                           or args.delay is not None):
+    if args.sample_time is not None or args.delay is not None:
         from hybrid_opt.cli.design.digital import cmd_digital
 
-        return cmd_digital(args)  # K_h designed on the digital loop's Phi (issue 11)
+        return cmd_digital(args)  # designed on the digital loop's Phi (issue 11)
     schedule.refuse_schedule_options(args)
     if args.method == "robust":
         from hybrid_opt.cli.design.robust import cmd_robust

@@ -1,35 +1,97 @@
-"""``hybrid-opt design MODEL --method moore-penrose --sample-time T_S [--delay T_D]``: the
-Moore-Penrose K_h designed on the digital loop's lifted map Phi
-(:mod:`hybrid_opt.design.digital_gain`), beside the continuous design applied to it."""
+"""``hybrid-opt design MODEL --method moore-penrose|gamma --sample-time T_S [--delay T_D]``:
+the design on the digital loop's lifted map Phi (:mod:`hybrid_opt.design.digital_gain`,
+:mod:`hybrid_opt.design.digital_gamma`), beside the continuous design applied to it."""
 
 from __future__ import annotations
 
 import json
 
-from hybrid_opt.cli._args import SpecError, check_delta, parse_set, parse_spec
+from hybrid_opt.cli._args import SpecError, check_delta, parse_set, parse_spec, refuse_unused
 from hybrid_opt.cli._io import emit_text
 from hybrid_opt.design import DesignError
 from hybrid_opt.monodromy import validate_inputs
 
-__all__ = ["cmd_digital", "MAX_POINTS"]
+__all__ = ["cmd_digital", "MAX_POINTS", "DIGITAL_METHODS"]
 
 #: largest number of digital design points per run
 MAX_POINTS = 2000
 
 
-def cmd_digital(args) -> None:
-    """K_h on Phi at each point of the ``--n`` x ``--ke`` grid (JSON: one object per point)."""
-    from hybrid_opt.design.digital_gain import digital_moore_penrose_gain
-    from hybrid_opt.progress import track
+#: the methods designed on the digital loop's Phi with --sample-time/--delay
+DIGITAL_METHODS = ("moore-penrose", "gamma")
 
-    if args.method != "moore-penrose":
+
+def cmd_digital(args) -> None:
+    """The design of ``--method`` on Phi beside the continuous design applied to it."""
+    if args.method not in DIGITAL_METHODS:
         raise DesignError("--sample-time/--delay (design on the digital loop) are for "
-                          f"--method moore-penrose, not {args.method}")
+                          f"--method {', '.join(DIGITAL_METHODS)}, not {args.method}")
     if args.sample_time is None:
         raise SpecError("--delay needs --sample-time: the delay is a whole number of "
                         "controller samples")
     if not args.sample_time > 0:
         raise SpecError(f"--sample-time must be > 0 (s), got {args.sample_time:g}")
+    refuse_unused(args, ("u_max", "ke_range", "gain", "samples", "seed", "kpa_range", "dt",
+                         "export_c", "scheduler", "workers", "cells", "ke_error",
+                         "cell_points", "certify"),
+                  f"is not used by --method {args.method} on the digital loop")
+    if args.method == "gamma":
+        return _cmd_gamma(args)
+    _cmd_moore_penrose(args)
+
+
+def _cmd_gamma(args) -> None:
+    """``--method gamma``: gamma(n) on Phi and the continuous gamma(n) applied to it."""
+    from hybrid_opt.design.digital_gamma import digital_optimal_gamma, to_json
+
+    if args.gamma is not None or args.desired not in (None, "combined"):
+        raise DesignError("--method gamma optimises gamma of --desired combined (5.111); "
+                          "drop --gamma/--desired")
+    delta = 0.025 if args.delta is None else args.delta
+    check_delta(delta)
+    ns = parse_spec("0.1:0.9:9" if args.n is None else args.n, "--n")
+    kes = parse_spec("0,100,1000" if args.ke is None else args.ke, "--ke")
+    validate_inputs(delta=delta, n=ns, k_e=kes)
+    if ns.size > 64 or kes.size > 16:
+        raise SpecError("--method gamma on the digital loop: at most 64 --n and 16 --ke values")
+    r = digital_optimal_gamma(args.model, delta=delta, n=ns, k_e=kes,
+                              sample_time=args.sample_time,
+                              delay=0.0 if args.delay is None else args.delay,
+                              preset=args.preset, **parse_set(args.set))
+    doc = to_json(r)
+    text = json.dumps(doc, indent=1, allow_nan=False)
+    _plot(args, doc)
+    if args.json is not None:
+        emit_text(text, args.json)
+        return
+    print(f"T_s={r.sample_time:g} s delay={r.delay:g} s delta={r.delta:g} s; rho(Phi) max "
+          f"over k_e {', '.join(f'{k:g}' for k in r.k_e)}")
+    print(f"{'n':>6} | {'gamma':>8} {'rho':>9} {'tracking':>10} | continuous applied: "
+          f"{'gamma':>8} {'rho':>9} {'tracking':>10}")
+    for p in doc["points"]:
+        d, c = p["digital"], p["continuous_applied"]
+        flag = "" if d["feasible"] else "  (no gamma meets rho <= 1 - margin)"
+        print(f"{p['n']:6.3g} | {d['gamma']:8.4f} {d['spectral_radius']:9.5g} "
+              f"{d['tracking']:10.4g} | {'':20}{c['gamma']:8.4f} {c['spectral_radius']:9.5g} "
+              f"{c['tracking']:10.4g}{flag}")
+
+
+def _plot(args, doc: dict, x: str = "n") -> None:
+    """``--plot FILE``: :func:`hybrid_opt.figures.digital_design_figures.digital_design_figure`
+    (its folder checked in cmd_design), written after the computation."""
+    if getattr(args, "plot", None) is None:
+        return
+    from hybrid_opt.figures import save_figure
+    from hybrid_opt.figures.digital_design_figures import digital_design_figure
+
+    save_figure(digital_design_figure(doc, x), args.plot)
+
+
+def _cmd_moore_penrose(args) -> None:
+    """``--method moore-penrose``: K_h on Phi at each point of the grid."""
+    from hybrid_opt.design.digital_gain import digital_moore_penrose_gain
+    from hybrid_opt.progress import track
+
     if getattr(args, "plot", None) is not None:
         raise DesignError("--plot is not drawn for the digital design; use --json")
     delta = 0.05 if args.delta is None else args.delta
