@@ -85,7 +85,7 @@ from symbolic.numeric import resolve
 
 __all__ = ["LiftedInputError", "LiftedMap", "Schedule", "lifted_map", "schedule",
            "sampled_rho", "sampled_rho_grid", "SampledLoop", "sampled_loop", "step_matrices",
-           "period_map", "loop_rho", "MAX_STATE"]
+           "period_map", "loop_rho", "MAX_STATE", "memory_limit"]
 
 #: longest loop state (plant + reference + 2 held + d measurement vectors) accepted
 MAX_STATE = 3000
@@ -177,7 +177,9 @@ def state_size(laws: ModelLaws, delay: int) -> int:
     return laws.nz + laws.nw + 2 + delay * (laws.nz + 1)
 
 
-def _memory_limit() -> int:
+def memory_limit() -> int:
+    """Bytes a computation may hold at once: half the available memory (at least 64 MiB;
+    8 GiB assumed where the system does not tell)."""
     try:
         avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
     except (ValueError, OSError, AttributeError):
@@ -193,7 +195,7 @@ def check_size(laws: ModelLaws, delay: int, points: int = 1) -> None:
     """
     N = state_size(laws, delay)
     need = 10 * 8 * N * N
-    limit = _memory_limit()
+    limit = memory_limit()
     if N > MAX_STATE or need > limit:
         raise LiftedInputError(
             f"delay of {delay} samples makes the loop state {N} long: its maps need about "

@@ -48,7 +48,7 @@ from hybrid_opt.lifted import (
     step_stack_columns,
     stiffness_arg,
 )
-from hybrid_opt.stability import spectral_radius
+from hybrid_opt.stability import spectral_radius, stable_intervals
 from symbolic.presets import get_preset
 
 __all__ = ["margins", "Margins", "DELAY_CAP", "KP_RANGE"]
@@ -147,18 +147,7 @@ def _gain_crossings(lp: SampledLoop, fixed: set[str], k_e, sch, kp_range, per_de
             roots.append(float(scipy.optimize.brentq(f, grid[j], grid[j + 1],
                                                      xtol=grid[j] * 1e-14, rtol=1e-12,
                                                      maxiter=200)))
-    state = bool(g[0] < 0)
-    start, intervals, critical = lo, [], None
-    for r in roots:
-        if state:
-            intervals.append([start, r])
-            if critical is None:
-                critical = r
-        else:
-            start = r
-        state = not state
-    if state:
-        intervals.append([start, hi])
+    intervals, critical = stable_intervals(roots, lo, hi, bool(g[0] < 0))
     largest = intervals[-1][1] if intervals else None
     return roots, intervals, critical, largest
 

@@ -38,6 +38,7 @@ from symbolic.errors import HybridOptError
 
 __all__ = [
     "spectral_radius",
+    "stable_intervals",
     "stability_map",
     "max_real_part",
     "boundary",
@@ -470,12 +471,18 @@ def _boundary_one(ctx: Loop, delta: float, n: float, grid: np.ndarray, band: flo
                                   maxiter=500)
         roots.append(float(r))
     roots = sorted(set(roots))
-    lo, hi = float(grid[0]), float(grid[-1])
-    stable_lo = g[0] < 0
-    intervals = []
-    state = stable_lo
-    start = lo
-    critical = None
+    intervals, critical = stable_intervals(roots, float(grid[0]), float(grid[-1]),
+                                           bool(g[0] < 0))
+    return Boundary(n, roots, critical, intervals)
+
+
+def stable_intervals(roots, lo: float, hi: float,
+                     stable_lo: bool) -> tuple[list[list[float]], float | None]:
+    """The stable intervals of ``[lo, hi]`` cut at the sorted ``rho = 1`` crossings
+    ``roots`` (stable at ``lo`` iff ``stable_lo``) and the first stable-to-unstable
+    crossing (None if there is none)."""
+    intervals: list[list[float]] = []
+    state, start, critical = stable_lo, lo, None
     for r in roots:
         if state:
             intervals.append([start, r])
@@ -486,4 +493,4 @@ def _boundary_one(ctx: Loop, delta: float, n: float, grid: np.ndarray, band: flo
         state = not state
     if state:
         intervals.append([start, hi])
-    return Boundary(n, roots, critical, intervals)
+    return intervals, critical

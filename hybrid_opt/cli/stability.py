@@ -11,7 +11,6 @@ import csv
 import io
 import json
 import math
-import os
 
 import numpy as np
 
@@ -25,7 +24,7 @@ from hybrid_opt.cli._args import (
 )
 from hybrid_opt.cli._io import emit_text
 from hybrid_opt.cli.robot import add_robot_arguments, arm_params
-from hybrid_opt.lifted import check_size, sampled_stability_map, schedule
+from hybrid_opt.lifted import check_size, memory_limit, sampled_stability_map, schedule
 from hybrid_opt.lifted import sampled_loop as lifted_loop
 from hybrid_opt.loop import Loop, loop
 from hybrid_opt.monodromy import validate_inputs
@@ -36,14 +35,6 @@ __all__ = ["add_parsers", "cmd_stability", "cmd_boundary"]
 
 #: bytes per grid point held at once (parameters, A_dis of up to 4 x 4, eigenvalues, JSON)
 _BYTES_PER_POINT = 600
-
-
-def _memory_limit() -> int:
-    try:
-        avail = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):
-        avail = 8 << 30
-    return max(int(avail) // 2, 64 << 20)
 
 
 def _echo(values: dict) -> dict:
@@ -124,7 +115,7 @@ def cmd_stability(args) -> None:
         raise SpecError("--plot draws an (n, k_e) map and needs --ke")
     points = ns.size * kes.size
     need = points * _BYTES_PER_POINT
-    limit = _memory_limit()
+    limit = memory_limit()
     if need > limit:
         raise SpecError(f"grid of {ns.size} x {kes.size} = {points} points would need about "
                         f"{need / 2**30:.1f} GiB; the limit is {limit / 2**30:.1f} GiB")

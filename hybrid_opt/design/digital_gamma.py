@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from hybrid_opt.design._common import DesignError, context, point_matrices
+from hybrid_opt.design._common import context, point_matrices
 from hybrid_opt.design.digital_gain import closed_phi, lifted_gain_structure, phi_gain
 from hybrid_opt.design.gamma import (
     DEFAULT_KE,
@@ -48,6 +48,7 @@ from hybrid_opt.design.gamma import (
     GammaProblem,
     GammaSolveError,
     fit_gamma,
+    gamma_inputs,
     optimal_gamma,
     optimise_gamma,
     with_function,
@@ -55,7 +56,6 @@ from hybrid_opt.design.gamma import (
 from hybrid_opt.design.moore_penrose import moore_penrose_gain
 from hybrid_opt.design.nlp import tracking_error
 from hybrid_opt.lifted import schedule
-from hybrid_opt.monodromy import validate_inputs
 
 __all__ = ["DigitalGamma", "digital_gamma_problem", "digital_optimal_gamma", "loop_initial",
            "penalty_coordinates",            "to_json"]
@@ -197,14 +197,7 @@ def digital_optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=D
         Invalid inputs (an ``n`` with no admittance sample, a model other than
         ``flexible-1dof-pd``).
     """
-    ctx = context(model, preset, dict(params))
-    if ctx.model_id != "flexible-1dof-pd":
-        raise DesignError("optimal gamma (5.111) is defined for flexible-1dof-pd only")
-    ns = np.atleast_1d(np.asarray(n, dtype=float)).reshape(-1)
-    kes = tuple(float(v) for v in np.atleast_1d(np.asarray(k_e, dtype=float)).reshape(-1))
-    if ns.size == 0 or not kes:
-        raise DesignError("n and k_e must not be empty")
-    validate_inputs(delta=delta, n=ns, k_e=np.array(kes))
+    ctx, ns, kes = gamma_inputs(model, preset, dict(params), delta, n, k_e)
     nu = np.array([schedule(delta, v, sample_time, delay).n for v in ns])
     bound = 1.0 - margin
     cont = optimal_gamma(model, delta=delta, n=nu, k_e=kes, preset=preset, periods=periods,

@@ -73,8 +73,9 @@ from hybrid_opt.executor import run_map
 from hybrid_opt.monodromy import validate_inputs
 
 __all__ = ["GammaSolveError", "OptimalGamma", "GammaProblem", "gamma_problem",
-           "optimal_gamma", "optimise_gamma", "fit_gamma", "fit_law", "with_function",
-           "tracking_error", "DEFAULT_N", "DEFAULT_KE", "DEFAULT_X0", "SCAN_POINTS"]
+           "optimal_gamma", "optimise_gamma", "gamma_inputs", "fit_gamma", "fit_law",
+           "with_function", "tracking_error", "DEFAULT_N", "DEFAULT_KE", "DEFAULT_X0",
+           "SCAN_POINTS"]
 
 DEFAULT_N = tuple(round(0.1 * i, 10) for i in range(1, 10))
 DEFAULT_KE = (0.0, 100.0, 1000.0)
@@ -312,6 +313,21 @@ def fit_gamma(probs, gammas, degree, bound, options) -> np.ndarray:
                   "the smooth gamma(n) fit")
 
 
+def gamma_inputs(model, preset: str | None, params: dict, delta: float, n,
+                 k_e) -> tuple:
+    """``(ctx, n array, k_e tuple)`` of the gamma designs, checked (``flexible-1dof-pd``,
+    non-empty grids, valid values)."""
+    ctx = context(model, preset, params)
+    if ctx.model_id != "flexible-1dof-pd":
+        raise DesignError("optimal gamma (5.111) is defined for flexible-1dof-pd only")
+    ns = np.atleast_1d(np.asarray(n, dtype=float)).reshape(-1)
+    kes = tuple(float(v) for v in np.atleast_1d(np.asarray(k_e, dtype=float)).reshape(-1))
+    if ns.size == 0 or not kes:
+        raise DesignError("n and k_e must not be empty")
+    validate_inputs(delta=delta, n=ns, k_e=np.array(kes))
+    return ctx, ns, kes
+
+
 def optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=DEFAULT_N,
                   k_e=DEFAULT_KE, preset: str | None = None, periods: int = 20,
                   weight: float = 1e-4, margin: float = 0.01, degree: int = 3,
@@ -357,14 +373,7 @@ def optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=DEFAULT_N
     DesignError, hybrid_opt.monodromy.StabilityInputError
         Invalid inputs.
     """
-    ctx = context(model, preset, params)
-    if ctx.model_id != "flexible-1dof-pd":
-        raise DesignError("optimal gamma (5.111) is defined for flexible-1dof-pd only")
-    ns = np.atleast_1d(np.asarray(n, dtype=float)).reshape(-1)
-    kes = tuple(float(v) for v in np.atleast_1d(np.asarray(k_e, dtype=float)).reshape(-1))
-    if ns.size == 0 or not kes:
-        raise DesignError("n and k_e must not be empty")
-    validate_inputs(delta=delta, n=ns, k_e=np.array(kes))
+    ctx, ns, kes = gamma_inputs(model, preset, params, delta, n, k_e)
     if not (isinstance(periods, int | np.integer) and periods >= 1):
         raise DesignError(f"periods must be an integer >= 1, got {periods!r}")
     if not (0.0 <= margin < 1.0) or not (weight >= 0.0) or int(degree) < 0:

@@ -29,6 +29,7 @@ from hybrid_opt import regions
 from hybrid_opt.digital_maps import critical_delay_map, gain_delay_map
 from hybrid_opt.figures import save_figure, subplots
 from hybrid_opt.figures.stability_figures import (
+    COLOURS,
     DELTAS_2_3,
     DELTAS_2_4,
     KE_FAST,
@@ -65,7 +66,6 @@ KP_POINTS = {False: 161, True: 21}
 GAIN_DELAYS = {False: tuple(range(0, 11)), True: (0, 1, 2, 3)}
 
 _MODEL, _PRESET = "rigid-1dof", "2.33"
-_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 
 CAPTIONS = {
     "2.3-digital": (
@@ -148,7 +148,7 @@ def _boundary_figure(num: str, deltas, out_path, fast: bool):
     fig, axes = subplots(1, len(DELAYS), figsize=(5.0 * len(DELAYS), 4.6), sharey=True)
     for ax, t in zip(axes, DELAYS, strict=True):
         handles = []
-        for d, c in zip(deltas, _COLOURS, strict=False):
+        for d, c in zip(deltas, COLOURS, strict=False):
             ax.contour(n, ke, maps["continuous"][d].T, levels=[1.0], colors=[c],
                        linewidths=0.9, linestyles="--")
             r = maps["sampled"][(d, t)]

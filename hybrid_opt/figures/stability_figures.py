@@ -43,7 +43,7 @@ from hybrid_opt.figures import save_figure, subplots
 from hybrid_opt.stability import boundary, stability_map
 
 __all__ = ["FIGURES", "CAPTIONS", "fig_2_3", "fig_2_4", "fig_3_1", "fig_3_2", "fig_3_3",
-           "KE_LO", "KE_HI", "admittance_limit"]
+           "KE_LO", "KE_HI", "admittance_limit", "COLOURS"]
 
 #: plotted k_e range in N/m; below ~1e3 N/m every map is stable, so 1e2 keeps a margin
 KE_LO, KE_HI = 1e2, 1e7
@@ -66,7 +66,8 @@ KE_SPLIT_3_3 = 35000.0
 _SWITCHED = "rigid-1dof"
 _CONVEX = "rigid-1dof-convex"
 _GREY = ListedColormap(["0.62", "white"])  # index 0 unstable (grey), 1 stable (white)
-_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+#: line colours of the per-delta boundaries (Figs 2.3, 2.4 and their digital versions)
+COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 
 CAPTIONS = {
     "2.3": (
@@ -160,7 +161,7 @@ def _boundary_figure(num: str, deltas, out_path, fast: bool):
     adm = admittance_limit("2.33")
     fig, ax = subplots(figsize=(7.0, 5.2))
     handles = []
-    for d, c in zip(deltas, _COLOURS, strict=False):
+    for d, c in zip(deltas, COLOURS, strict=False):
         ax.contour(n, ke, maps[d].T, levels=[1.0], colors=[c], linewidths=1.2)
         handles.append(Line2D([], [], color=c, label=f"$\\delta$ = {d * 1e3:.0f} ms"))
     if adm is not None:
