@@ -52,7 +52,7 @@ from hybrid_opt.lifted import (
 )
 
 __all__ = ["DigitalGain", "digital_moore_penrose_gain", "lifted_gain_structure", "phi_gain",
-           "closed_phi"]
+           "closed_phi", "phi_tracking"]
 
 #: relative size of the rank-one residual of ``R(e_j) - R_0`` accepted
 RANK_ONE_TOL = 1e-8
@@ -166,7 +166,9 @@ def closed_phi(st: dict, K) -> np.ndarray:
     return phi[np.ix_(act, act)]
 
 
-def _tracking(st: dict, W, A_d, K) -> float:
+def phi_tracking(st: dict, W, A_d, K) -> float:
+    """The one-period tracking error of ``Phi(K)`` relative to ``|W A_d T E_z|_F`` (module
+    doc) on the active loop states."""
     act, nz = st["active"], st["T"].shape[1]
     TEz = st["T"] @ np.eye(st["phi0"].shape[0])[:nz]
     phi = st["phi0"] + np.outer(st["g"], np.ravel(K) @ st["L"])
@@ -227,6 +229,6 @@ def digital_moore_penrose_gain(model, *, delta: float, n: float, k_e: float,
         delay=sch.delay * sch.sample_time, gamma=cont.gamma, K_h=K, K_continuous=kc,
         rho_digital=rho(K), rho_continuous_design=rho(kc), rho_open=rho(np.zeros_like(K)),
         rho_continuous_closed=float(cont.spectral_radius_closed),
-        tracking_digital=_tracking(st, W, A_d, K),
-        tracking_continuous_design=_tracking(st, W, A_d, kc),
-        tracking_open=_tracking(st, W, A_d, np.zeros_like(K)))
+        tracking_digital=phi_tracking(st, W, A_d, K),
+        tracking_continuous_design=phi_tracking(st, W, A_d, kc),
+        tracking_open=phi_tracking(st, W, A_d, np.zeros_like(K)))
