@@ -63,7 +63,8 @@ from hybrid_opt.design.measured_reset import (
 from hybrid_opt.design.moore_penrose import to_switch_gain
 
 __all__ = ["THESIS_KPA", "KpaSolveError", "KpaDesign", "KpaObjective", "optimal_kpa",
-           "linear_rho", "switch_kh", "to_json", "export_kpa_reset"]
+           "linear_rho", "switch_kh", "to_json", "export_kpa_reset", "refine_scan",
+           "LINEAR_MODEL", "DEFAULT_BOUNDS", "DEFAULT_ENVIRONMENTS"]
 
 #: hand-picked values of the K_pa sweeps, Figs 6.5, 6.7, 6.12, 6.14 (n = 1, delta = 25 ms)
 THESIS_KPA = (0.005, 0.0, -0.001, -0.002, -0.003, -0.004, -0.005)
@@ -149,11 +150,13 @@ class KpaObjective:
     ``q = 0``, step to 10 deg, sampled controller ``dt = 0.5 ms``) with ``K_h`` and
     ``u_p = K_pa tau_ext`` (6.20); the ideal runs are computed once.  ``K_h`` is passed to
     the simulator as is, so it must be the switch-time gain (:func:`switch_kh`; equal to
-    the design's ``K_h`` at ``n = 1``).
+    the design's ``K_h`` at ``n = 1``).  ``sample_time`` and ``delay`` set the controller's
+    sampling and sensor delay (default the design's ``dt``, no delay).
     """
 
     def __init__(self, *, n: float, delta: float, environments: dict, K_h, duration: float,
-                 preset: str, overrides: dict | None = None) -> None:
+                 preset: str, overrides: dict | None = None, sample_time: float = DT,
+                 delay: float = 0.0) -> None:
         self.K_h = tuple(float(v) for v in np.ravel(K_h))
         self.environments = dict(environments)
         self.calls = 0
@@ -161,7 +164,8 @@ class KpaObjective:
         self._ideal = {}
         for name, k_e in self.environments.items():
             c = dict(n=n, delta=delta, k_e=float(k_e), duration=duration, dt=DT,
-                     sample_time=DT, preset=preset, overrides=overrides or None,
+                     sample_time=sample_time, delay=delay, preset=preset,
+                     overrides=overrides or None,
                      x0=STEP, x_init=0.0, on_diverge="truncate", metrics=False,
                      environment="surface", surface=0.0)
             self._common[name] = c
@@ -205,8 +209,8 @@ def _bracket(grid: np.ndarray, vals: np.ndarray) -> tuple[int, float, float]:
     return i, float(grid[max(i - 1, 0)]), float(grid[min(i + 1, grid.size - 1)])
 
 
-def _refine(J: Callable[[float], float], grid: np.ndarray, vals: np.ndarray,
-            points: int) -> tuple[float, float, dict, dict]:
+def refine_scan(J: Callable[[float], float], grid: np.ndarray, vals: np.ndarray,
+                points: int) -> tuple[float, float, dict, dict]:
     """A dense scan of the coarse bracket, then bounded Brent in the dense bracket; the
     best point seen wins (the objective is jagged at small scales: module docstring)."""
     i, a, b = _bracket(grid, vals)
@@ -295,7 +299,7 @@ def optimal_kpa(*, desired: str = "passive", gamma: float | None = None, n: floa
     vals = np.array([obj(float(v), scale)[0] for v in grid])
     if not np.any(np.isfinite(vals)):
         raise KpaSolveError(f"every K_pa in [{lo:g}, {hi:g}] diverges in simulation")
-    k_opt, J_opt, info, dense = _refine(lambda v: obj(v, scale)[0], grid, vals, scan_points)
+    k_opt, J_opt, info, dense = refine_scan(lambda v: obj(v, scale)[0], grid, vals, scan_points)
     info["simulations"] = obj.calls * len(environments)
 
     def entry(v: float) -> dict:
