@@ -1,6 +1,9 @@
-"""``hybrid-opt design MODEL --method moore-penrose|gamma --sample-time T_S [--delay T_D]``:
-the design on the digital loop's lifted map Phi (:mod:`hybrid_opt.design.digital_gain`,
-:mod:`hybrid_opt.design.digital_gamma`), beside the continuous design applied to it."""
+"""``hybrid-opt design MODEL --method moore-penrose|gamma|kpa|robust --sample-time T_S
+[--delay T_D]``: the design on the digital loop's lifted map Phi
+(:mod:`hybrid_opt.design.digital_gain`, ``digital_gamma``, ``digital_kpa``,
+``digital_robust``), beside the continuous design applied to it (JSON: ``points``, each
+with ``digital`` and ``continuous_applied``, both with ``spectral_radius`` and
+``tracking``)."""
 
 from __future__ import annotations
 
@@ -18,7 +21,7 @@ MAX_POINTS = 2000
 
 
 #: the methods designed on the digital loop's Phi with --sample-time/--delay
-DIGITAL_METHODS = ("moore-penrose", "gamma")
+DIGITAL_METHODS = ("moore-penrose", "gamma", "kpa", "robust")
 
 
 def cmd_digital(args) -> None:
@@ -31,13 +34,91 @@ def cmd_digital(args) -> None:
                         "controller samples")
     if not args.sample_time > 0:
         raise SpecError(f"--sample-time must be > 0 (s), got {args.sample_time:g}")
-    refuse_unused(args, ("u_max", "ke_range", "gain", "samples", "seed", "kpa_range", "dt",
-                         "export_c", "scheduler", "workers", "cells", "ke_error",
-                         "cell_points", "certify"),
+    own = {"kpa": ("kpa_range",), "robust": ("ke_range",)}.get(args.method, ())
+    refuse_unused(args, tuple(k for k in ("u_max", "ke_range", "gain", "samples", "seed",
+                                          "kpa_range", "dt", "export_c", "scheduler",
+                                          "workers", "cells", "ke_error", "cell_points",
+                                          "certify", "objective", "n_bounds",
+                                          "delta_bounds") if k not in own),
                   f"is not used by --method {args.method} on the digital loop")
-    if args.method == "gamma":
-        return _cmd_gamma(args)
-    _cmd_moore_penrose(args)
+    {"gamma": _cmd_gamma, "kpa": _cmd_kpa, "robust": _cmd_robust,
+     "moore-penrose": _cmd_moore_penrose}[args.method](args)
+
+
+def _delay(args) -> float:
+    return 0.0 if args.delay is None else args.delay
+
+
+def _emit(args, doc: dict, lines: list[str], x: str = "n") -> None:
+    text = json.dumps(doc, indent=1, allow_nan=False)
+    _plot(args, doc, x)
+    if args.json is not None:
+        emit_text(text, args.json)
+        return
+    print("\n".join(lines))
+
+
+def _compare(label: str, d: dict, c: dict) -> list[str]:
+    def tr(v):
+        return "diverges" if v is None else f"{v:.4g}"
+    return [f"  {label:<26} rho(Phi) {d['spectral_radius']:<10.5g} tracking "
+            f"{tr(d['tracking'])}",
+            f"  {'continuous design on Phi':<26} rho(Phi) {c['spectral_radius']:<10.5g} "
+            f"tracking {tr(c['tracking'])}"]
+
+
+def _cmd_kpa(args) -> None:
+    """``lwr-joint --method kpa``: K_pa on Phi and the continuous K_pa applied to it."""
+    from hybrid_opt.cli.design.kpa import kpa_inputs
+    from hybrid_opt.design.digital_kpa import digital_kpa
+
+    r = digital_kpa(**kpa_inputs(args), sample_time=args.sample_time, delay=_delay(args))
+    d, c = r.digital, r.continuous_applied
+    doc = {"model": "lwr-joint", "method": "kpa", "analysis": "sampled", **r.to_dict(),
+           "points": [{"n": r.n, "digital": d, "continuous_applied": c}]}
+    _emit(args, doc, [f"lwr-joint K_pa on Phi ({r.desired}, n={r.n:g}, T_s={r.sample_time:g}"
+                      f" s, delay {r.delay:g} s): K_pa = {d['k_pa']:+.5g} (continuous "
+                      f"{c['k_pa']:+.5g})",
+                      *_compare("designed on Phi", d, c)])
+
+
+def _cmd_robust(args) -> None:
+    """``--method robust``: the widest stable k_e range on Phi and the continuous robust
+    gain applied to it."""
+    from hybrid_opt.cli._args import parse_pair
+    from hybrid_opt.design.digital_robust import digital_robust_range
+
+    delta = 0.05 if args.delta is None else args.delta
+    check_delta(delta)
+    ns = parse_spec("0.5" if args.n is None else args.n, "--n")
+    if ns.size != 1:
+        raise SpecError("--method robust on the digital loop takes one --n value")
+    lo, cap = (0.0, 1e6) if args.ke_range is None else parse_pair(args.ke_range, "--ke-range")
+    if lo != 0.0:
+        raise SpecError("--ke-range for --method robust is 0:CAP (the interval starts at "
+                        "k_e = 0)")
+    ke = parse_spec("0" if args.ke is None else args.ke, "--ke")
+    if ke.size != 1:
+        raise SpecError("--ke: one nominal stiffness for --method robust on the digital loop")
+    validate_inputs(delta=delta, n=ns, k_e=ke)
+    r = digital_robust_range(args.model, delta=delta, n=float(ns[0]),
+                             sample_time=args.sample_time, delay=_delay(args),
+                             preset=args.preset, ke_cap=cap, desired=args.desired,
+                             k_nominal=float(ke[0]), **parse_set(args.set))
+    row = r.to_dict()
+    d = {"K_h": r.K_h, "k_max": r.k_max_digital, "spectral_radius": r.rho_digital,
+         "tracking": r.tracking_digital}
+    c = {"K_h": r.K_continuous, "k_max": r.k_max_continuous_design,
+         "spectral_radius": r.rho_continuous_design, "tracking": r.tracking_continuous_design,
+         "k_max_continuous_loop": r.k_max_continuous_loop}
+    doc = {"method": "robust", "analysis": "sampled", **row,
+           "points": [{"n": r.n, "digital": d, "continuous_applied": c}]}
+    _emit(args, doc, [f"{r.model} robust range on Phi (n={r.n:g}, T_s={r.sample_time:g} s, "
+                      f"delay {r.delay:g} s): stable k_e in [0, {r.k_max_digital:.6g}] N/m; "
+                      f"continuous gain on Phi [0, {r.k_max_continuous_design:.6g}] (on "
+                      f"A_dis [0, {r.k_max_continuous_loop:.6g}])",
+                      *_compare("designed on Phi", d, c),
+                      "  (rho: the largest rho(Phi) on [0, k_max of the digital design])"])
 
 
 def _cmd_gamma(args) -> None:
@@ -92,8 +173,6 @@ def _cmd_moore_penrose(args) -> None:
     from hybrid_opt.design.digital_gain import digital_moore_penrose_gain
     from hybrid_opt.progress import track
 
-    if getattr(args, "plot", None) is not None:
-        raise DesignError("--plot is not drawn for the digital design; use --json")
     delta = 0.05 if args.delta is None else args.delta
     check_delta(delta)
     ns = parse_spec("0.5" if args.n is None else args.n, "--n")
@@ -112,8 +191,18 @@ def _cmd_moore_penrose(args) -> None:
             for nv, kv in track(points, "design digital moore-penrose")]
     head = {"method": "moore-penrose", "analysis": "sampled"}
     doc = {**head, **rows[0]} if len(rows) == 1 else [{**head, **r} for r in rows]
+    text = json.dumps(doc, indent=1, allow_nan=False)
+    _plot(args, {"model": rows[0]["model"], "method": "moore-penrose", "delta": delta,
+                 "sample_time": rows[0]["sample_time"], "delay": rows[0]["delay"],
+                 "points": [{"n": r["n"], "k_e": r["k_e"],
+                             "digital": {"spectral_radius": r["rho_digital"],
+                                         "tracking": r["tracking_digital"]},
+                             "continuous_applied": {
+                                 "spectral_radius": r["rho_continuous_design"],
+                                 "tracking": r["tracking_continuous_design"]}}
+                            for r in rows]}, "k_e" if kes.size > 1 else "n")
     if args.json is not None:
-        emit_text(json.dumps(doc, indent=1, allow_nan=False), args.json)
+        emit_text(text, args.json)
         return
     for r in rows[:50]:
         k = ", ".join(f"{v:.6g}" for v in r["K_h"])

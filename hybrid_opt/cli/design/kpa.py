@@ -21,7 +21,7 @@ from hybrid_opt.design.kpa import (
 )
 from hybrid_opt.figures.design_figures import plot_kpa
 
-__all__ = ["cmd_kpa"]
+__all__ = ["cmd_kpa", "kpa_inputs"]
 
 
 def _line(label: str, e: dict) -> str:
@@ -31,8 +31,9 @@ def _line(label: str, e: dict) -> str:
             f"  rho_linear {rho}")
 
 
-def cmd_kpa(args) -> None:
-    """``hybrid-opt design lwr-joint --method kpa``: the NLP, JSON, plot and C export."""
+def kpa_inputs(args) -> dict:
+    """The checked keywords of :func:`hybrid_opt.design.optimal_kpa` from the command line
+    (shared with the design on the digital loop)."""
     if args.model != SIM_MODEL:
         raise DesignError(f"--method kpa designs K_pa (6.20) for {SIM_MODEL} (chapter 6); "
                           f"got {args.model}")
@@ -55,6 +56,20 @@ def cmd_kpa(args) -> None:
     kpa_range = getattr(args, "kpa_range", None)
     bounds = DEFAULT_BOUNDS if kpa_range is None else parse_bounds(kpa_range, "--kpa-range",
                                                                    DesignError)
+    params = parse_set(args.set)
+    for k in params:
+        if k in ("D_m", "g_0", "q_0"):
+            raise DesignError(f"--set {k}: not a parameter of the linear design model "
+                              f"{LINEAR_MODEL}")
+    return dict(desired=desired, gamma=args.gamma, n=n, delta=delta, environments=envs,
+                bounds=bounds, preset=args.preset or "6.5", **params)
+
+
+def cmd_kpa(args) -> None:
+    """``hybrid-opt design lwr-joint --method kpa``: the NLP, JSON, plot and C export."""
+    kw = kpa_inputs(args)
+    params = {k: v for k, v in kw.items() if k not in (
+        "desired", "gamma", "n", "delta", "environments", "bounds", "preset")}
     export = getattr(args, "export_c", None)
     if export is not None:
         ex = Path(export)
@@ -64,13 +79,7 @@ def cmd_kpa(args) -> None:
     dt = 0.0005 if dt is None else float(dt)
     if not (math.isfinite(dt) and dt > 0):
         raise DesignError(f"--dt must be a finite number > 0, got {dt:g}")
-    params = parse_set(args.set)
-    for k in params:
-        if k in ("D_m", "g_0", "q_0"):
-            raise DesignError(f"--set {k}: not a parameter of the linear design model "
-                              f"{LINEAR_MODEL}")
-    r = optimal_kpa(desired=desired, gamma=args.gamma, n=n, delta=delta, environments=envs,
-                    bounds=bounds, preset=args.preset or "6.5", **params)
+    r = optimal_kpa(**kw)
     doc = to_json(r)
     if export is not None:
         files = export_kpa_reset(r, export, dt=dt, **params)
