@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from hybrid_opt.design._common import context, point_matrices
+from hybrid_opt.design._common import DesignError, context, point_matrices
 from hybrid_opt.design.digital_gain import closed_phi, lifted_gain_structure, phi_gain
 from hybrid_opt.design.gamma import (
     DEFAULT_KE,
@@ -173,7 +173,7 @@ def digital_optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=D
                           k_e=DEFAULT_KE, sample_time: float, delay: float = 0.0,
                           preset: str | None = None, periods: int = 20, weight: float = 1e-4,
                           margin: float = 0.01, degree: int = 3, ipopt: dict | None = None,
-                          **params) -> DigitalGamma:
+                          continuous=None, **params) -> DigitalGamma:
     """Optimal ``gamma`` of (5.111) per ``n`` on the digital loop's ``Phi`` (module doc).
 
     Parameters
@@ -183,6 +183,9 @@ def digital_optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=D
         to whole samples, :func:`hybrid_opt.lifted.schedule`; both designs use that ``n``).
     sample_time, delay : float
         The digital loop (s; the delay a whole number of samples).
+    continuous : hybrid_opt.design.gamma.OptimalGamma, optional
+        The continuous design on the whole-sample ``n`` and the same ``k_e`` if already
+        computed (default: computed here with the same settings).
 
     Returns
     -------
@@ -200,9 +203,13 @@ def digital_optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=D
     ctx, ns, kes = gamma_inputs(model, preset, dict(params), delta, n, k_e)
     nu = np.array([schedule(delta, v, sample_time, delay).n for v in ns])
     bound = 1.0 - margin
-    cont = optimal_gamma(model, delta=delta, n=nu, k_e=kes, preset=preset, periods=periods,
-                         weight=weight, margin=margin, degree=degree, ipopt=ipopt,
-                         executor="serial", **params)
+    cont = continuous or optimal_gamma(model, delta=delta, n=nu, k_e=kes, preset=preset,
+                                       periods=periods, weight=weight, margin=margin,
+                                       degree=degree, ipopt=ipopt, executor="serial",
+                                       **params)
+    if not (np.allclose(cont.n, nu) and tuple(cont.k_e) == kes):
+        raise DesignError(f"continuous: a gamma design on n = {nu.tolist()} and k_e = "
+                          f"{list(kes)} is needed")
     rows, probs, gam, reasons = [], [], [], []
     for i, v in enumerate(nu):
         prob, sts = digital_gamma_problem(model, delta=delta, n=v, k_e=kes,
