@@ -4,8 +4,9 @@
 ``text``, ``columns``, ``rows``, ``figure``, ``findings``, ``status``) plus ``points``:
 the structured facts per thesis simulation figure of 2.8 and 5.1.6 (2 ms sensor delay in
 the thesis), computed with :func:`hybrid_opt.margins.margins` at 1 kHz; and ``claims``:
-the digital stability figures' structured ``findings``. One figure that the thesis's
-setting cannot reproduce is redrawn with
+the digital stability figures' structured ``findings``; ``designs``: each design on the
+digital loop beside the continuous one (:mod:`hybrid_opt.report_digital_design`). One
+figure that the thesis's setting cannot reproduce is redrawn with
 :func:`hybrid_opt.figures.simulation_figures.redraw` at a ``K_p`` inside the largest
 stable gain at 2 ms. Every number is computed here; nothing is parsed from captions.
 """
@@ -15,6 +16,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from hybrid_opt.margins import margins
+from hybrid_opt.report_digital_design import design_subsection
 
 __all__ = ["digital_section", "CONVENTION", "POINTS", "SAMPLE_TIME", "THESIS_DELAY"]
 
@@ -150,8 +152,9 @@ def digital_section(out_dir: Path, fast: bool, figures: list[dict] | None = None
                  + (", ".join(redrawn["diverged"]) or "none") + ".")
     for c in claims:
         text += f" Fig. {c['figure']}: {c.get('measured', '')}"
+    designs = design_subsection(fast)  # item 4: the designs on Phi
     return {"id": "digital", "title": "The controller as it runs", "status": "ok",
-            "text": text, "figure": figure,
+            "text": text, "figure": figure, "designs": designs,
             "columns": ["figures", "model", "n", "k_e (N/m)", "rho continuous",
                         "rho(Phi) 1 kHz, 2 ms", "critical delay (ms)",
                         "largest stable K_p at 2 ms (N/m)", "verdict"],

@@ -117,6 +117,9 @@ def render_markdown(data: dict) -> str:
     if data.get("digital"):  # the controller as it runs (issue 11)
         L += ["## The controller as it runs", ""] + _md_studies([data["digital"]])[4:]
         L += [f"- {_md(t)}" for t in data["digital"].get("findings", [])] + [""]
+        if data["digital"].get("designs"):
+            L += _md_studies([data["digital"]["designs"]])[2:]
+            L += [f"- {_md(t)}" for t in data["digital"]["designs"]["findings"]] + [""]
     L += _md_studies(data.get("studies", []))
     L += _md_disagreements(data["disagreements"])
     return "\n".join(L).rstrip() + "\n"
@@ -235,6 +238,9 @@ def render_html(data: dict) -> str:
         H += ['<h2 id="study-digital">The controller as it runs</h2>']
         H += _html_studies([data["digital"]])[2:]
         H += [f"<p>{_e(t)}</p>" for t in data["digital"].get("findings", [])]
+        if data["digital"].get("designs"):
+            H += _html_studies([data["digital"]["designs"]])[1:]
+            H += [f"<p>{_e(t)}</p>" for t in data["digital"]["designs"]["findings"]]
     H += _html_studies(data.get("studies", []))
     H += _html_disagreements(data["disagreements"])
     H += ["</body>", "</html>"]

@@ -195,7 +195,9 @@ def digital_optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=D
     Raises
     ------
     GammaSolveError
-        No ``n`` has a feasible ``gamma`` on ``Phi`` (or the continuous design fails).
+        The continuous design fails (an ``n`` where no ``gamma`` meets the bound on ``Phi``
+        is a row with ``feasible`` false and its ``reason``; with none feasible there is no
+        fit).
     DesignError, hybrid_opt.lifted.LiftedInputError
         Invalid inputs (an ``n`` with no admittance sample, a model other than
         ``flexible-1dof-pd``).
@@ -232,11 +234,9 @@ def digital_optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=D
         probs.append(prob)
         gam.append(g)
         reasons.append(why)
-    ok = [r is None for r in reasons]
-    if not any(ok):
-        raise GammaSolveError(f"no n has a feasible gamma on the digital loop ({reasons[0]})")
+    ok = [r is None for r in reasons]  # no feasible n: no fit, every row flagged
     coef = fit_gamma([p for p, k in zip(probs, ok, strict=True) if k],
-                     np.array(gam)[ok], degree, bound, ipopt)
+                     np.array(gam)[ok], degree, bound, ipopt) if any(ok) else np.zeros(0)
 
     def col(key):
         return np.array([r[key] for r in rows])
