@@ -22,7 +22,7 @@ DELAYS = (0.0, 0.001, 0.002)
 MP_CASE = {"model": "rigid-1dof-pd", "preset": "3.26", "delta": 0.05, "n": 0.5, "k_e": 100.0}
 ROBUST_CASE = {"model": "rigid-1dof-pd", "preset": "3.26", "delta": 0.05, "n": 0.5,
                "ke_cap": 1e6, "points": {True: 4, False: 9}}
-GAMMA_CASE = {"model": "flexible-1dof-pd", "preset": "5.58", "delta": 0.025, "n": 0.5,
+GAMMA_CASE = {"model": "flexible-1dof-pd", "preset": "5.58", "delta": 0.025, "n": 0.6,
               "k_e": (0.0, 100.0, 1000.0)}
 KPA_CASE = {"preset": "6.5", "delta": 0.025, "n": 1.0, "desired": "passive"}
 

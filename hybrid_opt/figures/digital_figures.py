@@ -42,7 +42,7 @@ from hybrid_opt.figures.stability_figures import (
 from hybrid_opt.stability import stability_map
 
 __all__ = ["FIGURES", "CAPTIONS", "SAMPLE_TIME", "DELAYS", "POINT_2_34", "fig_2_3_digital",
-           "fig_2_4_digital", "fig_delay_map", "fig_gain_delay_map"]
+           "fig_2_4_digital", "fig_delay_map", "fig_gain_delay_map", "whole_sample_edges"]
 
 #: controller sample time (s): 1 kHz, the LWR / Franka / iiwa rate
 SAMPLE_TIME = 0.001
@@ -213,6 +213,27 @@ def fig_2_3_digital(out_path, *, fast: bool = False) -> dict:
             "facts": facts, "findings": _findings("2.3-digital", measured)}
 
 
+def whole_sample_edges(deltas, delay: float, ke) -> np.ndarray:
+    """``n_edge(k_e)`` per delta (rows): the largest n with ``[0, n]`` stable on the digital
+    loop, over the whole-sample ``n = k / P`` of ``delta = P T_s`` (the only n the loop
+    runs: exact in n, no n-grid resolution), -inf where n = 0 is unstable. The per-sample
+    maps do not depend on delta or n: built once per ``k_e``
+    (:func:`hybrid_opt.lifted.step_stack`)."""
+    from hybrid_opt import lifted
+
+    lp = lifted.sampled_loop(_MODEL, _PRESET)
+    d = lifted.delay_samples(delay, SAMPLE_TIME)
+    steps = lifted.step_stack(lp, list(np.asarray(ke, dtype=float)), SAMPLE_TIME, d)
+    out = []
+    for delta in deltas:
+        P = round(delta / SAMPLE_TIME)
+        ns = np.arange(P + 1) / P
+        st = np.array([lifted.loop_rho(lifted.period_map(*steps, sch), lp.laws, d, sch)
+                       for sch in (lifted.schedule(delta, v, SAMPLE_TIME, delay) for v in ns)])
+        out.append(regions.n_edge(st < 1, ns))
+    return np.array(out)
+
+
 def fig_2_4_digital(out_path, *, fast: bool = False) -> dict:
     """Fig. 2.4 redrawn for the digital loop: does a larger delta reach a larger n_edge?
 
@@ -232,23 +253,44 @@ def fig_2_4_digital(out_path, *, fast: bool = False) -> dict:
     maps, fig = _boundary_figure("2.4", deltas, out_path, fast)
     n, ke = maps["n"], maps["k_e"]
     cont, samp = _fractions(maps, deltas)
-    lead = {}
+    kes = maps["k_e_sampled"]
+    lead, where, example = {}, {}, {}
     for t in DELAYS:
-        edges = np.array([regions.n_edge(maps["sampled"][(d, t)] < 1, maps["n_sampled"])
-                          for d in deltas])
+        edges = whole_sample_edges(DELTAS_2_4, t, kes)
         ref = edges[0]
         which = ~np.isinf(ref) & (edges[1:].max(axis=0) > ref)
         lead[_ms(t)] = float(which.mean())
+        where[_ms(t)] = [float(kes[which].min()), float(kes[which].max())] if which.any() \
+            else None
+        if which.any():
+            j = int(np.flatnonzero(which)[0])
+            i = int(np.argmax(edges[1:, j])) + 1
+            example[_ms(t)] = {"k_e": float(kes[j]), "delta_s": DELTAS_2_4[i],
+                               "n_edge": float(edges[i, j]), "n_edge_10ms": float(ref[j])}
     facts = {"model": _MODEL, "preset": _PRESET, "sample_time": SAMPLE_TIME,
              "delays_s": list(DELAYS), "deltas_s": list(deltas),
              "stable_fraction_continuous": cont, "stable_fraction_sampled": samp,
              "fraction_of_ke_where_smallest_delta_not_largest_n": lead,
+             "ke_range_where_smallest_delta_not_largest_n": where, "example": example,
+             "n_edge_grid": "the whole-sample n = k/P of each delta (exact in n)",
+             "n_edge_deltas_s": list(DELTAS_2_4),
+             "n_edge_ke_points": int(kes.size),
              "grid": [int(n.size), int(ke.size)],
              "grid_sampled": [int(maps["n_sampled"].size), int(maps["k_e_sampled"].size)]}
-    measured = ("Measured share of the k_e grid where a larger delta reaches a larger n_edge "
-                "than 10 ms, sampled at 1 kHz: "
-                + ", ".join(f"delay {t} {v:.1%}" for t, v in lead.items())
-                + "; stable fractions (10 ms): continuous "
+    parts = []
+    for t, v in lead.items():
+        e = example.get(t)
+        parts.append(f"delay {t} {v:.1%}" + (
+            f" (k_e {where[t][0]:.3g}-{where[t][1]:.3g} N/m; e.g. at {e['k_e']:.3g} N/m "
+            f"n_edge {e['n_edge']:.3g} for {e['delta_s'] * 1e3:.0f} ms against "
+            f"{e['n_edge_10ms']:.3g} for 10 ms)" if e else ""))
+    grid = (f"measured on {kes.size} k_e values ({KE_LO:g}-{KE_HI:g} N/m) with the whole-sample "
+            "n of each delta, so exact in n, comparing delta = "
+            + ", ".join(f"{d * 1e3:.0f}" for d in DELTAS_2_4) + " ms"
+            + (" (the --fast figure draws 10 and 40 ms only)" if fast else ""))
+    measured = (f"Share of the k_e grid where a larger delta reaches a larger n_edge than 10 "
+                f"ms at 1 kHz, {grid}: " + "; ".join(parts)
+                + ". Stable fractions (10 ms): continuous "
                 f"{cont[_ms(deltas[0])]:.3f}, sampled "
                 + ", ".join(f"delay {t} {fr[_ms(deltas[0])]:.3f}" for t, fr in samp.items())
                 + ".")
