@@ -8,7 +8,7 @@ import pytest
 
 from hybrid_opt.digital_maps import critical_delay_map, gain_delay_map
 from hybrid_opt.report import valid_ids
-from hybrid_opt.stability import spectral_radius
+from hybrid_opt.stability import spectral_radius, stability_map
 
 TS = 0.001
 
@@ -73,3 +73,23 @@ def test_figures_facts(tmp_path):
     fr = r["facts"]["stable_fraction_sampled"]
     assert fr["2ms"]["10ms"] < fr["0ms"]["10ms"] <= r["facts"]["stable_fraction_continuous"][
         "10ms"]
+
+
+def test_whole_sample_edges_fig_2_4_claim():
+    """n_edge on the whole-sample n (the Fig. 2.4 digital measure) against stability_map on
+    the same n; with 2 ms delay 20 ms reaches a larger n_edge than 10 ms near 4e3 N/m (the
+    claim of 2.7 on the digital loop), with no delay 10 ms is outermost there."""
+    from hybrid_opt import regions
+    from hybrid_opt.figures.digital_figures import whole_sample_edges
+
+    ke = np.array([3.5e3, 4.5e3])
+    e2 = whole_sample_edges((0.01, 0.02), 0.002, ke)
+    for i, d in enumerate((0.01, 0.02)):
+        P = round(d / TS)
+        ns = np.arange(P + 1) / P
+        r = stability_map("rigid-1dof", delta=d, n=ns, k_e=ke, preset="2.33", sample_time=TS,
+                          delay=0.002)
+        assert np.array_equal(regions.n_edge(r < 1, ns), e2[i])
+    assert np.all(e2[1] > e2[0])
+    e0 = whole_sample_edges((0.01, 0.02), 0.0, ke)
+    assert np.all(e0[1] <= e0[0])
