@@ -3,7 +3,9 @@
 The notebooks are jupytext percent-format sources (``# %%`` cells), read with
 ``jupytext.read``. Kernel ``python3``, at most 300 s per cell, working directory the
 notebooks folder. Nothing is skipped: a missing kernel or a missing notebook is a failure
-with a message.
+with a message. ``ch4_panda.py`` needs the optional ``[robots]`` extra (the 130 MB
+example-robot-data wheel, never a test dependency): ``tests/test_panda_notebook.py``
+executes it where the extra is installed.
 """
 
 from __future__ import annotations
@@ -18,7 +20,8 @@ from nbclient import NotebookClient
 NB_DIR = Path(__file__).resolve().parents[1] / "notebooks"
 EXPECTED = ("ch2_rigid_1dof.py", "ch3_preliminary.py", "ch4_ndof.py", "ch5_flexible.py",
             "ch6_lwr.py")
-NOTEBOOKS = sorted(set(EXPECTED) | {p.name for p in NB_DIR.glob("ch*.py")})
+OWN_TEST = {"ch4_panda.py"}  # executed by tests/test_panda_notebook.py (needs [robots])
+NOTEBOOKS = sorted((set(EXPECTED) | {p.name for p in NB_DIR.glob("ch*.py")}) - OWN_TEST)
 KERNEL = "python3"
 CELL_TIMEOUT = 300
 
