@@ -158,6 +158,11 @@ def design_subsection(fast: bool) -> dict:
                 f"Phi {p['digital']['spectral_radius']:.3g}."
                 for p in points if p["continuous_applied"]["spectral_radius"] >= 1
                 > p["digital"]["spectral_radius"]]
+    findings += [f"Design on the digital loop ({p['design']}, {p['model']}, 1 kHz, "
+                 f"{p['delay'] * 1e3:g} ms): no {p['design']} design on Phi is stable - the "
+                 f"best reaches rho {p['digital']['spectral_radius']:.3g} (the continuous "
+                 f"design applied: {p['continuous_applied']['spectral_radius']:.3g})."
+                 for p in points if p["digital"]["spectral_radius"] >= 1]
     findings += [f"Design on the digital loop failed: {f}" for f in failed]
     text = ("Each design computed on Phi (the gain the controller applies at its reset "
             "sample to the delayed measurements) beside the continuous design applied to the "

@@ -186,3 +186,21 @@ def test_cli_moore_penrose_plot_and_json(tmp_path, capsys):
     assert png.stat().st_size > 1000
     r = json.loads(js.read_text())
     assert r["analysis"] == "sampled" and r["rho_digital"] <= r["rho_continuous_design"]
+
+
+def test_report_design_rows_fast():
+    """The report's design facts (--fast: Moore-Penrose at 1 kHz, 0/1/2 ms) are the design's
+    own numbers, structured per delay."""
+    from hybrid_opt.design.digital_gain import digital_moore_penrose_gain
+    from hybrid_opt.report_digital_design import DELAYS, MP_CASE, design_subsection
+
+    sec = design_subsection(True)
+    assert sec["status"] == "ok" and len(sec["points"]) == len(DELAYS) == len(sec["rows"])
+    p = sec["points"][2]
+    assert p["design"] == "moore-penrose" and p["delay"] == 0.002
+    c = MP_CASE
+    r = digital_moore_penrose_gain(c["model"], delta=c["delta"], n=c["n"], k_e=c["k_e"],
+                                   sample_time=1e-3, delay=0.002, preset=c["preset"])
+    assert p["digital"]["spectral_radius"] == r.rho_digital
+    assert p["continuous_applied"]["tracking"] == r.tracking_continuous_design
+    assert p["digital"]["spectral_radius"] <= p["continuous_applied"]["spectral_radius"]

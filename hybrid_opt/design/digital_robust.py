@@ -30,7 +30,7 @@ digital range is never the narrower one.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -40,7 +40,12 @@ from hybrid_opt.design.digital_gain import closed_phi, lifted_gain_structure, ph
 from hybrid_opt.design.moore_penrose import switch_gain
 from hybrid_opt.design.nlp import ROBUST_IPOPT, ipopt_options, log_root_norm, solve_checked
 from hybrid_opt.design.robust import robust_range
-from hybrid_opt.design.robust.model import SQUARINGS, RobustSolveError, first_crossing
+from hybrid_opt.design.robust.model import (
+    SQUARINGS,
+    RobustSolveError,
+    bisect_levels,
+    first_crossing,
+)
 from hybrid_opt.lifted import sampled_loop, sampled_rho_grid, schedule
 
 __all__ = ["DigitalRobust", "digital_robust_range", "DIGITAL_POINTS"]
@@ -83,9 +88,6 @@ class DigitalRobust:
     kept_continuous: bool
     solver: dict
     settings: dict
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 def _structures(model, preset, params, delta, n, sample_time, delay, kes) -> list:
@@ -200,16 +202,7 @@ def digital_robust_range(model="rigid-1dof-pd", *, delta: float = 0.05, n: float
                     "status": status["return_status"]})
         return (z, status) if ok else (None, None)
 
-    lo, hi, best, best_st, z_lo, L = 0, int(points) + 1, None, None, Kc, int(points)
-    while True:
-        z, st_ = level(L, z_lo)
-        if z is not None:
-            lo, best, best_st, z_lo = L, z, st_, z
-        else:
-            hi = L
-        if hi - lo <= 1:
-            break
-        L = (lo + hi) // 2
+    lo, _, best, best_st = bisect_levels(level, int(points), Kc)
 
     def k_max_of(Kv) -> float:
         return first_crossing(lambda k: _rho_grid(model, preset, params, Kv, delta, nu,

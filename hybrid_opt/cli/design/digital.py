@@ -8,6 +8,7 @@ with ``digital`` and ``continuous_applied``, both with ``spectral_radius`` and
 from __future__ import annotations
 
 import json
+from dataclasses import asdict
 
 from hybrid_opt.cli._args import SpecError, check_delta, parse_set, parse_spec, refuse_unused
 from hybrid_opt.cli._io import emit_text
@@ -105,7 +106,7 @@ def _cmd_robust(args) -> None:
                              sample_time=args.sample_time, delay=_delay(args),
                              preset=args.preset, ke_cap=cap, desired=args.desired,
                              k_nominal=float(ke[0]), **parse_set(args.set))
-    row = r.to_dict()
+    row = asdict(r)
     d = {"K_h": r.K_h, "k_max": r.k_max_digital, "spectral_radius": r.rho_digital,
          "tracking": r.tracking_digital}
     c = {"K_h": r.K_continuous, "k_max": r.k_max_continuous_design,

@@ -27,8 +27,8 @@ from hybrid_opt.loop import as_loop, model_id_of
 from hybrid_opt.monodromy import period_function
 
 __all__ = ["RobustSolveError", "RobustModel", "first_crossing", "period_variables",
-           "decode_period", "solve_delta", "SQUARINGS", "POINTS", "VERIFY_POINTS", "TINY", "REFINE",
-           "EXCHANGE_ROUNDS"]
+           "decode_period", "solve_delta", "bisect_levels", "SQUARINGS", "POINTS",
+           "VERIFY_POINTS", "TINY", "REFINE", "EXCHANGE_ROUNDS"]
 
 #: squarings of the surrogate ``|A^P|_F^(1/P)`` (``P = 1024``: excess ``c^(1/1024)``)
 SQUARINGS = 10
@@ -208,6 +208,24 @@ def first_crossing(rho_of, lo: float, hi: float, points: int = 400,
         else:
             a = m
     return a
+
+
+def bisect_levels(level, points: int, z0) -> tuple[int, int, object, object]:
+    """Bisection on the level ``L`` of a range design: ``level(L, z_start)`` returns
+    ``(z, status)`` for a verified design stable on the first ``L`` grid points or ``(None,
+    None)``; feasibility is monotone (nested constraint sets). Returns ``(lo, hi, best,
+    best_status)``: the largest feasible level ``lo`` (0: none) and the smallest infeasible
+    one ``hi`` (``points + 1``: none), each solve warm-started from the last feasible."""
+    lo, hi, best, best_st, z_lo, L = 0, int(points) + 1, None, None, z0, int(points)
+    while True:
+        z, st = level(L, z_lo)
+        if z is not None:
+            lo, best, best_st, z_lo = L, z, st, z
+        else:
+            hi = L
+        if hi - lo <= 1:
+            return lo, hi, best, best_st
+        L = (lo + hi) // 2
 
 
 def _solve(x, f, g, x0, lbx, ubx, lbg, ubg, options, what: str) -> tuple[np.ndarray, dict]:

@@ -16,6 +16,7 @@ from hybrid_opt.design.robust.model import (
     VERIFY_POINTS,
     RobustModel,
     RobustSolveError,
+    bisect_levels,
     decode_period,
     first_crossing,
     period_variables,
@@ -143,18 +144,7 @@ def range_task(s: RobustSettings, n_start: float,
             extra += [float(fine[i]) for i in idx]
         return None, None
 
-    lo, hi, best, best_st = 0, points + 1, None, None
-    z_lo = np.array(z0, dtype=float)
-    L = points
-    while True:  # bisection on the level: feasibility is monotone (nested constraint sets)
-        z, st = level(L, z_lo)
-        if z is not None:
-            lo, best, best_st, z_lo = L, z, st, z
-        else:
-            hi = L
-        if hi - lo <= 1:
-            break
-        L = (lo + hi) // 2
+    lo, hi, best, best_st = bisect_levels(level, points, np.array(z0, dtype=float))
     if best is None:
         raise RobustSolveError(f"{m.model_id}: no design from n={n_start:g} keeps rho <= "
                                f"{1 - margin:g} even at k_e = 0 (every solve failed or was "
