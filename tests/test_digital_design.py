@@ -165,7 +165,7 @@ def test_tracking_error_output_rows_default():
 
 @pytest.mark.parametrize("argv, msg", [
     (["rigid-1dof-pd", "--method", "eigen-match", "--sample-time", "0.001"],
-     "are for --method moore-penrose, gamma, kpa, robust"),
+     "are for --method moore-penrose, gamma, kpa, robust and schedule"),
     (["rigid-1dof-pd", "--method", "robust", "--sample-time", "0.001", "--kpa-range", "0:1"],
      "--kpa-range is not used by --method robust"),
     (["rigid-1dof-pd", "--method", "robust", "--sample-time", "0.001", "--n", "0.2,0.5"],

@@ -132,5 +132,5 @@ def test_cli_design_sampled(capsys):
         code = main(["design", MODEL, "--method", "moore-penrose", "--preset", PRESET, *argv])
         err = capsys.readouterr().err
         assert code == 2 and msg in err and len(err.strip().splitlines()) == 1, err
-    code = main(["design", MODEL, "--method", "gamma", "--sample-time", "0.001"])
-    assert code == 2 and "--method schedule" in capsys.readouterr().err
+    code = main(["design", MODEL, "--method", "eigen-match", "--sample-time", "0.001"])
+    assert code == 2 and "gamma, kpa, robust and schedule" in capsys.readouterr().err

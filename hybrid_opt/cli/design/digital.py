@@ -29,7 +29,8 @@ def cmd_digital(args) -> None:
     """The design of ``--method`` on Phi beside the continuous design applied to it."""
     if args.method not in DIGITAL_METHODS:
         raise DesignError("--sample-time/--delay (design on the digital loop) are for "
-                          f"--method {', '.join(DIGITAL_METHODS)}, not {args.method}")
+                          f"--method {', '.join(DIGITAL_METHODS)} and schedule, not "
+                          f"{args.method}")
     if args.sample_time is None:
         raise SpecError("--delay needs --sample-time: the delay is a whole number of "
                         "controller samples")
