@@ -51,7 +51,8 @@ from hybrid_opt.lifted import (
     stiffness_arg,
 )
 
-__all__ = ["DigitalGain", "digital_moore_penrose_gain", "lifted_gain_structure"]
+__all__ = ["DigitalGain", "digital_moore_penrose_gain", "lifted_gain_structure", "phi_gain",
+           "closed_phi", "phi_tracking"]
 
 #: relative size of the rank-one residual of ``R(e_j) - R_0`` accepted
 RANK_ONE_TOL = 1e-8
@@ -142,11 +143,12 @@ def lifted_gain_structure(model, *, delta: float, n: float, k_e: float, sample_t
          - np.array(lp.laws.states_i(z - h * np.eye(nz)[k], p), dtype=float).ravel()) / (2 * h)
         for k in range(nz)])
     return {"phi0": phi0, "g": g, "L": L, "T": T, "schedule": sch, "loop": lp, "k_e": ke,
-            "active": active_states(lp.laws, d, sch)}
+            "active": active_states(lp.laws, d, sch), "A_imp": Ai}
 
 
-def _gain(st: dict, W: np.ndarray, A_d: np.ndarray) -> tuple[np.ndarray, float, float]:
-    """``(K, tracking_open, target_norm)`` minimising ``|G K L - D|_F`` (module doc)."""
+def phi_gain(st: dict, W: np.ndarray, A_d: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """``(K, tracking_open, target_norm)`` minimising ``|G K L - D|_F`` (module doc) on the
+    structure ``st`` of :func:`lifted_gain_structure`."""
     act, nz = st["active"], st["T"].shape[1]
     TEz = st["T"] @ np.eye(st["phi0"].shape[0])[:nz]
     G = (W @ TEz @ st["g"]).reshape(-1, 1)
@@ -157,7 +159,16 @@ def _gain(st: dict, W: np.ndarray, A_d: np.ndarray) -> tuple[np.ndarray, float, 
     return K.reshape(1, -1), float(np.linalg.norm(D)) / norm, norm
 
 
-def _tracking(st: dict, W, A_d, K) -> float:
+def closed_phi(st: dict, K) -> np.ndarray:
+    """``Phi(K) = Phi_0 + g K L`` restricted to the active loop states (module doc)."""
+    act = st["active"]
+    phi = st["phi0"] + np.outer(st["g"], np.ravel(K) @ st["L"])
+    return phi[np.ix_(act, act)]
+
+
+def phi_tracking(st: dict, W, A_d, K) -> float:
+    """The one-period tracking error of ``Phi(K)`` relative to ``|W A_d T E_z|_F`` (module
+    doc) on the active loop states."""
     act, nz = st["active"], st["T"].shape[1]
     TEz = st["T"] @ np.eye(st["phi0"].shape[0])[:nz]
     phi = st["phi0"] + np.outer(st["g"], np.ravel(K) @ st["L"])
@@ -201,7 +212,7 @@ def digital_moore_penrose_gain(model, *, delta: float, n: float, k_e: float,
     for des, w in parts:
         m = point_matrices(ctx, des, delta=delta, n=sch.n, k_e=ke)
         if w > 0:
-            Kp, _, _ = _gain(st, m["W"], m["A_d"])
+            Kp, _, _ = phi_gain(st, m["W"], m["A_d"])
             K = K + w * Kp
         track_w.append((m["W"], m["A_d"]))
     W, A_d = track_w[-1] if desired != "combined" else track_w[0]
@@ -218,6 +229,6 @@ def digital_moore_penrose_gain(model, *, delta: float, n: float, k_e: float,
         delay=sch.delay * sch.sample_time, gamma=cont.gamma, K_h=K, K_continuous=kc,
         rho_digital=rho(K), rho_continuous_design=rho(kc), rho_open=rho(np.zeros_like(K)),
         rho_continuous_closed=float(cont.spectral_radius_closed),
-        tracking_digital=_tracking(st, W, A_d, K),
-        tracking_continuous_design=_tracking(st, W, A_d, kc),
-        tracking_open=_tracking(st, W, A_d, np.zeros_like(K)))
+        tracking_digital=phi_tracking(st, W, A_d, K),
+        tracking_continuous_design=phi_tracking(st, W, A_d, kc),
+        tracking_open=phi_tracking(st, W, A_d, np.zeros_like(K)))

@@ -1,37 +1,180 @@
-"""``hybrid-opt design MODEL --method moore-penrose --sample-time T_S [--delay T_D]``: the
-Moore-Penrose K_h designed on the digital loop's lifted map Phi
-(:mod:`hybrid_opt.design.digital_gain`), beside the continuous design applied to it."""
+"""``hybrid-opt design MODEL --method moore-penrose|gamma|kpa|robust --sample-time T_S
+[--delay T_D]``: the design on the digital loop's lifted map Phi
+(:mod:`hybrid_opt.design.digital_gain`, ``digital_gamma``, ``digital_kpa``,
+``digital_robust``), beside the continuous design applied to it (JSON: ``points``, each
+with ``digital`` and ``continuous_applied``, both with ``spectral_radius`` and
+``tracking``)."""
 
 from __future__ import annotations
 
 import json
+from dataclasses import asdict
 
-from hybrid_opt.cli._args import SpecError, check_delta, parse_set, parse_spec
+from hybrid_opt.cli._args import SpecError, check_delta, parse_set, parse_spec, refuse_unused
 from hybrid_opt.cli._io import emit_text
 from hybrid_opt.design import DesignError
 from hybrid_opt.monodromy import validate_inputs
 
-__all__ = ["cmd_digital", "MAX_POINTS"]
+__all__ = ["cmd_digital", "MAX_POINTS", "DIGITAL_METHODS"]
 
 #: largest number of digital design points per run
 MAX_POINTS = 2000
 
 
-def cmd_digital(args) -> None:
-    """K_h on Phi at each point of the ``--n`` x ``--ke`` grid (JSON: one object per point)."""
-    from hybrid_opt.design.digital_gain import digital_moore_penrose_gain
-    from hybrid_opt.progress import track
+#: the methods designed on the digital loop's Phi with --sample-time/--delay
+DIGITAL_METHODS = ("moore-penrose", "gamma", "kpa", "robust")
 
-    if args.method != "moore-penrose":
+
+def cmd_digital(args) -> None:
+    """The design of ``--method`` on Phi beside the continuous design applied to it."""
+    if args.method not in DIGITAL_METHODS:
         raise DesignError("--sample-time/--delay (design on the digital loop) are for "
-                          f"--method moore-penrose, not {args.method}")
+                          f"--method {', '.join(DIGITAL_METHODS)} and schedule, not "
+                          f"{args.method}")
     if args.sample_time is None:
         raise SpecError("--delay needs --sample-time: the delay is a whole number of "
                         "controller samples")
     if not args.sample_time > 0:
         raise SpecError(f"--sample-time must be > 0 (s), got {args.sample_time:g}")
-    if getattr(args, "plot", None) is not None:
-        raise DesignError("--plot is not drawn for the digital design; use --json")
+    own = {"kpa": ("kpa_range",), "robust": ("ke_range",)}.get(args.method, ())
+    refuse_unused(args, tuple(k for k in ("u_max", "ke_range", "gain", "samples", "seed",
+                                          "kpa_range", "dt", "export_c", "scheduler",
+                                          "workers", "cells", "ke_error", "cell_points",
+                                          "certify", "objective", "n_bounds",
+                                          "delta_bounds") if k not in own),
+                  f"is not used by --method {args.method} on the digital loop")
+    {"gamma": _cmd_gamma, "kpa": _cmd_kpa, "robust": _cmd_robust,
+     "moore-penrose": _cmd_moore_penrose}[args.method](args)
+
+
+def _delay(args) -> float:
+    return 0.0 if args.delay is None else args.delay
+
+
+def _emit(args, doc: dict, lines: list[str], x: str = "n") -> None:
+    text = json.dumps(doc, indent=1, allow_nan=False)
+    _plot(args, doc, x)
+    if args.json is not None:
+        emit_text(text, args.json)
+        return
+    print("\n".join(lines))
+
+
+def _compare(label: str, d: dict, c: dict) -> list[str]:
+    def tr(v):
+        return "diverges" if v is None else f"{v:.4g}"
+    return [f"  {label:<26} rho(Phi) {d['spectral_radius']:<10.5g} tracking "
+            f"{tr(d['tracking'])}",
+            f"  {'continuous design on Phi':<26} rho(Phi) {c['spectral_radius']:<10.5g} "
+            f"tracking {tr(c['tracking'])}"]
+
+
+def _cmd_kpa(args) -> None:
+    """``lwr-joint --method kpa``: K_pa on Phi and the continuous K_pa applied to it."""
+    from hybrid_opt.cli.design.kpa import kpa_inputs
+    from hybrid_opt.design.digital_kpa import digital_kpa
+
+    r = digital_kpa(**kpa_inputs(args), sample_time=args.sample_time, delay=_delay(args))
+    d, c = r.digital, r.continuous_applied
+    doc = {"model": "lwr-joint", "method": "kpa", "analysis": "sampled", **r.to_dict(),
+           "points": [{"n": r.n, "digital": d, "continuous_applied": c}]}
+    _emit(args, doc, [f"lwr-joint K_pa on Phi ({r.desired}, n={r.n:g}, T_s={r.sample_time:g}"
+                      f" s, delay {r.delay:g} s): K_pa = {d['k_pa']:+.5g} (continuous "
+                      f"{c['k_pa']:+.5g})",
+                      *_compare("designed on Phi", d, c)])
+
+
+def _cmd_robust(args) -> None:
+    """``--method robust``: the widest stable k_e range on Phi and the continuous robust
+    gain applied to it."""
+    from hybrid_opt.cli._args import parse_pair
+    from hybrid_opt.design.digital_robust import digital_robust_range
+
+    delta = 0.05 if args.delta is None else args.delta
+    check_delta(delta)
+    ns = parse_spec("0.5" if args.n is None else args.n, "--n")
+    if ns.size != 1:
+        raise SpecError("--method robust on the digital loop takes one --n value")
+    lo, cap = (0.0, 1e6) if args.ke_range is None else parse_pair(args.ke_range, "--ke-range")
+    if lo != 0.0:
+        raise SpecError("--ke-range for --method robust is 0:CAP (the interval starts at "
+                        "k_e = 0)")
+    ke = parse_spec("0" if args.ke is None else args.ke, "--ke")
+    if ke.size != 1:
+        raise SpecError("--ke: one nominal stiffness for --method robust on the digital loop")
+    validate_inputs(delta=delta, n=ns, k_e=ke)
+    r = digital_robust_range(args.model, delta=delta, n=float(ns[0]),
+                             sample_time=args.sample_time, delay=_delay(args),
+                             preset=args.preset, ke_cap=cap, desired=args.desired,
+                             k_nominal=float(ke[0]), **parse_set(args.set))
+    row = asdict(r)
+    d = {"K_h": r.K_h, "k_max": r.k_max_digital, "spectral_radius": r.rho_digital,
+         "tracking": r.tracking_digital}
+    c = {"K_h": r.K_continuous, "k_max": r.k_max_continuous_design,
+         "spectral_radius": r.rho_continuous_design, "tracking": r.tracking_continuous_design,
+         "k_max_continuous_loop": r.k_max_continuous_loop}
+    doc = {"method": "robust", "analysis": "sampled", **row,
+           "points": [{"n": r.n, "digital": d, "continuous_applied": c}]}
+    _emit(args, doc, [f"{r.model} robust range on Phi (n={r.n:g}, T_s={r.sample_time:g} s, "
+                      f"delay {r.delay:g} s): stable k_e in [0, {r.k_max_digital:.6g}] N/m; "
+                      f"continuous gain on Phi [0, {r.k_max_continuous_design:.6g}] (on "
+                      f"A_dis [0, {r.k_max_continuous_loop:.6g}])",
+                      *_compare("designed on Phi", d, c),
+                      "  (rho: the largest rho(Phi) on [0, k_max of the digital design])"])
+
+
+def _cmd_gamma(args) -> None:
+    """``--method gamma``: gamma(n) on Phi and the continuous gamma(n) applied to it."""
+    from hybrid_opt.design.digital_gamma import digital_optimal_gamma, to_json
+
+    if args.gamma is not None or args.desired not in (None, "combined"):
+        raise DesignError("--method gamma optimises gamma of --desired combined (5.111); "
+                          "drop --gamma/--desired")
+    delta = 0.025 if args.delta is None else args.delta
+    check_delta(delta)
+    ns = parse_spec("0.1:0.9:9" if args.n is None else args.n, "--n")
+    kes = parse_spec("0,100,1000" if args.ke is None else args.ke, "--ke")
+    validate_inputs(delta=delta, n=ns, k_e=kes)
+    if ns.size > 64 or kes.size > 16:
+        raise SpecError("--method gamma on the digital loop: at most 64 --n and 16 --ke values")
+    r = digital_optimal_gamma(args.model, delta=delta, n=ns, k_e=kes,
+                              sample_time=args.sample_time,
+                              delay=0.0 if args.delay is None else args.delay,
+                              preset=args.preset, **parse_set(args.set))
+    doc = to_json(r)
+    text = json.dumps(doc, indent=1, allow_nan=False)
+    _plot(args, doc)
+    if args.json is not None:
+        emit_text(text, args.json)
+        return
+    print(f"T_s={r.sample_time:g} s delay={r.delay:g} s delta={r.delta:g} s; rho(Phi) max "
+          f"over k_e {', '.join(f'{k:g}' for k in r.k_e)}")
+    print(f"{'n':>6} | {'gamma':>8} {'rho':>9} {'tracking':>10} | continuous applied: "
+          f"{'gamma':>8} {'rho':>9} {'tracking':>10}")
+    for p in doc["points"]:
+        d, c = p["digital"], p["continuous_applied"]
+        flag = "" if d["feasible"] else "  (no gamma meets rho <= 1 - margin)"
+        print(f"{p['n']:6.3g} | {d['gamma']:8.4f} {d['spectral_radius']:9.5g} "
+              f"{d['tracking']:10.4g} | {'':20}{c['gamma']:8.4f} {c['spectral_radius']:9.5g} "
+              f"{c['tracking']:10.4g}{flag}")
+
+
+def _plot(args, doc: dict, x: str = "n") -> None:
+    """``--plot FILE``: :func:`hybrid_opt.figures.digital_design_figures.digital_design_figure`
+    (its folder checked in cmd_design), written after the computation."""
+    if getattr(args, "plot", None) is None:
+        return
+    from hybrid_opt.figures import save_figure
+    from hybrid_opt.figures.digital_design_figures import digital_design_figure
+
+    save_figure(digital_design_figure(doc, x), args.plot)
+
+
+def _cmd_moore_penrose(args) -> None:
+    """``--method moore-penrose``: K_h on Phi at each point of the grid."""
+    from hybrid_opt.design.digital_gain import digital_moore_penrose_gain
+    from hybrid_opt.progress import track
+
     delta = 0.05 if args.delta is None else args.delta
     check_delta(delta)
     ns = parse_spec("0.5" if args.n is None else args.n, "--n")
@@ -50,8 +193,18 @@ def cmd_digital(args) -> None:
             for nv, kv in track(points, "design digital moore-penrose")]
     head = {"method": "moore-penrose", "analysis": "sampled"}
     doc = {**head, **rows[0]} if len(rows) == 1 else [{**head, **r} for r in rows]
+    text = json.dumps(doc, indent=1, allow_nan=False)
+    _plot(args, {"model": rows[0]["model"], "method": "moore-penrose", "delta": delta,
+                 "sample_time": rows[0]["sample_time"], "delay": rows[0]["delay"],
+                 "points": [{"n": r["n"], "k_e": r["k_e"],
+                             "digital": {"spectral_radius": r["rho_digital"],
+                                         "tracking": r["tracking_digital"]},
+                             "continuous_applied": {
+                                 "spectral_radius": r["rho_continuous_design"],
+                                 "tracking": r["tracking_continuous_design"]}}
+                            for r in rows]}, "k_e" if kes.size > 1 else "n")
     if args.json is not None:
-        emit_text(json.dumps(doc, indent=1, allow_nan=False), args.json)
+        emit_text(text, args.json)
         return
     for r in rows[:50]:
         k = ", ".join(f"{v:.6g}" for v in r["K_h"])
