@@ -171,6 +171,8 @@ def test_cli_lyapunov_urdf_certifies(urdf2, capsys):
      "use --method moore-penrose (frees edot_d, keeping (4.21)"),
     (["design", "rigid-ndof-linear", "--method", "moore-penrose", "--desired", "passive"],
      "the desired behaviour is the impedance (4.2)"),
+    (["design", "rigid-ndof-linear", "--method", "moore-penrose", "--plot", "{tmp}/k.png"],
+     "--plot is not available for the N-DOF Moore-Penrose design"),
     (["design", "rigid-ndof-linear", "--method", "bounded", "--u-max", "1"],
      "no free reset input"),
     (["design", "rigid-ndof-linear", "--method", "lyapunov", "--gain", "moore-penrose"],

@@ -59,6 +59,10 @@ def cmd_flexible_design(args) -> None:
             is not None:
         raise DesignError(f"--sample-time/--delay (the digital loop) are for the 1-DOF "
                           f"models, not {args.model}")
+    for flag in ("export_c", "plot"):
+        if getattr(args, flag, None) is not None:
+            raise DesignError(f"--{flag.replace('_', '-')} is not available for the N-DOF "
+                              f"Moore-Penrose design of {args.model} (use --json)")
     rigid = args.model == RIGID_MODEL
     if rigid and (args.desired not in (None, "rigid") or args.gamma is not None):
         raise DesignError(f"{args.model}: the desired behaviour is the impedance (4.2) "
