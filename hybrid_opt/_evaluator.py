@@ -216,9 +216,16 @@ def rho_from_vec(vecs: np.ndarray, k: int, fast: bool = True) -> np.ndarray:
     """Spectral radii of matrices given as columns of ``vec(A)`` (column-major), batched.
 
     For ``k = 4`` (and ``fast``) :func:`hybrid_opt.spectral.rho4_numpy` is used where its
-    error estimate is below :data:`RHO4_TOL`, ``numpy.linalg.eigvals`` elsewhere.
+    error estimate is below :data:`RHO4_TOL`, ``numpy.linalg.eigvals`` elsewhere.  A matrix
+    with a non-finite entry (the period map overflowed) has ``rho = inf``.
     """
     mats = vecs.T.reshape(-1, k, k).transpose(0, 2, 1)
+    finite = np.isfinite(mats).all(axis=(1, 2))
+    if not finite.all():  # the map overflowed (a huge delta * growth rate): rho is inf
+        rho = np.full(mats.shape[0], np.inf)
+        if finite.any():
+            rho[finite] = rho_from_vec(vecs[:, finite], k, fast)
+        return rho
     if k == 4 and fast and mats.shape[0]:
         rho, est = rho4_numpy(mats)
         bad = ~(est <= RHO4_TOL)

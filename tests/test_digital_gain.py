@@ -21,7 +21,7 @@ def _error(K, d, st) -> float:
     """One-period error of Phi(K) from lifted_map (not the affine formula)."""
     phi = lifted_map(MODEL, delta=DELTA, n=N, k_e=KE, sample_time=TS, delay=d * TS,
                      preset=PRESET, k_h=np.ravel(K)).phi
-    from hybrid_opt.design._common import context, point_matrices
+    from hybrid_opt.design.context import context, point_matrices
 
     m = point_matrices(context(MODEL, PRESET, {}), "rigid", delta=DELTA, n=st["schedule"].n,
                        k_e=KE)

@@ -9,7 +9,7 @@ import pytest
 import hybrid_opt
 from hybrid_opt.cli import main
 from hybrid_opt.design import DesignError, GammaSolveError
-from hybrid_opt.design._common import context
+from hybrid_opt.design.context import context
 from hybrid_opt.design.gamma import fit_law, gamma_problem
 
 NS = (0.3, 0.6)

@@ -14,7 +14,7 @@ from hybrid_opt.design import (
     robust_minimax,
     robust_range,
 )
-from hybrid_opt.design._common import context
+from hybrid_opt.design.context import context
 from hybrid_opt.design.robust import RobustModel as _Model
 from hybrid_opt.monodromy import period_function
 from hybrid_opt.stability import boundary

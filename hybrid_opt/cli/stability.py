@@ -150,8 +150,9 @@ def cmd_stability(args) -> None:
                           **params)
         for i, nv in enumerate(ns):
             for j, kv in enumerate(kes):
-                r = float(R[i, j])
-                rows.append({"n": float(nv), "k_e": float(kv), "spectral_radius": r,
+                r = float(R[i, j])  # an overflowing map is reported as null, unstable
+                rows.append({"n": float(nv), "k_e": float(kv),
+                             "spectral_radius": r if np.isfinite(r) else None,
                              "stable": bool(r < 1)})
     doc = {"model": args.model, "params": _echo(ctx.values), "delta": float(args.delta),
            **_analysis(None), "points": rows}

@@ -21,8 +21,8 @@
 * :func:`export_reset_c` - the online reset ``u_h + u_p`` as standalone C (CasADi codegen).
 """
 
-from hybrid_opt.design._common import DesignError
 from hybrid_opt.design.bounded import BoundedGain, bounded_gain
+from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.eigen_match import EigenMatchError, EigenMatchGain, eigen_match_gain
 from hybrid_opt.design.export_c import ExportError, export_reset_c
 from hybrid_opt.design.gamma import GammaSolveError, OptimalGamma, optimal_gamma

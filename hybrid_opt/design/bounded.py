@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hybrid_opt.design._common import DesignError, context, point_matrices, resolve_desired
+from hybrid_opt.design.context import DesignError, context, point_matrices, resolve_desired
 from hybrid_opt.design.moore_penrose import moore_penrose_gain
 from hybrid_opt.jsonable import float_list
 

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.context import DesignError
+from hybrid_opt.design.infeasible import finite_or_none, guarded, infeasible_row, require_feasible
 from hybrid_opt.design.lyapunov import PeriodMaps, lyapunov_certificate
 from hybrid_opt.design.robust import first_crossing
 from hybrid_opt.executor import run_map
@@ -40,14 +41,22 @@ class CertificateMap:
     k_cert: np.ndarray
     k_rho: np.ndarray
     params: dict
+    infeasible: tuple = ()  # rows of the n where the map could not be evaluated
 
     def to_dict(self) -> dict:
         """The JSON document of ``hybrid-opt design --method lyapunov --plot`` (lists of
-        floats; the CLI adds ``"method": "lyapunov"``)."""
-        return {"model": self.model, "delta": self.delta, "gain": self.gain,
-                "params": self.params, "n": self.n.tolist(), "k_cert": self.k_cert.tolist(),
-                "k_rho": self.k_rho.tolist(), "k_e": self.k_e.tolist(),
-                "rho": self.rho.tolist()}
+        floats, ``null`` where an ``n`` was infeasible, and then its ``infeasible`` rows;
+        the CLI adds ``"method": "lyapunov"``)."""
+        def fl(a):
+            return [finite_or_none(v) for v in a]
+
+        doc = {"model": self.model, "delta": self.delta, "gain": self.gain,
+               "params": self.params, "n": self.n.tolist(), "k_cert": fl(self.k_cert),
+               "k_rho": fl(self.k_rho), "k_e": self.k_e.tolist(),
+               "rho": [fl(row) for row in self.rho]}
+        if self.infeasible:
+            doc["infeasible"] = [dict(r) for r in self.infeasible]
+        return doc
 
 
 def _rho_row(model, preset, params, delta, n, kes, gain, hi) -> tuple[np.ndarray, float]:
@@ -107,6 +116,17 @@ def certificate_map(model, *, delta: float, n, ke_range=(10.0, 1e6), preset: str
         SDP grid per certificate (verified 10x finer), bisection steps, ``rho`` grid size.
     executor, scheduler, workers
         :func:`hybrid_opt.executor.run_map` (one task per ``n``).
+
+    Returns
+    -------
+    CertificateMap
+        An ``n`` whose map cannot be evaluated (it overflows) is a row of ``infeasible``
+        (its ``k_cert``, ``k_rho`` and ``rho`` are NaN).
+
+    Raises
+    ------
+    DesignError
+        Invalid input, or no ``n`` could be evaluated.
     """
     ns = np.atleast_1d(np.asarray(n, dtype=float)).reshape(-1)
     validate_inputs(delta=delta, n=ns)
@@ -126,11 +146,17 @@ def certificate_map(model, *, delta: float, n, ke_range=(10.0, 1e6), preset: str
               int(steps), kes) for v in ns]
     if len(tasks) == 1 and scheduler is None:
         executor = "serial"
-    out = run_map(_certificate_task, tasks, executor=executor, scheduler=scheduler,
-                  workers=workers, desc="certificate map")
-    rho = np.array([r for _, r, _ in out])
-    k_rho = np.array([k for _, _, k in out])
+    out = run_map(guarded, [(_certificate_task, *t) for t in tasks], executor=executor,
+                  scheduler=scheduler, workers=workers, desc="certificate map")
+    require_feasible([why for _, why, _ in out], "n of the certificate map could be evaluated")
+    nan = (np.nan, [np.nan] * kes.size, np.nan)  # an infeasible n: a row, not an abort
+    res = [nan if r is None else r for r, _, _ in out]
+    bad = tuple(infeasible_row(why, best, n=float(v))
+                for v, (_, why, best) in zip(ns, out, strict=True) if why is not None)
     kind = maps.kind if maps.kind != "given" else "fixed"
     return CertificateMap(model=maps.ctx.model_id, delta=float(delta), gain=kind, n=ns,
-                          k_e=kes, rho=rho, k_cert=np.array([k for k, _, _ in out]),
-                          k_rho=k_rho, params={k: float(v) for k, v in maps.ctx.values.items()})
+                          k_e=kes, rho=np.array([r for _, r, _ in res], dtype=float),
+                          k_cert=np.array([k for k, _, _ in res], dtype=float),
+                          k_rho=np.array([k for _, _, k in res], dtype=float),
+                          params={k: float(v) for k, v in maps.ctx.values.items()},
+                          infeasible=bad)

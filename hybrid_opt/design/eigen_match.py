@@ -29,7 +29,7 @@ import casadi as ca
 import numpy as np
 import scipy.optimize
 
-from hybrid_opt.design._common import DesignError, context, point_matrices, resolve_desired
+from hybrid_opt.design.context import DesignError, context, point_matrices, resolve_desired
 from hybrid_opt.jsonable import float_list
 
 __all__ = ["EigenMatchGain", "EigenMatchError", "eigen_match_gain", "ackermann",

@@ -35,7 +35,7 @@ import casadi as ca
 import numpy as np
 
 from hybrid_opt.codegen import find_compiler
-from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.context import DesignError
 
 __all__ = ["ExportError", "reset_functions", "export_reset_c", "build_harness", "run_harness",
            "write_export_folder"]

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.moore_penrose import least_squares_gain, to_switch_gain
 from hybrid_opt.matrix_models import matrix_model
 from hybrid_opt.monodromy import spectral_radius_of, validate_inputs

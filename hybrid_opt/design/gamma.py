@@ -60,7 +60,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from hybrid_opt.design._common import DesignError, context, point_matrices
+from hybrid_opt.design.context import DesignError, context, point_matrices
 from hybrid_opt.design.moore_penrose import gain_at_point
 from hybrid_opt.design.nlp import (
     GAMMA_IPOPT,
@@ -150,7 +150,8 @@ class GammaProblem:
 
 def gamma_problem(ctx, *, delta: float, n: float, k_e, periods: int = 20,
                   weight: float = 1e-4, x0=DEFAULT_X0) -> GammaProblem:
-    """Build :class:`GammaProblem` at one ``n`` (``ctx`` from :func:`_common.context`)."""
+    """Build :class:`GammaProblem` at one ``n`` (``ctx`` from
+    :func:`hybrid_opt.design.context.context`)."""
     x0 = np.asarray(x0, dtype=float).T
     A0s, dAs, K2s, dKs, k1s, Ad1s = [], [], [], [], [], []
     fixed = float(n) == 0.0

@@ -52,7 +52,7 @@ import scipy.linalg
 import scipy.optimize
 
 import hybrid_opt.simulate as sim
-from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.lwr_experiment import DT, STEP
 from hybrid_opt.design.measured_reset import (
     ResetKernels,

@@ -45,7 +45,7 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.moore_penrose import moore_penrose_gain
 from hybrid_opt.loop import as_loop
 from hybrid_opt.monodromy import period_function, validate_inputs
@@ -285,6 +285,10 @@ class PeriodMaps:
             if self.K.size != A.shape[0]:
                 raise DesignError(f"gain must have {A.shape[0]} entries (the state X_i)")
             A = A + np.outer(B, self.K)  # (3.60)
+        if not np.isfinite(A).all():
+            raise DesignError(f"n={self.n:g}, k_e={float(k_e):g}: the one-period map is not "
+                              f"finite (it overflows at delta={self.delta:g}); use a smaller "
+                              "delta")
         return A
 
 

@@ -67,7 +67,7 @@ import numpy as np
 import scipy.integrate
 import scipy.linalg
 
-from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.context import DesignError
 from hybrid_opt.loop import Loop
 from hybrid_opt.monodromy import validate_inputs
 from symbolic.models import check_model_id

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.context import DesignError
+from hybrid_opt.design.infeasible import finite_or_none, infeasible_row, require_feasible
 from hybrid_opt.executor import run_map
 from hybrid_opt.monodromy import validate_inputs
 from symbolic.models import NDOF, check_model_id, get_derived
@@ -51,13 +52,22 @@ class MonteCarloResult:
     stable_fraction: np.ndarray
     rho_mean: np.ndarray
     rho_max: np.ndarray
+    infeasible: tuple = ()  # rows of the points where some sample's rho is not finite
 
     def to_dict(self) -> dict:
-        return {"model": self.model, "params": self.params, "delta": self.delta,
-                "n": self.n.tolist(), "k_e": self.k_e.tolist(),
-                "stable_fraction": self.stable_fraction.tolist(),
-                "rho_mean": self.rho_mean.tolist(), "rho_max": self.rho_max.tolist(),
-                "samples": self.samples, "seed": self.seed, "spread": self.spread}
+        """JSON document; a non-finite ``rho_mean``/``rho_max`` is ``null`` and the
+        ``infeasible`` rows are listed when there are any."""
+        def grid(a):
+            return [[finite_or_none(v) for v in row] for row in np.asarray(a)]
+
+        doc = {"model": self.model, "params": self.params, "delta": self.delta,
+               "n": self.n.tolist(), "k_e": self.k_e.tolist(),
+               "stable_fraction": self.stable_fraction.tolist(),
+               "rho_mean": grid(self.rho_mean), "rho_max": grid(self.rho_max),
+               "samples": self.samples, "seed": self.seed, "spread": self.spread}
+        if self.infeasible:
+            doc["infeasible"] = [dict(r) for r in self.infeasible]
+        return doc
 
 
 def _samples(model_id: str, values: dict, delta: float, n: tuple, k_e: tuple,
@@ -135,7 +145,15 @@ def montecarlo_robustness(model, *, delta: float, n, k_e, samples: int = 100,
     Returns
     -------
     MonteCarloResult
-        ``stable_fraction``, ``rho_mean``, ``rho_max`` of shape ``(len(n), len(k_e))``.
+        ``stable_fraction``, ``rho_mean``, ``rho_max`` of shape ``(len(n), len(k_e))``; a
+        point where some sample's map overflows (``rho`` not finite) is counted unstable
+        and listed in ``infeasible`` (a row with ``feasible`` false, the reason and the best
+        ``rho`` reached).
+
+    Raises
+    ------
+    DesignError
+        Invalid input, or no point of the grid could be evaluated.
     """
     model_id = model.id if hasattr(model, "spec") else str(model)
     check_model_id(model_id)
@@ -162,6 +180,24 @@ def montecarlo_robustness(model, *, delta: float, n, k_e, samples: int = 100,
     flat = [r for part in parts for r in part]
     errors = np.array([u for u, _ in flat]).reshape(samples, len(items))
     rho = np.stack([r for _, r in flat])
+    rows = _infeasible_rows(rho, ns, kes)
+    require_feasible([r["reason"] for r in rows] + [None] * (ns.size * kes.size - len(rows)),
+                     "point of the Monte Carlo grid could be evaluated")
     return MonteCarloResult(model_id, values, float(delta), ns, kes, samples, seed,
                             dict(items), errors, rho, (rho < 1.0).mean(axis=0),
-                            rho.mean(axis=0), rho.max(axis=0))
+                            rho.mean(axis=0), rho.max(axis=0), tuple(rows))
+
+
+def _infeasible_rows(rho: np.ndarray, ns: np.ndarray, kes: np.ndarray) -> list[dict]:
+    """The points where the one-period map of some sample overflowed (``rho`` not finite):
+    a row each, with the smallest finite ``rho`` of the samples (or ``None``)."""
+    rows = []
+    bad = ~np.isfinite(rho)
+    for i, j in zip(*np.nonzero(bad.any(axis=0)), strict=True):
+        col = rho[:, i, j]
+        ok = col[np.isfinite(col)]
+        rows.append(infeasible_row(
+            f"n={ns[i]:g}, k_e={kes[j]:g}: the one-period map overflows (rho not finite) in "
+            f"{int(bad[:, i, j].sum())} of {col.size} samples; use a smaller delta",
+            float(ok.min()) if ok.size else None, n=float(ns[i]), k_e=float(kes[j])))
+    return rows

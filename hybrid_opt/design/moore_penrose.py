@@ -53,7 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from hybrid_opt.design._common import DesignError, context, point_matrices, resolve_desired
+from hybrid_opt.design.context import DesignError, context, point_matrices, resolve_desired
 from hybrid_opt.jsonable import float_list
 from hybrid_opt.monodromy import validate_inputs
 
@@ -240,7 +240,7 @@ def gain_at_point(m: dict, desired: str, ctx, n: float, k_e: float,
             delta: float) -> tuple[np.ndarray, bool]:
     """``(K_h, limit)`` for a non-combined desired behaviour at one point (3.58), (5.96),
     (5.109), with the ``n = 0`` limit rule; ``m`` holds ``A_dis, B_dis, A_d, W`` of
-    :func:`hybrid_opt.design._common.point_matrices` and ``ctx`` is the resolved loop."""
+    :func:`hybrid_opt.design.context.point_matrices` and ``ctx`` is the resolved loop."""
     W = m["W"]
     B = W @ m["B_dis"]
     D = W @ m["A_d"] - W @ m["A_dis"]

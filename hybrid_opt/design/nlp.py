@@ -14,7 +14,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.context import DesignError
 
 __all__ = ["GAMMA_IPOPT", "ROBUST_IPOPT", "ipopt_options", "solve_checked",
            "log_root_norm", "tracking_error"]

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import scipy.linalg
 
-from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.export_c import ExportError, export_reset_c
 from hybrid_opt.design.measured_reset import (
     constant_kpa,

@@ -98,7 +98,7 @@ from pathlib import Path
 import numpy as np
 
 from hybrid_opt.cache import atomic_write_text
-from hybrid_opt.design._common import DesignError, context, point_matrices, resolve_desired
+from hybrid_opt.design.context import DesignError, context, point_matrices, resolve_desired
 from hybrid_opt.design.gamma import DEFAULT_X0
 from hybrid_opt.design.lyapunov import verify_certificate
 from hybrid_opt.design.moore_penrose import UnboundedGainError, moore_penrose_gain

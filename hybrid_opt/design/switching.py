@@ -54,7 +54,7 @@ import math
 import numpy as np
 import scipy.linalg
 
-from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.lyapunov import MARGIN_TOL, certify_maps, verify_certificate
 
 __all__ = ["common_certificate", "cell_certificates", "dwell_time", "dwell_time_lmi",

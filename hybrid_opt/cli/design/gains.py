@@ -11,6 +11,7 @@ from hybrid_opt.cli._args import SpecError, check_delta, parse_spec
 from hybrid_opt.cli._io import emit_text, write_plot
 from hybrid_opt.cli.robot import arm_params
 from hybrid_opt.design import DesignError
+from hybrid_opt.design.infeasible import describe, guarded, infeasible_row, require_feasible
 from hybrid_opt.monodromy import validate_inputs
 
 __all__ = ["MAX_POINTS", "cmd_gains"]
@@ -33,7 +34,7 @@ def _check_options(args) -> None:
 
 def _grid(args) -> tuple[np.ndarray, np.ndarray, str]:
     """Defaults, ``--delta``, the ``--n`` x ``--ke`` grid and the desired behaviour."""
-    from hybrid_opt.design._common import resolve_desired
+    from hybrid_opt.design.context import resolve_desired
 
     gamma = args.method == "gamma"
     defaults = ((0.025, "0.1:0.9:9", "0,100,1000") if gamma else (0.05, "1", "100"))
@@ -75,7 +76,7 @@ def _design(args, nv: float, kv: float, params: dict):
 def cmd_gains(args) -> None:
     """``hybrid-opt design``: K_h or K_ei at each point of the ``--n`` x ``--ke`` grid
     (``--method gamma``: handed to :func:`hybrid_opt.cli.design.gamma.cmd_gamma`)."""
-    from hybrid_opt.design._common import context
+    from hybrid_opt.design.context import context
     from hybrid_opt.progress import track
 
     _check_options(args)
@@ -89,18 +90,13 @@ def cmd_gains(args) -> None:
     points = [(float(nv), float(kv)) for nv in ns for kv in kes]
     results, rows = [], []
     for nv, kv in track(points, f"design {args.method}"):
-        try:
-            r = _design(args, nv, kv, params)
-        except DesignError as exc:  # one point of a grid: a row, not an abort
-            if len(points) == 1:
-                raise
-            rows.append({"n": nv, "k_e": kv, "feasible": False, "reason": str(exc),
-                         "spectral_radius_closed": None})
+        r, why, _ = guarded(_design, args, nv, kv, params)
+        if why is not None:  # one point of a grid: a row, not an abort
+            rows.append({**infeasible_row(why, n=nv, k_e=kv), "spectral_radius_closed": None})
             continue
         results.append(r)
         rows.append(r.to_dict())
-    if not results:
-        raise DesignError(f"no point of the grid could be designed ({rows[0]['reason']})")
+    require_feasible([row.get("reason") for row in rows], "point of the grid could be designed")
     if getattr(args, "export_c", None) is not None:
         from hybrid_opt.design.reset_export import export_points_c
 
@@ -119,7 +115,7 @@ def cmd_gains(args) -> None:
     gain = "K_ei" if args.method == "eigen-match" else "K_h"
     for row in rows[:50]:
         if row.get("feasible") is False:
-            print(f"n={row['n']:<8.4g} k_e={row['k_e']:<10.6g} infeasible: {row['reason']}")
+            print(f"n={row['n']:<8.4g} k_e={row['k_e']:<10.6g} {describe(row)}")
             continue
         k = ", ".join(f"{v:.6g}" for v in row[gain])
         print(f"n={row['n']:<8.4g} k_e={row['k_e']:<10.6g} {gain}=[{k}]  rho closed "

@@ -18,6 +18,7 @@ from hybrid_opt.cli._args import (
 )
 from hybrid_opt.cli._io import emit_text, jsonable
 from hybrid_opt.design import lyapunov_certificate
+from hybrid_opt.design.infeasible import describe
 from hybrid_opt.design.lyapunov import KE_POINTS
 
 __all__ = ["cmd_lyapunov", "cmd_certificate_map"]
@@ -90,6 +91,10 @@ def cmd_certificate_map(args) -> None:
         return
     print(f"{cm.model} delta={cm.delta:g} gain={cm.gain}: common certificate on [0, k] / "
           f"first rho >= 1 (N/m)")
+    bad = {row["n"]: row for row in cm.infeasible}
     for nv, kc, kr in zip(cm.n, cm.k_cert, cm.k_rho, strict=True):
+        if float(nv) in bad:
+            print(f"  n={nv:<6.3g} {describe(bad[float(nv)])}")
+            continue
         print(f"  n={nv:<6.3g} k_cert={kc:<12.6g} k_rho={kr:.6g}")
     print(f"figure: {args.plot}")

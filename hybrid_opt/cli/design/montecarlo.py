@@ -7,6 +7,7 @@ import json
 from hybrid_opt.cli._args import check_delta, executor_from, parse_set, parse_spec, refuse_unused
 from hybrid_opt.cli._io import emit_text, write_plot
 from hybrid_opt.design import montecarlo_robustness
+from hybrid_opt.design.infeasible import describe
 
 __all__ = ["cmd_montecarlo"]
 
@@ -30,7 +31,11 @@ def cmd_montecarlo(args) -> None:
     spread = ", ".join(f"{k} +-{100 * w:g} %" for k, w in r.spread.items())
     print(f"{r.model}  delta={r.delta:g}  {r.samples} samples, seed {r.seed}  ({spread})")
     lines = [(nv, kv, i, j) for i, nv in enumerate(r.n) for j, kv in enumerate(r.k_e)]
+    bad = {(row["n"], row["k_e"]): row for row in r.infeasible}
     for nv, kv, i, j in lines[:50]:
+        if (float(nv), float(kv)) in bad:
+            print(f"n={nv:<8.4g} k_e={kv:<10.6g} {describe(bad[float(nv), float(kv)])}")
+            continue
         print(f"n={nv:<8.4g} k_e={kv:<10.6g} stable {r.stable_fraction[i, j]:6.1%}  "
               f"rho mean {r.rho_mean[i, j]:.6g}  max {r.rho_max[i, j]:.6g}")
     if len(lines) > 50:

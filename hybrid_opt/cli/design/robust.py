@@ -17,6 +17,7 @@ from hybrid_opt.cli._args import (
 from hybrid_opt.cli._io import emit_text
 from hybrid_opt.design import DesignError, RobustMinimax, RobustRange
 from hybrid_opt.design import robust as robust_api
+from hybrid_opt.design.infeasible import describe
 
 __all__ = ["cmd_robust", "summary"]
 
@@ -110,4 +111,6 @@ def summary(r: RobustRange | RobustMinimax) -> str:
                  f"  best fixed Moore-Penrose gain: worst J {b['worst_fixed_fine']:.4g} -> "
                  f"x{r.improvement_fixed:.4g}"]
     lines.append(f"  IPOPT {r.solver['return_status']} ({r.solver['iterations']} iterations)")
+    lines += [f"  start n={s['n_start']:g}: {describe(s)}" for s in r.starts
+              if s.get("feasible") is False]
     return "\n".join(lines)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.lyapunov import FINE, ke_grids
 from hybrid_opt.design.robust.model import (
     EXCHANGE_ROUNDS,
@@ -45,16 +45,17 @@ def minimax_task(s: RobustSettings, n_start: float) -> RobustMinimax:
     Jb, rb = m.evaluate_scheduled(n_start, delta, grid)
     Jbf, rbf = m.evaluate_scheduled(n_start, delta, fine)
     cands = m.mp_gains(n_start, delta, grid)
-    best_K, best_w = None, np.inf
+    best_K, best_w, best_rho = None, np.inf, np.inf
     for K in cands:
         J, rho = m.evaluate(K, n_start, delta, grid)
         w = float(J.max()) if rho.max() < 1.0 - margin else np.inf
+        best_rho = min(best_rho, float(rho.max()))
         if w < best_w:
             best_K, best_w = K, w
     if best_K is None:
         raise RobustSolveError(f"no fixed Moore-Penrose gain of the k_e grid keeps rho <= "
                                f"{1 - margin:g} on [{ke_range[0]:g}, {ke_range[1]:g}] at "
-                               f"n={n_start:g}: no feasible start")
+                               f"n={n_start:g}: no feasible start", best_rho)
     Jfix_f, rfix_f = m.evaluate(best_K, n_start, delta, fine)
     t = ca.MX.sym("t")
     Kv = ca.MX.sym("K", nx)

@@ -8,7 +8,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from hybrid_opt.design._common import (
+from hybrid_opt.design.context import (
     SUPPORTED,
     DesignError,
     context,
@@ -45,7 +45,12 @@ EXCHANGE_ROUNDS = 6
 
 
 class RobustSolveError(DesignError):
-    """IPOPT did not converge (``stats()['success']`` false) or found no feasible design."""
+    """IPOPT did not converge (``stats()['success']`` false) or found no feasible design
+    (``best_rho``: the best spectral radius reached, when known)."""
+
+    def __init__(self, message: str, best_rho: float | None = None) -> None:
+        super().__init__(message)
+        self.best_rho = best_rho
 
 
 def _x0(nx: int) -> np.ndarray:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.lyapunov import FINE, ke_grids
 from hybrid_opt.design.robust.model import (
     EXCHANGE_ROUNDS,
@@ -155,10 +155,10 @@ def range_task(s: RobustSettings, n_start: float,
         if hi - lo <= 1:
             break
         L = (lo + hi) // 2
-    if best is None:
+    if best is None:  # best rho reached: the start design's at k_e = 0
         raise RobustSolveError(f"{m.model_id}: no design from n={n_start:g} keeps rho <= "
                                f"{1 - margin:g} even at k_e = 0 (every solve failed or was "
-                               "infeasible)")
+                               "infeasible)", float(rho_at(np.array(z0), G[:1]).max()))
     k_nlp = float(G[lo - 1])
     if zs and hi <= points:  # refine between the last feasible and first infeasible level
         a, b = np.log1p(k_nlp), np.log1p(float(G[hi - 1]))

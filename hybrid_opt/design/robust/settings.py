@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.context import DesignError
 from hybrid_opt.monodromy import validate_inputs
 
 __all__ = ["RobustSettings", "check_common", "check_bounds"]

@@ -135,7 +135,8 @@ def design_function(mf: ModelFunction, desired: str) -> ca.Function:
 
 def point_matrices(ctx: Loop, desired: str, *, delta: float, n: float,
                    k_e: float) -> dict[str, np.ndarray]:
-    """Float ``A_dis, B_dis, A_d, W`` at one point (inputs validated)."""
+    """Float ``A_dis, B_dis, A_d, W`` at one point (inputs validated; a map that overflows,
+    a huge ``delta`` times an unstable mode's growth rate, is a :class:`DesignError`)."""
     validate_inputs(delta=delta, n=n, k_e=k_e)
     for name, v in (("delta", delta), ("n", n), ("k_e", k_e)):
         if np.ndim(v) != 0:
@@ -143,4 +144,9 @@ def point_matrices(ctx: Loop, desired: str, *, delta: float, n: float,
     f = design_function(ctx.mf, desired)
     out = f(ca.DM(ctx.p(k_e)), float(delta), float(n))
     names = ("A_dis", "B_dis", "A_d", "W")
-    return {k: np.array(v, dtype=float) for k, v in zip(names, out, strict=True)}
+    mats = {k: np.array(v, dtype=float) for k, v in zip(names, out, strict=True)}
+    if not all(np.isfinite(m).all() for m in mats.values()):
+        raise DesignError(f"n={float(n):g}, k_e={float(k_e):g}: the one-period map is not "
+                          f"finite (it overflows at delta={float(delta):g}); use a smaller "
+                          "delta")
+    return mats
