@@ -149,6 +149,11 @@ def test_cli_export_c(tmp_path, capsys, argv):
     files = {p.relative_to(out).as_posix() for p in out.rglob("hybrid_reset.c")}
     assert files == ({"hybrid_reset.c"} if "measured" in argv[1] else
                      {"n=0.5_ke=100/hybrid_reset.c", "n=0.5_ke=1000/hybrid_reset.c"})
+    capsys.readouterr()
+    assert main([*argv, "--export-c", str(tmp_path / "t")]) == 0  # the text says what it wrote
+    last = capsys.readouterr().out.splitlines()[-1]
+    count = len([p for p in (tmp_path / "t").rglob("*") if p.is_file()])
+    assert last == f"C files: {count} in {tmp_path / 't'}" and count >= 6
 
 
 def test_cli_refusals(tmp_path, capsys):
@@ -163,3 +168,13 @@ def test_cli_refusals(tmp_path, capsys):
     assert not (tmp_path / "c").exists()
     with pytest.raises(DesignError):
         measured_reset_gain("flexible-1dof-measured", delta=0.025, n=0.5, dt=0.0007)
+
+
+@pytest.mark.parametrize("command", [["stability", "--delta", "0.05", "--n", "0.5"],
+                                     ["boundary", "--delta", "0.05", "--n", "0.5"],
+                                     ["design", "--method", "moore-penrose"]])
+def test_dof_with_an_unknown_model_names_the_model(command, capsys):
+    assert main([command[0], "rigid-ndof", *command[1:], "--dof", "3"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "unknown model 'rigid-ndof'" in err
+    assert "rigid-ndof-linear" in err  # the valid ids are listed

@@ -7,7 +7,7 @@ import numpy as np
 
 from hybrid_opt.cache import atomic_write_text
 
-__all__ = ["emit_text", "write_plot", "jsonable", "plain_number"]
+__all__ = ["emit_text", "write_plot", "jsonable", "plain_number", "print_exported"]
 
 
 def emit_text(text: str, dest: str | None) -> None:
@@ -48,3 +48,8 @@ def write_plot(args, name: str, *data) -> None:
     from hybrid_opt.figures import design_figures
 
     design_figures.save_figure(getattr(design_figures, name)(*data), args.plot)
+
+
+def print_exported(files, out_dir: str) -> None:
+    """The text output's last line after ``--export-c DIR``: how many C files went where."""
+    print(f"C files: {len(files)} in {out_dir}")

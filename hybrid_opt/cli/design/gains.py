@@ -8,7 +8,7 @@ import json
 import numpy as np
 
 from hybrid_opt.cli._args import SpecError, check_delta, parse_spec
-from hybrid_opt.cli._io import emit_text, write_plot
+from hybrid_opt.cli._io import emit_text, print_exported, write_plot
 from hybrid_opt.cli.robot import arm_params
 from hybrid_opt.design import DesignError
 from hybrid_opt.design.infeasible import describe, guarded, infeasible_row, require_feasible
@@ -97,10 +97,11 @@ def cmd_gains(args) -> None:
         results.append(r)
         rows.append(r.to_dict())
     require_feasible([row.get("reason") for row in rows], "point of the grid could be designed")
+    files = None
     if getattr(args, "export_c", None) is not None:
         from hybrid_opt.design.reset_export import export_points_c
 
-        export_points_c(results, args.export_c, method=args.method)
+        files = export_points_c(results, args.export_c, method=args.method)
     head = {"model": ctx.model_id, "method": args.method, "desired": desired,
             "params": ctx.values, "delta": float(args.delta)}
     if len(rows) == 1:
@@ -123,3 +124,5 @@ def cmd_gains(args) -> None:
               f"  open {row['spectral_radius_open']:.6g}")
     if len(rows) > 50:
         print(f"... {len(rows)} points (use --json for all)")
+    if files is not None:
+        print_exported(files, args.export_c)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 from hybrid_opt.cli._args import executor_from
-from hybrid_opt.cli._io import emit_text, write_plot
+from hybrid_opt.cli._io import emit_text, print_exported, write_plot
 from hybrid_opt.design import DesignError, optimal_gamma
 from hybrid_opt.design.gamma import to_json
 
@@ -22,10 +22,12 @@ def cmd_gamma(args, ns, kes, params) -> None:
                       **executor_from(args), **params)
     text = None if args.json is None else json.dumps(to_json(r), indent=1, allow_nan=False)
     write_plot(args, "gamma_figure", r)  # --plot's folder: checked in cmd_design
+    files = None
     if getattr(args, "export_c", None) is not None:
         from hybrid_opt.design.reset_export import export_points_c, gamma_gains
 
-        export_points_c(gamma_gains(r, preset=args.preset), args.export_c, method="gamma")
+        files = export_points_c(gamma_gains(r, preset=args.preset), args.export_c,
+                                method="gamma")
     if text is not None:
         emit_text(text, args.json)
         return
@@ -40,3 +42,5 @@ def cmd_gamma(args, ns, kes, params) -> None:
               f"{r.gain_norm_thesis[i]:10.5g}{flag}")
     c = ", ".join(f"{v:.6g}" for v in r.fit_coefficients)
     print(f"smooth fit gamma(n) = (1 - n)(1 + sum c_k n^k), c = [{c}]")
+    if files is not None:
+        print_exported(files, args.export_c)

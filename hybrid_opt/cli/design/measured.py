@@ -7,7 +7,7 @@ from __future__ import annotations
 import json
 
 from hybrid_opt.cli._args import check_delta, parse_set, parse_spec, refuse_unused
-from hybrid_opt.cli._io import emit_text
+from hybrid_opt.cli._io import emit_text, print_exported
 from hybrid_opt.design import DesignError
 from hybrid_opt.design.reset_export import DEFAULT_DT, export_points_c, measured_reset_gain
 
@@ -49,4 +49,4 @@ def cmd_measured(args) -> None:
               f"{r.weights.size} force weights (dt {r.dt:g})  rho closed "
               f"{r.spectral_radius_closed:.6g}  open {r.spectral_radius_open:.6g}")
     if args.export_c is not None:
-        print(f"C files: {len(files)} in {args.export_c}")
+        print_exported(files, args.export_c)

@@ -14,7 +14,7 @@ from hybrid_opt.cli._args import (
     parse_spec,
     refuse_unused,
 )
-from hybrid_opt.cli._io import emit_text
+from hybrid_opt.cli._io import emit_text, print_exported
 from hybrid_opt.design import DesignError, RobustMinimax, RobustRange
 from hybrid_opt.design import robust as robust_api
 from hybrid_opt.design.infeasible import describe
@@ -64,10 +64,11 @@ def cmd_robust(args) -> None:
                                       delta_bounds=delta_bounds, desired=args.desired, **run,
                                       **params)
     text = json.dumps(robust_api.to_json(r), indent=1, allow_nan=False)  # before any write
+    files = None
     if getattr(args, "export_c", None) is not None:
         from hybrid_opt.design.reset_export import export_design_c
 
-        export_design_c(r, args.export_c, method="robust")
+        files = export_design_c(r, args.export_c, method="robust")
     if getattr(args, "plot", None) is not None:
         from hybrid_opt.figures.design_figures import robust_figure, save_figure
 
@@ -76,6 +77,8 @@ def cmd_robust(args) -> None:
         emit_text(text, args.json)
         return
     print(summary(r))
+    if files is not None:
+        print_exported(files, args.export_c)
 
 
 def summary(r: RobustRange | RobustMinimax) -> str:
