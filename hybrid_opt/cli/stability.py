@@ -270,18 +270,26 @@ def _add_sampled_options(p) -> None:
                         "--sample-time)")
 
 
+def _add_model_arguments(p, n_help: str, ke: tuple[str, dict]) -> None:
+    """The arguments ``stability`` and ``boundary`` share, in their help order: the model,
+    ``--delta``, ``--n``, the ``k_e`` option ``ke`` (name, keywords), the parameters and
+    the digital-loop options."""
+    p.add_argument("model")
+    p.add_argument("--delta", type=float, required=True, help="period in s (> 0)")
+    p.add_argument("--n", required=True, help=n_help)
+    p.add_argument(ke[0], **ke[1])
+    p.add_argument("--preset")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE")
+    p.add_argument("--dof", type=int, help="number of joints of the N-DOF models, 1..12 "
+                                           "(default 2)")
+    _add_sampled_options(p)
+
+
 def add_parsers(sub) -> None:
     """Register ``stability`` and ``boundary`` on the CLI's sub-parser group."""
     s = sub.add_parser("stability", help="spectral radius of the one-period map on an n x k_e grid")
-    s.add_argument("model")
-    s.add_argument("--delta", type=float, required=True, help="period in s (> 0)")
-    s.add_argument("--n", required=True, help="SPEC: x, a,b,c or start:stop:count[:log]")
-    s.add_argument("--ke", help="SPEC of k_e values (N/m); omit for lwr-joint")
-    s.add_argument("--preset")
-    s.add_argument("--set", action="append", metavar="NAME=VALUE")
-    s.add_argument("--dof", type=int, help="number of joints of the N-DOF models, 1..12 "
-                                           "(default 2)")
-    _add_sampled_options(s)
+    _add_model_arguments(s, "SPEC: x, a,b,c or start:stop:count[:log]",
+                         ("--ke", {"help": "SPEC of k_e values (N/m); omit for lwr-joint"}))
     s.add_argument("--json", nargs="?", const="-", default=None, metavar="F")
     s.add_argument("--csv", metavar="F")
     s.add_argument("--plot", metavar="F")
@@ -289,15 +297,8 @@ def add_parsers(sub) -> None:
     s.set_defaults(func=cmd_stability)
 
     b = sub.add_parser("boundary", help="every stability crossing in k_e, per n")
-    b.add_argument("model")
-    b.add_argument("--delta", type=float, required=True, help="period in s (> 0)")
-    b.add_argument("--n", required=True, help="SPEC of n values")
-    b.add_argument("--ke-range", default="1:1e7", help="LO:HI (default 1:1e7)")
-    b.add_argument("--preset")
-    b.add_argument("--set", action="append", metavar="NAME=VALUE")
-    b.add_argument("--dof", type=int, help="number of joints of the N-DOF models, 1..12 "
-                                           "(default 2)")
-    _add_sampled_options(b)
+    _add_model_arguments(b, "SPEC of n values",
+                         ("--ke-range", {"default": "1:1e7", "help": "LO:HI (default 1:1e7)"}))
     b.add_argument("--json", nargs="?", const="-", default=None, metavar="F")
     b.add_argument("--plot", metavar="F")
     b.add_argument("--quiet", action="store_true", help="no progress bar on stderr")

@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hybrid_opt.design.conic import solve_first
 from hybrid_opt.design.context import DesignError, context, point_matrices, resolve_desired
 from hybrid_opt.design.moore_penrose import moore_penrose_gain
 from hybrid_opt.jsonable import float_list
@@ -181,17 +182,8 @@ def solve_bounded_ls(B: np.ndarray, D: np.ndarray, u_max: float, *,
     else:
         cons = [cp.abs(np.asarray(states) @ y) * (s / u_max) <= 1.0]
     prob = cp.Problem(objective, cons)
-    status, solver = "not solved", "none"
-    for name in ("CLARABEL", "OSQP", "SCS"):
-        if name not in cp.installed_solvers():
-            continue
-        try:
-            prob.solve(solver=name)
-        except cp.error.SolverError:
-            continue
-        solver, status = name, str(prob.status)
-        if prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
-            break
+    solver, status = solve_first(prob, ("CLARABEL", "OSQP", "SCS"),
+                                 (cp.OPTIMAL, cp.OPTIMAL_INACCURATE))
     if y.value is None or prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
         raise DesignError(f"bounded K_h: the QP was not solved (solver {solver}, status "
                           f"{status})")

@@ -45,6 +45,7 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
+from hybrid_opt.design.conic import solve_first
 from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.moore_penrose import moore_penrose_gain
 from hybrid_opt.loop import as_loop
@@ -129,18 +130,7 @@ def _solve_sdp(A_list) -> tuple[np.ndarray | None, float | None, str, str]:
         Q = A.T @ P @ A - P
         cons.append(0.5 * (Q + Q.T) << -eye)
     prob = cp.Problem(cp.Minimize(t), cons)
-    solver, status = "none", "not solved"
-    for name in ("CLARABEL", "SCS"):
-        if name not in cp.installed_solvers():
-            continue
-        try:
-            prob.solve(solver=name)
-        except cp.error.SolverError as exc:
-            solver, status = name, f"solver error: {str(exc).splitlines()[0][:80]}"
-            continue
-        solver, status = name, str(prob.status)
-        if prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE, cp.INFEASIBLE):
-            break
+    solver, status = solve_first(prob)
     if P.value is None or prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
         return None, None, solver, status
     return np.asarray(P.value, dtype=float), float(t.value), solver, status

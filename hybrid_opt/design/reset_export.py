@@ -52,10 +52,11 @@ class MeasuredResetGain:
 
     Attributes
     ----------
-    model, desired : str
-        Measured model id and desired behaviour.
-    delta, n, dt : float
-        Period, admittance fraction and controller sample time of the weights.
+    model, desired, delta, n
+        As in :class:`hybrid_opt.design.measured_reset.ResetKernels` (the kernels the
+        weights are sampled from).
+    dt : float
+        Controller sample time of the weights (s).
     k_e : float or None
         Recorded only: the force is measured, so neither ``K_h`` nor ``w`` depends on it.
     gamma : float or None
@@ -70,7 +71,7 @@ class MeasuredResetGain:
     spectral_radius_closed, spectral_radius_open : float
         ``rho(A_dis + B_dis K_h)`` and ``rho(A_dis)`` with ``F = 0``.
     params : dict
-        Model parameter values.
+        The resolved model parameters (name -> value) the reset was designed with.
     """
 
     model: str

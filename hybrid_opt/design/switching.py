@@ -54,6 +54,7 @@ import math
 import numpy as np
 import scipy.linalg
 
+from hybrid_opt.design.conic import solve_first
 from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.lyapunov import MARGIN_TOL, certify_maps, verify_certificate
 
@@ -250,15 +251,7 @@ def _lmi_feasible(maps: list[np.ndarray], tau: int) -> tuple[list[np.ndarray] | 
                 Q = powers[j].T @ P[i] @ powers[j] - P[j]
                 cons.append(0.5 * (Q + Q.T) << -eye)
     prob = cp.Problem(cp.Minimize(t), cons)
-    for name in ("CLARABEL", "SCS"):
-        if name not in cp.installed_solvers():
-            continue
-        try:
-            prob.solve(solver=name)
-        except cp.error.SolverError:
-            continue
-        if prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE, cp.INFEASIBLE):
-            break
+    solve_first(prob)
     if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or any(p.value is None for p in P):
         return None, math.inf
     Ps = [0.5 * (p.value + p.value.T) for p in P]
