@@ -145,3 +145,27 @@ def test_certificate_map_overflowing_n_is_a_row():
     json.dumps(doc, allow_nan=False)  # plain JSON
     with pytest.raises(DesignError, match="overflows"):
         certificate_map("flexible-1dof", n=[1.0], **kw)
+
+
+def test_rho_of_an_overflowing_map_is_inf():
+    from hybrid_opt._evaluator import rho_from_vec
+
+    rng = np.random.default_rng(3)
+    mats = rng.normal(size=(3, 4, 4))
+    mats[1, 2, 0] = np.inf
+    vecs = mats.transpose(0, 2, 1).reshape(3, 16).T  # columns vec(A), column-major
+    rho = rho_from_vec(vecs, 4)
+    assert rho[1] == np.inf
+    ref = [np.abs(np.linalg.eigvals(mats[i])).max() for i in (0, 2)]
+    assert rho[[0, 2]] == pytest.approx(ref, rel=1e-9)
+
+
+def test_stability_grid_with_an_overflowing_point(tmp_path, capsys):
+    out = tmp_path / "s.json"
+    argv = ["stability", "flexible-1dof", *FLEX, "--n", "0,1", "--ke", "100"]
+    assert main([*argv, "--json", str(out)]) == 0
+    rows = json.loads(out.read_text())["points"]
+    assert rows[0]["stable"] and rows[1] == {"n": 1.0, "k_e": 100.0, "spectral_radius": None,
+                                             "stable": False}
+    assert main(argv) == 0
+    assert "rho=inf UNSTABLE" in capsys.readouterr().out.splitlines()[1]
