@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from hybrid_opt.design._common import DesignError, context, point_matrices
+from hybrid_opt.design.context import DesignError, context, point_matrices
 from hybrid_opt.design.digital_gain import closed_phi, lifted_gain_structure, phi_gain
 from hybrid_opt.design.gamma import (
     DEFAULT_KE,

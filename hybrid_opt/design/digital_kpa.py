@@ -28,7 +28,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from hybrid_opt.design._common import DesignError
+from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.kpa import (
     DEFAULT_BOUNDS,
     DEFAULT_ENVIRONMENTS,

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from hybrid_opt.design._common import DesignError, context, point_matrices, resolve_desired
+from hybrid_opt.design.context import DesignError, context, point_matrices, resolve_desired
 from hybrid_opt.design.digital_gain import closed_phi, lifted_gain_structure, phi_tracking
 from hybrid_opt.design.moore_penrose import switch_gain
 from hybrid_opt.design.nlp import ROBUST_IPOPT, ipopt_options, log_root_norm, solve_checked
