@@ -6,6 +6,7 @@ import sys
 
 from hybrid_opt.cache import atomic_write_text
 from hybrid_opt.cli._args import UsageError, check_outputs, number_or_list, numbers, parse_set
+from hybrid_opt.cli import scenario
 from hybrid_opt.cli._io import emit_text
 from hybrid_opt.cli.robot import add_robot_arguments, merge, robot_setup
 from symbolic.models import NDOF, check_model_id
@@ -18,7 +19,7 @@ def add_parser(sub) -> None:
     s = sub.add_parser("simulate", help="time simulation of the actual control laws on the plant")
     s.add_argument("model")
     s.add_argument("--controller", default="hybrid",
-                   choices=["hybrid", "impedance", "admittance", "ideal", "all"])
+                   choices=["hybrid", "impedance", "admittance", "ideal", "all", "scheduled"])
     s.add_argument("--n", type=float, default=0.5, help="admittance fraction (2.13)")
     s.add_argument("--delta", type=float, default=0.05, help="switching period (s)")
     s.add_argument("--ke", type=float, default=100.0, help="environment stiffness")
@@ -59,6 +60,7 @@ def add_parser(sub) -> None:
     s.add_argument("--csv", metavar="F")
     s.add_argument("--plot", metavar="F")
     add_robot_arguments(s)
+    scenario.add_arguments(s)
     s.set_defaults(func=cmd_simulate)
 
 
@@ -95,6 +97,8 @@ def cmd_simulate(args) -> None:
     from hybrid_opt.simulate.output import to_csv, to_json
 
     check_model_id(args.model)
+    if scenario.wants_scenario(args):
+        return scenario.cmd_scenario(args)
     arm = robot_setup(args, args.model)
     overrides = merge(arm, parse_set(args.set), ke="shape")
     options = _options(args)
