@@ -5,8 +5,8 @@ from __future__ import annotations
 import sys
 
 from hybrid_opt.cache import atomic_write_text
-from hybrid_opt.cli._args import UsageError, check_outputs, number_or_list, numbers, parse_set
 from hybrid_opt.cli import scenario
+from hybrid_opt.cli._args import UsageError, check_outputs, number_or_list, numbers, parse_set
 from hybrid_opt.cli._io import emit_text
 from hybrid_opt.cli.robot import add_robot_arguments, merge, robot_setup
 from symbolic.models import NDOF, check_model_id
