@@ -62,7 +62,7 @@ def _finite(v):
 
 def cmd_scenario(args) -> None:
     """Run the scenario and print the metrics table (or ``--json``)."""
-    from hybrid_opt.design.scenario import compare_scenario, summary_lines
+    from hybrid_opt.design.scenario import SURFACE, compare_scenario, summary_lines
     from hybrid_opt.design.schedule import load_schedule
 
     if args.controller != "scheduled":
@@ -86,7 +86,7 @@ def cmd_scenario(args) -> None:
     schedule = load_schedule(args.schedule, model=None)
     controllers = (("impedance", "admittance", "fixed", "scheduled") if args.compare
                    else ("scheduled",))
-    surface = 0.5 if args.surface is None else args.surface
+    surface = SURFACE if args.surface is None else args.surface
     x_init = args.x_init if isinstance(args.x_init, float | int) else None
     if x_init is None:
         raise UsageError("--x-init must be one number for the 1-DOF scenario")

@@ -38,6 +38,8 @@ __all__ = ["ScenarioComparison", "compare_scenario", "make_estimator", "schedule
 #: simulated model -> the schedule model it accepts
 SCENARIO_MODELS = {"rigid-1dof-pd": "rigid-1dof-pd", "flexible-1dof-pd": "flexible-1dof-pd",
                    "lwr-joint": "flexible-1dof-pd"}
+#: default surface of a ``t`` profile (m): the link travels 0 -> x_0 = 1 through it
+SURFACE = 0.9
 #: online estimators
 ESTIMATORS = ("rls", "kalman")
 #: metrics of a row, in table order
@@ -119,7 +121,7 @@ def compare_scenario(model: str, profile: Profile, schedule: GainSchedule, *,
                      estimator: str = "rls", forgetting: float = 0.98,
                      duration: float = 1.0, dt: float = 0.001, delay: float = 0.0,
                      noise: float = 0.0, noise_states: float = 0.0, m_hat: float | None = None,
-                     seed: int = 0, x_init: float = 0.0, surface: float = 0.5,
+                     seed: int = 0, x_init: float = 0.0, surface: float = SURFACE,
                      dwell: int | None = None, preset: str | None = None) -> ScenarioComparison:
     """Run the controllers of the module doc on one scenario.
 
@@ -189,11 +191,13 @@ def compare_scenario(model: str, profile: Profile, schedule: GainSchedule, *,
 
 
 def default_profiles() -> dict[str, list[dict]]:
-    """The two scenarios of the report: a layered surface (soft over hard, along ``x``)
-    and a surface whose stiffness steps in time (free, soft, hard, release)."""
+    """The two scenarios of the report: a layered surface (1 cm soft over hard, along
+    ``x``, at :data:`SURFACE`) and a surface at :data:`SURFACE` whose stiffness steps in
+    time (free, soft, hard, release); the link starts at rest at 0 and is driven to
+    ``x_0 = 1``."""
     return {
-        "layered": [{"x_from": 0.5, "x_to": 0.52, "k_e": 300.0},
-                    {"x_from": 0.52, "x_to": 2.0, "k_e": 8000.0}],
+        "layered": [{"x_from": 0.9, "x_to": 0.91, "k_e": 300.0},
+                    {"x_from": 0.91, "x_to": 2.0, "k_e": 8000.0}],
         "steps": [{"t_from": 0.3, "t_to": 0.7, "k_e": 300.0},
                   {"t_from": 0.7, "t_to": 1.2, "k_e": 8000.0}],
     }

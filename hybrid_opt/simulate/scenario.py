@@ -28,12 +28,14 @@ run on the same profile (:func:`~hybrid_opt.simulate.scenario_step.scenario_idea
     From the first true contact (``F_ext != 0``) to the estimator's contact flag (s;
     NaN if never detected).
 ``stable``
-    Not diverged, and the RMS of ``x - x_ideal`` over the last :data:`STEADY_FRACTION` of the
-    run is not above :data:`GROWTH` times that of the preceding one (and above
+    Not diverged, ``|x - x_ideal|`` never above :data:`BOUND` times the travel
+    ``|x_0 - x_init|``, and the RMS of ``x - x_ideal`` over the last :data:`STEADY_FRACTION`
+    of the run not above :data:`GROWTH` times that of the preceding one (and above
     :data:`FLOOR` of the travel) - an oscillation that grows.
 ``converge_periods``
-    Periods from the first contact until ``|k_hat / k_e - 1| <`` :data:`CONVERGED` for good
-    within that contact segment (NaN: never).
+    Periods from the start of the first contact segment (constant true ``k_e``, at least
+    two periods long) until ``|k_hat / k_e - 1| <`` :data:`CONVERGED` for good within it
+    (NaN: never).
 """
 
 from __future__ import annotations
@@ -71,10 +73,12 @@ STEADY_FRACTION = 0.1
 #: late RMS growth factor counted as an unstable (growing) oscillation
 GROWTH = 2.0
 #: late RMS below this fraction of the travel never counts as growth
-FLOOR = 1e-3
+FLOOR = 0.05
+#: largest ``|x - x_ideal|``, in travels, of a run counted as stable
+BOUND = 0.5
 #: relative estimate error counted as converged
 CONVERGED = 0.2
-#: integrator substeps per sample (rk4)
+#: integrator substeps per sample (dp5)
 SUBSTEPS = 8
 
 
@@ -142,12 +146,12 @@ def scenario_params(model: str, preset: str | None = None, overrides: dict | Non
 
 @lru_cache(maxsize=32)
 def _period_kernel(model: str, dt: float, steps: int, delay: int) -> ca.Function:
-    return scenario_step(model, dt, SUBSTEPS, "rk4", delay).mapaccum("scenario_period", steps)
+    return scenario_step(model, dt, SUBSTEPS, "dp5", delay).mapaccum("scenario_period", steps)
 
 
 @lru_cache(maxsize=32)
 def _ideal_kernel(model: str, dt: float, steps: int) -> ca.Function:
-    return scenario_ideal_step(model, dt, SUBSTEPS, "rk4").mapaccum("scenario_ideal", steps)
+    return scenario_ideal_step(model, dt, SUBSTEPS, "dp5").mapaccum("scenario_ideal", steps)
 
 
 def _ideal(model: str, p: np.ndarray, s: np.ndarray, scale: np.ndarray, x_init: float,
@@ -294,21 +298,22 @@ def _true_stiffness(profile: Profile, t: np.ndarray, x: np.ndarray, surface: flo
     return np.where(xx > surface, np.asarray(profile.stiffness(t), dtype=float), 0.0)
 
 
-def _converge(run: ScenarioRun, first: int) -> float:
-    """Periods from sample ``first`` until ``|k_hat/k - 1| < CONVERGED`` for good within the
-    contact segment that starts there (module doc)."""
+def _converge(run: ScenarioRun) -> float:
+    """Periods from the start of the first contact segment lasting at least two periods
+    until ``|k_hat/k - 1| < CONVERGED`` for good within it (module doc; NaN: never)."""
     k = run.k_true
-    seg_end = first
-    while seg_end + 1 < k.size and k[seg_end + 1] == k[first] and k[first] > 0:
-        seg_end += 1
-    if k[first] <= 0 or seg_end == first:
-        return math.nan
-    kk = run.k_hat[first:seg_end + 1]
-    bad = np.nonzero(~(np.abs(kk / k[first] - 1.0) < CONVERGED))[0]
-    if bad.size and bad[-1] == kk.size - 1:
-        return math.nan
-    i = 0 if not bad.size else bad[-1] + 1
-    return float(i * (run.t[1] - run.t[0]) / run.delta)
+    dt = float(run.t[1] - run.t[0])
+    need = 2 * int(round(run.delta / dt))
+    edges = np.flatnonzero(np.diff(np.concatenate([[0.0], k, [0.0]])) != 0)
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        if k[a] <= 0 or b - a < need:
+            continue
+        kk = run.k_hat[a:b]
+        bad = np.flatnonzero(~(np.abs(kk / k[a] - 1.0) < CONVERGED))
+        if bad.size and bad[-1] == kk.size - 1:
+            return math.nan
+        return float((0 if not bad.size else bad[-1] + 1) * dt / run.delta)
+    return math.nan
 
 
 def scenario_metrics(run: ScenarioRun, *, x_init: float, x0: float) -> dict:
@@ -326,8 +331,7 @@ def scenario_metrics(run: ScenarioRun, *, x_init: float, x0: float) -> dict:
         out["peak_force"] = float(np.nanmax(np.abs(f[w]))) if ok else math.inf
         detected = np.nonzero(run.contact[first:] > 0.5)[0]
         out["detect_time"] = float(detected[0] * dt) if detected.size else math.nan
-        kfirst = int(np.nonzero(run.k_true > 0)[0][0]) if np.any(run.k_true > 0) else first
-        out["converge_periods"] = _converge(run, kfirst) if ok else math.nan
+        out["converge_periods"] = _converge(run) if ok else math.nan
     else:
         out["peak_force"] = 0.0
         out["detect_time"] = math.nan
@@ -339,7 +343,8 @@ def scenario_metrics(run: ScenarioRun, *, x_init: float, x0: float) -> dict:
         r_late = float(np.sqrt(np.mean(late ** 2)))
         r_before = float(np.sqrt(np.mean(before ** 2)))
         travel = max(abs(x0 - x_init), 1e-12)
-        out["stable"] = not (r_late > GROWTH * r_before and r_late > FLOOR * travel)
+        out["stable"] = bool(np.max(np.abs(err)) <= BOUND * travel) and not (
+            r_late > GROWTH * r_before and r_late > FLOOR * travel)
     else:
         out["steady_error"] = math.inf
         out["stable"] = False
