@@ -27,7 +27,7 @@ from hybrid_opt.design.schedule import (
 __all__ = ["add_arguments", "refuse_schedule_options", "cmd_schedule", "summary", "OPTIONS"]
 
 #: the options only --method schedule uses (argparse dest names)
-OPTIONS = ("cells", "ke_error", "cell_points", "sample_time", "delay", "certify")
+OPTIONS = ("cells", "ke_error", "cell_points", "sample_time", "delay", "certify", "tune")
 
 
 def add_arguments(d) -> None:
@@ -45,6 +45,10 @@ def add_arguments(d) -> None:
                    help="schedule: sensor delay (s, whole samples; needs --sample-time)")
     d.add_argument("--certify", action="store_true", default=None,
                    help="schedule: common quadratic certificate or dwell time")
+    d.add_argument("--tune", nargs="?", type=float, const=0.0, default=None, metavar="SIGMA",
+                   help="schedule: re-choose each cell's n on the sampled loop (1 ms, --delay)"
+                        " by simulated impacts, force noise SIGMA N (default 0); "
+                        "hybrid_opt.design.schedule_tune")
 
 
 def refuse_schedule_options(args) -> None:
@@ -73,11 +77,22 @@ def cmd_schedule(args) -> None:
         kw["cell_points"] = args.cell_points
     if args.gamma is not None:
         kw["gamma"] = args.gamma
+    tune = args.tune is not None
+    if tune and not (args.tune >= 0):
+        raise SpecError(f"--tune SIGMA must be a force noise >= 0 (N), got {args.tune:g}")
+    seed = 0 if args.seed is None else args.seed
     s = design_schedule(args.model, ke_range=ke_range, cells=args.cells, delta=delta,
                         n_grid=ns, desired=args.desired, sample_time=args.sample_time,
                         delay=0.0 if args.delay is None else args.delay,
-                        certify=bool(args.certify), seed=0 if args.seed is None else args.seed,
+                        certify=bool(args.certify) and not tune, seed=seed,
                         preset=args.preset, **kw, **params)
+    if tune:
+        from hybrid_opt.design.schedule import certify_schedule
+        from hybrid_opt.design.schedule_tune import tune_schedule
+
+        s, _ = tune_schedule(s, noise=args.tune, seed=seed)
+        if args.certify:
+            s = certify_schedule(s, seed=seed)
     text = json.dumps(s.to_dict(), indent=1, allow_nan=False)  # fails before writing
     if args.json == "-":
         emit_text(text, "-")
