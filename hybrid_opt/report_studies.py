@@ -266,8 +266,16 @@ def certificate_study(out_dir: Path, fast: bool) -> dict:
 
 
 #: the studies in report order
+def adaptive_study(out_dir: Path, fast: bool) -> dict:
+    """Adaptive hybrid control (issue 13): :func:`hybrid_opt.report_adaptive.adaptive_study`."""
+    from hybrid_opt.report_adaptive import adaptive_study as study
+
+    return study(out_dir, fast)
+
+
 STUDIES: tuple[Callable[[Path, bool], dict], ...] = (gamma_study, lyapunov_study, kpa_study,
-                                                     robust_study, certificate_study)
+                                                     robust_study, certificate_study,
+                                                     adaptive_study)
 
 
 def studies_section(out_dir: Path, fast: bool, progress=None,

@@ -50,6 +50,7 @@ import numpy as np
 
 from hybrid_opt.digital.laws import model_laws
 from hybrid_opt.digital.steps import rest_newton
+from hybrid_opt.estimate import RLSEstimator, rls_step_function
 from hybrid_opt.profile import Profile
 from symbolic.numeric import resolve
 
@@ -79,7 +80,7 @@ BOUND = 0.5
 #: relative estimate error counted as converged
 CONVERGED = 0.2
 #: integrator substeps per sample (dp5)
-SUBSTEPS = 8
+SUBSTEPS = 4
 
 
 class PeriodGains(NamedTuple):
@@ -149,6 +150,12 @@ def _period_kernel(model: str, dt: float, steps: int, delay: int) -> ca.Function
     return scenario_step(model, dt, SUBSTEPS, "dp5", delay).mapaccum("scenario_period", steps)
 
 
+@lru_cache(maxsize=8)
+def _rls_fold(regressor: str, steps: int) -> ca.Function:
+    """:func:`hybrid_opt.estimate.rls_step_function` over one period (``mapaccum``)."""
+    return rls_step_function(regressor).mapaccum("rls_period", steps)
+
+
 @lru_cache(maxsize=32)
 def _ideal_kernel(model: str, dt: float, steps: int) -> ca.Function:
     return scenario_ideal_step(model, dt, SUBSTEPS, "dp5").mapaccum("scenario_ideal", steps)
@@ -179,7 +186,9 @@ def scenario_run(model: str, profile: Profile, policy, estimator, *, controller:
         ``update(k_hat) -> PeriodGains``-like, called at the start of every period
         (``"hybrid"`` only).
     estimator : RLSEstimator or KalmanEstimator
-        Reset, then fed every control sample.
+        Reset, then fed every control sample (an RLS by its CasADi step,
+        :func:`hybrid_opt.estimate.rls_step_function`, folded over each period; the
+        Kalman filter sample by sample).
     controller : {"impedance", "admittance", "hybrid"}
     delta, duration, dt : float
         Period, run length and the control sample (= output step) (s); ``delta`` and
@@ -268,9 +277,17 @@ def scenario_run(model: str, profile: Profile, policy, estimator, *, controller:
         fs[lo:lo + P] = Ys[1]
         ns[lo:lo + P] = n_j
         cells[lo:lo + P] = -1 if cell is None else cell
-        for i in range(P):
-            est = estimator.update(float(Ys[2, i]), float(Ys[2 + half, i]), float(Ys[2 + nz, i]))
-            kh[lo + i + 1], cf[lo + i + 1] = est.k_e, float(est.contact)
+        samples = Ys[[2, 2 + half, 2 + nz]]
+        if isinstance(estimator, RLSEstimator):  # the CasADi step folded over the period
+            S, out = _rls_fold(estimator.regressor, P)(estimator.state, samples,
+                                                        estimator.params)
+            estimator.state = np.asarray(S)[:, -1].copy()
+            out = np.asarray(out)
+            kh[lo + 1:lo + P + 1], cf[lo + 1:lo + P + 1] = out[0], out[2]
+        else:
+            for i in range(P):
+                est = estimator.update(*(float(v) for v in samples[:, i]))
+                kh[lo + i + 1], cf[lo + i + 1] = est.k_e, float(est.contact)
         k_now = float(kh[lo + P])
         X = Xs[:, -1]
         bad = ~np.isfinite(Xs[:nz + nw]) | (np.abs(Xs[:nz + nw]) > bound)
