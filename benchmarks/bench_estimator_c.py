@@ -23,12 +23,13 @@ from __future__ import annotations
 import argparse
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from c_timing import per_call_ns, print_lines, summary  # noqa: E402
 
 from hybrid_opt.design.export_c import build_harness, run_harness  # noqa: E402
 from hybrid_opt.design.export_estimator import EXE, export_estimator_c, recorded_signal  # noqa: E402
@@ -37,19 +38,9 @@ from hybrid_opt.estimate import RLSEstimator  # noqa: E402
 
 def python_times(est: RLSEstimator, sig: np.ndarray, calls: int) -> np.ndarray:
     """Per-call times (ns) of the numpy estimator over the cycled signal."""
-    est.reset()
-    for i in range(1000):
-        est.update(*sig[i % len(sig)])
-    est.reset()
-    t = np.empty(calls, dtype=np.int64)
-    clock = time.perf_counter_ns
     rows = [tuple(float(v) for v in r) for r in sig]
-    for i in range(calls):
-        r = rows[i % len(rows)]
-        a = clock()
-        est.update(*r)
-        t[i] = clock() - a
-    return t
+    est.reset()
+    return per_call_ns(lambda i: est.update(*rows[i % len(rows)]), calls)
 
 
 def main() -> None:
@@ -65,27 +56,13 @@ def main() -> None:
         exe = build_harness(Path(tmp) / "c", exe=EXE)
         c_runs = [run_harness(exe, a.calls) for _ in range(a.runs)]
     py_runs = [python_times(est, sig, min(a.calls, 50_000)) for _ in range(a.runs)]
-    c_med = float(np.median([r["median_ns"] for r in c_runs]))
-    c_worst = max(r["worst_ns"] for r in c_runs)
-    c_quiet = min(r["worst_ns"] for r in c_runs)
-    c_p999 = max(r["p999_ns"] for r in c_runs)
+    s = summary(c_runs, py_runs)
     err = max(max(r["max_rel_error_baked"], r["max_rel_error_param"]) for r in c_runs)
-    py_med = float(np.median([np.median(t) for t in py_runs]))
-    py_worst = max(int(t.max()) for t in py_runs)
-    py_quiet = min(int(t.max()) for t in py_runs)
     print(f"k_e estimator ({a.regressor} RLS + contact hysteresis), {a.runs} runs x {a.calls} "
           f"calls over a {len(sig)}-sample signal ({c_runs[0]['contact_fraction']:.0%} in "
           f"contact); C vs numpy outputs: max relative difference {err:.2g}")
-    print(f"  C (CasADi codegen, -O2)  median {c_med:8.0f} ns   p99.9 {c_p999:8.0f} ns   "
-          f"worst {c_worst / 1e3:8.2f} us   quiet-run worst {c_quiet / 1e3:8.2f} us   "
-          f"(clock pair overhead ~{c_runs[0]['clock_overhead_ns']} ns included; "
-          f"realtime {bool(c_runs[0]['realtime'])})")
-    print(f"  numpy baseline           median {py_med:8.0f} ns   "
-          f"worst {py_worst / 1e3:8.2f} us   quiet-run worst {py_quiet / 1e3:8.2f} us")
-    print(f"  ratio numpy / C: median {py_med / c_med:.1f}x, quiet-run worst "
-          f"{py_quiet / c_quiet:.1f}x; target median < 5 us: "
-          f"{'met' if c_med < 5_000 else 'NOT met'}")
-
+    print_lines(s)
+    print(f"  target median < 5 us: {'met' if s['c_med'] < 5_000 else 'NOT met'}")
 
 if __name__ == "__main__":
     main()

@@ -21,12 +21,13 @@ from __future__ import annotations
 import argparse
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from c_timing import per_call_ns, print_lines, summary  # noqa: E402
 
 from hybrid_opt.design.export_c import build_harness, export_reset_c, run_harness  # noqa: E402
 from hybrid_opt.design.measured_reset import (  # noqa: E402
@@ -41,15 +42,7 @@ def python_times(K_h: np.ndarray, w: np.ndarray, calls: int) -> np.ndarray:
     """Per-call times (ns) of the numpy reset."""
     x = np.linspace(0.01, 0.04, K_h.size)
     f = -np.linspace(1.0, 2.0, w.size)
-    for _ in range(1000):
-        online_reset(K_h, w, x, f)
-    t = np.empty(calls, dtype=np.int64)
-    clock = time.perf_counter_ns
-    for i in range(calls):
-        a = clock()
-        online_reset(K_h, w, x, f)
-        t[i] = clock() - a
-    return t
+    return per_call_ns(lambda i: online_reset(K_h, w, x, f), calls)
 
 
 def main() -> None:
@@ -65,26 +58,12 @@ def main() -> None:
         exe = build_harness(Path(tmp) / "c")
         c_runs = [run_harness(exe, a.calls) for _ in range(a.runs)]
     py_runs = [python_times(K_h, w, a.calls) for _ in range(a.runs)]
-    c_med = float(np.median([r["median_ns"] for r in c_runs]))
-    c_worst = max(r["worst_ns"] for r in c_runs)
-    c_quiet = min(r["worst_ns"] for r in c_runs)
-    c_p999 = max(r["p999_ns"] for r in c_runs)
-    py_med = float(np.median([np.median(t) for t in py_runs]))
-    py_worst = max(int(t.max()) for t in py_runs)
-    py_quiet = min(int(t.max()) for t in py_runs)
+    s = summary(c_runs, py_runs)
     print(f"online reset: {K_h.size} gains + {w.size} force weights, n = {a.n:g}, "
           f"{a.runs} runs x {a.calls} calls")
-    print(f"  C (CasADi codegen, -O2)  median {c_med:8.0f} ns   p99.9 {c_p999:8.0f} ns   "
-          f"worst {c_worst / 1e3:8.2f} us   quiet-run worst {c_quiet / 1e3:8.2f} us   "
-          f"(clock pair overhead ~{c_runs[0]['clock_overhead_ns']} ns included; "
-          f"realtime {bool(c_runs[0]['realtime'])})")
-    print(f"  numpy baseline           median {py_med:8.0f} ns   "
-          f"worst {py_worst / 1e3:8.2f} us   quiet-run worst {py_quiet / 1e3:8.2f} us")
-    print(f"  ratio numpy / C: median {py_med / c_med:.1f}x, quiet-run worst "
-          f"{py_quiet / c_quiet:.1f}x; target worst case < 10 us: "
-          f"{'met' if c_quiet < 10_000 else 'NOT met'} (quiet run), "
-          f"{'met' if c_worst < 10_000 else 'not met'} (all runs)")
-
+    print_lines(s)
+    print(f"  target worst case < 10 us: {'met' if s['c_quiet'] < 10_000 else 'NOT met'} "
+          f"(quiet run), {'met' if s['c_worst'] < 10_000 else 'not met'} (all runs)")
 
 if __name__ == "__main__":
     main()

@@ -38,7 +38,7 @@ from hybrid_opt.codegen import find_compiler
 from hybrid_opt.design._common import DesignError
 
 __all__ = ["ExportError", "reset_functions", "export_reset_c", "build_harness", "run_harness",
-           "write_export_folder"]
+           "write_export_folder", "c_array", "fill_harness", "HARNESS_PIECES"]
 
 
 class ExportError(DesignError):
@@ -71,9 +71,61 @@ def reset_functions(K_h, weights, name: str = "hybrid_reset") -> tuple[ca.Functi
     return par, baked
 
 
-def _carray(name: str, v: np.ndarray) -> str:
-    body = ", ".join(f"{float(x):.17g}" for x in v)
-    return f"static const casadi_real {name}[{v.size}] = {{{body}}};\n"
+def c_array(name: str, v) -> str:
+    """A ``static const casadi_real name[N] = {...};`` line (17 digits; NaN, +-inf)."""
+    def c(x: float) -> str:
+        if np.isnan(x):
+            return "NAN"
+        return ("INFINITY" if x > 0 else "-INFINITY") if np.isinf(x) else f"{float(x):.17g}"
+
+    body = ", ".join(c(x) for x in np.ravel(v))
+    return f"static const casadi_real {name}[{np.size(v)}] = {{{body}}};\n"
+
+
+#: the C pieces every timing harness shares: ``@CLOCK@`` (sort comparator and monotonic
+#: clock), ``@REALTIME@`` (real-time priority and locked memory, best effort; zeroes
+#: ``t``), ``@OVERHEAD@`` (the smallest empty ``clock_gettime`` pair), ``@SORT@`` (sorted
+#: times and the 99.9 % index)
+_C_CLOCK = """\
+static int cmp_ll(const void* a, const void* b) {
+  long long x = *(const long long*)a, y = *(const long long*)b;
+  return (x > y) - (x < y);
+}
+
+static long long now_ns(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (long long)t.tv_sec * 1000000000LL + t.tv_nsec;
+}
+"""
+_C_REALTIME = """\
+  /* best effort against preemption: real-time priority and locked memory (needs root) */
+  struct sched_param sp;
+  sp.sched_priority = 50;
+  int rt = sched_setscheduler(0, SCHED_FIFO, &sp) == 0;
+  int locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+  for (long i = 0; i < calls; ++i) t[i] = 0;
+"""
+_C_OVERHEAD = """\
+  long long overhead = -1;  /* the smallest empty clock_gettime pair */
+  for (long i = 0; i < 1000; ++i) {
+    long long t0 = now_ns(), t1 = now_ns();
+    if (overhead < 0 || t1 - t0 < overhead) overhead = t1 - t0;
+  }
+"""
+_C_SORT = """\
+  qsort(t, (size_t)calls, sizeof(long long), cmp_ll);
+  long i999 = (long)(0.999 * (double)(calls - 1));
+"""
+HARNESS_PIECES = {"@CLOCK@\n": _C_CLOCK, "@REALTIME@": _C_REALTIME, "@OVERHEAD@": _C_OVERHEAD,
+                  "@SORT@": _C_SORT}
+
+
+def fill_harness(template: str, name: str) -> str:
+    """A harness template with :data:`HARNESS_PIECES` and ``@NAME@`` filled in."""
+    for key, text in HARNESS_PIECES.items():
+        template = template.replace(key, text)
+    return template.replace("@NAME@", name)
 
 
 _HARNESS = r"""/* Harness of the generated online reset @NAME@ (hybrid-opt): checks the baked
@@ -88,16 +140,7 @@ _HARNESS = r"""/* Harness of the generated online reset @NAME@ (hybrid-opt): che
 #include "@NAME@.h"
 #include "@NAME@_params.h"
 
-static int cmp_ll(const void* a, const void* b) {
-  long long x = *(const long long*)a, y = *(const long long*)b;
-  return (x > y) - (x < y);
-}
-
-static long long now_ns(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return (long long)t.tv_sec * 1000000000LL + t.tv_nsec;
-}
+@CLOCK@
 
 int main(int argc, char** argv) {
   long calls = argc > 1 ? atol(argv[1]) : 100000;
@@ -116,27 +159,14 @@ int main(int argc, char** argv) {
   if (@NAME@(argp, resp, iw, w, 0)) return 1;
   long long* t = (long long*)malloc(sizeof(long long) * (size_t)calls);
   if (!t) return 2;
-  /* best effort against preemption: real-time priority and locked memory (needs root) */
-  struct sched_param sp;
-  sp.sched_priority = 50;
-  int rt = sched_setscheduler(0, SCHED_FIFO, &sp) == 0;
-  int locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
-  for (long i = 0; i < calls; ++i) t[i] = 0;
-  for (long i = 0; i < 1000; ++i) @NAME@_baked(arg, res, iw, w, 0);  /* warm-up */
-  long long overhead = -1;  /* the smallest empty clock_gettime pair */
-  for (long i = 0; i < 1000; ++i) {
-    long long t0 = now_ns(), t1 = now_ns();
-    if (overhead < 0 || t1 - t0 < overhead) overhead = t1 - t0;
-  }
-  for (long i = 0; i < calls; ++i) {
+@REALTIME@  for (long i = 0; i < 1000; ++i) @NAME@_baked(arg, res, iw, w, 0);  /* warm-up */
+@OVERHEAD@  for (long i = 0; i < calls; ++i) {
     long long a = now_ns();
     @NAME@_baked(arg, res, iw, w, 0);
     long long b = now_ns();
     t[i] = b - a;
   }
-  qsort(t, (size_t)calls, sizeof(long long), cmp_ll);
-  long i999 = (long)(0.999 * (double)(calls - 1));
-  printf("{\"calls\": %ld, \"worst_ns\": %lld, \"median_ns\": %lld, \"p999_ns\": %lld, "
+@SORT@  printf("{\"calls\": %ld, \"worst_ns\": %lld, \"median_ns\": %lld, \"p999_ns\": %lld, "
          "\"best_ns\": %lld, \"clock_overhead_ns\": %lld, \"u\": %.17g, \"u_h\": %.17g, "
          "\"u_p\": %.17g, \"u_param\": %.17g, \"realtime\": %d, \"mlocked\": %d}\n",
          calls, t[calls - 1], t[calls / 2], t[i999], t[0], overhead, u[0], u[1], u[2], up[0],
@@ -204,10 +234,10 @@ def export_reset_c(out_dir, K_h, weights, *, name: str = "hybrid_reset",
     par, baked = reset_functions(kh, w, name)
     params = (f"/* constants of {name} (hybrid-opt) */\n#ifndef {name.upper()}_PARAMS_H\n"
               f"#define {name.upper()}_PARAMS_H\n#define NX {kh.size}\n#define NF {w.size}\n"
-              + _carray("K_H", kh) + _carray("W_F", w) + _carray("X_TEST", xt)
-              + _carray("F_TEST", ft) + "#endif\n")
+              + c_array("K_H", kh) + c_array("W_F", w) + c_array("X_TEST", xt)
+              + c_array("F_TEST", ft) + "#endif\n")
     return write_export_folder(out, name, [par, baked], {
-        f"{name}_params.h": params, "main.c": _HARNESS.replace("@NAME@", name),
+        f"{name}_params.h": params, "main.c": fill_harness(_HARNESS, name),
         "Makefile": _MAKEFILE.replace("@NAME@", name), f"{name}.json": text + "\n"})
 
 

@@ -27,7 +27,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from hybrid_opt.design.export_c import ExportError, write_export_folder
+from hybrid_opt.design.export_c import ExportError, c_array, fill_harness, write_export_folder
 from hybrid_opt.estimate import RLS_PARAMS, RLS_STATE, RLSEstimator, rls_step_function
 
 __all__ = ["estimator_functions", "export_estimator_c", "recorded_signal", "EXE"]
@@ -70,16 +70,6 @@ def recorded_signal(samples: int = 400, *, k_e: float = 2000.0, x_c: float = 0.5
     return np.column_stack([x, xdot, f])
 
 
-def _carray(name: str, v: np.ndarray) -> str:
-    def c(x: float) -> str:
-        if np.isnan(x):
-            return "NAN"
-        return ("INFINITY" if x > 0 else "-INFINITY") if np.isinf(x) else f"{float(x):.17g}"
-
-    body = ", ".join(c(x) for x in np.ravel(v))
-    return f"static const casadi_real {name}[{np.size(v)}] = {{{body}}};\n"
-
-
 _HARNESS = r"""/* Harness of the generated k_e estimator @NAME@ (hybrid-opt): runs the baked and the
  * parametrised variants over a recorded signal, compares them with the numpy outputs, and
  * times the baked call (one call per control sample) with clock_gettime.
@@ -95,16 +85,7 @@ _HARNESS = r"""/* Harness of the generated k_e estimator @NAME@ (hybrid-opt): ru
 #include "@NAME@.h"
 #include "@NAME@_params.h"
 
-static int cmp_ll(const void* a, const void* b) {
-  long long x = *(const long long*)a, y = *(const long long*)b;
-  return (x > y) - (x < y);
-}
-
-static long long now_ns(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return (long long)t.tv_sec * 1000000000LL + t.tv_nsec;
-}
+@CLOCK@
 
 static double diff(double a, double b) {
   if (isnan(a) && isnan(b)) return 0.0;
@@ -144,25 +125,14 @@ int main(int argc, char** argv) {
   }
   long long* t = (long long*)malloc(sizeof(long long) * (size_t)calls);
   if (!t) return 2;
-  /* best effort against preemption: real-time priority and locked memory (needs root) */
-  struct sched_param sp;
-  sp.sched_priority = 50;
-  int rt = sched_setscheduler(0, SCHED_FIFO, &sp) == 0;
-  int locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
-  for (long i = 0; i < calls; ++i) t[i] = 0;
-  memset(state, 0, sizeof state);
+@REALTIME@  memset(state, 0, sizeof state);
   res[0] = next; res[1] = out;
   for (long i = 0; i < 1000; ++i) {  /* warm-up */
     arg[0] = state; arg[1] = &SAMPLES[3 * (i % NSAMPLES)];
     @NAME@_baked(arg, res, iw, w, 0);
     memcpy(state, next, sizeof state);
   }
-  long long overhead = -1;  /* the smallest empty clock_gettime pair */
-  for (long i = 0; i < 1000; ++i) {
-    long long t0 = now_ns(), t1 = now_ns();
-    if (overhead < 0 || t1 - t0 < overhead) overhead = t1 - t0;
-  }
-  memset(state, 0, sizeof state);
+@OVERHEAD@  memset(state, 0, sizeof state);
   double contact_calls = 0.0;
   for (long i = 0; i < calls; ++i) {
     arg[0] = state; arg[1] = &SAMPLES[3 * (i % NSAMPLES)];
@@ -173,9 +143,7 @@ int main(int argc, char** argv) {
     contact_calls += out[2];
     t[i] = b - a;
   }
-  qsort(t, (size_t)calls, sizeof(long long), cmp_ll);
-  long i999 = (long)(0.999 * (double)(calls - 1));
-  printf("{\"calls\": %ld, \"worst_ns\": %lld, \"median_ns\": %lld, \"p999_ns\": %lld, "
+@SORT@  printf("{\"calls\": %ld, \"worst_ns\": %lld, \"median_ns\": %lld, \"p999_ns\": %lld, "
          "\"best_ns\": %lld, \"clock_overhead_ns\": %lld, \"max_rel_error_baked\": %.3g, "
          "\"max_rel_error_param\": %.3g, \"contact_fraction\": %.4f, \"samples\": %d, "
          "\"realtime\": %d, \"mlocked\": %d}\n",
@@ -244,8 +212,8 @@ def export_estimator_c(out_dir, estimator: RLSEstimator | None = None, *,
     guard = f"{name.upper()}_PARAMS_H"
     header = (f"/* constants of {name} (hybrid-opt) */\n#ifndef {guard}\n#define {guard}\n"
               f"#include <math.h>\n#define NS {len(RLS_STATE)}\n#define NSAMPLES {sig.shape[0]}\n"
-              + _carray("PARAMS", est.params) + _carray("SAMPLES", sig)
-              + _carray("EXPECTED", expected) + "#endif\n")
+              + c_array("PARAMS", est.params) + c_array("SAMPLES", sig)
+              + c_array("EXPECTED", expected) + "#endif\n")
     return write_export_folder(out_dir, name, [par, baked], {
-        f"{name}_params.h": header, "main.c": _HARNESS.replace("@NAME@", name),
+        f"{name}_params.h": header, "main.c": fill_harness(_HARNESS, name),
         "Makefile": _MAKEFILE.replace("@NAME@", name), f"{name}.json": text + "\n"})
