@@ -85,7 +85,7 @@ def c_array(name: str, v) -> str:
 #: the C pieces every timing harness shares: ``@CLOCK@`` (sort comparator and monotonic
 #: clock), ``@REALTIME@`` (real-time priority and locked memory, best effort; zeroes
 #: ``t``), ``@OVERHEAD@`` (the smallest empty ``clock_gettime`` pair), ``@SORT@`` (sorted
-#: times and the 99.9 % index)
+#: times and the 99.9 % index), ``@DIFF@`` (relative difference, NaN-aware)
 _C_CLOCK = """\
 static int cmp_ll(const void* a, const void* b) {
   long long x = *(const long long*)a, y = *(const long long*)b;
@@ -117,8 +117,16 @@ _C_SORT = """\
   qsort(t, (size_t)calls, sizeof(long long), cmp_ll);
   long i999 = (long)(0.999 * (double)(calls - 1));
 """
+_C_DIFF = """\
+static double diff(double a, double b) {
+  if (isnan(a) && isnan(b)) return 0.0;
+  if (isnan(a) || isnan(b)) return INFINITY;
+  double d = fabs(a - b), s = fabs(b) > 1.0 ? fabs(b) : 1.0;
+  return d / s;
+}
+"""
 HARNESS_PIECES = {"@CLOCK@\n": _C_CLOCK, "@REALTIME@": _C_REALTIME, "@OVERHEAD@": _C_OVERHEAD,
-                  "@SORT@": _C_SORT}
+                  "@SORT@": _C_SORT, "@DIFF@\n": _C_DIFF}
 
 
 def fill_harness(template: str, name: str) -> str:

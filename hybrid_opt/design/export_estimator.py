@@ -87,12 +87,7 @@ _HARNESS = r"""/* Harness of the generated k_e estimator @NAME@ (hybrid-opt): ru
 
 @CLOCK@
 
-static double diff(double a, double b) {
-  if (isnan(a) && isnan(b)) return 0.0;
-  if (isnan(a) || isnan(b)) return INFINITY;
-  double d = fabs(a - b), s = fabs(b) > 1.0 ? fabs(b) : 1.0;
-  return d / s;
-}
+@DIFF@
 
 #define SZ_ARG (@NAME@_SZ_ARG > @NAME@_baked_SZ_ARG ? @NAME@_SZ_ARG : @NAME@_baked_SZ_ARG)
 #define SZ_RES (@NAME@_SZ_RES > @NAME@_baked_SZ_RES ? @NAME@_SZ_RES : @NAME@_baked_SZ_RES)

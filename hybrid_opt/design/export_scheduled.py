@@ -139,12 +139,7 @@ _HARNESS = r"""/* Harness of the generated scheduled reset @NAME@ (hybrid-opt): 
 
 @CLOCK@
 
-static double diff(double a, double b) {
-  if (isnan(a) && isnan(b)) return 0.0;
-  if (isnan(a) || isnan(b)) return INFINITY;
-  double d = fabs(a - b), s = fabs(b) > 1.0 ? fabs(b) : 1.0;
-  return d / s;
-}
+@DIFF@
 
 static void start(casadi_real* state) {
   memset(state, 0, sizeof(casadi_real) * NS);

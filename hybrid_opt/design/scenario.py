@@ -99,11 +99,9 @@ class ScenarioComparison:
         return [{"label": r.label} | {k: r.metrics[k] for k in METRICS} for r in self.runs]
 
     def run(self, label: str) -> ScenarioRun:
-        """The run labelled ``label``."""
-        for r in self.runs:
-            if r.label == label:
-                return r
-        raise KeyError(label)
+        """The run labelled ``label`` (KeyError if none)."""
+        by_label = {r.label: r for r in self.runs}
+        return by_label[label]
 
     @property
     def fixed(self) -> list[ScenarioRun]:

@@ -54,14 +54,8 @@ from hybrid_opt.estimate import RLSEstimator, rls_step_function
 from hybrid_opt.profile import Profile
 from symbolic.numeric import resolve
 
+from . import scenario_step as sstep
 from .options import SimulationInputError, whole
-from .scenario_step import (
-    env_table,
-    n_control,
-    profile_force_scale,
-    scenario_ideal_step,
-    scenario_step,
-)
 from .schedule import DIVERGENCE_FACTOR
 
 __all__ = ["PeriodGains", "FixedGains", "ScenarioRun", "scenario_run", "scenario_metrics",
@@ -147,7 +141,7 @@ def scenario_params(model: str, preset: str | None = None, overrides: dict | Non
 
 @lru_cache(maxsize=32)
 def _period_kernel(model: str, dt: float, steps: int, delay: int) -> ca.Function:
-    return scenario_step(model, dt, SUBSTEPS, "dp5", delay).mapaccum("scenario_period", steps)
+    return sstep.scenario_step(model, dt, SUBSTEPS, "dp5", delay).mapaccum("scenario_period", steps)
 
 
 @lru_cache(maxsize=8)
@@ -158,7 +152,7 @@ def _rls_fold(regressor: str, steps: int) -> ca.Function:
 
 @lru_cache(maxsize=32)
 def _ideal_kernel(model: str, dt: float, steps: int) -> ca.Function:
-    return scenario_ideal_step(model, dt, SUBSTEPS, "dp5").mapaccum("scenario_ideal", steps)
+    return sstep.scenario_ideal_step(model, dt, SUBSTEPS, "dp5").mapaccum("scenario_ideal", steps)
 
 
 def _ideal(model: str, p: np.ndarray, s: np.ndarray, scale: np.ndarray, x_init: float,
@@ -219,8 +213,8 @@ def scenario_run(model: str, profile: Profile, policy, estimator, *, controller:
     p = scenario_params(model) if p is None else np.asarray(p, dtype=float)
     steps = P * periods
     t = np.arange(steps + 1) * dt
-    s = env_table(profile, surface)
-    scale = profile_force_scale(profile, t)
+    s = sstep.env_table(profile, surface)
+    scale = sstep.profile_force_scale(profile, t)
     x_ideal = _ideal(model, p, s, scale, x_init, dt)
     nm = nz + 1
     rng = np.random.default_rng(seed)
@@ -234,7 +228,7 @@ def scenario_run(model: str, profile: Profile, policy, estimator, *, controller:
     meas0 = np.concatenate([z0, [0.0]])
     X = np.concatenate([z0, [x_init, 0.0], [0.0, 0.0], np.tile(meas0, d)])
     kern = _period_kernel(model, dt, P, d)
-    nc = n_control(ni, nz)
+    nc = sstep.n_control(ni, nz)
     xs, fs = np.full(steps + 1, np.nan), np.full(steps + 1, np.nan)
     kh, cf = np.zeros(steps + 1), np.zeros(steps + 1)
     ns, cells = np.full(steps + 1, np.nan), np.full(steps + 1, -1.0)
