@@ -212,3 +212,28 @@ def test_cli_bad_schedule_and_forgetting_one_line(capsys, tmp_path, sched_file):
     code, out, err = run(capsys, "simulate", "flexible-1dof-pd", "--controller", "scheduled",
                          "--profile", prof, "--schedule", str(sched_file))
     assert code == 2 and "schedule file is for model rigid-1dof-pd" in err
+
+
+def test_lwr_joint_runs_a_flexible_schedule():
+    """``lwr-joint`` with a ``flexible-1dof-pd`` schedule at preset 6.5 (its linear design
+    model): the scheduled run is stable and detects the contact; a rigid schedule is
+    refused."""
+    flex = {"format": "hybrid-opt-schedule/1", "model": "flexible-1dof-pd",
+            "params": {"m": 3.6, "m_hat": 3.6, "B": 1.5308, "B_theta": 0.3401777777777778,
+                       "K_m": 24000.0, "K_p": 6732.78, "K_d": 292.09, "K_T": -0.402,
+                       "K_S": -0.00446, "M_theta": 3.6, "D_theta": 26.563132345414385,
+                       "K_theta": 100.0},
+            "desired": "combined", "delta": 0.025, "sample_time": None, "delay": 0.0,
+            "ke_range": [0.0, 1e4], "ke_error": 0.1, "certified": None, "dwell_periods": None,
+            "cells": [{"ke_lo": 0.0, "ke_hi": 99.00499987500625, "n": 0.6,
+                       "k_h": [0, 0, 0, 0], "k_switch": [960.46, 5.7712, -964.92, -6.0156]},
+                      {"ke_lo": 99.00499987500625, "ke_hi": 1e4, "n": 0.6,
+                       "k_h": [0, 0, 0, 0], "k_switch": [962.63, 6.02, -970.44, -6.226]}]}
+    cmp = compare_scenario("lwr-joint", parse_profile(default_profiles()["steps"]),
+                           schedule_from_dict(flex), controllers=("scheduled",), duration=1.0,
+                           noise=0.1)
+    m = cmp.runs[0].metrics
+    assert m["stable"] and m["detect_time"] <= 0.01 and m["rms"] < 0.1
+    with pytest.raises(Exception, match="needs a flexible-1dof-pd schedule"):
+        compare_scenario("lwr-joint", parse_profile(default_profiles()["steps"]),
+                         schedule(TUNED), duration=0.1)

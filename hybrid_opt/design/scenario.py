@@ -158,7 +158,7 @@ def compare_scenario(model: str, profile: Profile, schedule: GainSchedule, *,
     if schedule.sample_time is not None and not math.isclose(schedule.sample_time, dt):
         raise ScheduleError(f"schedule was designed for sample_time {schedule.sample_time:g}"
                             f" s, the scenario samples at dt = {dt:g} s")
-    over = dict(schedule.params) if model == schedule.model and preset is None else {}
+    over = dict(schedule.params) if preset is None else {}  # lwr-joint: the shared names
     p = scenario_params(model, preset, over, m_hat=m_hat)
     make_estimator(estimator, forgetting=forgetting, noise=noise)  # validate first
     common = dict(delta=schedule.delta, duration=duration, dt=dt, delay=delay, noise=noise,
