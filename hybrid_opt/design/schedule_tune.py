@@ -12,8 +12,13 @@ of 0.093 against 0.0014 at ``n = 0.2`` (both :func:`hybrid_opt.simulate.simulate
 cell's stiffness at both cell ends (free space for ``k_e = 0``), with the schedule's delay
 and the given noise, the gain ``K_switch`` (3.94) the Moore-Penrose design at the cell's
 centre (:func:`~hybrid_opt.design.moore_penrose.moore_penrose_gain`, as the schedule).  The
-``n`` with the least worst RMS against the desired impedance among the runs that stay
-stable wins.  The result is not certified (``certified`` and ``dwell_periods`` None): run
+candidates of a cell are its own ``(n, K_switch)`` for every ``n`` of the grid, then every
+other cell's (a gain designed at another ``k_e`` may be the one the sampled loop keeps
+stable here: with a 1 ms delay only the free-space design survives at 1e4 N/m); the one
+with the least worst RMS against the desired impedance wins (an unstable run scores
+``inf``; where every candidate is unstable the cell keeps its design).  Cost: cells x
+candidates x 2 runs of :data:`TUNE_DURATION` s (4 cells, 5 n: about 30 s).  The result is
+not certified (``certified`` and ``dwell_periods`` None): run
 :func:`hybrid_opt.design.schedule.certify_schedule` on it.
 """
 
