@@ -38,7 +38,7 @@ from hybrid_opt.codegen import find_compiler
 from hybrid_opt.design._common import DesignError
 
 __all__ = ["ExportError", "reset_functions", "export_reset_c", "build_harness", "run_harness",
-           "write_export_folder", "c_array", "fill_harness", "HARNESS_PIECES"]
+           "write_export_folder", "c_array", "fill_harness", "harness_makefile", "HARNESS_PIECES"]
 
 
 class ExportError(DesignError):
@@ -184,14 +184,11 @@ int main(int argc, char** argv) {
 }
 """
 
-_MAKEFILE = """# hybrid-opt: build the timing harness of the online reset
-CC ?= cc
-CFLAGS ?= -O2
-reset_bench: main.c @NAME@.c @NAME@.h @NAME@_params.h
-\t$(CC) $(CFLAGS) -o $@ main.c @NAME@.c -lm
-clean:
-\trm -f reset_bench
-"""
+def harness_makefile(name: str, exe: str, what: str) -> str:
+    """The ``Makefile`` of a timing harness: ``exe`` from ``main.c`` and ``<name>.c``."""
+    return (f"# hybrid-opt: build the timing harness of {what}\nCC ?= cc\nCFLAGS ?= -O2\n"
+            f"{exe}: main.c {name}.c {name}.h {name}_params.h\n"
+            f"\t$(CC) $(CFLAGS) -o $@ main.c {name}.c -lm\nclean:\n\trm -f {exe}\n")
 
 
 def export_reset_c(out_dir, K_h, weights, *, name: str = "hybrid_reset",
@@ -246,7 +243,8 @@ def export_reset_c(out_dir, K_h, weights, *, name: str = "hybrid_reset",
               + c_array("F_TEST", ft) + "#endif\n")
     return write_export_folder(out, name, [par, baked], {
         f"{name}_params.h": params, "main.c": fill_harness(_HARNESS, name),
-        "Makefile": _MAKEFILE.replace("@NAME@", name), f"{name}.json": text + "\n"})
+        "Makefile": harness_makefile(name, "reset_bench", "the online reset"),
+        f"{name}.json": text + "\n"})
 
 
 def write_export_folder(out_dir, name: str, functions, files: dict[str, str]) -> list[Path]:

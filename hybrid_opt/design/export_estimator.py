@@ -27,7 +27,13 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from hybrid_opt.design.export_c import ExportError, c_array, fill_harness, write_export_folder
+from hybrid_opt.design.export_c import (
+    ExportError,
+    c_array,
+    fill_harness,
+    harness_makefile,
+    write_export_folder,
+)
 from hybrid_opt.estimate import RLS_PARAMS, RLS_STATE, RLSEstimator, rls_step_function
 
 __all__ = ["estimator_functions", "export_estimator_c", "recorded_signal", "EXE"]
@@ -149,16 +155,6 @@ int main(int argc, char** argv) {
 }
 """
 
-_MAKEFILE = """# hybrid-opt: build the timing harness of the k_e estimator
-CC ?= cc
-CFLAGS ?= -O2
-estimator_bench: main.c @NAME@.c @NAME@.h @NAME@_params.h
-\t$(CC) $(CFLAGS) -o $@ main.c @NAME@.c -lm
-clean:
-\trm -f estimator_bench
-"""
-
-
 def export_estimator_c(out_dir, estimator: RLSEstimator | None = None, *,
                        name: str = "ke_estimator", signal=None,
                        meta: dict | None = None) -> list[Path]:
@@ -211,4 +207,4 @@ def export_estimator_c(out_dir, estimator: RLSEstimator | None = None, *,
               + c_array("EXPECTED", expected) + "#endif\n")
     return write_export_folder(out_dir, name, [par, baked], {
         f"{name}_params.h": header, "main.c": fill_harness(_HARNESS, name),
-        "Makefile": _MAKEFILE.replace("@NAME@", name), f"{name}.json": text + "\n"})
+        "Makefile": harness_makefile(name, EXE, "the k_e estimator"), f"{name}.json": text + "\n"})

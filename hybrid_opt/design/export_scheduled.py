@@ -32,7 +32,13 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from hybrid_opt.design.export_c import ExportError, c_array, fill_harness, write_export_folder
+from hybrid_opt.design.export_c import (
+    ExportError,
+    c_array,
+    fill_harness,
+    harness_makefile,
+    write_export_folder,
+)
 from hybrid_opt.design.export_estimator import recorded_signal
 from hybrid_opt.design.schedule import GainSchedule, GainSelector
 from hybrid_opt.estimate import RLS_STATE, RLSEstimator, rls_step_function
@@ -255,9 +261,7 @@ def export_scheduled_c(out_dir, s: GainSchedule, estimator: RLSEstimator | None 
               f"#define NI {ni}\n#define PERIOD {P}\n#define NSAMPLES {sig.shape[0]}\n"
               + c_array("SAMPLES", sig) + c_array("XI", sample_inputs(sig, ni))
               + c_array("EXPECTED", expected) + "#endif\n")
-    makefile = (f"# hybrid-opt: build the timing harness of the scheduled reset\nCC ?= cc\n"
-                f"CFLAGS ?= -O2\n{EXE}: main.c {name}.c {name}.h {name}_params.h\n"
-                f"\t$(CC) $(CFLAGS) -o $@ main.c {name}.c -lm\nclean:\n\trm -f {EXE}\n")
     return write_export_folder(out_dir, name, [fun], {
         f"{name}_params.h": header, "main.c": fill_harness(_HARNESS, name),
-        "Makefile": makefile, f"{name}.json": json.dumps(doc, indent=1) + "\n"})
+        "Makefile": harness_makefile(name, EXE, "the scheduled reset"),
+        f"{name}.json": json.dumps(doc, indent=1) + "\n"})
