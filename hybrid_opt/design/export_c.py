@@ -38,7 +38,7 @@ from hybrid_opt.codegen import find_compiler
 from hybrid_opt.design.context import DesignError
 
 __all__ = ["ExportError", "reset_functions", "export_reset_c", "build_harness", "run_harness",
-           "write_export_folder"]
+           "write_export_folder", "c_array", "fill_harness", "harness_makefile", "HARNESS_PIECES"]
 
 
 class ExportError(DesignError):
@@ -71,9 +71,69 @@ def reset_functions(K_h, weights, name: str = "hybrid_reset") -> tuple[ca.Functi
     return par, baked
 
 
-def _carray(name: str, v: np.ndarray) -> str:
-    body = ", ".join(f"{float(x):.17g}" for x in v)
-    return f"static const casadi_real {name}[{v.size}] = {{{body}}};\n"
+def c_array(name: str, v) -> str:
+    """A ``static const casadi_real name[N] = {...};`` line (17 digits; NaN, +-inf)."""
+    def c(x: float) -> str:
+        if np.isnan(x):
+            return "NAN"
+        return ("INFINITY" if x > 0 else "-INFINITY") if np.isinf(x) else f"{float(x):.17g}"
+
+    body = ", ".join(c(x) for x in np.ravel(v))
+    return f"static const casadi_real {name}[{np.size(v)}] = {{{body}}};\n"
+
+
+#: the C pieces every timing harness shares: ``@CLOCK@`` (sort comparator and monotonic
+#: clock), ``@REALTIME@`` (real-time priority and locked memory, best effort; zeroes
+#: ``t``), ``@OVERHEAD@`` (the smallest empty ``clock_gettime`` pair), ``@SORT@`` (sorted
+#: times and the 99.9 % index), ``@DIFF@`` (relative difference, NaN-aware)
+_C_CLOCK = """\
+static int cmp_ll(const void* a, const void* b) {
+  long long x = *(const long long*)a, y = *(const long long*)b;
+  return (x > y) - (x < y);
+}
+
+static long long now_ns(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (long long)t.tv_sec * 1000000000LL + t.tv_nsec;
+}
+"""
+_C_REALTIME = """\
+  /* best effort against preemption: real-time priority and locked memory (needs root) */
+  struct sched_param sp;
+  sp.sched_priority = 50;
+  int rt = sched_setscheduler(0, SCHED_FIFO, &sp) == 0;
+  int locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+  for (long i = 0; i < calls; ++i) t[i] = 0;
+"""
+_C_OVERHEAD = """\
+  long long overhead = -1;  /* the smallest empty clock_gettime pair */
+  for (long i = 0; i < 1000; ++i) {
+    long long t0 = now_ns(), t1 = now_ns();
+    if (overhead < 0 || t1 - t0 < overhead) overhead = t1 - t0;
+  }
+"""
+_C_SORT = """\
+  qsort(t, (size_t)calls, sizeof(long long), cmp_ll);
+  long i999 = (long)(0.999 * (double)(calls - 1));
+"""
+_C_DIFF = """\
+static double diff(double a, double b) {
+  if (isnan(a) && isnan(b)) return 0.0;
+  if (isnan(a) || isnan(b)) return INFINITY;
+  double d = fabs(a - b), s = fabs(b) > 1.0 ? fabs(b) : 1.0;
+  return d / s;
+}
+"""
+HARNESS_PIECES = {"@CLOCK@\n": _C_CLOCK, "@REALTIME@": _C_REALTIME, "@OVERHEAD@": _C_OVERHEAD,
+                  "@SORT@": _C_SORT, "@DIFF@\n": _C_DIFF}
+
+
+def fill_harness(template: str, name: str) -> str:
+    """A harness template with :data:`HARNESS_PIECES` and ``@NAME@`` filled in."""
+    for key, text in HARNESS_PIECES.items():
+        template = template.replace(key, text)
+    return template.replace("@NAME@", name)
 
 
 _HARNESS = r"""/* Harness of the generated online reset @NAME@ (hybrid-opt): checks the baked
@@ -88,16 +148,7 @@ _HARNESS = r"""/* Harness of the generated online reset @NAME@ (hybrid-opt): che
 #include "@NAME@.h"
 #include "@NAME@_params.h"
 
-static int cmp_ll(const void* a, const void* b) {
-  long long x = *(const long long*)a, y = *(const long long*)b;
-  return (x > y) - (x < y);
-}
-
-static long long now_ns(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return (long long)t.tv_sec * 1000000000LL + t.tv_nsec;
-}
+@CLOCK@
 
 int main(int argc, char** argv) {
   long calls = argc > 1 ? atol(argv[1]) : 100000;
@@ -116,27 +167,14 @@ int main(int argc, char** argv) {
   if (@NAME@(argp, resp, iw, w, 0)) return 1;
   long long* t = (long long*)malloc(sizeof(long long) * (size_t)calls);
   if (!t) return 2;
-  /* best effort against preemption: real-time priority and locked memory (needs root) */
-  struct sched_param sp;
-  sp.sched_priority = 50;
-  int rt = sched_setscheduler(0, SCHED_FIFO, &sp) == 0;
-  int locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
-  for (long i = 0; i < calls; ++i) t[i] = 0;
-  for (long i = 0; i < 1000; ++i) @NAME@_baked(arg, res, iw, w, 0);  /* warm-up */
-  long long overhead = -1;  /* the smallest empty clock_gettime pair */
-  for (long i = 0; i < 1000; ++i) {
-    long long t0 = now_ns(), t1 = now_ns();
-    if (overhead < 0 || t1 - t0 < overhead) overhead = t1 - t0;
-  }
-  for (long i = 0; i < calls; ++i) {
+@REALTIME@  for (long i = 0; i < 1000; ++i) @NAME@_baked(arg, res, iw, w, 0);  /* warm-up */
+@OVERHEAD@  for (long i = 0; i < calls; ++i) {
     long long a = now_ns();
     @NAME@_baked(arg, res, iw, w, 0);
     long long b = now_ns();
     t[i] = b - a;
   }
-  qsort(t, (size_t)calls, sizeof(long long), cmp_ll);
-  long i999 = (long)(0.999 * (double)(calls - 1));
-  printf("{\"calls\": %ld, \"worst_ns\": %lld, \"median_ns\": %lld, \"p999_ns\": %lld, "
+@SORT@  printf("{\"calls\": %ld, \"worst_ns\": %lld, \"median_ns\": %lld, \"p999_ns\": %lld, "
          "\"best_ns\": %lld, \"clock_overhead_ns\": %lld, \"u\": %.17g, \"u_h\": %.17g, "
          "\"u_p\": %.17g, \"u_param\": %.17g, \"realtime\": %d, \"mlocked\": %d}\n",
          calls, t[calls - 1], t[calls / 2], t[i999], t[0], overhead, u[0], u[1], u[2], up[0],
@@ -146,14 +184,11 @@ int main(int argc, char** argv) {
 }
 """
 
-_MAKEFILE = """# hybrid-opt: build the timing harness of the online reset
-CC ?= cc
-CFLAGS ?= -O2
-reset_bench: main.c @NAME@.c @NAME@.h @NAME@_params.h
-\t$(CC) $(CFLAGS) -o $@ main.c @NAME@.c -lm
-clean:
-\trm -f reset_bench
-"""
+def harness_makefile(name: str, exe: str, what: str) -> str:
+    """The ``Makefile`` of a timing harness: ``exe`` from ``main.c`` and ``<name>.c``."""
+    return (f"# hybrid-opt: build the timing harness of {what}\nCC ?= cc\nCFLAGS ?= -O2\n"
+            f"{exe}: main.c {name}.c {name}.h {name}_params.h\n"
+            f"\t$(CC) $(CFLAGS) -o $@ main.c {name}.c -lm\nclean:\n\trm -f {exe}\n")
 
 
 def export_reset_c(out_dir, K_h, weights, *, name: str = "hybrid_reset",
@@ -204,11 +239,12 @@ def export_reset_c(out_dir, K_h, weights, *, name: str = "hybrid_reset",
     par, baked = reset_functions(kh, w, name)
     params = (f"/* constants of {name} (hybrid-opt) */\n#ifndef {name.upper()}_PARAMS_H\n"
               f"#define {name.upper()}_PARAMS_H\n#define NX {kh.size}\n#define NF {w.size}\n"
-              + _carray("K_H", kh) + _carray("W_F", w) + _carray("X_TEST", xt)
-              + _carray("F_TEST", ft) + "#endif\n")
+              + c_array("K_H", kh) + c_array("W_F", w) + c_array("X_TEST", xt)
+              + c_array("F_TEST", ft) + "#endif\n")
     return write_export_folder(out, name, [par, baked], {
-        f"{name}_params.h": params, "main.c": _HARNESS.replace("@NAME@", name),
-        "Makefile": _MAKEFILE.replace("@NAME@", name), f"{name}.json": text + "\n"})
+        f"{name}_params.h": params, "main.c": fill_harness(_HARNESS, name),
+        "Makefile": harness_makefile(name, "reset_bench", "the online reset"),
+        f"{name}.json": text + "\n"})
 
 
 def write_export_folder(out_dir, name: str, functions, files: dict[str, str]) -> list[Path]:
