@@ -227,7 +227,11 @@ def mode_stability(mats: dict[str, np.ndarray]) -> dict[str, dict]:
         if key not in mats:
             continue
         ev = np.linalg.eigvals(mats[key])
-        order = np.argsort(ev.real)
+        # ties in the real part (a conjugate pair, or equal modes such as N joints with
+        # the same impedance) are broken by the imaginary part, at a rounding tolerance,
+        # so the order does not depend on the LAPACK build
+        scale = max(1.0, float(np.abs(ev).max(initial=0.0)))
+        order = np.lexsort((np.round(ev.imag / scale, 9), np.round(ev.real / scale, 9)))
         slow, fast = ev[order[-1]], ev[order[0]]
         out[mode] = {
             "stable": bool(ev.real.max() < 0),

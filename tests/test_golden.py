@@ -241,6 +241,15 @@ def _close(a: float, b: float) -> bool:
     return math.isclose(a, b, rel_tol=RTOL, abs_tol=ATOL)
 
 
+#: values that depend on the solver build, not on the project's code: IPOPT's iteration
+#: count (the same optimum is reached in 43 or 48 iterations with another MUMPS/BLAS) is
+#: checked to be a count, not compared; the coarse K_pa scan runs far into unstable gains
+#: (objectives up to 300, nearly divergent runs), whose values move by up to 6 % with the
+#: CasADi/numpy versions: compared at 10 % (the optimum and every other number at RTOL)
+ITERATIONS = re.compile(r"(\.iterations$)|(\(\d+ iterations\))")
+LOOSE = {re.compile(r"design_kpa_json\.scan\.objective\[\d+\]$"): 0.1}
+
+
 def _compare(got, want, where: str) -> None:
     if isinstance(want, dict):
         assert isinstance(got, dict), where
@@ -253,7 +262,12 @@ def _compare(got, want, where: str) -> None:
             _compare(g, w, f"{where}[{i}]")
     elif isinstance(want, float | int) and not isinstance(want, bool):
         assert isinstance(got, float | int) and not isinstance(got, bool), where
-        assert _close(float(got), float(want)), f"{where}: {got!r} != {want!r}"
+        if ITERATIONS.search(where):
+            assert isinstance(got, int) and got >= 0, where
+            return
+        rtol = next((r for pat, r in LOOSE.items() if pat.match(where)), RTOL)
+        assert math.isclose(float(got), float(want), rel_tol=rtol, abs_tol=ATOL) \
+            or _close(float(got), float(want)), f"{where}: {got!r} != {want!r}"
     else:
         assert got == want, f"{where}: {got!r} != {want!r}"
 
@@ -265,6 +279,7 @@ def _compare_text(got: str, want: str, where: str) -> None:
     gl, wl = got.splitlines(), want.splitlines()
     assert len(gl) == len(wl), f"{where}: {len(gl)} lines, want {len(wl)}"
     for i, (g, w) in enumerate(zip(gl, wl, strict=True)):
+        g, w = (ITERATIONS.sub("(N iterations)", line) for line in (g, w))
         if g == w:
             continue
         assert _NUM.split(g) == _NUM.split(w), f"{where} line {i + 1}:\n{g}\n{w}"

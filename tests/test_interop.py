@@ -208,3 +208,18 @@ def test_bad_input_and_missing_control(monkeypatch) -> None:
     with pytest.raises(interop.InteropError, match=r"pip install 'hybrid-opt\[control\]'"):
         interop.statespace(np.eye(2))
     assert isinstance(interop.InteropError("x"), ho.HybridOptError)
+
+
+def test_mode_stability_breaks_real_part_ties_by_the_imaginary_part():
+    """Equal real parts (a conjugate pair, or two joints with the same impedance): the
+    slowest eigenvalue is the one with the larger imaginary part whatever order LAPACK
+    returns them in (the golden N-DOF output flipped between builds before)."""
+    from symbolic.numeric import mode_stability
+
+    block = np.array([[0.0, 1.0], [-200.0, -14.0]])  # -7 +- 12.29j
+    other = np.array([[0.0, 1.0], [-100.0, -14.0]])  # -7 +- 7.14j
+    z = np.zeros((2, 2))
+    for A in (np.block([[block, z], [z, other]]), np.block([[other, z], [z, block]])):
+        s = mode_stability({"A_i": A})["impedance"]
+        assert s["slowest_eigenvalue"] == pytest.approx([-7.0, np.sqrt(151.0)])
+        assert s["fastest_eigenvalue"] == pytest.approx([-7.0, -np.sqrt(151.0)])

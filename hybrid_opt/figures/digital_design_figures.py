@@ -1,5 +1,5 @@
 """Figure of a design on the digital loop beside the continuous design applied to it
-(``hybrid-opt design ... --sample-time T_S [--delay T_D] --plot FILE``; matplotlib,
+(``hybrid-opt design MODEL --sample-time T_S [--delay T_D] --plot FILE``; matplotlib,
 Agg-safe)."""
 
 from __future__ import annotations
