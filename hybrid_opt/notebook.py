@@ -21,12 +21,14 @@ from typing import Any
 import sympy as sp
 
 from symbolic.errata import LedgerRow, counts, ledger
+from symbolic.model import DerivedModel, ModelSpec
+from symbolic.models import get_derived, get_spec
 from symbolic.numeric import mode_stability
 
 __all__ = ["check_ledger", "code_span", "figure_dir", "ledger_summary", "markdown_table",
            "md_table", "plain_text", "show_chapter_figures", "show_declaration",
-           "show_figure", "show_ledger", "show_matrices", "show_params", "stability_rows",
-           "stability_table"]
+           "show_declarations", "show_derived", "show_figure", "show_ledger", "show_matrices",
+           "show_params", "stability_rows", "stability_table"]
 
 
 def _display(*objs: Any) -> None:
@@ -153,6 +155,56 @@ def show_matrices(derived: Any, simplify: bool = True,
         if subs:
             mat = mat.subs(subs)
         _display(sp.simplify(mat) if simplify else mat)
+
+
+def _heading(model: str, several: bool) -> None:
+    if several:
+        _display(_markdown(f"### {code_span(model)}"))
+
+
+def show_declarations(models: Sequence[str]) -> dict[str, ModelSpec]:
+    """A chapter's declarations: the parameters of the first of ``models``
+    (:func:`show_params`), then each model's :func:`show_declaration`, under a heading
+    ``### `model``` when there are several.
+
+    Returns
+    -------
+    dict
+        The :class:`~symbolic.model.ModelSpec` of each model by id
+        (``symbolic.models.get_spec``).
+    """
+    specs = {model: get_spec(model) for model in models}
+    show_params(next(iter(specs.values())))
+    for model, spec in specs.items():
+        _heading(model, len(specs) > 1)
+        show_declaration(spec)
+    return specs
+
+
+def show_derived(models: Sequence[str], subs: Mapping[str, object] | None = None
+                 ) -> dict[str, DerivedModel]:
+    """Each model's derived matrices (:func:`show_matrices`, simplified), under a heading
+    ``### `model``` when there are several.
+
+    Parameters
+    ----------
+    models
+        Model ids (``symbolic.models.get_derived``).
+    subs
+        Parameter values by *name* substituted before simplifying (e.g. the equilibrium
+        ``{"q_0": 0}`` of a linearised model).
+
+    Returns
+    -------
+    dict
+        The derivation of each model by id (``symbolic.models.get_derived``).
+    """
+    derived = {model: get_derived(model) for model in models}
+    for model, d in derived.items():
+        _heading(model, len(derived) > 1)
+        symbols = {p.name: p.symbol for p in d.spec.params}
+        show_matrices(d, subs={symbols[k]: v for k, v in (subs or {}).items()})
+    return derived
 
 
 # ------------------------------------------------------------------ errata ledger

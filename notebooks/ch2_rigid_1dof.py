@@ -33,26 +33,15 @@
 # typed in from the thesis), then checked against the printed entries.
 
 # %% [markdown]
-# Setup: the display helpers (`show_params`, `show_declaration`, `show_matrices`,
-# `show_ledger`, `stability_table`, ...) are in `hybrid_opt.notebook`.
+# Setup: the display helpers (`show_declarations`, `show_derived`, `show_ledger`,
+# `stability_table`, ...) are in `hybrid_opt.notebook`.
 
 # %%
 import numpy as np
 import sympy as sp
 from IPython.display import display
 
-from hybrid_opt.notebook import (
-    check_ledger,
-    figure_dir,
-    show_chapter_figures,
-    show_declaration,
-    show_figure,
-    show_ledger,
-    show_matrices,
-    show_params,
-    stability_table,
-)
-from symbolic.models import get_derived, get_spec
+from hybrid_opt import notebook as nb
 from symbolic.numeric import mode_stability, numeric_model
 
 sp.init_printing(use_latex="mathjax")  # LaTeX for the notebook, no PNG rendering
@@ -67,18 +56,13 @@ MODELS = ("rigid-1dof",)
 # everywhere else `m_hat = m`.
 
 # %%
-spec = get_spec("rigid-1dof")
-show_params(spec)
-
-# %%
-show_declaration(spec)
+spec = nb.show_declarations(MODELS)["rigid-1dof"]
 
 # %% [markdown]
 # ## The derived matrices
 
 # %%
-d = get_derived("rigid-1dof")
-show_matrices(d)
+d = nb.show_derived(MODELS)["rigid-1dof"]
 
 # %% [markdown]
 # With the exact mass estimate, $A_i$ is the desired impedance (2.18):
@@ -96,10 +80,10 @@ display(sp.simplify(d.matrices["A_i"].subs(P["m_hat"], P["m"])))
 # is right; `unexplained` would mean a difference nobody has accounted for.
 
 # %%
-rows = show_ledger(MODELS)
+rows = nb.show_ledger(MODELS)
 
 # %%
-total = check_ledger(MODELS, rows)
+total = nb.check_ledger(MODELS, rows)
 assert "unexplained" not in total, total
 
 # %% [markdown]
@@ -125,7 +109,7 @@ mats["A_i"]
 
 # %%
 st = mode_stability(mats)
-stability_table([("2.33, k_e = 100", mats)])
+nb.stability_table([("2.33, k_e = 100", mats)])
 roots = np.roots([M_theta, D_theta, K_theta + k_e])
 eig = np.array([complex(*v) for v in st["impedance"]["eigenvalues"]])
 assert np.allclose(np.sort_complex(eig), np.sort_complex(roots))
@@ -139,10 +123,10 @@ assert st["impedance"]["stable"] and st["admittance"]["stable"]
 # coarse (`fast=True`) grid.
 
 # %%
-FIG_DIR = figure_dir()  # the CasADi VM (no C compile); PNGs to a temporary folder
+FIG_DIR = nb.figure_dir()  # the CasADi VM (no C compile); PNGs to a temporary folder
 
 # %%
-fig = show_figure("2.3", FIG_DIR)
+fig = nb.show_figure("2.3", FIG_DIR)
 
 # %% [markdown]
 # ## The chapter's other figures
@@ -152,5 +136,5 @@ fig = show_figure("2.3", FIG_DIR)
 # shows and what the computation shows.
 
 # %%
-others = show_chapter_figures("2", "2.3", FIG_DIR)
+others = nb.show_chapter_figures("2", "2.3", FIG_DIR)
 assert others, "no other figures registered for chapter 2"

@@ -31,26 +31,13 @@
 #   $A_{des}$, $B_{des}$ (3.83)-(3.84).
 
 # %% [markdown]
-# Setup: the display helpers (`show_params`, `show_declaration`, `show_matrices`,
-# `show_ledger`, `stability_table`, ...) are in `hybrid_opt.notebook`.
+# Setup: the display helpers (`show_declarations`, `show_derived`, `show_ledger`,
+# `stability_table`, ...) are in `hybrid_opt.notebook`.
 
 # %%
 import sympy as sp
-from IPython.display import Markdown, display
 
-from hybrid_opt.notebook import (
-    check_ledger,
-    figure_dir,
-    md_table,
-    show_chapter_figures,
-    show_declaration,
-    show_figure,
-    show_ledger,
-    show_matrices,
-    show_params,
-    stability_table,
-)
-from symbolic.models import get_derived, get_spec
+from hybrid_opt import notebook as nb
 from symbolic.numeric import mode_stability, numeric_model
 
 sp.init_printing(use_latex="mathjax")  # LaTeX for the notebook, no PNG rendering
@@ -65,21 +52,13 @@ MODELS = ("rigid-1dof-convex", "rigid-1dof-pd", "rigid-1dof-measured")
 # the environment and the reset differ.
 
 # %%
-show_params(get_spec("rigid-1dof-convex"))
-
-# %%
-for model in MODELS:
-    display(Markdown(f"### `{model}`"))
-    show_declaration(get_spec(model))
+specs = nb.show_declarations(MODELS)
 
 # %% [markdown]
 # ## The derived matrices
 
 # %%
-derived = {model: get_derived(model) for model in MODELS}
-for model, d in derived.items():
-    display(Markdown(f"### `{model}`"))
-    show_matrices(d)
+derived = nb.show_derived(MODELS)
 
 # %% [markdown]
 # ## Check against the thesis: the errata ledger
@@ -90,10 +69,10 @@ for model, d in derived.items():
 # is right; `unexplained` would mean a difference nobody has accounted for.
 
 # %%
-rows = show_ledger(MODELS)
+rows = nb.show_ledger(MODELS)
 
 # %%
-total = check_ledger(MODELS, rows)
+total = nb.check_ledger(MODELS, rows)
 assert "unexplained" not in total, total
 
 # %% [markdown]
@@ -120,7 +99,7 @@ for model in ("rigid-1dof-pd", "rigid-1dof-measured"):
 _, _, mats = numeric_model("rigid-1dof-convex", preset="2.33",
                            overrides={"n": 0.5, "k_e": 100})
 convex = mode_stability(mats)["convex"]
-stability_table([("2.33, n = 0.5, k_e = 100", mats)])
+nb.stability_table([("2.33, n = 0.5, k_e = 100", mats)])
 assert convex["stable"]
 
 # %%
@@ -130,7 +109,7 @@ for k_e in (1e2, 1e3, 1e4, 1e5, 1e6, 1e7):
         _, _, m_ = numeric_model("rigid-1dof-convex", preset="2.33",
                                  overrides={"n": n, "k_e": k_e})
         sweep[k_e, n] = mode_stability(m_)["convex"]
-md_table(["k_e [N/m]", "n", "Hurwitz", "max Re(eig)"],
+nb.md_table(["k_e [N/m]", "n", "Hurwitz", "max Re(eig)"],
          [(f"{k:g}", n, s["stable"], f"{s['max_real_part']:.4g}")
           for (k, n), s in sweep.items()])
 assert sweep[1e4, 0.5]["stable"] and not sweep[1e5, 0.5]["stable"]
@@ -149,10 +128,10 @@ assert not sweep[1e4, 0.05]["stable"] and sweep[1e6, 0.05]["stable"]
 # `hybrid_opt.figures.stability_figures` on the coarse (`fast=True`) grid.
 
 # %%
-FIG_DIR = figure_dir()  # the CasADi VM (no C compile); PNGs to a temporary folder
+FIG_DIR = nb.figure_dir()  # the CasADi VM (no C compile); PNGs to a temporary folder
 
 # %%
-fig = show_figure("3.1", FIG_DIR)
+fig = nb.show_figure("3.1", FIG_DIR)
 
 # %% [markdown]
 # ## The chapter's other figures
@@ -162,5 +141,5 @@ fig = show_figure("3.1", FIG_DIR)
 # shows and what the computation shows.
 
 # %%
-others = show_chapter_figures("3", "3.1", FIG_DIR)
+others = nb.show_chapter_figures("3", "3.1", FIG_DIR)
 assert others, "no other figures registered for chapter 3"

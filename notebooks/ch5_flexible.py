@@ -32,26 +32,15 @@
 # inertia `B_theta`.
 
 # %% [markdown]
-# Setup: the display helpers (`show_params`, `show_declaration`, `show_matrices`,
-# `show_ledger`, `stability_table`, ...) are in `hybrid_opt.notebook`.
+# Setup: the display helpers (`show_declarations`, `show_derived`, `show_ledger`,
+# `stability_table`, ...) are in `hybrid_opt.notebook`.
 
 # %%
 import numpy as np
 import sympy as sp
 from IPython.display import Markdown, display
 
-from hybrid_opt.notebook import (
-    check_ledger,
-    figure_dir,
-    show_chapter_figures,
-    show_declaration,
-    show_figure,
-    show_ledger,
-    show_matrices,
-    show_params,
-    stability_table,
-)
-from symbolic.models import get_derived, get_spec
+from hybrid_opt import notebook as nb
 from symbolic.numeric import mode_stability, numeric_model
 
 sp.init_printing(use_latex="mathjax")  # LaTeX for the notebook, no PNG rendering
@@ -63,21 +52,13 @@ MODELS = ("flexible-1dof", "flexible-1dof-pd", "flexible-1dof-measured")
 # ## The declarations
 
 # %%
-show_params(get_spec("flexible-1dof"))
-
-# %%
-for model in MODELS:
-    display(Markdown(f"### `{model}`"))
-    show_declaration(get_spec(model))
+specs = nb.show_declarations(MODELS)
 
 # %% [markdown]
 # ## The derived matrices
 
 # %%
-derived = {model: get_derived(model) for model in MODELS}
-for model, d in derived.items():
-    display(Markdown(f"### `{model}`"))
-    show_matrices(d)
+derived = nb.show_derived(MODELS)
 
 # %% [markdown]
 # ## Passive stiffness and damping, desired behaviours
@@ -111,10 +92,10 @@ display(Markdown("**A_des_rigid** (5.99)"), mats["A_des_rigid"])
 # is right; `unexplained` would mean a difference nobody has accounted for.
 
 # %%
-rows = show_ledger(MODELS)
+rows = nb.show_ledger(MODELS)
 
 # %%
-total = check_ledger(MODELS, rows)
+total = nb.check_ledger(MODELS, rows)
 assert "unexplained" not in total, total
 
 # %% [markdown]
@@ -129,7 +110,7 @@ assert np.isclose(m558["K_c"][0, 0], 1 / (1 / 100 - 1 / 22000))
 assert np.isclose(m558["D_c"][0, 0], values["D_theta"])
 cases = [(f"{model}, {preset}", numeric_model(model, preset=preset)[2])
          for preset in ("5.58", "6.5") for model in MODELS]
-stability_table(cases)
+nb.stability_table(cases)
 for label, mats in cases:
     st = mode_stability(mats)
     assert st["impedance"]["stable"], label
@@ -157,7 +138,7 @@ assert 8 < st["admittance"]["max_real_part"] < 9
 
 # %%
 _, _, no_ks = numeric_model("flexible-1dof", preset="5.58", overrides={"K_S": 0})
-stability_table([("5.58, K_S = 0", no_ks)])
+nb.stability_table([("5.58, K_S = 0", no_ks)])
 assert mode_stability(no_ks)["admittance"]["stable"]
 
 # %% [markdown]
@@ -167,10 +148,10 @@ assert mode_stability(no_ks)["admittance"]["stable"]
 # through `hybrid_opt.figures.simulation_figures` (`fast=True`: shorter runs).
 
 # %%
-FIG_DIR = figure_dir()  # the CasADi VM (no C compile); PNGs to a temporary folder
+FIG_DIR = nb.figure_dir()  # the CasADi VM (no C compile); PNGs to a temporary folder
 
 # %%
-fig = show_figure("5.6", FIG_DIR)
+fig = nb.show_figure("5.6", FIG_DIR)
 
 # %% [markdown]
 # ## The chapter's other figures
@@ -180,5 +161,5 @@ fig = show_figure("5.6", FIG_DIR)
 # shows and what the computation shows.
 
 # %%
-others = show_chapter_figures("5", "5.6", FIG_DIR)
+others = nb.show_chapter_figures("5", "5.6", FIG_DIR)
 assert others, "no other figures registered for chapter 5"

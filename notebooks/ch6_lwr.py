@@ -33,23 +33,14 @@
 # external torque is a measured input.
 
 # %% [markdown]
-# Setup: the display helpers (`show_params`, `show_declaration`, `show_matrices`,
-# `show_ledger`, `stability_table`, ...) are in `hybrid_opt.notebook`.
+# Setup: the display helpers (`show_declarations`, `show_derived`, `show_ledger`,
+# `stability_table`, ...) are in `hybrid_opt.notebook`.
 
 # %%
 import sympy as sp
-from IPython.display import Markdown, display
 
-from hybrid_opt.notebook import (
-    figure_dir,
-    show_chapter_figures,
-    show_declaration,
-    show_figure,
-    show_params,
-    stability_table,
-)
+from hybrid_opt import notebook as nb
 from symbolic.errata import counts, ledger
-from symbolic.models import get_derived, get_spec
 from symbolic.numeric import mode_stability, numeric_model
 
 sp.init_printing(use_latex="mathjax")  # LaTeX for the notebook, no PNG rendering
@@ -64,22 +55,13 @@ MODELS = ("lwr-joint",)
 # $1/h_l'(\bar q_l(\theta))$, its value at the equilibrium $q_0$.
 
 # %%
-spec = get_spec("lwr-joint")
-show_params(spec)
-
-# %%
-show_declaration(spec)
+spec = nb.show_declarations(MODELS)["lwr-joint"]
 
 # %% [markdown]
 # ## The derived (linearised) matrices, at $q_0 = 0$
 
 # %%
-d = get_derived("lwr-joint")
-P = {p.name: p.symbol for p in d.spec.params}
-print(f"{d.id}: states {d.states}; exact (not a linearisation): {d.exact}")
-for name, mat in d.matrices.items():
-    display(Markdown(f"**{name}**"))
-    display(sp.simplify(mat.subs(P["q_0"], 0)))
+d = nb.show_derived(MODELS, subs={"q_0": 0})["lwr-joint"]
 
 # %% [markdown]
 # ## Check against the thesis
@@ -102,7 +84,7 @@ assert len(rows) == 0
 # %%
 values, _, mats = numeric_model("lwr-joint", preset="6.5")
 st = mode_stability(mats)
-stability_table([("lwr-joint, 6.5", mats)])
+nb.stability_table([("lwr-joint, 6.5", mats)])
 assert st["impedance"]["stable"] and st["admittance"]["stable"]
 
 # %% [markdown]
@@ -118,10 +100,10 @@ assert st["impedance"]["stable"] and st["admittance"]["stable"]
 # runs).
 
 # %%
-FIG_DIR = figure_dir()  # the CasADi VM (no C compile); PNGs to a temporary folder
+FIG_DIR = nb.figure_dir()  # the CasADi VM (no C compile); PNGs to a temporary folder
 
 # %%
-fig = show_figure("6.5", FIG_DIR)
+fig = nb.show_figure("6.5", FIG_DIR)
 
 # %% [markdown]
 # ## The chapter's other figures
@@ -131,5 +113,5 @@ fig = show_figure("6.5", FIG_DIR)
 # shows and what the computation shows.
 
 # %%
-others = show_chapter_figures("6", "6.5", FIG_DIR)
+others = nb.show_chapter_figures("6", "6.5", FIG_DIR)
 assert others, "no other figures registered for chapter 6"

@@ -69,3 +69,29 @@ def test_stability_table_and_unknown_figure(shown) -> None:
     assert table[3].startswith("| demo | admittance | False |")
     with pytest.raises(ReproduceError, match="figure 9.9 cannot be shown"):
         nb.show_figure("9.9", "/nonexistent")
+
+
+def test_show_declarations_and_derived_of_a_chapter(shown) -> None:
+    """The setup cells of the chapter notebooks: one parameter table (the first model's),
+    then per model a heading (only when there are several) and its declaration / matrices."""
+    models = ("rigid-1dof", "rigid-1dof-pd")
+    specs = nb.show_declarations(models)
+    assert list(specs) == list(models) and [s.id for s in specs.values()] == list(models)
+    tables = [t for t in _texts(shown) if t.startswith("| name | symbol |")]
+    assert len(tables) == 1 and len(tables[0].splitlines()) == 2 + len(specs["rigid-1dof"].params)
+    headings = [t for t in _texts(shown) if t.startswith("### ")]
+    assert headings == ["### `rigid-1dof`", "### `rigid-1dof-pd`"]
+    assert sum("reset continuity:" in t for t in _texts(shown)) == 2
+    shown.clear()
+    (spec,) = nb.show_declarations(("rigid-1dof",)).values()
+    assert not [t for t in _texts(shown) if t.startswith("### ")]
+    shown.clear()
+    d = get_derived("rigid-1dof")
+    m, m_hat = (next(p.symbol for p in spec.params if p.name == k) for k in ("m", "m_hat"))
+    derived = nb.show_derived(("rigid-1dof",), subs={"m_hat": m})
+    assert derived == {"rigid-1dof": d}
+    mats = [o for o in shown if isinstance(o, sp.MatrixBase)]
+    assert len(mats) == len(d.matrices)
+    want = sp.simplify(d.matrices["A_i"].subs(m_hat, m))
+    assert mats[0] == want and m_hat not in mats[0].free_symbols
+    assert m_hat in d.matrices["A_i"].free_symbols  # the substitution did something
