@@ -6,6 +6,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import sympy
+
 import symbolic
 from hybrid_opt.cache import atomic_write_text, cache_dir, key
 from symbolic.errata import LedgerRow, ledger
@@ -14,7 +16,8 @@ __all__ = ["cached_ledger"]
 
 
 def cached_ledger(models: tuple[str, ...] | None) -> list[LedgerRow]:
-    """The ledger, cached on disk under a hash of every source file of ``symbolic``.
+    """The ledger, cached on disk under a hash of every source file of ``symbolic`` and
+    the SymPy version (the verdicts are SymPy's simplifications).
 
     The cache holds plain JSON (parsed, never evaluated); a corrupt entry is rebuilt.
 
@@ -29,7 +32,7 @@ def cached_ledger(models: tuple[str, ...] | None) -> list[LedgerRow]:
         One row per printed entry compared with its derivation.
     """
     sources = sorted(Path(symbolic.__file__).parent.rglob("*.py"))
-    digest = key(*(p.read_bytes() for p in sources), repr(models))
+    digest = key(*(p.read_bytes() for p in sources), repr(models), sympy.__version__)
     path = cache_dir("ledger") / f"{digest}.json"
     try:
         return [LedgerRow(**row) for row in json.loads(path.read_text())]

@@ -299,11 +299,13 @@ def figure_dir() -> str:
     """Prepare a notebook for figures: the CasADi VM and a temporary folder for PNGs.
 
     The figures simulate through CasADi; ``HYBRID_OPT_NO_COMPILE=1`` uses its virtual
-    machine (no C compiler needed, no compile time in the notebook tests). The PNGs go to
+    machine (no C compiler needed, no compile time in a notebook). A kernel started with
+    ``HYBRID_OPT_NO_COMPILE`` already set keeps that choice (``0``: the compiled
+    simulators of the cache, as the notebook tests do when it holds them). The PNGs go to
     a new temporary folder, so running a notebook leaves no files in the repository.
     Returns that folder.
     """
-    os.environ["HYBRID_OPT_NO_COMPILE"] = "1"
+    os.environ.setdefault("HYBRID_OPT_NO_COMPILE", "1")
     return tempfile.mkdtemp()
 
 

@@ -11,19 +11,77 @@ fixture points ``HYBRID_OPT_CACHE`` (inherited by the CLI and notebook subproces
 * ``HYBRID_OPT_TEST_CACHE=user``: opt out, use whatever ``HYBRID_OPT_CACHE`` /
   ``XDG_CACHE_HOME`` / ``~/.cache`` say.
 
+Seeding (``stable`` only, ``HYBRID_OPT_TEST_SEED=0`` turns it off): at session start the
+content-addressed artefacts of the user's cache (``codegen/`` and ``kernels/`` compiled
+libraries with their sidecars, ``bridge/`` serialised CasADi functions) are *copied* into
+the test cache where it lacks them; the user's cache is only read.  That is sound because
+each entry's name is a digest of everything that determines it (the serialised CasADi
+function or the kernel source, compiler, flags and CasADi version; the derived matrices,
+parameter names, bridge source and CasADi version; for ``ledger/`` every source file of
+``symbolic`` and the SymPy version) and the loaders check it (the sidecar's key and the
+library's SHA-256, the function's signature; a ledger that does not parse is rebuilt): a
+test asks for an entry by the digest of what it needs now, so a stale or foreign entry is
+never found.  CI runs ``hybrid-opt reproduce --fast`` first, so a fresh clone's suite
+starts with the compiled simulators, CasADi functions and ledger that command built.
+
+Scheduling (``-n 2``, ``--dist loadgroup``): every test is put in the ``xdist_group`` of
+its file (what ``--dist loadfile`` did: module fixtures are computed once), except the
+files in :data:`SPLIT`, whose tests are groups of their own (independent and each heavy);
+the groups are sent to the workers heaviest first (:data:`COST`, measured CPU seconds), so
+that no heavy file starts last and runs on one worker while the other idles.
+
 Matplotlib draws with the Agg backend in the test process (the package never chooses a
 backend itself).
 """
 
 import os
+import tempfile
 from pathlib import Path
 
 import matplotlib
 import pytest
 
+from hybrid_opt.cache import cache_root
+
 matplotlib.use("Agg")
 
 CACHE_MODES = ("stable", "session", "user")
+#: cache folders copied from the user's cache (content-addressed; module doc)
+SEEDED = ("codegen", "kernels", "bridge", "ledger")
+
+
+def seed_cache(source: Path, dest: Path) -> int:
+    """Copy the entries of ``source/<SEEDED>`` that ``dest`` lacks; return how many.
+
+    ``source`` is only read.  Each file is written to a temporary name in its folder and
+    renamed (two workers seeding at once both write the same bytes); a library is copied
+    before its sidecar, so a reader never sees a sidecar whose library is missing.  Files
+    whose names start with a dot (the cache's own temporary files) are skipped.
+    """
+    if source.resolve() == dest.resolve():
+        return 0
+    copied = 0
+    for sub in SEEDED:
+        src = source / sub
+        if not src.is_dir():
+            continue
+        out = dest / sub
+        out.mkdir(parents=True, exist_ok=True, mode=0o700)
+        files = [f for f in src.iterdir() if f.is_file() and not f.name.startswith(".")]
+        for f in sorted(files, key=lambda f: (f.suffix == ".json", f.name)):
+            target = out / f.name
+            if target.exists():
+                continue
+            try:
+                data = f.read_bytes()
+            except OSError:
+                continue
+            fd, tmp = tempfile.mkstemp(dir=out, prefix=f".{f.name}.", suffix=".seed")
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+            os.replace(tmp, target)
+            copied += 1
+    return copied
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -41,6 +99,8 @@ def _test_cache(tmp_path_factory, pytestconfig):
     else:
         path = Path(pytestconfig.rootpath) / ".pytest_cache" / "hybrid-opt"
     path.mkdir(parents=True, exist_ok=True, mode=0o700)
+    if mode == "stable" and os.environ.get("HYBRID_OPT_TEST_SEED", "1") != "0":
+        seed_cache(cache_root(), path)
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("HYBRID_OPT_CACHE", str(path))
         yield path
@@ -51,3 +111,34 @@ def vm_env(monkeypatch, tmp_path):
     """A private cache folder and the CasADi VM instead of compiled C (fast, no gcc runs)."""
     monkeypatch.setenv("HYBRID_OPT_CACHE", str(tmp_path / "cache"))
     monkeypatch.setenv("HYBRID_OPT_NO_COMPILE", "1")
+
+
+# ------------------------------------------------------------------ scheduling (module doc)
+#: files whose tests are independent and each heavy: one xdist group per test
+SPLIT = frozenset({"test_notebooks.py"})
+#: CPU seconds measured on a cold cache (``-n 0``): per file, or per ``file::test`` (each
+#: parametrized case) in the :data:`SPLIT` files; what is not listed counts as 1
+COST: dict[str, float] = {}
+
+
+def _file(item: pytest.Item) -> str:
+    return item.nodeid.split("::", 1)[0].rsplit("/", 1)[-1]
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark each test with its ``xdist_group``; order the groups heaviest first (a stable
+    sort: the tests of a group keep their order, and so do groups of equal cost)."""
+    groups: dict[str, list[pytest.Item]] = {}
+    cost: dict[str, float] = {}
+    for item in items:
+        file = _file(item)
+        if file in SPLIT:
+            group = item.nodeid
+            cost[group] = COST.get(f"{file}::{getattr(item, 'originalname', item.name)}", 1.0)
+        else:
+            group = file
+            cost[group] = COST.get(file, 1.0)
+        groups.setdefault(group, []).append(item)
+        item.add_marker(pytest.mark.xdist_group(group))
+    items[:] = [item for group in sorted(groups, key=lambda g: -cost[g])
+                for item in groups[group]]

@@ -209,10 +209,11 @@ TEXT_FILES = {".json", ".csv", ".c", ".h", ".md"}
 
 
 @pytest.fixture(scope="module")
-def cache_env(tmp_path_factory):
-    """One private cache folder for the module (derivations shared by the cases)."""
+def cache_env():
+    """The CasADi VM (no C compiles), and the session's test cache (conftest): its entries
+    are content-addressed, so the ledger and CasADi functions other tests (or the seeding
+    from the user's cache) have built are the ones these commands would build."""
     mp = pytest.MonkeyPatch()
-    mp.setenv("HYBRID_OPT_CACHE", str(tmp_path_factory.mktemp("golden-cache")))
     mp.setenv("HYBRID_OPT_NO_COMPILE", "1")
     yield
     mp.undo()
