@@ -14,6 +14,7 @@ from hybrid_opt.design.switching import (
     dwell_time,
     dwell_time_lmi,
     induced_norm,
+    rerated_dwell,
     verify_dwell,
 )
 
@@ -167,3 +168,25 @@ def test_lmi_dwell_is_tight_on_the_jordan_pair():
     assert dwell_time_lmi([A1, A2], tau_max=3)["dwell_periods"] is None
     with pytest.raises(DesignError, match="one map per cell"):
         dwell_time_lmi([[A1, A2], A2])
+
+
+def test_rerated_dwell_holds_on_the_maps_between_the_grid_points():
+    """Certificates found on a coarse grid of each cell (A1, A2 scaled by 0.9 and 0.95), then
+    checked on a finer grid that adds a map contracting less (scale 1.0): the coarse rates
+    fail there, the re-measured ones hold and give a dwell time at least as long, which the
+    brute-force check confirms on the fine maps; a fine map that does not contract in its
+    cell's P gives none."""
+    coarse = [[0.9 * A1, 0.95 * A1], [0.9 * A2, 0.95 * A2]]
+    fine = [[0.9 * A1, 0.95 * A1, 1.0 * A1], [0.9 * A2, 0.95 * A2, 1.0 * A2]]
+    certs = cell_certificates(coarse)
+    base = dwell_time(coarse, certificates=certs)
+    assert base["dwell_periods"] is not None
+    assert any(induced_norm(A, c["P"]) > c["rate"] for c, f in zip(certs, fine, strict=True)
+               for A in f)
+    got = rerated_dwell(fine, certs)
+    assert got["dwell_periods"] >= base["dwell_periods"]
+    assert all(max(induced_norm(A, c["P"]) for A in f) <= r * (1 + 1e-12)
+               for c, f, r in zip(certs, fine, got["rates"], strict=True))
+    assert verify_dwell(fine, got["dwell_periods"], sequences=50, seed=1)["stable"]
+    bad = [[*f, 2.0 * f[0]] for f in fine]
+    assert rerated_dwell(bad, certs)["dwell_periods"] is None

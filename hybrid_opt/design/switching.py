@@ -59,7 +59,7 @@ from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.lyapunov import MARGIN_TOL, certify_maps, verify_certificate
 
 __all__ = ["common_certificate", "cell_certificates", "dwell_time", "dwell_time_lmi",
-           "verify_dwell",
+           "verify_dwell", "rerated_dwell",
            "certify_switching", "induced_norm", "TAU_MAX"]
 
 #: largest dwell time (periods) searched
@@ -230,6 +230,28 @@ def dwell_time(cells, *, tau_max: int = TAU_MAX, certificates: list[dict] | None
     out.update(dwell_periods=int(max(per_cell)), per_cell=per_cell, mu=mu_max,
                mu_ij=mu.tolist(), closed_form=closed, factor=float(max(factors)))
     return out
+
+
+def rerated_dwell(cells, certificates: list[dict], *, tau_max: int = TAU_MAX) -> dict:
+    """:func:`dwell_time` with the given per-cell ``P_j`` but each rate ``lambda_j``
+    re-measured on ``cells`` (the worst contraction in ``P_j`` of any of the cell's maps).
+
+    For certificates found on a coarse grid of a cell's maps and checked on a finer one:
+    where a map between the grid points contracts less than the coarse rate, the bound with
+    the re-measured rates still holds on every given map (``dwell_periods`` None when one of
+    them does not contract in its cell's ``P_j``).
+    """
+    cl = _cells(cells)
+    if len(certificates) != len(cl):
+        raise DesignError("certificates must have one entry per cell")
+    rerated = []
+    for c, maps in zip(certificates, cl, strict=True):
+        if c["P"] is None:
+            rerated.append(c)
+            continue
+        rate = max(induced_norm(A, c["P"]) for A in maps)
+        rerated.append({**c, "rate": float(rate), "certified": bool(rate < 1)})
+    return dwell_time(cl, tau_max=tau_max, certificates=rerated)
 
 
 def _lmi_feasible(maps: list[np.ndarray], tau: int) -> tuple[list[np.ndarray] | None, float]:

@@ -140,7 +140,8 @@ def summary(s: GainSchedule) -> str:
                      f"gain changes{check}")
     else:
         lines.append(f"certificate ({what}): NONE - no common certificate and no dwell time "
-                     "(a cell has no certificate of its own)")
+                     "(a cell has no certificate of its own, or no dwell time up to "
+                     "the search cap)")
     nom = cert["nominal"]
     if cert["with_estimator_error"]:
         if nom["certified"]:
