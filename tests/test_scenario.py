@@ -237,3 +237,27 @@ def test_lwr_joint_runs_a_flexible_schedule():
     with pytest.raises(Exception, match="needs a flexible-1dof-pd schedule"):
         compare_scenario("lwr-joint", parse_profile(default_profiles()["steps"]),
                          schedule(TUNED), duration=0.1)
+
+
+def test_tuner_keeps_impedance_where_every_hybrid_fails_with_a_mass_error():
+    """One stiff cell [3343, 5e4] N/m, 2 ms delay, m_hat 20 % off: the cell's hybrid gain
+    (n = 0.2) is unstable at 5e4 N/m with m_hat = 0.8 m, impedance control (n = 0, always a
+    candidate of the tuner) is stable at both cell ends and all three masses, so it wins."""
+    from hybrid_opt.design.schedule_tune import tune_schedule
+
+    d = table([(0.2, [0.056046, 1.0022])], delay=0.002, sample_time=0.001)
+    d["cells"][0].update(ke_lo=3343.0, ke_hi=5e4)
+    d["ke_range"] = [3343.0, 5e4]
+    s = schedule_from_dict(d)
+    p_low = scenario_params(MODEL, None, PARAMS, m_hat=0.8)
+    hybrid = scenario_run(MODEL, parse_profile([{"x_from": 0.5, "x_to": 100.0, "k_e": 5e4}]),
+                          FixedGains(0.2, (0.056046, 1.0022)), make_estimator(),
+                          controller="hybrid", duration=0.6, delay=0.002, noise=0.2, p=p_low)
+    assert not hybrid.metrics["stable"]
+    tuned, report = tune_schedule(s, noise=0.2, n_grid=(0.2,), mass_error=0.2)
+    assert tuned.cells[0].n == 0.0 and list(tuned.cells[0].k_switch) == [0.0, 0.0]
+    assert np.isfinite(report[0]["rms"]) and tuned.extra["tuned"]["mass_error"] == 0.2
+    tried = {t["n"]: t["rms"] for t in report[0]["tried"]}
+    assert set(tried) == {0.0, 0.2} and tried[0.2] == np.inf and np.isfinite(tried[0.0])
+    with pytest.raises(Exception, match=r"mass_error must be a number in \[0, 1\)"):
+        tune_schedule(s, mass_error=1.5)

@@ -23,11 +23,13 @@ from hybrid_opt.design.schedule import (
     GainSchedule,
     design_schedule,
 )
+from hybrid_opt.design.schedule_tune import MASS_ERROR
 
 __all__ = ["add_arguments", "refuse_schedule_options", "cmd_schedule", "summary", "OPTIONS"]
 
 #: the options only --method schedule uses (argparse dest names)
-OPTIONS = ("cells", "ke_error", "cell_points", "sample_time", "delay", "certify", "tune")
+OPTIONS = ("cells", "ke_error", "cell_points", "sample_time", "delay", "certify", "tune",
+           "tune_mass_error")
 
 
 def add_arguments(d) -> None:
@@ -49,6 +51,9 @@ def add_arguments(d) -> None:
                    help="schedule: re-choose each cell's n on the sampled loop (1 ms, --delay)"
                         " by simulated impacts, force noise SIGMA N (default 0); "
                         "hybrid_opt.design.schedule_tune")
+    d.add_argument("--tune-mass-error", type=float, default=None, metavar="E",
+                   help=f"schedule --tune: relative m_hat error the tuning runs cover, in "
+                        f"[0, 1) (default {MASS_ERROR:g}: m_hat = m (1 -+ E) and m)")
 
 
 def refuse_schedule_options(args) -> None:
@@ -80,6 +85,10 @@ def cmd_schedule(args) -> None:
     tune = args.tune is not None
     if tune and not (args.tune >= 0):
         raise SpecError(f"--tune SIGMA must be a force noise >= 0 (N), got {args.tune:g}")
+    if args.tune_mass_error is not None and not tune:
+        raise SpecError("--tune-mass-error needs --tune")
+    if tune and args.tune_mass_error is not None and not 0 <= args.tune_mass_error < 1:
+        raise SpecError(f"--tune-mass-error must lie in [0, 1), got {args.tune_mass_error:g}")
     seed = 0 if args.seed is None else args.seed
     s = design_schedule(args.model, ke_range=ke_range, cells=args.cells, delta=delta,
                         n_grid=ns, desired=args.desired, sample_time=args.sample_time,
@@ -90,7 +99,8 @@ def cmd_schedule(args) -> None:
         from hybrid_opt.design.schedule import certify_schedule
         from hybrid_opt.design.schedule_tune import tune_schedule
 
-        s, _ = tune_schedule(s, noise=args.tune, seed=seed)
+        err = MASS_ERROR if args.tune_mass_error is None else args.tune_mass_error
+        s, _ = tune_schedule(s, noise=args.tune, seed=seed, mass_error=err)
         if args.certify:
             s = certify_schedule(s, seed=seed)
     text = json.dumps(s.to_dict(), indent=1, allow_nan=False)  # fails before writing
