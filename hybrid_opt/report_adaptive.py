@@ -78,7 +78,7 @@ def adaptive_study(out_dir: Path, fast: bool) -> dict:
     from hybrid_opt.design.estimator_study import convergence_table
     from hybrid_opt.design.scenario import compare_scenario, default_profiles
     from hybrid_opt.design.schedule import design_schedule
-    from hybrid_opt.design.schedule_tune import tune_schedule
+    from hybrid_opt.design.schedule_tune import MASS_ERROR, tune_schedule
     from hybrid_opt.figures.scenario_figures import scenario_figure
     from hybrid_opt.profile import parse_profile
 
@@ -145,7 +145,9 @@ def adaptive_study(out_dir: Path, fast: bool) -> dict:
             "'estimator': RLS / Kalman on plant-free contact signals (hybrid_opt.design."
             "estimator_study, seeded). Rows 'schedule': the table over k_e in "
             f"[{KE_RANGE[0]:g}, {KE_RANGE[1]:g}] N/m ({len(sched.cells)} cells; "
-            f"{_certificate_text(sched)}) and n re-chosen on the sampled loop. Rows "
+            f"{_certificate_text(sched)}) and n re-chosen on the sampled loop (simulated "
+            f"impacts at both cell ends with m_hat exact and {MASS_ERROR:.0%} off either way, "
+            "impedance control a candidate: the gains that survive the mass error). Rows "
             "'scenario': the layered surface and the time-stepped one (free, soft 300 N/m, "
             f"hard 8000 N/m, release), noise {NOISE:g} N, m_hat {M_HAT:g}; rms of x - "
             "x_ideal (m), peak force in the first 0.1 s of contact. Rerun: hybrid-opt design "
