@@ -73,7 +73,10 @@ print(f"certificate: {cert['kind']}; certified {sched.certified}, dwell periods 
 
 # %% [markdown]
 # Each cell's $n$ re-chosen on the sampled loop: simulated impacts on a surface of the
-# cell's end stiffnesses, the least worst RMS against the desired impedance wins.
+# cell's end stiffnesses with the controller's mass exact and 20 % off either way; every
+# $n$ with the cell's gain, the other cells' gains and impedance control ($n = 0$) are
+# tried, the fewest unstable runs and then the least worst RMS against the desired
+# impedance win.
 
 # %%
 tuned, report = tune_schedule(sched, noise=0.1)
