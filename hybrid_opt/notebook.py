@@ -25,7 +25,8 @@ from symbolic.model import DerivedModel, ModelSpec
 from symbolic.models import get_derived, get_spec
 from symbolic.numeric import mode_stability
 
-__all__ = ["check_ledger", "code_span", "figure_dir", "ledger_summary", "markdown_table",
+__all__ = ["FIGURES_ENV", "check_ledger", "code_span", "draws_other_figures", "figure_dir",
+           "ledger_summary", "markdown_table",
            "md_table", "plain_text", "show_chapter_figures", "show_declaration",
            "show_declarations", "show_derived", "show_figure", "show_ledger", "show_matrices",
            "show_params", "stability_rows", "stability_table"]
@@ -330,11 +331,34 @@ def show_figure(number: str, fig_dir: str, *, fast: bool = True) -> dict:
     return r
 
 
+#: environment variable of the notebook tests (``tests/test_notebooks.py``): ``listed``
+#: makes :func:`show_chapter_figures` list the chapter's other figures without drawing them
+FIGURES_ENV = "HYBRID_OPT_NOTEBOOK_FIGURES"
+
+
+def draws_other_figures() -> bool:
+    """Whether :func:`show_chapter_figures` draws the figures (default) or only lists them.
+
+    ``HYBRID_OPT_NOTEBOOK_FIGURES=listed`` (set by the notebook tests only, to keep the
+    suite fast) lists them: each id is still looked up in the registry and its
+    availability shown, but none is computed; the figure tests
+    (``tests/test_simulation_figures.py``, ``test_stability_figures.py``,
+    ``test_lwr_figures.py``, ``test_digital_figures.py``) draw every one of them. Any other
+    value, or none, draws them all, as a person running the notebook gets them.
+    """
+    mode = os.environ.get(FIGURES_ENV, "") or "all"
+    if mode not in ("all", "listed"):
+        raise ValueError(f"{FIGURES_ENV} must be 'all' or 'listed', got {mode!r}")
+    return mode == "all"
+
+
 def show_chapter_figures(chapter: str, shown: str, fig_dir: str, *,
                          fast: bool = True) -> list[str]:
     """Every figure of ``chapter`` the toolkit covers except ``shown``, each with its caption.
 
-    Figures registered as unavailable print the reason. Returns the figure ids.
+    Figures registered as unavailable print the reason. Returns the figure ids. With
+    ``HYBRID_OPT_NOTEBOOK_FIGURES=listed`` (the notebook tests, :func:`draws_other_figures`)
+    the available figures are listed, not drawn.
     """
     from IPython.display import Image
 
@@ -342,9 +366,15 @@ def show_chapter_figures(chapter: str, shown: str, fig_dir: str, *,
 
     reg = registries()
     others = [k for k in reg.ids if k.split(".")[0] == chapter and k != shown]
+    draw = draws_other_figures()
     for k in others:
         if k in reg.unavailable:
             _text(f"Figure {k}: {reg.unavailable[k]}")
+            continue
+        if not draw:
+            if not callable(reg.figures[k]):
+                raise TypeError(f"figure {k} is registered without a function")
+            _text(f"Figure {k}: listed, not drawn ({FIGURES_ENV}=listed)")
             continue
         png = os.path.join(fig_dir, f"fig-{k}.png")
         r = reg.figures[k](png, fast=fast)

@@ -111,6 +111,8 @@ fig = nb.show_figure("6.5", FIG_DIR)
 # Every other Figure 6.x the toolkit reproduces (the same functions as
 # `hybrid-opt reproduce --fast`), each with its measured caption: what the thesis
 # shows and what the computation shows.
+# (The notebook tests set `HYBRID_OPT_NOTEBOOK_FIGURES=listed`: they list these
+# figures without drawing them, and the figure tests draw every one.)
 
 # %%
 others = nb.show_chapter_figures("6", "6.5", FIG_DIR)

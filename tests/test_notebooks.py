@@ -6,16 +6,33 @@ notebooks folder. Nothing is skipped: a missing kernel or a missing notebook is 
 with a message. ``ch4_panda.py`` needs the optional ``[robots]`` extra (the 130 MB
 example-robot-data wheel, never a test dependency): ``tests/test_panda_notebook.py``
 executes it where the extra is installed.
+
+Cost (issue 14): the notebooks of one test process share one kernel (:func:`kernel`),
+whose namespace is reset (``%reset -f``, figures closed, working directory back to the
+notebooks folder) before each notebook: every notebook still runs all its cells from an
+empty namespace, but the kernel start, the package imports, the memoised derivations
+(``get_derived``) and the figure registry are paid once per process, not once per
+notebook. What a kernel keeps is module state only (``sys.modules``, caches,
+``os.environ``). The kernel simulates with the compiled CasADi kernels of the test cache
+when it holds them (``HYBRID_OPT_NO_COMPILE=0``, :func:`kernel_env`; the VM otherwise),
+and lists rather than draws each chapter's *other* figures
+(``HYBRID_OPT_NOTEBOOK_FIGURES=listed``, ``hybrid_opt.notebook.draws_other_figures``):
+each notebook's headline figure is drawn, the others are drawn by the figure tests.
 """
 
 from __future__ import annotations
 
 import importlib.util
+import os
 from pathlib import Path
 
 import jupytext
 import pytest
 from nbclient import NotebookClient
+from nbformat.v4 import new_code_cell, new_notebook
+
+from hybrid_opt.cache import cache_root
+from hybrid_opt.notebook import FIGURES_ENV
 
 NB_DIR = Path(__file__).resolve().parents[1] / "notebooks"
 EXPECTED = ("ch2_rigid_1dof.py", "ch3_preliminary.py", "ch4_ndof.py", "ch5_flexible.py",
@@ -48,17 +65,65 @@ def read_notebook(name: str):
     return nb
 
 
+#: run before each notebook in the shared kernel: an empty namespace, no open figures
+RESET = (f"%reset -f\nimport os as _os\n_os.chdir({str(NB_DIR)!r})\nimport sys as _sys\n"
+         "if 'matplotlib.pyplot' in _sys.modules:\n"
+         "    _sys.modules['matplotlib.pyplot'].close('all')\n"
+         "del _os, _sys")
+
+
+def kernel_env() -> dict[str, str]:
+    """The kernel's environment: this process's (the test cache), the compiled simulators
+    when the test cache holds compiled kernels (else the VM), the other figures listed."""
+    codegen = cache_root() / "codegen"
+    compiled = codegen.is_dir() and any(codegen.glob("*.so"))
+    path = os.pathsep.join([str(NB_DIR.parent), *filter(None, [os.environ.get("PYTHONPATH")])])
+    return {**os.environ, "PYTHONPATH": path, "HYBRID_OPT_NO_COMPILE": "0" if compiled else "1",
+            FIGURES_ENV: "listed", "MPLBACKEND": "Agg"}
+
+
+@pytest.fixture(scope="module")
+def kernel():
+    """One kernel for the notebooks of this process (module doc); shut down at the end."""
+    _require_kernel()
+    host = NotebookClient(new_notebook(), timeout=CELL_TIMEOUT, kernel_name=KERNEL)
+    host.km = host.create_kernel_manager()
+    host.start_new_kernel(cwd=str(NB_DIR), env=kernel_env())
+    host.start_new_kernel_client()
+    yield host
+    host._cleanup_kernel()
+
+
+def _run(host: NotebookClient, nb) -> None:
+    """Execute ``nb`` in the shared kernel; raises CellExecutionError on a failing cell."""
+    client = NotebookClient(nb, km=host.km, timeout=CELL_TIMEOUT, kernel_name=KERNEL,
+                            resources={"metadata": {"path": str(NB_DIR)}})
+    client.kc = host.kc
+    client.execute()
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", NOTEBOOKS)
-def test_notebook_executes(name: str) -> None:
+def test_notebook_executes(name: str, kernel) -> None:
     nb = read_notebook(name)
-    _require_kernel()
-    client = NotebookClient(nb, timeout=CELL_TIMEOUT, kernel_name=KERNEL,
-                            resources={"metadata": {"path": str(NB_DIR)}})
-    client.execute()  # raises CellExecutionError on the first failing cell
+    _run(kernel, new_notebook(cells=[new_code_cell(RESET)]))
+    _run(kernel, nb)  # raises CellExecutionError on the first failing cell
     errors = [o for c in nb.cells if c.cell_type == "code"
               for o in c.get("outputs", []) if o.get("output_type") == "error"]
     assert not errors, errors
+
+
+@pytest.mark.slow
+def test_shared_kernel_resets_and_fails(kernel) -> None:
+    """The reset empties the namespace (a notebook cannot use a name of the previous one),
+    and a failing cell in the shared kernel fails the run."""
+    from nbclient.exceptions import CellExecutionError
+
+    _run(kernel, new_notebook(cells=[new_code_cell("import numpy as np\nleak = np.pi")]))
+    _run(kernel, new_notebook(cells=[new_code_cell(RESET)]))
+    for src in ("leak", "np.pi", "1 / 0"):
+        with pytest.raises(CellExecutionError):
+            _run(kernel, new_notebook(cells=[new_code_cell(src)]))
 
 
 @pytest.mark.parametrize("name", NOTEBOOKS)
