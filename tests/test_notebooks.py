@@ -72,14 +72,20 @@ RESET = (f"%reset -f\nimport os as _os\n_os.chdir({str(NB_DIR)!r})\nimport sys a
          "del _os, _sys")
 
 
+#: single-threaded BLAS in the kernel: the notebooks' matrices are small (at most 28 x 28),
+#: where OpenBLAS threads only spin (the Panda's Moore-Penrose grid: 11.7 -> 0.4 CPU-s)
+ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
 def kernel_env() -> dict[str, str]:
     """The kernel's environment: this process's (the test cache), the compiled simulators
-    when the test cache holds compiled kernels (else the VM), the other figures listed."""
+    when the test cache holds compiled kernels (else the VM), the other figures listed,
+    single-threaded BLAS (:data:`ONE_THREAD`)."""
     codegen = cache_root() / "codegen"
     compiled = codegen.is_dir() and any(codegen.glob("*.so"))
     path = os.pathsep.join([str(NB_DIR.parent), *filter(None, [os.environ.get("PYTHONPATH")])])
     return {**os.environ, "PYTHONPATH": path, "HYBRID_OPT_NO_COMPILE": "0" if compiled else "1",
-            FIGURES_ENV: "listed", "MPLBACKEND": "Agg"}
+            FIGURES_ENV: "listed", "MPLBACKEND": "Agg", **ONE_THREAD}
 
 
 @pytest.fixture(scope="module")

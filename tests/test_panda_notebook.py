@@ -14,6 +14,9 @@ pytest.importorskip("pinocchio")
 jupytext = pytest.importorskip("jupytext")
 nbclient = pytest.importorskip("nbclient")
 
+#: single-threaded BLAS (as tests/test_notebooks.py): the notebook's matrices are at most
+#: 28 x 28, where OpenBLAS threads only spin (its Moore-Penrose grid: 11.7 -> 0.4 CPU-s)
+ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "ch4_panda.py"
 
 
@@ -32,6 +35,8 @@ def test_panda_notebook_executes(monkeypatch):
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join(
         [root, *filter(None, [os.environ.get("PYTHONPATH")])]))
     monkeypatch.setenv("MPLBACKEND", "Agg")
+    for k, v in ONE_THREAD.items():  # small matrices: BLAS threads only spin
+        monkeypatch.setenv(k, v)
     nb = jupytext.read(NOTEBOOK)
     client = nbclient.NotebookClient(nb, timeout=600, kernel_name="python3",
                                      resources={"metadata": {"path": str(NOTEBOOK.parent)}})
