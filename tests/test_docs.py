@@ -79,21 +79,63 @@ def test_a_wrong_example_fails() -> None:
     assert runner.summarize(verbose=False).failed == 1
 
 
+def _sphinx_dir(tmp_path: Path, config) -> Path:
+    """Where the site is built: a fresh folder with ``HYBRID_OPT_TEST_CACHE=session``, else
+    one kept between sessions, ``.pytest_cache/sphinx/<key>`` (module doc of
+    :func:`test_sphinx_builds_without_warnings`); folders of other keys are removed."""
+    if os.environ.get("HYBRID_OPT_TEST_CACHE", "stable") == "session":
+        return tmp_path
+    import hashlib
+
+    import sphinx
+
+    h = hashlib.sha256()
+    for part in (sys.version, sphinx.__version__, *MODULES,
+                 *sorted(p.name for p in (ROOT / "notebooks").glob("*.py"))):
+        h.update(part.encode() + b"\0")
+    for f in sorted((ROOT / "docs").rglob("*")):
+        if f.is_file() and not {"_build", "api"} & set(f.relative_to(ROOT / "docs").parts):
+            h.update(str(f.relative_to(ROOT)).encode() + b"\0" + f.read_bytes() + b"\0")
+    base = Path(config.rootpath) / ".pytest_cache" / "sphinx"
+    key = h.hexdigest()[:24]
+    if base.is_dir():
+        for old in base.iterdir():
+            if old.name != key:
+                shutil.rmtree(old, ignore_errors=True)
+    return base / key
+
+
 @pytest.mark.slow
-def test_sphinx_builds_without_warnings(tmp_path: Path) -> None:
-    """The site from a copy of ``docs/`` (so the build leaves nothing in the tree)."""
+def test_sphinx_builds_without_warnings(tmp_path: Path, pytestconfig) -> None:
+    """The site from a copy of ``docs/`` (so the build leaves nothing in the tree).
+
+    Cost (issue 14): the build folder (sources, doctrees, HTML) is kept between sessions
+    in ``.pytest_cache/sphinx/<key>``, the key a digest of the Python and Sphinx versions,
+    every file of ``docs/`` (``conf.py`` included), the module list and the notebook
+    names, so that Sphinx rebuilds incrementally: the pages whose source, notebook or
+    documented module (autodoc records the module file) changed are read again, the
+    autosummary stubs regenerated every time (about 7 instead of 30 CPU-s). A failed build
+    removes the folder, so the next run is a full build that reports every warning again.
+    What an incremental build cannot see is a new warning in an unchanged page caused by
+    another page (an ambiguous cross-reference); ``HYBRID_OPT_TEST_CACHE=session`` builds
+    from scratch in a fresh folder.
+    """
     pytest.importorskip("sphinx")
-    src = tmp_path / "docs"
-    shutil.copytree(ROOT / "docs", src, symlinks=True,
+    work = _sphinx_dir(tmp_path, pytestconfig)
+    src = work / "docs"
+    shutil.copytree(ROOT / "docs", src, symlinks=True, dirs_exist_ok=True,
                     ignore=shutil.ignore_patterns("_build", "api", "notebooks"))
-    (src / "notebooks").symlink_to(ROOT / "notebooks", target_is_directory=True)
+    if not (src / "notebooks").is_symlink():
+        (src / "notebooks").symlink_to(ROOT / "notebooks", target_is_directory=True)
     env = {**os.environ, "PYTHONPATH": str(ROOT), "HYBRID_OPT_NO_COMPILE": "1"}
     done = subprocess.run(
         [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
-         "-d", str(tmp_path / "doctrees"), str(src), str(tmp_path / "html")],
-        capture_output=True, text=True, env=env, cwd=tmp_path, timeout=900)
+         "-d", str(work / "doctrees"), str(src), str(work / "html")],
+        capture_output=True, text=True, env=env, cwd=work, timeout=900)
+    if done.returncode != 0 and work != tmp_path:
+        shutil.rmtree(work, ignore_errors=True)  # the next run builds from scratch
     assert done.returncode == 0, done.stderr[-4000:]
-    html = tmp_path / "html"
+    html = work / "html"
     pages = {p.stem for p in (html / "api").glob("*.html")}
     for module in ("hybrid_opt.interop", "hybrid_opt.notebook", "hybrid_opt.stability",
                    "hybrid_opt.design.moore_penrose", "symbolic.engine", "symbolic.numeric"):
