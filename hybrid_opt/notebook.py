@@ -20,7 +20,8 @@ from typing import Any
 
 import sympy as sp
 
-from symbolic.errata import LedgerRow, counts, ledger
+from hybrid_opt.ledger import cached_ledger
+from symbolic.errata import LedgerRow, counts
 from symbolic.model import DerivedModel, ModelSpec
 from symbolic.models import get_derived, get_spec
 from symbolic.numeric import mode_stability
@@ -244,9 +245,11 @@ def ledger_summary(rows: Sequence[LedgerRow]) -> tuple[list[tuple], list[tuple]]
 def show_ledger(models: Iterable[str]) -> list[LedgerRow]:
     """Summary per printed equation, then every row where printed and derived differ.
 
-    Returns the ledger rows of ``models`` (``symbolic.errata.ledger``).
+    Returns the ledger rows of ``models`` (``symbolic.errata.ledger``), through the disk
+    cache of :func:`hybrid_opt.ledger.cached_ledger` (the same rows, keyed on every source
+    file of ``symbolic`` and the SymPy version: a chapter's ledger is derived once).
     """
-    rows = ledger(tuple(models))
+    rows = tuple(cached_ledger(tuple(models)))
     per_equation, differ = ledger_summary(rows)
     md_table(["model", "equation", "entries", "agree", "differ"], per_equation)
     _display(_markdown(f"**{len(differ)} entries where printed and derived differ**"))
