@@ -142,3 +142,19 @@ def test_notebook_is_a_percent_source(name: str) -> None:
     assert len(code) >= 5, name
     assert all(not c.get("outputs") for c in code), name
     compile(text, name, "exec")  # the source is plain Python
+
+
+def test_listed_figures_are_looked_up_not_drawn(monkeypatch, tmp_path) -> None:
+    """``HYBRID_OPT_NOTEBOOK_FIGURES=listed`` lists a chapter's other figures (every id
+    registered, no PNG written); an unknown mode is refused; unset draws them."""
+    from hybrid_opt import notebook as nb
+
+    monkeypatch.delenv(FIGURES_ENV, raising=False)
+    assert nb.draws_other_figures()
+    monkeypatch.setenv(FIGURES_ENV, "some")
+    with pytest.raises(ValueError, match=FIGURES_ENV):
+        nb.draws_other_figures()
+    monkeypatch.setenv(FIGURES_ENV, "listed")
+    others = nb.show_chapter_figures("2", "2.3", str(tmp_path))
+    assert "2.4" in others and "2.3" not in others
+    assert not list(tmp_path.iterdir())
