@@ -88,9 +88,11 @@ def kernel_env() -> dict[str, str]:
             FIGURES_ENV: "listed", "MPLBACKEND": "Agg", **ONE_THREAD}
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def kernel():
-    """One kernel for the notebooks of this process (module doc); shut down at the end."""
+    """One kernel for the notebooks of this process (module doc); shut down at the end of
+    the session (session scope: under xdist a worker may run other files' tests between
+    two notebooks, and a module fixture would be torn down and started again)."""
     _require_kernel()
     host = NotebookClient(new_notebook(), timeout=CELL_TIMEOUT, kernel_name=KERNEL)
     host.km = host.create_kernel_manager()
