@@ -58,10 +58,18 @@ def no_studies(monkeypatch):
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
+    """One ``reproduce --fast`` run shared by this file's report tests.  Of the design
+    studies only the gamma study runs (what :func:`test_design_studies_in_both_reports`
+    checks: a study's table, figure and finding in both reports); every study's content is
+    compared in full by the golden ``reproduce_fast`` case of test_golden.py and computed by
+    its own tests."""
+    from hybrid_opt import report_studies
+
     out = tmp_path_factory.mktemp("report") / "new" / "dir"  # created if missing
     capture = pytest.MonkeyPatch()
     err = io.StringIO()
     capture.setattr(sys, "stderr", err)
+    capture.setattr(report_studies, "STUDIES", (report_studies.gamma_study,))
     try:
         rc = main(["reproduce", "--fast", "--out", str(out), "--figure", "3.5",
                    "--figure", "2.3"])
