@@ -115,7 +115,7 @@ def vm_env(monkeypatch, tmp_path):
 
 # ------------------------------------------------------------------ scheduling (module doc)
 #: files whose tests are independent and each heavy: one xdist group per test
-SPLIT = frozenset({"test_notebooks.py"})
+SPLIT = frozenset({"test_notebooks.py", "test_golden.py"})
 #: CPU seconds measured on a cold cache (``-n 0``): per file, or per ``file::test`` (each
 #: parametrized case) in the :data:`SPLIT` files; what is not listed counts as 1
 COST: dict[str, float] = {}

@@ -208,17 +208,6 @@ SLOW = {"design_kpa_json", "design_kpa_text", "design_robust_minimax_text", "rep
 TEXT_FILES = {".json", ".csv", ".c", ".h", ".md"}
 
 
-@pytest.fixture(scope="module")
-def cache_env():
-    """The CasADi VM (no C compiles), and the session's test cache (conftest): its entries
-    are content-addressed, so the ledger and CasADi functions other tests (or the seeding
-    from the user's cache) have built are the ones these commands would build."""
-    mp = pytest.MonkeyPatch()
-    mp.setenv("HYBRID_OPT_NO_COMPILE", "1")
-    yield
-    mp.undo()
-
-
 def _strip(doc):
     if isinstance(doc, dict):
         return {k: _strip(v) for k, v in doc.items() if k not in TIMING_KEYS}
@@ -331,7 +320,10 @@ def _case(name: str):
 
 
 @pytest.mark.parametrize("name", [_case(k) for k in CASES])
-def test_golden(name, capsys, cache_env, monkeypatch, tmp_path):
+def test_golden(name, capsys, monkeypatch, tmp_path):
+    """One case, run as a user runs it: compiled kernels (built once per checkout in the
+    session's test cache, conftest, and shared with every other test that needs them; with
+    no compiler the CasADi VM, same numbers to far below RTOL)."""
     monkeypatch.chdir(tmp_path)  # relative outputs (never written on error) land here
     got = _run(capsys, CASES[name], tmp_path)
     path = GOLDEN / f"{name}.json"
