@@ -127,14 +127,25 @@ def test_cli_json_and_errors(tmp_path, capsys):
                  "--objective", "range"]) == 2
 
 
+#: the delta-free range design of rigid-1dof at 2.33 (one IPOPT NLP per level), computed
+#: once for the API test and the CLI test (whose --delta-bounds call must be exactly this)
+FREE = dict(n=0.5, points=5, ke_cap=1e5, preset="2.33", delta=0.05)
+FREE_BOUNDS = (0.01, 0.05)
+
+
+@pytest.fixture(scope="module")
+def delta_free():
+    return robust_range("rigid-1dof", delta_bounds=FREE_BOUNDS, executor="pool", workers=2,
+                        **FREE)
+
+
 @pytest.mark.slow
-def test_range_delta_free_confirmed_by_stability_map():
+def test_range_delta_free_confirmed_by_stability_map(delta_free):
     from hybrid_opt.stability import stability_map
 
-    kw = dict(n=0.5, points=5, ke_cap=1e5, preset="2.33", delta=0.05)
+    kw = FREE
     fixed = robust_range("rigid-1dof", executor="serial", **kw)
-    free = robust_range("rigid-1dof", delta_bounds=(0.01, 0.05), executor="pool", workers=2,
-                        **kw)
+    free = delta_free
     assert free.solver["success"] and free.verified and not free.shrunk
     assert 0.01 <= free.delta <= 0.05 and free.settings["delta_bounds"] == [0.01, 0.05]
     # starts: the given delta and both bounds (here the given delta is the upper bound)
@@ -151,26 +162,34 @@ def test_range_delta_free_confirmed_by_stability_map():
 
 
 @pytest.mark.slow
-def test_cli_delta_bounds(tmp_path, capsys, monkeypatch):
+def test_cli_delta_bounds(tmp_path, capsys, monkeypatch, delta_free):
+    """--delta-bounds reaches robust_range as delta_bounds (with --delta the start value)
+    and the JSON is the design's to_json.  The design is the module's delta_free: the
+    replaced robust_range checks that the CLI asks for exactly that design (model, every
+    keyword, the pool of --workers 2) and returns it instead of solving it again."""
     from hybrid_opt.design import robust
 
     seen = {}
 
-    def small(*a, **k):  # the CLI has no --points: a small design grid keeps this quick
-        seen.update(k)
-        return orig(*a, **{**k, "points": 5})
+    def same(model, **k):  # the CLI has no --points: the shared design has points=5
+        seen.update(k, model=model)
+        assert model == "rigid-1dof" and k.pop("delta_bounds") == FREE_BOUNDS
+        assert list(k.pop("n")) == [FREE["n"]]
+        assert (k.pop("executor"), k.pop("workers")) == ("pool", 2)
+        assert all(k.pop(name) == FREE[name] for name in ("preset", "delta", "ke_cap"))
+        assert all(v is None for v in k.values()), k  # n_bounds, desired, scheduler
+        return delta_free
 
-    orig = robust.robust_range
-    monkeypatch.setattr(robust, "robust_range", small)
+    monkeypatch.setattr(robust, "robust_range", same)
     out = tmp_path / "d.json"
     code = main(["design", "rigid-1dof", "--preset", "2.33", "--method", "robust",
-                 "--n", "0.5", "--delta", "0.01", "--delta-bounds", "0.01:0.012",
+                 "--n", "0.5", "--delta", "0.05", "--delta-bounds", "0.01:0.05",
                  "--ke-range", "0:1e5", "--workers", "2", "--json", str(out)])
-    assert code == 0
+    assert code == 0 and seen["model"] == "rigid-1dof"
     doc = json.loads(out.read_text())
-    assert seen["delta_bounds"] == (0.01, 0.012) and seen["delta"] == 0.01
-    assert doc["settings"]["delta_bounds"] == [0.01, 0.012]
-    assert 0.01 <= doc["delta"] <= 0.012 and doc["verified"] and doc["k_max"] > 2.5e4
+    assert doc == json.loads(json.dumps(robust.to_json(delta_free)))
+    assert doc["settings"]["delta_bounds"] == [0.01, 0.05]
+    assert 0.01 <= doc["delta"] <= 0.05 and doc["verified"] and doc["k_max"] > 2.5e4
     capsys.readouterr()
     bad = tmp_path / "bad.json"
     for argv in (["--delta-bounds", "0.2:0.01"], ["--delta-bounds", "0.1:0.1"],
