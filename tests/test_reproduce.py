@@ -59,17 +59,17 @@ def no_studies(monkeypatch):
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     """One ``reproduce --fast`` run shared by this file's report tests.  Of the design
-    studies only the gamma study runs (what :func:`test_design_studies_in_both_reports`
-    checks: a study's table, figure and finding in both reports); every study's content is
-    compared in full by the golden ``reproduce_fast`` case of test_golden.py and computed by
-    its own tests."""
+    studies only the adaptive one runs (the cheapest with a table, a figure and findings:
+    what :func:`test_design_studies_in_both_reports` checks in both reports); every study's
+    content, the gamma study's finding included, is compared in full by the golden
+    ``reproduce_fast`` case of test_golden.py and computed by the studies' own tests."""
     from hybrid_opt import report_studies
 
     out = tmp_path_factory.mktemp("report") / "new" / "dir"  # created if missing
     capture = pytest.MonkeyPatch()
     err = io.StringIO()
     capture.setattr(sys, "stderr", err)
-    capture.setattr(report_studies, "STUDIES", (report_studies.gamma_study,))
+    capture.setattr(report_studies, "STUDIES", (report_studies.adaptive_study,))
     try:
         rc = main(["reproduce", "--fast", "--out", str(out), "--figure", "3.5",
                    "--figure", "2.3"])
@@ -215,10 +215,14 @@ def test_design_studies_in_both_reports(run):
     rc, out, _ = run
     md, page = (out / "report.md").read_text(), (out / "index.html").read_text()
     assert "## Design studies beyond the thesis's figures" in md
-    assert 'id="study-gamma"' in page and 'src="study-gamma.png"' in page
-    assert (out / "study-gamma.png").stat().st_size > 1000
-    # the thesis's gamma(1) = 0 is unstable at delta = 25 ms: a computed finding
-    assert "Design choices of the thesis" in md and "unstable at n = 1" in md
+    assert 'id="study-adaptive"' in page and 'src="study-adaptive.png"' in page
+    assert (out / "study-adaptive.png").stat().st_size > 1000
+    assert "### Adaptive hybrid control" in md and "| scenario " in md  # its table
+    # a computed finding of the study in both disagreement sections
+    finding = "Adaptive hybrid control: estimation, schedule, scenarios"
+    assert f"- **{finding}.** Certificate of the " in md.split("Design choices of the thesis")[1]
+    assert f"<strong>{finding}</strong></a>. Certificate of the " in page.split(
+        "Design choices of the thesis")[1]
 
 
 def test_failing_study_is_reported_and_the_rest_runs(tmp_path):
