@@ -31,9 +31,26 @@ def test_run_map_order_and_task_forms():
         run_map(abs, [1], executor="threads")
 
 
-@pytest.mark.slow
-def test_serial_pool_dask_identical(vm_env):
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    """One local Dask cluster (one worker process) for this file's Dask tests: each start
+    costs a scheduler and worker processes importing the package.  The workers inherit
+    os.environ when they start: the CasADi VM and a private cache, as vm_env."""
     distributed = pytest.importorskip("distributed")
+    mp = pytest.MonkeyPatch()
+    mp.setenv("HYBRID_OPT_CACHE", str(tmp_path_factory.mktemp("dask") / "cache"))
+    mp.setenv("HYBRID_OPT_NO_COMPILE", "1")
+    try:
+        with distributed.LocalCluster(n_workers=1, processes=True, threads_per_worker=1,
+                                      dashboard_address=None) as c:
+            mp.undo()
+            yield c
+    finally:
+        mp.undo()
+
+
+@pytest.mark.slow
+def test_serial_pool_dask_identical(vm_env, cluster):
     serial = montecarlo_robustness("rigid-1dof", executor="serial", seed=7, **MC)
     assert serial.rho.shape == (8, 2, 2) and serial.spread == {"K_p": 0.1, "m_hat": 0.2}
     assert serial.stable_fraction.shape == (2, 2)
@@ -41,11 +58,8 @@ def test_serial_pool_dask_identical(vm_env):
     assert np.all(serial.rho_max >= serial.rho_mean)
     pool = montecarlo_robustness("rigid-1dof", executor="pool", workers=2, seed=7, **MC)
     _same(serial, pool)
-    # the workers inherit os.environ (HYBRID_OPT_NO_COMPILE=1 from vm_env) when they start
-    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
-                                  dashboard_address=None) as cluster:
-        dask = montecarlo_robustness("rigid-1dof", executor="dask",
-                                     scheduler=cluster.scheduler_address, seed=7, **MC)
+    dask = montecarlo_robustness("rigid-1dof", executor="dask",
+                                 scheduler=cluster.scheduler_address, seed=7, **MC)
     _same(serial, dask)
 
 
@@ -100,9 +114,8 @@ def test_cli_json(vm_env, capsys):
 
 
 @pytest.mark.slow
-def test_gamma_grid_and_robust_sweep_identical_serial_pool_dask(vm_env):
+def test_gamma_grid_and_robust_sweep_identical_serial_pool_dask(vm_env, cluster):
     """The per-n NLPs of optimal_gamma and a robust sweep give the same numbers anywhere."""
-    distributed = pytest.importorskip("distributed")
     from hybrid_opt.design import optimal_gamma, robust_range
     from hybrid_opt.design.robust import to_json
 
@@ -111,11 +124,9 @@ def test_gamma_grid_and_robust_sweep_identical_serial_pool_dask(vm_env):
     serial = optimal_gamma(executor="serial", **kw)
     pool = optimal_gamma(executor="pool", workers=2, **kw)
     rr_serial = to_json(robust_range("rigid-1dof", executor="serial", **rk))
-    with distributed.LocalCluster(n_workers=1, processes=True, threads_per_worker=1,
-                                  dashboard_address=None) as cluster:
-        dask = optimal_gamma(executor="dask", scheduler=cluster.scheduler_address, **kw)
-        rr_dask = to_json(robust_range("rigid-1dof", executor="dask",
-                                       scheduler=cluster.scheduler_address, **rk))
+    dask = optimal_gamma(executor="dask", scheduler=cluster.scheduler_address, **kw)
+    rr_dask = to_json(robust_range("rigid-1dof", executor="dask",
+                                   scheduler=cluster.scheduler_address, **rk))
     for other in (pool, dask):
         for name in ("gamma", "objective", "spectral_radius", "fit_coefficients"):
             assert np.array_equal(getattr(serial, name), getattr(other, name)), name
