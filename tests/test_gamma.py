@@ -76,8 +76,11 @@ def test_bad_input():
 @pytest.mark.slow
 def test_cli_json(capsys, tmp_path):
     f = tmp_path / "g.json"
+    # --workers 1: the NLPs in this process, whose derived model the other tests built (a
+    # pool's workers would each derive it again); pool and Dask give identical numbers
+    # (test_executor)
     code = main(["design", "flexible-1dof-pd", "--method", "gamma", "--n", "0.3,0.6",
-                 "--ke", "0,100", "--json", str(f)])
+                 "--ke", "0,100", "--workers", "1", "--json", str(f)])
     assert code == 0
     doc = json.loads(f.read_text())
     for key in ("n", "gamma", "objective", "objective_thesis_gamma", "spectral_radius",
@@ -90,7 +93,7 @@ def test_cli_json(capsys, tmp_path):
                                               strict=True))
     capsys.readouterr()
     assert main(["design", "flexible-1dof-pd", "--method", "gamma", "--n", "0.5",
-                 "--ke", "100"]) == 0
+                 "--ke", "100", "--workers", "1"]) == 0
     assert "smooth fit" in capsys.readouterr().out
     assert main(["design", "flexible-1dof-pd", "--method", "gamma", "--desired",
                  "passive"]) == 2
