@@ -46,13 +46,17 @@ class _Balance(HTMLParser):
 @pytest.fixture
 def no_studies(monkeypatch):
     """Skip the design studies and the digital-loop section (they have their own tests) in
-    reproduce runs; the section then takes the report's failed-section path."""
+    reproduce runs; the section then takes the report's failed-section path.  The
+    stability-boundary section computes one table (delta = 50 ms) instead of five: the
+    tests using this fixture look at figures, not at the boundaries (the shared ``run``
+    and the golden reproduce_fast case have all five)."""
     from hybrid_opt import report_digital, report_studies
 
     def skipped(*args, **kwargs):
         raise RuntimeError("skipped in this test")
 
     monkeypatch.setattr(report_studies, "STUDIES", ())
+    monkeypatch.setattr(report, "BOUNDARY_DELTAS", (0.05,))
     monkeypatch.setattr(report_digital, "digital_section", skipped)
 
 
