@@ -38,10 +38,17 @@ import os
 import tempfile
 from pathlib import Path
 
-import matplotlib
-import pytest
+#: single-threaded BLAS for the whole session, set before numpy loads and inherited by the
+#: xdist workers and every subprocess (CLI, notebook kernels, pool workers): the matrices
+#: here are small, and two workers' BLAS threads on 2 cores only spin against each other
+ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+for _name, _value in ONE_THREAD.items():
+    os.environ.setdefault(_name, _value)
 
-from hybrid_opt.cache import cache_root
+import matplotlib  # noqa: E402
+import pytest  # noqa: E402
+
+from hybrid_opt.cache import cache_root  # noqa: E402
 
 matplotlib.use("Agg")
 

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import jupytext
 import pytest
+from conftest import ONE_THREAD
 from nbclient import NotebookClient
 from nbformat.v4 import new_code_cell, new_notebook
 
@@ -74,7 +75,6 @@ RESET = (f"%reset -f\nimport os as _os\n_os.chdir({str(NB_DIR)!r})\nimport sys a
 
 #: single-threaded BLAS in the kernel: the notebooks' matrices are small (at most 28 x 28),
 #: where OpenBLAS threads only spin (the Panda's Moore-Penrose grid: 11.7 -> 0.4 CPU-s)
-ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 def kernel_env() -> dict[str, str]:

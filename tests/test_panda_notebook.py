@@ -9,6 +9,7 @@ import os
 from pathlib import Path
 
 import pytest
+from conftest import ONE_THREAD
 
 pytest.importorskip("pinocchio")
 jupytext = pytest.importorskip("jupytext")
@@ -16,7 +17,6 @@ nbclient = pytest.importorskip("nbclient")
 
 #: single-threaded BLAS (as tests/test_notebooks.py): the notebook's matrices are at most
 #: 28 x 28, where OpenBLAS threads only spin (its Moore-Penrose grid: 11.7 -> 0.4 CPU-s)
-ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "ch4_panda.py"
 
 

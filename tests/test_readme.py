@@ -4,6 +4,7 @@ import re
 from pathlib import Path
 
 import pytest
+from conftest import ONE_THREAD
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -41,8 +42,7 @@ def test_readme_python_api_block_runs_as_a_plain_script(tmp_path):
     assert "if __name__" not in code and "ho.optimal_gamma(" in code
     script = tmp_path / "api.py"
     script.write_text(code + POOL_CHECK)
-    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
-           "MKL_NUM_THREADS": "1"}
+    env = {**os.environ, **ONE_THREAD}
     done = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
                           text=True, timeout=600, env=env)
     assert done.returncode == 0, done.stderr[-2000:]
