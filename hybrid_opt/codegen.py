@@ -14,7 +14,11 @@ after a :class:`NoCompilerWarning`.
 Environment
 -----------
 ``HYBRID_OPT_NO_COMPILE``
-    Set to ``1`` (any value but ``""``/``0``) to skip compilation.
+    Set to ``1`` (any value but ``""``/``0``/``cached``) to skip compilation; ``cached``
+    loads a library the cache already holds and uses the VM for the rest, never running
+    the compiler for a CasADi function (the test suite's default: the libraries
+    ``hybrid-opt reproduce`` built are used, a one-off function is not worth a compiler
+    run; the one ρ kernel of :mod:`hybrid_opt.rho_kernel` is still built).
 ``CC``
     C compiler to use instead of ``cc``/``gcc``.
 """
@@ -34,7 +38,8 @@ import casadi as ca
 
 from hybrid_opt.cache import atomic_write_bytes, atomic_write_text, cache_dir, key
 
-__all__ = ["NoCompilerWarning", "CFLAGS", "compiled", "find_compiler", "build_count"]
+__all__ = ["NoCompilerWarning", "CFLAGS", "compiled", "find_compiler", "build_count",
+           "compile_mode"]
 
 #: Flags passed to the C compiler (part of the cache key).
 CFLAGS: tuple[str, ...] = ("-O2", "-shared", "-fPIC")
@@ -116,6 +121,12 @@ def _fallback(fun: ca.Function, why: str) -> ca.Function:
     return fun
 
 
+def compile_mode() -> str:
+    """``"always"``, ``"cached"`` or ``"never"`` from ``HYBRID_OPT_NO_COMPILE`` (module doc)."""
+    value = os.environ.get("HYBRID_OPT_NO_COMPILE", "")
+    return "always" if value in ("", "0") else "cached" if value == "cached" else "never"
+
+
 def compiled(fun: ca.Function, *, cache: bool = True) -> ca.Function:
     """Return ``fun`` compiled to native code, or ``fun`` itself if that is impossible.
 
@@ -145,7 +156,8 @@ def compiled(fun: ca.Function, *, cache: bool = True) -> ca.Function:
     missing, unreadable or does not match is rebuilt.  Files are replaced
     atomically, never modified in place, so libraries already loaded stay valid.
     """
-    if os.environ.get("HYBRID_OPT_NO_COMPILE", "") not in ("", "0"):
+    mode = compile_mode()
+    if mode == "never":
         return _fallback(fun, "compilation disabled by HYBRID_OPT_NO_COMPILE")
     cc = find_compiler()
     if cc is None:
@@ -160,6 +172,8 @@ def compiled(fun: ca.Function, *, cache: bool = True) -> ca.Function:
             warnings.warn(
                 f"cache unusable ({exc}); compiling without cache", RuntimeWarning, stacklevel=2
             )
+    if folder is None and mode == "cached":
+        return _fallback(fun, "HYBRID_OPT_NO_COMPILE=cached and no cache")
     try:
         if folder is None:
             with tempfile.TemporaryDirectory(prefix="hybrid-opt-lib-") as tmp:
@@ -173,6 +187,9 @@ def compiled(fun: ca.Function, *, cache: bool = True) -> ca.Function:
                 return ca.external(name, str(lib))
             except RuntimeError:
                 pass  # unloadable despite a matching sidecar: rebuild below
+        if mode == "cached":
+            return _fallback(fun, f"HYBRID_OPT_NO_COMPILE=cached and {name!r} is not in the "
+                                  "cache")
         _build(fun, cc, lib)
         meta = {
             "format": _SIDECAR_FORMAT,

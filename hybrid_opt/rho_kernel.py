@@ -53,7 +53,7 @@ from pathlib import Path
 import numpy as np
 
 from hybrid_opt.cache import atomic_write_bytes, atomic_write_text, cache_dir, key
-from hybrid_opt.codegen import NoCompilerWarning, find_compiler
+from hybrid_opt.codegen import NoCompilerWarning, compile_mode, find_compiler
 
 __all__ = ["spectral_radius", "spectral_radius_kernel", "kernel", "GAP", "TRACE_TOL",
            "FLAG_NAMES", "CFLAGS", "reset_kernel"]
@@ -111,7 +111,7 @@ def _build(src: str, cc: str, lib: Path) -> None:
 
 def _compile() -> ctypes.CDLL:
     """Build or load the cached kernel; raises ``RuntimeError`` with the reason if not."""
-    if os.environ.get("HYBRID_OPT_NO_COMPILE", "") not in ("", "0"):
+    if compile_mode() == "never":  # "cached" builds it: one small library per cache
         raise RuntimeError("compilation disabled by HYBRID_OPT_NO_COMPILE")
     cc = find_compiler()
     if cc is None:

@@ -16,7 +16,6 @@ without a stiffness (``lwr-joint``) take ``k_e=None``.
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -25,6 +24,7 @@ import scipy.optimize
 
 from hybrid_opt import _evaluator as ev
 from hybrid_opt import lifted, matrix_rho
+from hybrid_opt.codegen import compile_mode
 from hybrid_opt.loop import Loop, loop
 from hybrid_opt.monodromy import (
     DES,
@@ -53,7 +53,7 @@ SCAN_POINTS_PER_DECADE = 2000
 
 
 def _compile_wanted() -> bool:
-    return os.environ.get("HYBRID_OPT_NO_COMPILE", "") in ("", "0")
+    return compile_mode() != "never"
 
 
 def _context(model, preset: str | None, params: dict) -> Loop:

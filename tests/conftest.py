@@ -44,6 +44,11 @@ from pathlib import Path
 ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 for _name, _value in ONE_THREAD.items():
     os.environ.setdefault(_name, _value)
+#: CasADi functions compiled only where the cache already holds them (``hybrid-opt
+#: reproduce``, run first by CI, builds the heavy simulators; seeded below), the VM for the
+#: rest: a one-off function costs a second of gcc and runs in milliseconds on the VM.
+#: Tests of compilation itself unset it; ``HYBRID_OPT_NO_COMPILE=0 pytest`` compiles all.
+os.environ.setdefault("HYBRID_OPT_NO_COMPILE", "cached")
 
 import matplotlib  # noqa: E402
 import pytest  # noqa: E402

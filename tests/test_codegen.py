@@ -239,3 +239,28 @@ def test_key():
     assert cache.key() != cache.key("")
     with pytest.raises(TypeError):
         cache.key(1)  # type: ignore[arg-type]
+
+
+@needs_cc
+def test_cached_mode_loads_what_the_cache_holds_and_never_compiles(cache_env, monkeypatch):
+    """``HYBRID_OPT_NO_COMPILE=cached`` (the test suite's default): an empty cache gives the
+    VM with a warning and no build; once the library is built (default mode) it is loaded
+    from the cache, again without a build, and gives the same numbers."""
+    fun = _small("cached_mode")
+    args = [np.arange(3.0), np.eye(2)]
+    monkeypatch.setenv("HYBRID_OPT_NO_COMPILE", "cached")
+    assert codegen.compile_mode() == "cached"
+    before = build_count()
+    with pytest.warns(NoCompilerWarning, match="cached and 'cached_mode' is not in the cache"):
+        vm = compiled(fun)
+    assert vm is fun and build_count() == before
+    assert not list((cache_env / "codegen").glob("cached_mode-*.so"))
+    monkeypatch.delenv("HYBRID_OPT_NO_COMPILE")
+    compiled(fun)
+    assert build_count() == before + 1
+    monkeypatch.setenv("HYBRID_OPT_NO_COMPILE", "cached")
+    loaded = compiled(fun)
+    assert build_count() == before + 1 and loaded is not fun
+    _same(fun, loaded, args)
+    monkeypatch.setenv("HYBRID_OPT_NO_COMPILE", "1")
+    assert codegen.compile_mode() == "never"

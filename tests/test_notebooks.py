@@ -32,7 +32,6 @@ from conftest import ONE_THREAD
 from nbclient import NotebookClient
 from nbformat.v4 import new_code_cell, new_notebook
 
-from hybrid_opt.cache import cache_root
 from hybrid_opt.notebook import FIGURES_ENV
 
 NB_DIR = Path(__file__).resolve().parents[1] / "notebooks"
@@ -78,14 +77,12 @@ RESET = (f"%reset -f\nimport os as _os\n_os.chdir({str(NB_DIR)!r})\nimport sys a
 
 
 def kernel_env() -> dict[str, str]:
-    """The kernel's environment: this process's (the test cache), the compiled simulators
-    when the test cache holds compiled kernels (else the VM), the other figures listed,
-    single-threaded BLAS (:data:`ONE_THREAD`)."""
-    codegen = cache_root() / "codegen"
-    compiled = codegen.is_dir() and any(codegen.glob("*.so"))
+    """The kernel's environment: this process's (the test cache, the compiled simulators it
+    holds and the VM for the rest: ``HYBRID_OPT_NO_COMPILE=cached`` of conftest), the other
+    figures listed, single-threaded BLAS (:data:`ONE_THREAD`)."""
     path = os.pathsep.join([str(NB_DIR.parent), *filter(None, [os.environ.get("PYTHONPATH")])])
-    return {**os.environ, "PYTHONPATH": path, "HYBRID_OPT_NO_COMPILE": "0" if compiled else "1",
-            FIGURES_ENV: "listed", "MPLBACKEND": "Agg", **ONE_THREAD}
+    return {**os.environ, "PYTHONPATH": path, FIGURES_ENV: "listed", "MPLBACKEND": "Agg",
+            **ONE_THREAD}
 
 
 @pytest.fixture(scope="session")

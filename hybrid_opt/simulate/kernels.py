@@ -18,13 +18,12 @@ change the result.
 
 from __future__ import annotations
 
-import os
 from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 
-from hybrid_opt.codegen import compiled
+from hybrid_opt.codegen import compile_mode, compiled
 from hybrid_opt.digital import steps as _steps
 
 #: steps per kernel call
@@ -39,8 +38,9 @@ BUILDERS = {
 
 
 def compile_disabled() -> bool:
-    """True if ``HYBRID_OPT_NO_COMPILE`` asks for the CasADi VM."""
-    return os.environ.get("HYBRID_OPT_NO_COMPILE", "") not in ("", "0")
+    """True if ``HYBRID_OPT_NO_COMPILE`` asks for the CasADi VM (``cached``: not disabled,
+    :func:`hybrid_opt.codegen.compiled` loads what the cache holds)."""
+    return compile_mode() == "never"
 
 
 class Accumulator:
