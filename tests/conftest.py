@@ -26,9 +26,10 @@ starts with the compiled simulators, CasADi functions and ledger that command bu
 
 Scheduling (``-n 2``, ``--dist loadgroup``): every test is put in the ``xdist_group`` of
 its file (what ``--dist loadfile`` did: module fixtures are computed once), except the
-files in :data:`SPLIT`, whose tests are groups of their own (independent and each heavy);
-the groups are sent to the workers heaviest first (:data:`COST`, measured CPU seconds), so
-that no heavy file starts last and runs on one worker while the other idles.
+files in :data:`SPLIT`, whose tests are groups of their own (independent and each heavy),
+and the files of :data:`SHARED`, joined in one group (they share a derivation); the groups
+are sent to the workers heaviest first (:data:`COST`, measured CPU seconds), so that no
+heavy file starts last and runs on one worker while the other idles.
 
 Matplotlib draws with the Agg backend in the test process (the package never chooses a
 backend itself).
@@ -128,9 +129,57 @@ def vm_env(monkeypatch, tmp_path):
 # ------------------------------------------------------------------ scheduling (module doc)
 #: files whose tests are independent and each heavy: one xdist group per test
 SPLIT = frozenset({"test_notebooks.py", "test_golden.py"})
-#: CPU seconds measured on a cold cache (``-n 0``): per file, or per ``file::test`` (each
-#: parametrized case) in the :data:`SPLIT` files; what is not listed counts as 1
-COST: dict[str, float] = {}
+#: files that share an expensive in-process derivation (the symbolic rigid-ndof-nonlinear
+#: model at dof 3, about 15 s): one group, so one worker derives it once
+SHARED = {"test_raw_laws.py": "symbolic-ndof", "test_resets.py": "symbolic-ndof"}
+#: CPU seconds per file, or per ``file::test[id]`` in the :data:`SPLIT` files, measured
+#: from ``--durations=0`` of a CI-like run (fresh caches after ``reproduce --fast``,
+#: 2026-12-22); what is not listed (under 2 s) counts as 1
+COST: dict[str, float] = {
+    "test_docs.py": 39,
+    "test_robust.py": 33,
+    "test_golden.py::test_golden[reproduce_fast]": 33,
+    "test_raw_laws.py": 28,
+    "test_resets.py": 24,
+    "test_executor.py": 23,
+    "test_notebooks.py::test_notebook_executes[ch5_flexible.py]": 19,
+    "test_readme.py": 16,
+    "test_panda_notebook.py": 15,
+    "test_simulation_figures.py": 13,
+    "test_notebooks.py::test_notebook_executes[ch4_ndof.py]": 11,
+    "test_design_figures.py": 10,
+    "test_reproduce.py": 9,
+    "test_stability_figures.py": 8,
+    "test_notebooks.py::test_notebook_executes[ch2_rigid_1dof.py]": 7,
+    "test_kpa.py": 7,
+    "test_errata.py": 7,
+    "test_lwr_figures.py": 6,
+    "test_gamma.py": 6,
+    "test_expm.py": 6,
+    "test_notebooks.py::test_notebook_executes[ch6_lwr.py]": 5,
+    "test_flexible_ndof.py": 5,
+    "test_codegen.py": 5,
+    "test_cli.py": 5,
+    "test_sweep_feasible.py": 4,
+    "test_simulate_ndof.py": 4,
+    "test_simulate_cache.py": 4,
+    "test_notebooks.py::test_notebook_executes[ch7_adaptive.py]": 4,
+    "test_bridge.py": 4,
+    "test_simulate_flexible_ndof.py": 3,
+    "test_notebooks.py::test_notebook_executes[ch3_preliminary.py]": 3,
+    "test_matrix_route_symbolic.py": 3,
+    "test_matrix_flexible.py": 3,
+    "test_architecture.py": 3,
+    "test_stability.py": 2,
+    "test_schedule.py": 2,
+    "test_scenario.py": 2,
+    "test_robots.py": 2,
+    "test_lifted.py": 2,
+    "test_golden.py::test_golden[design_lyapunov_map_text]": 2,
+    "test_flexible_ndof_n1.py": 2,
+    "test_digital_design.py": 2,
+    "test_cli_stability.py": 2
+}
 
 
 def _file(item: pytest.Item) -> str:
@@ -142,14 +191,17 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     sort: the tests of a group keep their order, and so do groups of equal cost)."""
     groups: dict[str, list[pytest.Item]] = {}
     cost: dict[str, float] = {}
+    seen: set[str] = set()
     for item in items:
         file = _file(item)
         if file in SPLIT:
             group = item.nodeid
-            cost[group] = COST.get(f"{file}::{getattr(item, 'originalname', item.name)}", 1.0)
+            cost[group] = COST.get(f"{file}::{item.name}", 1.0)
         else:
-            group = file
-            cost[group] = COST.get(file, 1.0)
+            group = SHARED.get(file, file)
+            if file not in seen:  # a group's cost: the sum over its files
+                seen.add(file)
+                cost[group] = cost.get(group, 0.0) + COST.get(file, 1.0)
         groups.setdefault(group, []).append(item)
         item.add_marker(pytest.mark.xdist_group(group))
     items[:] = [item for group in sorted(groups, key=lambda g: -cost[g])

@@ -59,6 +59,7 @@ def _states(rng, n, count=8):
     return [rng.standard_normal(n) for _ in range(count)], [None] * count
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("admittance", ["pd", "p"])
 def test_linear_flows(admittance):
     _, derived, mats, impl, rng = linear_case(admittance)
@@ -143,6 +144,7 @@ def test_desired_rigid_block():
     np.testing.assert_array_equal(mats["C"], np.eye(2 * DOF, 4 * DOF))
 
 
+@pytest.mark.slow
 def test_gravity_linearisation():
     values, derived, mats, impl, _, G = gravity_case()
     assert np.abs(G - G.T).max() <= 1e-9 * np.abs(G).max()  # g = grad V
@@ -188,6 +190,7 @@ def test_gravity_reset_first_order():
         check_first_order_reset(impl, wrong, rng)
 
 
+@pytest.mark.slow
 def test_gravity_free_limit_is_linear():
     """G = 0 (and M constant): the gravity model's matrices are the linear model's."""
     values, _, lin, _, _ = linear_case("pd")

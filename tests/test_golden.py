@@ -203,7 +203,8 @@ CASES = {
 
 
 #: cases of more than ~10 s (a whole simulated K_pa search, the robust NLP twice)
-SLOW = {"design_kpa_json", "design_kpa_text", "design_robust_minimax_text", "reproduce_fast"}
+SLOW = {"design_kpa_json", "design_kpa_text", "design_robust_minimax_text", "reproduce_fast",
+        "design_lyapunov_map_text", "design_lyapunov_map_json"}
 #: files of these kinds are compared (as JSON or text); others only have to exist
 TEXT_FILES = {".json", ".csv", ".c", ".h", ".md"}
 

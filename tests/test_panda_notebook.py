@@ -30,6 +30,7 @@ def _has_example_robot_data() -> bool:
 
 @pytest.mark.skipif(not _has_example_robot_data(),
                     reason="example-robot-data is not installed (pip install -e '.[robots]')")
+@pytest.mark.slow
 def test_panda_notebook_executes(monkeypatch):
     root = str(NOTEBOOK.parents[1])
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join(

@@ -142,6 +142,7 @@ def assert_jacobian(fd, exact, label, rtol=FD_RTOL):
                              f"derived {exact[i, j]!r}")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("pset", ["6.5", "random0", "random1"])
 def test_lwr_linearisation(pset):
     values, derived, mats = laws.model_case("lwr-joint", pset)

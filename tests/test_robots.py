@@ -136,6 +136,7 @@ def test_cli_stability_of_a_cartesian_contact_is_scipys(urdf2, capsys):
     assert abs(other - rho) > 1e-3
 
 
+@pytest.mark.slow
 def test_urdf_arm_cancels_from_the_error_dynamics(urdf2, vm_env):
     """(4.45): e = q - r, e_d = q_d - r of the URDF arm under the computed-torque laws
     (4.37), (4.39) follow the derived A_dis, with k_e = J^T K J; m_hat != 1 breaks it."""

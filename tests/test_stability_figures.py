@@ -92,6 +92,7 @@ def test_fig_3_2(tmp_path):
         assert (_rho("rigid-1dof", 0.01, 1.0, mid, "3.26") < 1) == (j % 2 == 0)
 
 
+@pytest.mark.slow
 def test_fig_3_3(tmp_path):
     f = _draw("3.3", tmp_path)
     assert f["delta_s"] == 0.06

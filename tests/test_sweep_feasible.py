@@ -113,6 +113,7 @@ def test_montecarlo_overflowing_point_is_a_row(tmp_path, capsys):
     assert err.count("\n") == 1 and "no point of the Monte Carlo grid" in err
 
 
+@pytest.mark.slow
 def test_robust_start_that_fails_is_a_row():
     from hybrid_opt import spectral_radius
     from hybrid_opt.cli.design.robust import summary

@@ -52,7 +52,9 @@ def test_every_test_has_one_group(request):
     by_group = {}
     for item, (g,) in zip(items, groups, strict=True):
         by_group.setdefault(g, set()).add(item.nodeid.split("::")[0])
-    assert all(len(f) == 1 for f in by_group.values())  # a group never spans files
+    # a group spans files only where conftest.SHARED joins them
+    assert all(len(f) == 1 or {n.rsplit("/", 1)[-1] for n in f} <= set(conftest.SHARED)
+               for f in by_group.values())
     split = [g for g in by_group if "::" in g]
     assert all(g.split("::")[0].rsplit("/", 1)[-1] in conftest.SPLIT for g in split)
     assert len(by_group) >= len(files)
