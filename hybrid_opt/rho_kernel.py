@@ -30,8 +30,9 @@ for a matrix within rounding of the input and may differ by ``cond * eps``, as n
 scipy do between themselves.
 
 Compilation: the shared library is built from the source with the system C compiler
-(:func:`hybrid_opt.codegen.find_compiler`, flags :data:`CFLAGS`) once per
-source/compiler/flags, kept in the per-user cache (:func:`hybrid_opt.cache.cache_dir`,
+(:func:`hybrid_opt.codegen.find_compiler`, flags :data:`CFLAGS` with :data:`NATIVE`, for
+this CPU; the portable :data:`CFLAGS` alone where the compiler refuses them) once per
+source/compiler/flags (and CPU, :func:`cpu_id`, for the native build), kept in the per-user cache (:func:`hybrid_opt.cache.cache_dir`,
 sub-folder ``kernels``) under a SHA-256 key of these, with a JSON sidecar recording the
 key and the library's own SHA-256; it is loaded only if both match, else rebuilt.  Without
 a compiler, with ``HYBRID_OPT_NO_COMPILE=1`` or if the build fails, one
@@ -44,6 +45,7 @@ import ctypes
 import hashlib
 import json
 import os
+import platform
 import subprocess
 import tempfile
 import warnings
@@ -56,7 +58,7 @@ from hybrid_opt.cache import atomic_write_bytes, atomic_write_text, cache_dir, k
 from hybrid_opt.codegen import NoCompilerWarning, compile_mode, find_compiler
 
 __all__ = ["spectral_radius", "spectral_radius_kernel", "kernel", "GAP", "TRACE_TOL",
-           "FLAG_NAMES", "CFLAGS", "reset_kernel"]
+           "FLAG_NAMES", "CFLAGS", "NATIVE", "cpu_id", "reset_kernel"]
 
 #: relative distance of the nearest other eigenvalue below which rho goes to numpy (a
 #: Jordan block of size 3 perturbed by 1e-14 splits by ~4e-5); at most the kernel's
@@ -70,8 +72,12 @@ FLAG_NAMES = {0: "accepted", 1: "QR not converged", 2: "dominant eigenvalue clus
               3: "non-finite or trace mismatch"}
 
 #: flags of the kernel build (part of the cache key); ``-fno-math-errno`` lets ``sqrt``
-#: inline (results unchanged), no ``-ffast-math``, no ``-march``: the library stays portable
+#: inline (results unchanged), no ``-ffast-math`` (the guard tests non-finite values)
 CFLAGS = ("-O3", "-fno-math-errno", "-shared", "-fPIC")
+#: tried first, for the building CPU (QR of a 14 x 14 matrix: 17.6 -> 15.6 us); the cache
+#: key holds the CPU's identity (:func:`cpu_id`), so a cache shared between machines never
+#: loads another CPU's build; where the compiler refuses them, the portable build
+NATIVE = ("-march=native", "-funroll-loops")
 _SOURCE_NAME = "rho_kernel.c"
 _FORMAT = 1
 _state: dict = {}
@@ -95,12 +101,25 @@ def _load(lib: Path) -> ctypes.CDLL:
     return dll
 
 
-def _build(src: str, cc: str, lib: Path) -> None:
+def cpu_id() -> str:
+    """A digest of this CPU's model and instruction-set flags (``/proc/cpuinfo``; else the
+    platform's machine and processor names): part of the key of a ``-march=native`` build."""
+    try:
+        info = Path("/proc/cpuinfo").read_text(encoding="utf-8", errors="replace")
+        lines = sorted({ln.strip() for ln in info.splitlines()
+                        if ln.startswith(("model name", "flags", "Features", "CPU part"))})
+        text = "\n".join(lines)
+    except OSError:
+        text = ""
+    return key(text or f"{platform.machine()} {platform.processor()}")[:16]
+
+
+def _build(src: str, cc: str, lib: Path, flags: tuple[str, ...] = CFLAGS) -> None:
     with tempfile.TemporaryDirectory(prefix="hybrid-opt-rho-") as tmp:
         c = Path(tmp) / _SOURCE_NAME
         c.write_text(src, encoding="utf-8")
         out = Path(tmp) / "rho_kernel.so"
-        cmd = [cc, *CFLAGS, "-o", str(out), str(c), "-lm"]
+        cmd = [cc, *flags, "-o", str(out), str(c), "-lm"]
         proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, timeout=300,
                               check=False)
         if proc.returncode != 0 or not out.is_file():
@@ -117,25 +136,34 @@ def _compile() -> ctypes.CDLL:
     if cc is None:
         raise RuntimeError("no C compiler found (set CC or install cc/gcc)")
     src = _source()
-    digest = key(src, cc, *CFLAGS, "-lm")
+    native = (*CFLAGS[:2], *NATIVE, *CFLAGS[2:])
+    builds = ((native, key(src, cc, *native, "-lm", cpu_id())),
+              (CFLAGS, key(src, cc, *CFLAGS, "-lm")))
+    failure = None
     try:
         folder = cache_dir("kernels")
-        lib = folder / f"rho_kernel-{digest[:24]}.so"
-        sidecar = lib.with_suffix(".json")
-        try:
-            meta = json.loads(sidecar.read_text(encoding="utf-8"))
-            if (lib.is_file() and meta.get("format") == _FORMAT and meta.get("key") == digest
-                    and meta.get("lib_sha256") == _sha(lib)):
-                return _load(lib)
-        except (OSError, ValueError, AttributeError):
-            pass
-        _build(src, cc, lib)
-        atomic_write_text(sidecar, json.dumps({"format": _FORMAT, "key": digest,
-                                               "lib_sha256": _sha(lib), "compiler": cc,
-                                               "cflags": list(CFLAGS)}, indent=1) + "\n")
-        return _load(lib)
+        for flags, digest in builds:
+            lib = folder / f"rho_kernel-{digest[:24]}.so"
+            sidecar = lib.with_suffix(".json")
+            try:
+                meta = json.loads(sidecar.read_text(encoding="utf-8"))
+                if (lib.is_file() and meta.get("format") == _FORMAT
+                        and meta.get("key") == digest and meta.get("lib_sha256") == _sha(lib)):
+                    return _load(lib)
+            except (OSError, ValueError, AttributeError):
+                pass
+            try:
+                _build(src, cc, lib, flags)
+            except RuntimeError as exc:  # e.g. a compiler without -march=native
+                failure = exc
+                continue
+            atomic_write_text(sidecar, json.dumps({"format": _FORMAT, "key": digest,
+                                                   "lib_sha256": _sha(lib), "compiler": cc,
+                                                   "cflags": list(flags)}, indent=1) + "\n")
+            return _load(lib)
     except (OSError, subprocess.SubprocessError) as exc:
         raise RuntimeError(f"rho kernel build failed: {exc}") from exc
+    raise RuntimeError(f"rho kernel build failed: {failure}")
 
 
 def kernel() -> ctypes.CDLL | None:

@@ -207,3 +207,32 @@ def test_period_map_rho_against_scipy(cache):
                 m["A_i"] * (1 - n) * 0.05)
             r = np.abs(sl.eigvals(A)).max()
             assert abs(R[i, j] - r) <= 1e-9 * r
+
+
+def test_native_build_is_keyed_on_the_cpu_and_falls_back_to_portable(tmp_path, monkeypatch):
+    """The kernel is built with NATIVE for this CPU (its sidecar records the flags); with a
+    compiler that refuses the native flags (a wrapper script as CC) the portable build is
+    used, with the same rho."""
+    cc = find_compiler()
+    if cc is None:
+        pytest.skip("no C compiler")
+    monkeypatch.delenv("HYBRID_OPT_NO_COMPILE", raising=False)
+    assert len(rho_kernel.cpu_id()) == 16 and rho_kernel.cpu_id() == rho_kernel.cpu_id()
+    M = np.random.default_rng(4).standard_normal((50, 9, 9))
+    want = np.abs(np.linalg.eigvals(M)).max(axis=1)
+    for folder, compiler, flags in (("c", cc, {*rho_kernel.NATIVE, *rho_kernel.CFLAGS}),
+                                    ("d", None, set(rho_kernel.CFLAGS))):
+        if compiler is None:  # a compiler without -march=native
+            compiler = tmp_path / "old-cc"
+            compiler.write_text(f'#!/bin/sh\ncase "$*" in *-march=native*) echo "error: '
+                                f"unrecognized command-line option '-march=native'\" >&2; "
+                                f'exit 1;; esac\nexec {cc} "$@"\n')
+            compiler.chmod(0o755)
+        monkeypatch.setenv("CC", str(compiler))
+        monkeypatch.setenv("HYBRID_OPT_CACHE", str(tmp_path / folder))
+        reset_kernel()
+        got = spectral_radius(M)
+        (side,) = (tmp_path / folder / "kernels").glob("*.json")
+        assert set(json.loads(side.read_text())["cflags"]) == flags
+        np.testing.assert_allclose(got, want, rtol=1e-12)
+    reset_kernel()
