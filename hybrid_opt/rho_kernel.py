@@ -32,10 +32,11 @@ scipy do between themselves.
 Compilation: the shared library is built from the source with the system C compiler
 (:func:`hybrid_opt.codegen.find_compiler`, flags :data:`CFLAGS` with :data:`NATIVE`, for
 this CPU; the portable :data:`CFLAGS` alone where the compiler refuses them) once per
-source/compiler/flags (and CPU, :func:`cpu_id`, for the native build), kept in the per-user cache (:func:`hybrid_opt.cache.cache_dir`,
-sub-folder ``kernels``) under a SHA-256 key of these, with a JSON sidecar recording the
-key and the library's own SHA-256; it is loaded only if both match, else rebuilt.  Without
-a compiler, with ``HYBRID_OPT_NO_COMPILE=1`` or if the build fails, one
+source/compiler/flags (and CPU, :func:`cpu_id`, for the native build), kept in the
+per-user cache (:func:`hybrid_opt.cache.cache_dir`, sub-folder ``kernels``) under a
+SHA-256 key of these, with a JSON sidecar recording the key and the library's own
+SHA-256; it is loaded only if both match, else rebuilt.  Without a compiler, with
+``HYBRID_OPT_NO_COMPILE=1`` or if the build fails, one
 :class:`hybrid_opt.codegen.NoCompilerWarning` is emitted and numpy computes every rho.
 """
 
