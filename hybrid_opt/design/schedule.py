@@ -493,19 +493,19 @@ def _fine_maps(s: GainSchedule, mb: _MapBuilder, j: int) -> list[np.ndarray]:
     return mb.maps(grid, c.n, K) + mb.maps(_error_points(grid, s.ke_error), c.n, K)
 
 
-def _fine_check(s: GainSchedule, final: dict, preset: str | None,
-                tau_max: int = 10_000) -> dict:
+def _fine_check(s: GainSchedule, final: dict, preset: str | None, *, tau_max: int,
+                seed: int) -> tuple[dict, dict]:
     """The certificate found on the cell grids, re-checked on grids :data:`FINE` times
     finer (the maps between the grid points): the common ``P`` by eigenvalues
     (:func:`~hybrid_opt.design.lyapunov.verify_certificate`), or each cell's ``P_j`` of the
     dwell bound by its rate ``lambda_j`` (the bound holds if no finer map contracts less).
     Where a finer map contracts less, the dwell bound is recomputed with the rates measured
-    on the finer grid (``"rerated"``, :func:`~hybrid_opt.design.switching.rerated_dwell`);
-    ``"maps_fine"`` holds the finer maps."""
+    on the finer grid (:func:`~hybrid_opt.design.switching.rerated_dwell`) and checked by
+    brute force on those maps. Returns the ``"fine_grid"`` summary and ``final`` (replaced
+    by the re-rated bound where that holds)."""
     mb = _builder(s, preset)
     fine = [_fine_maps(s, mb, j) for j in range(len(s.cells))]
-    out = {"factor": FINE, "maps": sum(len(f) for f in fine), "verified": None,
-           "maps_fine": fine}
+    out = {"factor": FINE, "maps": sum(len(f) for f in fine), "verified": None}
     if final["certified"]:
         out["verified"] = bool(verify_certificate(final["common"]["P"],
                                                   [A for f in fine for A in f])["certified"])
@@ -515,8 +515,13 @@ def _fine_check(s: GainSchedule, final: dict, preset: str | None,
             max(induced_norm(A, certs[j]["P"]) for A in f) <= certs[j]["rate"] * (1 + 1e-9)
             for j, f in enumerate(fine))
         if not out["verified"]:
-            out["rerated"] = rerated_dwell(fine, certs, tau_max=tau_max)
-    return out
+            rerated = rerated_dwell(fine, certs, tau_max=tau_max)
+            tau = rerated["dwell_periods"]
+            if tau is not None:
+                final = {**final, "dwell_periods": tau, "dwell": rerated,
+                         "verification": verify_dwell(fine, tau, seed=seed)}
+                out["verified"], out["rerated"] = True, True
+    return out, final
 
 
 def certify_schedule(s: GainSchedule, *, seed: int = 0, tau_max: int = 10_000,
@@ -540,14 +545,7 @@ def certify_schedule(s: GainSchedule, *, seed: int = 0, tau_max: int = 10_000,
     res = certify_switching(cells, neighbours=nbs if with_err else None, seed=seed,
                             tau_max=tau_max, lmi_tau_max=16)
     final = res["with_error"] if with_err else res
-    fine = _fine_check(s, final, preset, tau_max)
-    fine_maps, rerated = fine.pop("maps_fine"), fine.pop("rerated", None)
-    if rerated is not None and rerated["dwell_periods"] is not None:
-        # the cell grids' rates did not hold between grid points: the bound with the rates
-        # of the finer grid holds there, and is checked by brute force on those maps
-        final = {**final, "dwell_periods": rerated["dwell_periods"], "dwell": rerated,
-                 "verification": verify_dwell(fine_maps, rerated["dwell_periods"], seed=seed)}
-        fine["verified"], fine["rerated"] = True, True
+    fine, final = _fine_check(s, final, preset, tau_max=tau_max, seed=seed)
     proven = fine["verified"] is not False
     certified = bool(final["certified"]) and proven
     dwell = final["dwell_periods"] if proven else None

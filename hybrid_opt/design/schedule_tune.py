@@ -11,8 +11,8 @@ of 0.093 against 0.0014 at ``n = 0.2`` (both :func:`hybrid_opt.simulate.simulate
 (:func:`hybrid_opt.simulate.scenario.scenario_run`) from free space onto a surface of the
 cell's stiffness at both cell ends (free space for ``k_e = 0``), with the schedule's delay,
 the given noise and the controller's mass estimate exact and off by ``mass_error`` either
-way (worst of the three), the gain ``K_switch`` (3.94) the Moore-Penrose design at the cell's
-centre (:func:`~hybrid_opt.design.moore_penrose.moore_penrose_gain`, as the schedule).  The
+way (worst of the three), the gain ``K_switch`` (3.94) the Moore-Penrose design at the
+cell's centre (:func:`~hybrid_opt.design.moore_penrose.moore_penrose_gain`, as the schedule).  The
 candidates of a cell are its own ``(n, K_switch)`` for every ``n`` of the grid, then every
 other cell's (a gain designed at another ``k_e`` may be the one the sampled loop keeps
 stable here: with a 1 ms delay only the free-space design survives at 1e4 N/m); the one
@@ -20,11 +20,10 @@ with the least worst RMS against the desired impedance wins (an unstable run sco
 ``inf``; where every candidate has an unstable run, the one with the fewest, then the least
 worst RMS of its stable runs).  Impedance control (``n = 0``, no reset) is always a
 candidate: on a stiff surface with a delay and a mass error it is often the only stable
-law (the thesis's motivation for the hybrid: impedance is robust on stiff contact).  Cost: cells x
-candidates x 2 runs of :data:`TUNE_DURATION` s (x 3 with a mass error; 4 cells, 5 n: about
-30 s without).  The result is
-not certified (``certified`` and ``dwell_periods`` None): run
-:func:`hybrid_opt.design.schedule.certify_schedule` on it.
+law (the thesis's motivation for the hybrid: impedance is robust on stiff contact).
+Cost: cells x candidates x 2 runs of :data:`TUNE_DURATION` s (x 3 with a mass error; 4
+cells, 5 n: about 30 s without).  The result is not certified (``certified`` and
+``dwell_periods`` None): run :func:`hybrid_opt.design.schedule.certify_schedule` on it.
 """
 
 from __future__ import annotations
