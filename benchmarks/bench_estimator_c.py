@@ -4,15 +4,15 @@ Run on demand (not a test)::
 
     python benchmarks/bench_estimator_c.py [--calls 100000] [--runs 5] [--regressor affine]
 
-The RLS estimator of :mod:`hybrid_opt.estimate` (contact detector with hysteresis, restart
+The RLS estimator of :mod:`hybrid_opt.adaptive.estimator` (contact detector with hysteresis, restart
 at the contact onset, recursive least squares with forgetting 0.98 and bounded trace on
 ``F = -k_e (x - x_c)``) is exported with
-:func:`hybrid_opt.design.export_estimator.export_estimator_c` into a temporary folder, built
+:func:`hybrid_opt.export.estimator.export_estimator_c` into a temporary folder, built
 with the system C compiler (``-O2``) and timed by its own harness (``main.c``: one
 ``clock_gettime`` pair per call, one call per control sample, cycling through a recorded
 free-space / contact / release signal of 400 samples; real-time priority where allowed).
 The harness also checks both C variants against the numpy outputs on that signal.  The
-baseline is :meth:`hybrid_opt.estimate.RLSEstimator.update` timed per call with
+baseline is :meth:`hybrid_opt.adaptive.estimator.RLSEstimator.update` timed per call with
 ``time.perf_counter_ns`` in the same run.  Worst case is reported as the largest call time
 of each run (OS noise included) and as the smallest such maximum over the runs (a quiet
 run); the ratio is baseline / C.  Target: median under 5 us.
@@ -31,9 +31,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from c_timing import per_call_ns, print_lines, summary  # noqa: E402
 
-from hybrid_opt.design.export_c import build_harness, run_harness  # noqa: E402
-from hybrid_opt.design.export_estimator import EXE, export_estimator_c, recorded_signal  # noqa: E402
-from hybrid_opt.estimate import RLSEstimator  # noqa: E402
+from hybrid_opt.adaptive.estimator import RLSEstimator  # noqa: E402
+from hybrid_opt.export.estimator import EXE, export_estimator_c, recorded_signal  # noqa: E402
+from hybrid_opt.export.reset_c import build_harness, run_harness  # noqa: E402
 
 
 def python_times(est: RLSEstimator, sig: np.ndarray, calls: int) -> np.ndarray:

@@ -22,8 +22,8 @@ import scipy.linalg as sl
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from hybrid_opt.codegen import compiled  # noqa: E402
-from hybrid_opt.expm import expm_function  # noqa: E402
+from hybrid_opt.numerics.expm import expm_function  # noqa: E402
+from hybrid_opt.runtime.codegen import compiled  # noqa: E402
 
 
 def matrices(n_mat: int, seed: int = 0) -> np.ndarray:

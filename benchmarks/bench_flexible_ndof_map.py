@@ -19,7 +19,7 @@ import time
 t0 = time.perf_counter()
 import numpy as np
 import scipy.linalg
-from hybrid_opt.matrix_models import ke_family
+from hybrid_opt.models.ndof.resolve import ke_family
 
 N, DELTA = {dof}, 0.01
 ns = np.linspace(0.0, 1.0, 20)

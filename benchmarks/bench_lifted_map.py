@@ -2,7 +2,7 @@
 ``python benchmarks/bench_lifted_map.py``).
 
 A 200 x 200 map (n x k_e) of ``rigid-1dof`` (preset 2.34) at T_s = 1 ms, delta = 50 ms,
-a 2-sample delay, by :func:`hybrid_opt.lifted.sampled_rho_grid` (per-sample maps once per
+a 2-sample delay, by :func:`hybrid_opt.digital.lifted.sampled_rho_grid` (per-sample maps once per
 k_e in batched calls, period maps by repeated squaring once per distinct whole-sample n,
 batched eigenvalues), side by side with the naive loop a user would write: per point,
 build the 50 per-sample matrices with ``scipy.linalg.expm`` (plant ZOH and reference ZOH
@@ -25,9 +25,9 @@ import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
 import scipy.linalg  # noqa: E402
 
+from hybrid_opt.analysis.margins import margins  # noqa: E402
 from hybrid_opt.digital.laws import model_laws  # noqa: E402
-from hybrid_opt.lifted import sampled_loop, sampled_rho_grid, schedule  # noqa: E402
-from hybrid_opt.margins import margins  # noqa: E402
+from hybrid_opt.digital.lifted import sampled_loop, sampled_rho_grid, schedule  # noqa: E402
 
 MODEL, PRESET = "rigid-1dof", "2.34"
 TS, DELTA, D = 1e-3, 0.05, 2

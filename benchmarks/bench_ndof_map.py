@@ -4,11 +4,12 @@
 
 ``rigid-ndof-linear`` with full random SPD matrices (M, C, M_theta, D_theta, K_theta, K_p
 of the model's default scales, K_d = 1.4 (M # K_p)), delta = 0.05 s, an S x S map (n uniform
-in [0, 1], k_e log-spaced in [1, 1e6], k_e I) through :func:`hybrid_opt.stability.stability_map`.
+in [0, 1], k_e log-spaced in [1, 1e6], k_e I) through
+:func:`hybrid_opt.analysis.stability.stability_map`.
 
 * cold: the first call for a new N in this process (the matrix route's derivation and the
   map; the first row also builds the compiled spectral-radius kernel of
-  :mod:`hybrid_opt.rho_kernel` with gcc, in a fresh cache folder unless ``--cache DIR``;
+  :mod:`hybrid_opt.numerics.rho_kernel` with gcc, in a fresh cache folder unless ``--cache DIR``;
   gcc runs in a child process, so its time is in the wall column, not the CPU one),
 * warm: the same map again, per point,
 * naive: two ``scipy.linalg.expm`` and one ``numpy.linalg.eigvals`` per point on the same
@@ -21,7 +22,7 @@ for both paths (``OPENBLAS_NUM_THREADS=1`` unless set): multi-threaded OpenBLAS 
 these small matrices, which inflates the naive loop's CPU time ten- to a hundredfold.
 
 Measured (2026-12-17, shared 2-core machine under load 8-11, compiled rho kernel of
-:mod:`hybrid_opt.rho_kernel`; N = 7 rerun three more times: 14.8x, 17.5x, 15.2x)::
+:mod:`hybrid_opt.numerics.rho_kernel`; N = 7 rerun three more times: 14.8x, 17.5x, 15.2x)::
 
       N     A_a  cold wall s  cold cpu s  warm us/pt  naive us/pt   ratio  max rel diff
       1   4x4           4.92        0.08         6.6        329.5   50.1x       1.4e-13
@@ -49,8 +50,8 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 import scipy.linalg as sl  # noqa: E402
 
-from hybrid_opt.matrix_models import ke_family  # noqa: E402
-from hybrid_opt.stability import stability_map  # noqa: E402
+from hybrid_opt.analysis.stability import stability_map  # noqa: E402
+from hybrid_opt.models.ndof.resolve import ke_family  # noqa: E402
 
 DELTA = 0.05
 

@@ -7,7 +7,7 @@ Run on demand (not a test)::
 The reset of ``flexible-1dof-measured`` at preset 6.5 (``delta = 25 ms``, sample time
 0.5 ms: ``u_h = K_h . X_i(t_k)`` with 4 gains, ``u_p = w . F`` over the ``(1 - n) delta /
 dt + 1`` force samples of the impedance phase, (3.93), (5.151), (6.15)) is exported with
-:func:`hybrid_opt.design.export_c.export_reset_c` into a temporary folder, built with the
+:func:`hybrid_opt.export.reset_c.export_reset_c` into a temporary folder, built with the
 system C compiler (``-O2``) and timed by its own harness (``main.c``: one
 ``clock_gettime`` pair per call, real-time priority where allowed).  The baseline is
 :func:`hybrid_opt.design.measured_reset.online_reset` (two ``numpy.dot``) timed per call
@@ -29,13 +29,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from c_timing import per_call_ns, print_lines, summary  # noqa: E402
 
-from hybrid_opt.design.export_c import build_harness, export_reset_c, run_harness  # noqa: E402
 from hybrid_opt.design.measured_reset import (  # noqa: E402
     discrete_weights,
     homogeneous_gain,
     online_reset,
     reset_kernels,
 )
+from hybrid_opt.export.reset_c import build_harness, export_reset_c, run_harness  # noqa: E402
 
 
 def python_times(K_h: np.ndarray, w: np.ndarray, calls: int) -> np.ndarray:

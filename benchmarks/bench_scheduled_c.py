@@ -7,7 +7,7 @@ Run on demand (not a test)::
 The per-sample step of the scheduled hybrid controller (RLS ``k_e`` estimate with contact
 hysteresis, the gain table looked up at the estimate at each period start with the dwell
 time, the reset input ``v = K_switch . X_i + K_pa F``) is exported with
-:func:`hybrid_opt.design.export_scheduled.export_scheduled_c` for a schedule file (default:
+:func:`hybrid_opt.export.scheduled.export_scheduled_c` for a schedule file (default:
 a 4-cell ``rigid-1dof-pd`` table designed here by ``design_schedule`` without certificate),
 built with ``-O2`` and timed by its own harness (one ``clock_gettime`` pair per call over a
 recorded free-space / contact / release signal; real-time priority where allowed).  The
@@ -29,11 +29,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from c_timing import per_call_ns, print_lines, summary  # noqa: E402
 
-from hybrid_opt.design.export_c import build_harness, run_harness  # noqa: E402
-from hybrid_opt.design.export_estimator import recorded_signal  # noqa: E402
-from hybrid_opt.design.export_scheduled import EXE, export_scheduled_c, sample_inputs  # noqa: E402
-from hybrid_opt.design.schedule import GainSelector, design_schedule, load_schedule  # noqa: E402
-from hybrid_opt.estimate import RLSEstimator  # noqa: E402
+from hybrid_opt.adaptive.estimator import RLSEstimator  # noqa: E402
+from hybrid_opt.adaptive.schedule import GainSelector, design_schedule, load_schedule  # noqa: E402
+from hybrid_opt.export.estimator import recorded_signal  # noqa: E402
+from hybrid_opt.export.reset_c import build_harness, run_harness  # noqa: E402
+from hybrid_opt.export.scheduled import EXE, export_scheduled_c, sample_inputs  # noqa: E402
 
 
 def python_times(s, sig: np.ndarray, calls: int, period: int) -> np.ndarray:

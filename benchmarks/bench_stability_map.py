@@ -16,7 +16,7 @@ import time
 import numpy as np
 import scipy.linalg as sl
 
-from hybrid_opt.stability import stability_map
+from hybrid_opt.analysis.stability import stability_map
 from symbolic.numeric import numeric_model
 
 TARGETS = {"rigid-1dof": 300.0, "flexible-1dof": 30.0}

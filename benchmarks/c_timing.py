@@ -1,5 +1,5 @@
 """Shared by the C-export benchmarks: a per-call timer of a Python baseline and the summary
-of harness runs (:func:`hybrid_opt.design.export_c.run_harness`) against it."""
+of harness runs (:func:`hybrid_opt.export.reset_c.run_harness`) against it."""
 
 from __future__ import annotations
 

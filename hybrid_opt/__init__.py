@@ -5,15 +5,19 @@ matrix exponential, one-period map, stability), the simulator, the gain design, 
 figures, the report and the command line.  One function per task is exported here.
 """
 
-from symbolic.errors import HybridOptError
-from symbolic.numeric import mode_stability, numeric_model, resolve
-
-from . import simulate  # the subpackage, callable as hybrid_opt.simulate(model, ...)
-from .design import (
+from hybrid_opt import simulate
+from hybrid_opt.adaptive.schedule import design_schedule
+from hybrid_opt.analysis.margins import margins
+from hybrid_opt.analysis.stability import (
+    analyse_point,
+    boundary,
+    max_real_part,
+    spectral_radius,
+    stability_map,
+)
+from hybrid_opt.design import (
     bounded_gain,
-    design_schedule,
     eigen_match_gain,
-    export_reset_c,
     lyapunov_certificate,
     montecarlo_robustness,
     moore_penrose_gain,
@@ -24,10 +28,11 @@ from .design import (
     robust_range,
     switch_gain,
 )
-from .lifted import lifted_map
-from .loop import Loop, loop
-from .margins import margins
-from .stability import analyse_point, boundary, max_real_part, spectral_radius, stability_map
+from hybrid_opt.digital.lifted import lifted_map
+from hybrid_opt.export.reset_c import export_reset_c
+from hybrid_opt.models.loop import Loop, loop
+from symbolic.errors import HybridOptError
+from symbolic.numeric import mode_stability, numeric_model, resolve
 
 __all__ = ["HybridOptError", "mode_stability", "numeric_model", "resolve", "simulate",
            "spectral_radius", "stability_map", "boundary", "analyse_point", "max_real_part",

@@ -34,14 +34,14 @@
 
 # %% [markdown]
 # Setup: the display helpers (`show_declarations`, `show_derived`, `show_ledger`,
-# `stability_table`, ...) are in `hybrid_opt.notebook`.
+# `stability_table`, ...) are in `hybrid_opt.report.notebook`.
 
 # %%
 import numpy as np
 import sympy as sp
 from IPython.display import display
 
-from hybrid_opt import notebook as nb
+from hybrid_opt.report import notebook as nb
 from symbolic.numeric import mode_stability, numeric_model
 
 sp.init_printing(use_latex="mathjax")  # LaTeX for the notebook, no PNG rendering
@@ -119,7 +119,7 @@ assert st["impedance"]["stable"] and st["admittance"]["stable"]
 # ## Figure 2.3
 #
 # The stability boundaries $\rho(A_{dis}) = 1$ (2.28) of the switched system in
-# the $(n, k_e)$ plane, through `hybrid_opt.figures.stability_figures` on the
+# the $(n, k_e)$ plane, through `hybrid_opt.figures.stability` on the
 # coarse (`fast=True`) grid.
 
 # %%

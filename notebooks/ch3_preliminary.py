@@ -32,12 +32,12 @@
 
 # %% [markdown]
 # Setup: the display helpers (`show_declarations`, `show_derived`, `show_ledger`,
-# `stability_table`, ...) are in `hybrid_opt.notebook`.
+# `stability_table`, ...) are in `hybrid_opt.report.notebook`.
 
 # %%
 import sympy as sp
 
-from hybrid_opt import notebook as nb
+from hybrid_opt.report import notebook as nb
 from symbolic.numeric import mode_stability, numeric_model
 
 sp.init_printing(use_latex="mathjax")  # LaTeX for the notebook, no PNG rendering
@@ -125,7 +125,7 @@ assert not sweep[1e4, 0.05]["stable"] and sweep[1e6, 0.05]["stable"]
 # ## Figure 3.1
 #
 # Where the convex combination (3.20) is Hurwitz in the $(n, k_e)$ plane, through
-# `hybrid_opt.figures.stability_figures` on the coarse (`fast=True`) grid.
+# `hybrid_opt.figures.stability` on the coarse (`fast=True`) grid.
 
 # %%
 FIG_DIR = nb.figure_dir()  # the CasADi VM (no C compile); PNGs to a temporary folder

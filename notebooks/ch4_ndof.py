@@ -32,14 +32,14 @@
 
 # %% [markdown]
 # Setup: the display helpers (`show_params`, `show_declaration`, `show_matrices`,
-# `show_ledger`, `stability_table`, ...) are in `hybrid_opt.notebook`.
+# `show_ledger`, `stability_table`, ...) are in `hybrid_opt.report.notebook`.
 
 # %%
 import numpy as np
 import sympy as sp
 from IPython.display import Markdown, display
 
-from hybrid_opt.notebook import (
+from hybrid_opt.report.notebook import (
     check_ledger,
     show_declaration,
     show_ledger,

@@ -16,7 +16,7 @@
 #
 # The N-DOF models of chapter 4 (`rigid-ndof-linear`, (4.1)-(4.30); `rigid-ndof-nonlinear`,
 # (4.35)-(4.68)) with the joint-space parameters of the 7-DOF Franka Panda, built by
-# `hybrid_opt.robots` from the URDF shipped by `example-robot-data` (the optional extra:
+# `hybrid_opt.models.robots` from the URDF shipped by `example-robot-data` (the optional extra:
 # `pip install -e '.[robots]'`), fingers locked at 0:
 #
 # * **configuration** `q*` = the `default` state of the Panda's SRDF,
@@ -43,8 +43,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 import scipy.linalg
 
-from hybrid_opt.robots import PANDA_Q, arm_parameters, panda
-from hybrid_opt.stability import analyse_point, stability_map
+from hybrid_opt.analysis.stability import analyse_point, stability_map
+from hybrid_opt.models.robots import PANDA_Q, arm_parameters, panda
 
 t_start = time.perf_counter()
 arm = panda()
@@ -90,7 +90,7 @@ plt.show()
 # `scipy.linalg.expm` and its eigenvalues.
 
 # %%
-from hybrid_opt.matrix_models import matrix_model  # noqa: E402
+from hybrid_opt.models.ndof.resolve import matrix_model  # noqa: E402
 
 n_chk, ke_chk = 0.5, 1e5
 mm = matrix_model("rigid-ndof-linear", dof=arm.dof, overrides=dict(lin.overrides) | GAINS,
@@ -118,7 +118,7 @@ assert abs(rho_lib - rho_scipy) < 1e-9 * max(1.0, rho_scipy)
 # and `K_h = pinv(W B_dis) (expm(A_des delta) W - W A_dis')` with `W = [I 0]` (5.109).
 
 # %%
-from hybrid_opt.matrix_models import ke_family  # noqa: E402
+from hybrid_opt.models.ndof.resolve import ke_family  # noqa: E402
 
 N = arm.dof
 fam = ke_family("rigid-ndof-linear", dof=N, overrides=dict(lin.overrides) | GAINS,

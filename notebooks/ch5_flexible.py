@@ -33,14 +33,14 @@
 
 # %% [markdown]
 # Setup: the display helpers (`show_declarations`, `show_derived`, `show_ledger`,
-# `stability_table`, ...) are in `hybrid_opt.notebook`.
+# `stability_table`, ...) are in `hybrid_opt.report.notebook`.
 
 # %%
 import numpy as np
 import sympy as sp
 from IPython.display import Markdown, display
 
-from hybrid_opt import notebook as nb
+from hybrid_opt.report import notebook as nb
 from symbolic.numeric import mode_stability, numeric_model
 
 sp.init_printing(use_latex="mathjax")  # LaTeX for the notebook, no PNG rendering
@@ -145,7 +145,7 @@ assert mode_stability(no_ks)["admittance"]["stable"]
 # ## Figure 5.6
 #
 # The stiff-contact position response at $\delta = 50$ ms, $n = 0.1$, simulated
-# through `hybrid_opt.figures.simulation_figures` (`fast=True`: shorter runs).
+# through `hybrid_opt.figures.simulation` (`fast=True`: shorter runs).
 
 # %%
 FIG_DIR = nb.figure_dir()  # the CasADi VM (no C compile); PNGs to a temporary folder

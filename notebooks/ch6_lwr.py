@@ -34,12 +34,12 @@
 
 # %% [markdown]
 # Setup: the display helpers (`show_declarations`, `show_derived`, `show_ledger`,
-# `stability_table`, ...) are in `hybrid_opt.notebook`.
+# `stability_table`, ...) are in `hybrid_opt.report.notebook`.
 
 # %%
 import sympy as sp
 
-from hybrid_opt import notebook as nb
+from hybrid_opt.report import notebook as nb
 from symbolic.errata import counts, ledger
 from symbolic.numeric import mode_stability, numeric_model
 
@@ -96,7 +96,7 @@ assert st["impedance"]["stable"] and st["admittance"]["stable"]
 #
 # Soft contact, $\delta = 25$ ms, $n = 1$, a sweep of $K_{pa}$, with the passive
 # impedance as the desired behaviour: simulated through
-# `hybrid_opt.figures.lwr_figures` (`fast=True`: fewer $K_{pa}$ values, shorter
+# `hybrid_opt.figures.lwr` (`fast=True`: fewer $K_{pa}$ values, shorter
 # runs).
 
 # %%

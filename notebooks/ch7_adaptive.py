@@ -21,26 +21,26 @@
 #
 # * **estimation** — recursive least squares with forgetting on
 #   $F_{ext} = -k_e(x - x_c)$ ((2.35) about an unknown contact point) and a Kalman
-#   filter, with contact detection by hysteresis (`hybrid_opt.estimate`);
+#   filter, with contact detection by hysteresis (`hybrid_opt.adaptive.estimator`);
 # * **the schedule** — the Moore-Penrose switching gain (3.58), applied on the state at
 #   the switch (3.94), tabulated over $k_e$ cells with one $n$ per cell
-#   (`hybrid_opt.design.schedule`), its certificate (common quadratic Lyapunov function
+#   (`hybrid_opt.adaptive.schedule`), its certificate (common quadratic Lyapunov function
 #   or dwell time), and each cell's $n$ re-chosen on the sampled loop
-#   (`hybrid_opt.design.schedule_tune`);
+#   (`hybrid_opt.adaptive.tune`);
 # * **scenarios** — free space, a soft then a hard surface, release: the scheduled
 #   hybrid with the estimator against impedance (2.7), admittance (2.9) and the hybrid
-#   (2.13) at every fixed $n$ of the table (`hybrid_opt.design.scenario`).
+#   (2.13) at every fixed $n$ of the table (`hybrid_opt.adaptive.compare`).
 
 # %%
 from IPython.display import display
 
-from hybrid_opt.design.estimator_study import convergence_table
-from hybrid_opt.design.scenario import compare_scenario, default_profiles
-from hybrid_opt.design.schedule import design_schedule
-from hybrid_opt.design.schedule_tune import tune_schedule
-from hybrid_opt.figures.scenario_figures import scenario_figure
-from hybrid_opt.notebook import figure_dir, md_table
-from hybrid_opt.profile import parse_profile
+from hybrid_opt.adaptive.compare import compare_scenario, default_profiles
+from hybrid_opt.adaptive.estimator_study import convergence_table
+from hybrid_opt.adaptive.profile import parse_profile
+from hybrid_opt.adaptive.schedule import design_schedule
+from hybrid_opt.adaptive.tune import tune_schedule
+from hybrid_opt.figures.scenarios import scenario_figure
+from hybrid_opt.report.notebook import figure_dir, md_table
 
 figure_dir()  # the CasADi virtual machine, no compile time
 

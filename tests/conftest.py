@@ -54,7 +54,7 @@ os.environ.setdefault("HYBRID_OPT_NO_COMPILE", "cached")
 import matplotlib  # noqa: E402
 import pytest  # noqa: E402
 
-from hybrid_opt.cache import cache_root  # noqa: E402
+from hybrid_opt.runtime.cache import cache_root  # noqa: E402
 
 matplotlib.use("Agg")
 

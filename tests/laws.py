@@ -3,7 +3,7 @@
 Nothing here uses the derivation engine or SymPy: each model's plant equations of
 motion, its impedance and admittance laws and its admittance reference ODE are
 written again in plain numpy, straight from the thesis (chapters 2-6), with the
-conventions of DESIGN.md §3:
+conventions of docs/architecture.rst, Conventions:
 
 * ``x_0`` (``q_0``) constant, ``e = x - x_0``, ``e_d = x_d - x_0``; the desired
   admittance ODE uses ``M_theta`` wherever the thesis prints ``M`` or ``M_d``;

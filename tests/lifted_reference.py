@@ -5,7 +5,7 @@ the laws (2.7), (2.9) / (3.28) and the reference ODE (2.10) come from :mod:`laws
 tests' own numpy implementation of the thesis), the reset solves the continuity conditions
 (2.22)-(2.23) by hand, the ZOH steps are mpmath matrix exponentials, and the period
 product and its eigenvalues are computed in mpmath at ``dps`` digits. The convention is
-the one :mod:`hybrid_opt.lifted` documents; ``variant`` perturbs it:
+the one :mod:`hybrid_opt.digital.lifted` documents; ``variant`` perturbs it:
 
 * ``"late_reset"``: the reset happens at the second admittance sample instead of the
   first (the first admittance sample then runs on the reference held from the last period);

@@ -1,10 +1,13 @@
 """The package's architecture, read from the code with ``ast`` (nothing is imported).
 
 * no import cycle between modules (function-level and type-checking imports included);
-* layers point one way: ``symbolic`` -> numerics (``bridge``, ``expm``, ``monodromy``,
-  ``loop``, ``stability``, ``regions``, ``spectral``, ...) -> ``simulate`` -> ``design`` ->
-  ``figures`` -> ``report`` -> ``cli`` (the facade ``hybrid_opt/__init__`` sits between
-  ``design`` and ``figures``: it re-exports the API and never imports presentation);
+* packages point one way, in the order of the data flow (:data:`PACKAGE_ORDER`):
+  ``symbolic`` -> ``runtime`` -> ``numerics`` -> ``models`` -> ``continuous`` -> ``digital``
+  -> ``analysis`` -> ``simulate`` -> ``design`` -> ``adaptive`` -> ``export`` -> ``validate``
+  -> the facade ``hybrid_opt/__init__`` -> ``figures`` -> ``report`` -> ``cli``;
+* no loose module at the top of ``hybrid_opt/`` (every module is in a stage package);
+* ``runtime`` and ``numerics`` import no model code (nothing of ``symbolic`` but its
+  error base class);
 * no name with a leading underscore is imported from another module;
 * ``argparse``, ``print`` and ``sys.exit`` only in the CLI (``hybrid_opt/cli/``);
 * no ``matplotlib.use`` anywhere in the package.
@@ -120,33 +123,51 @@ def cycles(edges: dict[str, dict[str, int]]) -> list[list[str]]:
 
 
 # ----------------------------------------------------------------------------- layers
-#: layer of each module, by the first matching prefix (longest prefixes first)
-LAYERS = (
-    ("hybrid_opt.cli", 7),
-    ("hybrid_opt.cli_stability", 7),
-    ("hybrid_opt.spec", 7),  # CLI value strings (cli/_args.py after the move)
-    ("hybrid_opt.report", 6),  # report, report_studies, report_html, report/
-    ("hybrid_opt.notebook", 6),  # the chapter notebooks' display helpers (show_figure: report)
-    ("hybrid_opt.figures", 5),
-    ("hybrid_opt.design", 3),
-    ("hybrid_opt.simulate", 2),
-    ("symbolic", 0),
-)
-#: the API facade: may import down to design, never figures / report / cli
-FACADE, FACADE_LAYER = "hybrid_opt", 4
-LAYER_NAMES = {0: "symbolic", 1: "numerics", 2: "simulate", 3: "design", 4: "facade",
-               5: "figures", 6: "report", 7: "cli"}
+#: the packages of hybrid_opt in the order of the data flow (README "Where things live"):
+#: a package imports only packages before it (and ``symbolic``); the API facade
+#: ``hybrid_opt/__init__`` sits between ``export`` and ``figures`` (it re-exports the API and
+#: never imports presentation)
+PACKAGE_ORDER = ("runtime", "numerics", "models", "continuous", "digital", "analysis",
+                 "simulate", "design", "adaptive", "export", "validate", "facade", "figures",
+                 "report", "cli")
+FACADE = "hybrid_opt"
+LAYER_NAMES = {0: "symbolic", **{i + 1: name for i, name in enumerate(PACKAGE_ORDER)}}
+#: packages that hold no model knowledge: they import nothing of ``symbolic`` but its
+#: error base class, and nothing of ``hybrid_opt`` outside themselves
+MODEL_FREE = ("runtime", "numerics")
 
 
 def layer(mod: str) -> int:
     """Layer number of ``mod`` (higher may import lower, never the reverse)."""
     if mod == FACADE:
-        return FACADE_LAYER
-    for prefix, rank in LAYERS:
-        if mod == prefix or mod.startswith(prefix + ".") or (
-                prefix.endswith("report") and mod.startswith(prefix)):
-            return rank
-    return 1  # the flat numerics modules of hybrid_opt (bridge, expm, loop, stability, ...)
+        return PACKAGE_ORDER.index("facade") + 1
+    parts = mod.split(".")
+    if parts[0] == "symbolic":
+        return 0
+    if len(parts) < 2 or parts[1] not in PACKAGE_ORDER:
+        raise ValueError(f"{mod} is in no package of PACKAGE_ORDER (a loose module?)")
+    return PACKAGE_ORDER.index(parts[1]) + 1
+
+
+def loose(mods: dict[str, Path]) -> list[str]:
+    """Modules of ``hybrid_opt`` outside every package of :data:`PACKAGE_ORDER`."""
+    return sorted(m for m in mods if m != FACADE and m.startswith(FACADE + ".")
+                  and m.split(".")[1] not in PACKAGE_ORDER)
+
+
+def model_code(edges: dict[str, dict[str, int]], mods: dict[str, Path]) -> list[str]:
+    """Imports of model code from the model-free packages (:data:`MODEL_FREE`)."""
+    out = []
+    for m, targets in sorted(edges.items()):
+        parts = m.split(".")
+        if parts[0] != FACADE or len(parts) < 2 or parts[1] not in MODEL_FREE:
+            continue
+        for t, line in sorted(targets.items()):
+            tp = t.split(".")
+            own = tp[0] == FACADE and len(tp) > 1 and tp[1] in MODEL_FREE
+            if not own and t != "symbolic.errors":
+                out.append(f"{mods[m].relative_to(ROOT)}:{line}: {m} imports {t}")
+    return out
 
 
 def upward(edges: dict[str, dict[str, int]], mods: dict[str, Path]) -> list[str]:
@@ -161,7 +182,7 @@ def upward(edges: dict[str, dict[str, int]], mods: dict[str, Path]) -> list[str]
 
 # ----------------------------------------------------------------------------- UI calls
 def _is_cli(mod: str) -> bool:
-    return layer(mod) == 7
+    return mod == "hybrid_opt.cli" or mod.startswith("hybrid_opt.cli.")
 
 
 def ui_calls(mods: dict[str, Path]) -> tuple[list[str], list[str]]:
@@ -216,6 +237,17 @@ def test_layers_point_one_way(graph):
 
 
 
+def test_no_loose_modules(graph):
+    mods, _, _ = graph
+    assert not loose(mods), "modules outside the stage packages: " + ", ".join(loose(mods))
+
+
+def test_runtime_and_numerics_hold_no_model_code(graph):
+    mods, edges, _ = graph
+    bad = model_code(edges, mods)
+    assert not bad, "model code in runtime/numerics:\n" + "\n".join(bad)
+
+
 def test_no_private_names_across_modules(graph):
     _, _, private = graph
     assert not private, "private names imported across modules:\n" + "\n".join(private)
@@ -245,19 +277,19 @@ def test_checks_detect_planted_violations(tmp_path, monkeypatch):
     monkeypatch.setattr(f"{__name__}.ROOT", tmp_path)
     mods = _plant(tmp_path, {
         "hybrid_opt/__init__.py": "",
-        "hybrid_opt/stability.py": "def f():\n    from hybrid_opt.design.gamma import g\n",
+        "hybrid_opt/analysis/stability.py": "def f():\n    from hybrid_opt.design.gamma import g\n",
         "hybrid_opt/design/__init__.py": "",
-        "hybrid_opt/design/gamma.py": ("import argparse\nfrom hybrid_opt.stability import "
+        "hybrid_opt/design/gamma.py": ("import argparse\nfrom hybrid_opt.analysis.stability import "
                                        "_context\nimport matplotlib\nmatplotlib.use('Agg')\n"
                                        "def g():\n    print(1)\n"),
         "hybrid_opt/cli/__init__.py": "import argparse\nimport sys\nsys.exit(print(1))\n",
     })
     edges, private = imports(mods)
-    assert cycles(edges) == [["hybrid_opt.design.gamma", "hybrid_opt.stability"]]
+    assert cycles(edges) == [["hybrid_opt.analysis.stability", "hybrid_opt.design.gamma"]]
     assert [u.split(": ", 1)[1] for u in upward(edges, mods)] == [
-        "hybrid_opt.stability (numerics) imports hybrid_opt.design.gamma (design)"]
+        "hybrid_opt.analysis.stability (analysis) imports hybrid_opt.design.gamma (design)"]
     assert private == ["hybrid_opt/design/gamma.py:2: hybrid_opt.design.gamma imports "
-                       "hybrid_opt.stability._context"]
+                       "hybrid_opt.analysis.stability._context"]
     ui, mpl = ui_calls(mods)
     assert sorted(ui) == ["hybrid_opt/design/gamma.py:1: imports argparse",
                           "hybrid_opt/design/gamma.py:6: print()"]
@@ -265,8 +297,29 @@ def test_checks_detect_planted_violations(tmp_path, monkeypatch):
 
 
 def test_layer_of_modules():
-    assert [layer(m) for m in ("symbolic.engine", "hybrid_opt.loop", "hybrid_opt.stability",
+    assert [layer(m) for m in ("symbolic.engine", "hybrid_opt.runtime.cache",
+                               "hybrid_opt.models.loop", "hybrid_opt.analysis.stability",
                                "hybrid_opt.simulate.run", "hybrid_opt.design.robust.range",
-                               "hybrid_opt", "hybrid_opt.figures.maps", "hybrid_opt.report",
-                               "hybrid_opt.report_studies", "hybrid_opt.cli.design.kpa")] \
-        == [0, 1, 1, 2, 3, 4, 5, 6, 6, 7]
+                               "hybrid_opt.adaptive.schedule", "hybrid_opt.export.reset_c",
+                               "hybrid_opt", "hybrid_opt.figures.maps",
+                               "hybrid_opt.report.build", "hybrid_opt.cli.design.kpa")] \
+        == [0, 1, 3, 6, 7, 8, 9, 10, 12, 13, 14, 15]
+    with pytest.raises(ValueError, match="loose"):
+        layer("hybrid_opt.stability")
+
+
+def test_loose_and_model_code_checks_detect_planted_violations(tmp_path, monkeypatch):
+    monkeypatch.setattr(f"{__name__}.ROOT", tmp_path)
+    mods = _plant(tmp_path, {
+        "hybrid_opt/__init__.py": "",
+        "hybrid_opt/stray.py": "",
+        "hybrid_opt/runtime/__init__.py": "",
+        "hybrid_opt/runtime/cache.py": ("from symbolic.errors import HybridOptError\n"
+                                        "from hybrid_opt.models.loop import Loop\n"),
+        "hybrid_opt/models/__init__.py": "",
+        "hybrid_opt/models/loop.py": "",
+    })
+    edges, _ = imports(mods)
+    assert loose(mods) == ["hybrid_opt.stray"]
+    assert model_code(edges, mods) == ["hybrid_opt/runtime/cache.py:2: hybrid_opt.runtime.cache "
+                                       "imports hybrid_opt.models.loop"]

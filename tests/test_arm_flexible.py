@@ -27,8 +27,8 @@ pin = pytest.importorskip("pinocchio")
 from urdf_chain import write_urdf  # noqa: E402
 
 from hybrid_opt.cli import main  # noqa: E402
-from hybrid_opt.matrix_models import matrix_model  # noqa: E402
-from hybrid_opt.robots import FLEXIBLE_JOINT_STIFFNESS, arm_parameters, load_urdf  # noqa: E402
+from hybrid_opt.models.ndof.resolve import matrix_model  # noqa: E402
+from hybrid_opt.models.robots import FLEXIBLE_JOINT_STIFFNESS, arm_parameters, load_urdf  # noqa: E402
 
 Q = [0.3, -0.5]
 QS = "0.3,-0.5"
@@ -126,7 +126,7 @@ def test_cli_design_flexible_urdf(urdf2, pin_ref, capsys):
     doc = json.loads(out)
     assert doc["dof"] == 2 and np.array(doc["K_h"]).shape == (2, 8)
     np.testing.assert_allclose(np.array(doc["params"]["M"]), pin_ref["M"], atol=1e-14)
-    from hybrid_opt.design.flexible_ndof import flexible_ndof_gain
+    from hybrid_opt.design.arms.flexible import flexible_ndof_gain
 
     ref = flexible_ndof_gain("flexible-ndof-linear", delta=0.05, n=0.5, desired="combined",
                              k_e=1000.0 * np.outer(pin_ref["J"][2], pin_ref["J"][2]),

@@ -7,9 +7,9 @@ import pytest
 import scipy.linalg as sl
 import sympy as sp
 
-from hybrid_opt import bridge
-from hybrid_opt.bridge import BridgeError, model_function, sympy_to_casadi
-from hybrid_opt.monodromy import period_function
+from hybrid_opt.continuous.period_map import period_function
+from hybrid_opt.models import bridge
+from hybrid_opt.models.bridge import BridgeError, model_function, sympy_to_casadi
 from symbolic.numeric import numeric_model
 
 pytestmark = [pytest.mark.usefixtures("vm_env"),

@@ -7,7 +7,7 @@ import re
 import pytest
 
 from hybrid_opt.cli import main
-from hybrid_opt.lifted import lifted_map
+from hybrid_opt.digital.lifted import lifted_map
 
 BASE = ("--delta", "0.05", "--preset", "3.26")
 

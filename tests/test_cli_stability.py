@@ -91,8 +91,8 @@ def test_bad_input_one_line_exit_2_nothing_written(capsys, tmp_path, argv):
 
 @pytest.mark.slow
 def test_lwr_joint_needs_no_ke_and_others_do(capsys):
+    from hybrid_opt.analysis.stability import spectral_radius
     from hybrid_opt.cli import main
-    from hybrid_opt.stability import spectral_radius
 
     assert main(["stability", "lwr-joint", "--delta", "0.025", "--n", "0,0.5", "--preset", "6.5",
                  "--json"]) == 0

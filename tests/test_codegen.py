@@ -1,4 +1,5 @@
-"""Tests of :mod:`hybrid_opt.codegen` (C compilation and cache) and :mod:`hybrid_opt.cache`."""
+"""Tests of :mod:`hybrid_opt.runtime.codegen` (C compilation and cache) and
+:mod:`hybrid_opt.runtime.cache`."""
 
 from __future__ import annotations
 
@@ -12,9 +13,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from hybrid_opt import cache, codegen
-from hybrid_opt.codegen import NoCompilerWarning, build_count, compiled, find_compiler
-from hybrid_opt.expm import expm_function
+from hybrid_opt.numerics.expm import expm_function
+from hybrid_opt.runtime import cache, codegen
+from hybrid_opt.runtime.codegen import NoCompilerWarning, build_count, compiled, find_compiler
 
 needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 

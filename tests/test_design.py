@@ -15,7 +15,7 @@ from hybrid_opt.design import (
     moore_penrose_gain,
 )
 from hybrid_opt.design.eigen_match import ackermann, faddeev_leverrier, nlp_match
-from hybrid_opt.monodromy import StabilityInputError
+from hybrid_opt.models.inputs import StabilityInputError
 from symbolic.numeric import numeric_model
 
 pytestmark = [pytest.mark.usefixtures("vm_env"),

@@ -8,7 +8,7 @@ import pytest
 
 from hybrid_opt.cli import main
 from hybrid_opt.design import DesignError, lyapunov_certificate
-from hybrid_opt.figures.design_figures import certificate_figure, certificate_map, save_figure
+from hybrid_opt.figures.designs import certificate_figure, certificate_map, save_figure
 
 matplotlib.use("Agg")
 CM = dict(delta=0.05, n=[0.3, 0.9], ke_range=(10.0, 1e5), preset="3.26", steps=4,
@@ -60,7 +60,7 @@ def test_figure_and_cli(cmap, tmp_path, capsys, vm_env):
 @pytest.mark.slow
 def test_robust_figure(tmp_path, vm_env):
     from hybrid_opt.design import robust_range
-    from hybrid_opt.figures.design_figures import robust_figure
+    from hybrid_opt.figures.designs import robust_figure
 
     r = robust_range("rigid-1dof", n=0.5, points=8, ke_cap=1e5, preset="2.33", delta=0.05,
                      executor="serial")
@@ -99,7 +99,7 @@ def test_plot_every_method(method, tmp_path, capsys, vm_env):
 
 @pytest.mark.parametrize("method", list(PLOT_CASES))
 def test_plot_missing_folder(method, tmp_path, capsys, vm_env, monkeypatch):
-    from hybrid_opt.figures import design_figures
+    from hybrid_opt.figures import designs as design_figures
 
     def boom(*a, **k):  # the check comes before any computation or drawing
         raise AssertionError("computed before the --plot folder check")
@@ -122,7 +122,7 @@ def test_plot_missing_folder(method, tmp_path, capsys, vm_env, monkeypatch):
 @pytest.mark.slow
 def test_gain_figure_data_equals_json(tmp_path, capsys, vm_env, monkeypatch):
     """The closed-loop rho lines of the moore-penrose figure are the JSON's numbers."""
-    from hybrid_opt.figures import design_figures
+    from hybrid_opt.figures import designs as design_figures
 
     figs, real = [], design_figures.save_figure
 
@@ -151,7 +151,7 @@ def test_gain_figure_data_equals_json(tmp_path, capsys, vm_env, monkeypatch):
 def test_figures_direct(tmp_path, vm_env):
     """gamma_figure / montecarlo_figure on results (line plot for a single n)."""
     from hybrid_opt.design.montecarlo import montecarlo_robustness
-    from hybrid_opt.figures.design_figures import montecarlo_figure
+    from hybrid_opt.figures.designs import montecarlo_figure
 
     r = montecarlo_robustness("rigid-1dof-pd", delta=0.05, n=0.5, k_e=[10.0, 1e3, 1e5],
                               samples=3, preset="3.26", executor="serial")

@@ -12,16 +12,16 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-import hybrid_opt.design.digital_gamma as dg
+import hybrid_opt.design.digital.gamma as dg
 from hybrid_opt.cli import main
-from hybrid_opt.design.digital_gamma import digital_optimal_gamma
-from hybrid_opt.design.digital_kpa import digital_kpa
-from hybrid_opt.design.digital_robust import digital_robust_range
+from hybrid_opt.design.digital.gamma import digital_optimal_gamma
+from hybrid_opt.design.digital.kpa import digital_kpa
+from hybrid_opt.design.digital.robust import digital_robust_range
 from hybrid_opt.design.gamma import optimal_gamma
 from hybrid_opt.design.kpa import switch_kh
 from hybrid_opt.design.measured_reset import homogeneous_gain, reset_kernels
 from hybrid_opt.design.moore_penrose import moore_penrose_gain
-from hybrid_opt.lifted import lifted_map
+from hybrid_opt.digital.lifted import lifted_map
 
 FLEX = dict(delta=0.025, k_e=[0.0], periods=5)
 
@@ -66,7 +66,7 @@ def test_gamma_with_delay_beats_the_continuous_gamma_on_phi(flex_continuous):
     assert r.rho_digital[0] < 1.0 < r.rho_continuous_design[0]
     g = r.gamma_digital[0]
     # the digital combined gain: gamma K_1 + (1 - gamma) K_2 of the Phi Moore-Penrose gains
-    from hybrid_opt.design.digital_gain import digital_moore_penrose_gain
+    from hybrid_opt.design.digital.moore_penrose import digital_moore_penrose_gain
 
     k1, k2 = (digital_moore_penrose_gain("flexible-1dof-pd", delta=0.025, n=0.2, k_e=0.0,
                                          sample_time=2e-4, delay=2e-4, desired=d).K_h
@@ -139,7 +139,7 @@ def test_kpa_on_phi_is_at_least_as_stable(kpa_continuous):
     # at 1 kHz without delay the digital K_pa stabilises the bilateral hard contact
     assert d["spectral_radius"] < 1.0 < c["spectral_radius"]
     # a perturbed K_pa is less stable (the optimum is a minimum of the worst rho)
-    from hybrid_opt.design.digital_kpa import phi_rho_kpa
+    from hybrid_opt.design.digital.kpa import phi_rho_kpa
 
     for dk in (-2e-4, 2e-4):
         w = phi_rho_kpa(d["k_pa"] + dk, K_switch=r.K_switch, environments=r.environments,
@@ -191,8 +191,8 @@ def test_cli_moore_penrose_plot_and_json(tmp_path, capsys):
 def test_report_design_rows_fast():
     """The report's design facts (--fast: Moore-Penrose at 1 kHz, 0/1/2 ms) are the design's
     own numbers, structured per delay."""
-    from hybrid_opt.design.digital_gain import digital_moore_penrose_gain
-    from hybrid_opt.report_digital_design import DELAYS, MP_CASE, design_subsection
+    from hybrid_opt.design.digital.moore_penrose import digital_moore_penrose_gain
+    from hybrid_opt.report.digital_designs import DELAYS, MP_CASE, design_subsection
 
     sec = design_subsection(True)
     assert sec["status"] == "ok" and len(sec["points"]) == len(DELAYS) == len(sec["rows"])

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hybrid_opt.digital_maps import critical_delay_map, gain_delay_map
-from hybrid_opt.report import valid_ids
-from hybrid_opt.stability import spectral_radius, stability_map
+from hybrid_opt.analysis.delay_maps import critical_delay_map, gain_delay_map
+from hybrid_opt.analysis.stability import spectral_radius, stability_map
+from hybrid_opt.report.build import valid_ids
 
 TS = 0.001
 
@@ -56,7 +56,7 @@ def test_ids_sort_after_the_redrawn_figure():
 
 @pytest.mark.slow
 def test_figures_facts(tmp_path):
-    from hybrid_opt.figures.digital_figures import fig_2_4_digital, fig_gain_delay_map
+    from hybrid_opt.figures.digital_loop import fig_2_4_digital, fig_gain_delay_map
 
     r = fig_gain_delay_map(tmp_path / "g.png", fast=True)
     assert (tmp_path / "g.png").stat().st_size > 0
@@ -79,8 +79,8 @@ def test_whole_sample_edges_fig_2_4_claim():
     """n_edge on the whole-sample n (the Fig. 2.4 digital measure) against stability_map on
     the same n; with 2 ms delay 20 ms reaches a larger n_edge than 10 ms near 4e3 N/m (the
     claim of 2.7 on the digital loop), with no delay 10 ms is outermost there."""
-    from hybrid_opt import regions
-    from hybrid_opt.figures.digital_figures import whole_sample_edges
+    from hybrid_opt.continuous import regions
+    from hybrid_opt.figures.digital_loop import whole_sample_edges
 
     ke = np.array([3.5e3, 4.5e3])
     e2 = whole_sample_edges((0.01, 0.02), 0.002, ke)

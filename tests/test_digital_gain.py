@@ -9,8 +9,11 @@ import numpy as np
 import pytest
 
 from hybrid_opt.design import DesignError
-from hybrid_opt.design.digital_gain import digital_moore_penrose_gain, lifted_gain_structure
-from hybrid_opt.lifted import lifted_map, sampled_loop, schedule, step_matrices
+from hybrid_opt.design.digital.moore_penrose import (
+    digital_moore_penrose_gain,
+    lifted_gain_structure,
+)
+from hybrid_opt.digital.lifted import lifted_map, sampled_loop, schedule, step_matrices
 from hybrid_opt.simulate import simulate
 
 MODEL, PRESET, DELTA, KE, N = "rigid-1dof-pd", "3.26", 0.05, 100.0, 0.5

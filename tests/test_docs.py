@@ -16,9 +16,10 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("symbolic", "hybrid_opt")
 #: modules whose public docstrings carry Examples sections (at least these many examples)
-WITH_EXAMPLES = {"hybrid_opt.interop": 4, "hybrid_opt.notebook": 5, "hybrid_opt.stability": 2,
-                 "hybrid_opt.design.moore_penrose": 1, "hybrid_opt.monodromy": 1,
-                 "hybrid_opt.expm": 1, "symbolic.numeric": 2, "hybrid_opt.loop": 2}
+WITH_EXAMPLES = {"hybrid_opt.models.interop": 4, "hybrid_opt.report.notebook": 5,
+                 "hybrid_opt.analysis.stability": 2, "hybrid_opt.design.moore_penrose": 1,
+                 "hybrid_opt.continuous.period_map": 1,
+                 "hybrid_opt.numerics.expm": 1, "symbolic.numeric": 2, "hybrid_opt.models.loop": 2}
 
 
 def _modules() -> list[str]:
@@ -137,8 +138,9 @@ def test_sphinx_builds_without_warnings(tmp_path: Path, pytestconfig) -> None:
     assert done.returncode == 0, done.stderr[-4000:]
     html = work / "html"
     pages = {p.stem for p in (html / "api").glob("*.html")}
-    for module in ("hybrid_opt.interop", "hybrid_opt.notebook", "hybrid_opt.stability",
-                   "hybrid_opt.design.moore_penrose", "symbolic.engine", "symbolic.numeric"):
+    for module in ("hybrid_opt.models.interop", "hybrid_opt.report.notebook",
+                   "hybrid_opt.analysis.stability", "hybrid_opt.design.moore_penrose",
+                   "symbolic.engine", "symbolic.numeric"):
         assert module in pages, sorted(pages)
     assert len(pages) >= len(MODULES) - 5, (len(pages), len(MODULES))
     for nb in ("ch2_rigid_1dof", "ch3_preliminary", "ch4_ndof", "ch5_flexible", "ch6_lwr"):

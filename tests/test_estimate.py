@@ -1,4 +1,5 @@
-"""Online k_e estimation (hybrid_opt.estimate): RLS against batch least squares, the CasADi
+"""Online k_e estimation (hybrid_opt.adaptive.estimator): RLS against batch least squares, the
+CasADi
 step against the numpy update, the Kalman filter against the RLS, the contact detector, the
 sensor model and bad input."""
 
@@ -7,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hybrid_opt.estimate import (
+from hybrid_opt.adaptive.estimator import (
     ContactDetector,
     EstimatorError,
     KalmanEstimator,
@@ -200,7 +201,7 @@ def test_bad_input_is_one_line(call, text):
 
 def test_offline_run_in_chunks_carries_the_state():
     """A signal longer than FOLD_CHUNK runs in several folds; the result is one run."""
-    from hybrid_opt.estimate import FOLD_CHUNK
+    from hybrid_opt.adaptive.estimator import FOLD_CHUNK
 
     x, v, f = signal(2 * FOLD_CHUNK + 77, noise=0.2, seed=4, bounce=True)
     est = RLSEstimator(forgetting=0.99)

@@ -1,16 +1,16 @@
-"""Convergence / bias table of the k_e estimators (hybrid_opt.design.estimator_study)."""
+"""Convergence / bias table of the k_e estimators (hybrid_opt.adaptive.estimator_study)."""
 
 from __future__ import annotations
 
 import pytest
 
-from hybrid_opt.design.estimator_study import (
+from hybrid_opt.adaptive.estimator import EstimatorError, KalmanEstimator
+from hybrid_opt.adaptive.estimator_study import (
     contact_signal,
     convergence_table,
     format_table,
     make_estimator,
 )
-from hybrid_opt.estimate import EstimatorError, KalmanEstimator
 
 
 def test_synthetic_table_rows_and_trends():

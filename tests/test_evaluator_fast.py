@@ -1,11 +1,12 @@
-"""In-kernel 4 x 4 spectral radius (hybrid_opt.spectral) against numpy eigvals, with fallback."""
+"""In-kernel 4 x 4 spectral radius (hybrid_opt.numerics.spectral) against numpy eigvals, with
+fallback."""
 
 import numpy as np
 import pytest
 
-from hybrid_opt import _evaluator as ev
-from hybrid_opt.spectral import rho4_numpy
-from hybrid_opt.stability import _context, _rho_grid, _rho_points
+from hybrid_opt.analysis.stability import _context, _rho_grid, _rho_points
+from hybrid_opt.continuous import kernels as ev
+from hybrid_opt.numerics.spectral import rho4_numpy
 
 pytestmark = pytest.mark.filterwarnings("ignore::RuntimeWarning")
 
@@ -68,7 +69,7 @@ def test_flexible_map_matches_eigvals_and_mostly_takes_the_fast_path(vm_env):
     ke = np.geomspace(1, 1e7, 23)
     R = _rho_grid(ctx, 0.01, n, ke)
     per = ctx.mf
-    from hybrid_opt.monodromy import period_function
+    from hybrid_opt.continuous.period_map import period_function
 
     f = period_function(per)
     ref = np.empty_like(R)

@@ -10,7 +10,7 @@ import pytest
 from hybrid_opt import montecarlo_robustness
 from hybrid_opt.cli import main
 from hybrid_opt.design import DesignError
-from hybrid_opt.executor import ExecutorError, run_map
+from hybrid_opt.runtime.executor import ExecutorError, run_map
 
 MC = dict(delta=0.05, n=[0.3, 0.7], k_e=[100.0, 1e4], samples=8, preset="2.33")
 

@@ -1,4 +1,4 @@
-"""Accuracy and differentiability of :mod:`hybrid_opt.expm`.
+"""Accuracy and differentiability of :mod:`hybrid_opt.numerics.expm`.
 
 References are ``scipy.linalg.expm`` on a grid of closed-loop state matrices and
 ``mpmath.expm`` (50 digits) on stiff points and wherever scipy disagrees with us;
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sl
 
-from hybrid_opt.expm import expm, expm_function
+from hybrid_opt.numerics.expm import expm, expm_function
 
 TOL = 1e-12
 KES = np.logspace(0, 7, 15)

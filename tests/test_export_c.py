@@ -6,15 +6,20 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from hybrid_opt.codegen import find_compiler
-from hybrid_opt.design import ExportError, export_reset_c
-from hybrid_opt.design.export_c import build_harness, reset_functions, run_harness
 from hybrid_opt.design.measured_reset import (
     discrete_weights,
     homogeneous_gain,
     online_reset,
     reset_kernels,
 )
+from hybrid_opt.export.reset_c import (
+    ExportError,
+    build_harness,
+    export_reset_c,
+    reset_functions,
+    run_harness,
+)
+from hybrid_opt.runtime.codegen import find_compiler
 
 needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 

@@ -1,4 +1,4 @@
-"""C export of the online k_e estimator (hybrid_opt.design.export_estimator)."""
+"""C export of the online k_e estimator (hybrid_opt.export.estimator)."""
 
 from __future__ import annotations
 
@@ -8,15 +8,15 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from hybrid_opt.codegen import find_compiler
-from hybrid_opt.design.export_c import ExportError, build_harness, run_harness
-from hybrid_opt.design.export_estimator import (
+from hybrid_opt.adaptive.estimator import ContactDetector, RLSEstimator
+from hybrid_opt.export.estimator import (
     EXE,
     estimator_functions,
     export_estimator_c,
     recorded_signal,
 )
-from hybrid_opt.estimate import ContactDetector, RLSEstimator
+from hybrid_opt.export.reset_c import ExportError, build_harness, run_harness
+from hybrid_opt.runtime.codegen import find_compiler
 
 
 @pytest.mark.parametrize("regressor", ["affine", "rate"])

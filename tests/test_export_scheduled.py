@@ -10,18 +10,18 @@ import numpy as np
 import pytest
 from test_scenario import TUNED, table
 
-from hybrid_opt.codegen import find_compiler
-from hybrid_opt.design.export_c import ExportError, build_harness, run_harness
-from hybrid_opt.design.export_estimator import recorded_signal
-from hybrid_opt.design.export_scheduled import (
+from hybrid_opt.adaptive.estimator import RLS_STATE
+from hybrid_opt.adaptive.schedule import schedule_from_dict
+from hybrid_opt.export.estimator import recorded_signal
+from hybrid_opt.export.reset_c import ExportError, build_harness, run_harness
+from hybrid_opt.export.scheduled import (
     EXE,
     export_scheduled_c,
     reference_outputs,
     sample_inputs,
     scheduled_functions,
 )
-from hybrid_opt.design.schedule import schedule_from_dict
-from hybrid_opt.estimate import RLS_STATE
+from hybrid_opt.runtime.codegen import find_compiler
 
 SCHED = schedule_from_dict(table(TUNED))
 SIG = recorded_signal(k_e=3000.0)

@@ -7,10 +7,10 @@ import json
 import numpy as np
 import pytest
 
-pytest.importorskip("hybrid_opt.matrix_models")
+pytest.importorskip("hybrid_opt.models.ndof.resolve")
 
 from hybrid_opt.cli import main  # noqa: E402
-from hybrid_opt.design.flexible_ndof import flexible_ndof_gain  # noqa: E402
+from hybrid_opt.design.arms.flexible import flexible_ndof_gain  # noqa: E402
 
 
 def run(capsys, *argv):

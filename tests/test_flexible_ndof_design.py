@@ -1,4 +1,4 @@
-"""Moore-Penrose K_h of the N-DOF flexible arm (:mod:`hybrid_opt.design.flexible_ndof`).
+"""Moore-Penrose K_h of the N-DOF flexible arm (:mod:`hybrid_opt.design.arms.flexible`).
 
 * N = 1 equals :func:`moore_penrose_gain` of ``flexible-1dof-pd`` (passive, rigid,
   combined) at the 5.58 joint and at a random set;
@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-pytest.importorskip("hybrid_opt.matrix_models")
+pytest.importorskip("hybrid_opt.models.ndof.resolve")
 
-from hybrid_opt.design.flexible_ndof import flexible_ndof_gain  # noqa: E402
+from hybrid_opt.design.arms.flexible import flexible_ndof_gain  # noqa: E402
 from hybrid_opt.design.moore_penrose import moore_penrose_gain  # noqa: E402
 from symbolic.errors import HybridOptError  # noqa: E402
 
@@ -58,7 +58,7 @@ def test_period_map_and_least_squares_at_n2():
     over = fl.random_parameters(4, 2)
     over["K_p"] = over["K_p"] / 50  # a slower joint keeps the integration short
     gain = flexible_ndof_gain(delta=DELTA, n=N, desired="passive", dof=2, overrides=over)
-    from hybrid_opt.matrix_models import matrix_model
+    from hybrid_opt.models.ndof.resolve import matrix_model
 
     mats = matrix_model("flexible-ndof-linear", dof=2, overrides=over).matrices
     rng = np.random.default_rng(laws.stable_seed("design period"))

@@ -1,4 +1,4 @@
-"""python-control interop (hybrid_opt.interop) and cross-checks against python-control.
+"""python-control interop (hybrid_opt.models.interop) and cross-checks against python-control.
 
 * the modes as continuous systems, the one-period maps as discrete ones (``dt = delta``);
 * ``StateSpace.sample`` (ZOH) against the period map (2.28) and the simulator's ZOH pieces;
@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 
 import hybrid_opt as ho
-from hybrid_opt import interop
 from hybrid_opt.design import lyapunov_certificate, verify_certificate
 from hybrid_opt.digital.laws import model_laws
 from hybrid_opt.digital.steps import n_sim, plant_linearisation
+from hybrid_opt.models import interop
 from hybrid_opt.simulate.run import zoh_discretisation
 from symbolic.models import get_spec
 from symbolic.numeric import mode_stability, numeric_model, resolve
@@ -187,7 +187,7 @@ def test_lifted_map_object_is_a_discrete_system() -> None:
 
 
 def test_lifted_map_of_the_digital_loop() -> None:
-    lifted_mod = pytest.importorskip("hybrid_opt.lifted")  # issue 11 (branch i11a)
+    lifted_mod = pytest.importorskip("hybrid_opt.digital.lifted")  # issue 11 (branch i11a)
     lm = lifted_mod.lifted_map("rigid-1dof", delta=0.05, n=0.5, k_e=100.0, sample_time=0.001,
                                preset="2.33")
     sys_ = interop.to_statespace(lm)

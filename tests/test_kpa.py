@@ -8,7 +8,7 @@ import pytest
 
 from hybrid_opt.cli import main
 from hybrid_opt.design import DesignError, KpaSolveError, optimal_kpa
-from hybrid_opt.design.kpa import THESIS_KPA, KpaObjective, _linear_matrices, linear_rho
+from hybrid_opt.design.kpa import THESIS_KPA, KpaObjective, linear_matrices, linear_rho
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +36,7 @@ def test_search_succeeds_and_beats_every_thesis_value(passive):
 def test_brute_force_scan_confirms_the_optimum(passive):
     """An independent grid (offset from the search's) finds nothing better, near and far."""
     r = passive
-    kern, K_h = _linear_matrices("passive", None, 1.0, 0.025, "6.5", {})
+    kern, K_h = linear_matrices("passive", None, 1.0, 0.025, "6.5", {})
     obj = KpaObjective(n=1.0, delta=0.025, environments=r.environments, K_h=K_h,
                        duration=3.0, preset="6.5")
     scale = obj.scale(kern.params)
@@ -51,14 +51,15 @@ def test_linear_bilateral_model_is_unstable_in_hard_contact(passive):
     """Why the search runs on the nonlinear simulation: the bilateral linear one-period map
     has rho > 1 for hard contact at every thesis K_pa (the vibration of Fig 6.7), rho < 1
     for soft contact."""
-    kern, K_h = _linear_matrices("passive", None, 1.0, 0.025, "6.5", {})
+    kern, K_h = linear_matrices("passive", None, 1.0, 0.025, "6.5", {})
     for v in THESIS_KPA:
         assert linear_rho(kern, K_h, 5.0e4, v) > 1.0
         assert linear_rho(kern, K_h, 500.0, v) < 1.0
 
 
 def test_failed_searches_are_refused(monkeypatch):
-    """Every run diverging, or a bounded solve that reports failure, raises (DESIGN 5)."""
+    """Every run diverging, or a bounded solve that reports failure, raises (docs/architecture.rst,
+    Numerics)."""
     import scipy.optimize
 
     import hybrid_opt.design.kpa as K

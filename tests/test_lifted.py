@@ -1,4 +1,4 @@
-"""The lifted period map Phi of the digital loop (hybrid_opt.lifted): an independent mpmath
+"""The lifted period map Phi of the digital loop (hybrid_opt.digital.lifted): an independent mpmath
 construction, the T_s -> 0 limit, perturbed conventions, the API keywords, bad input."""
 
 import math
@@ -8,8 +8,8 @@ import pytest
 from lifted_reference import flexible_rho, rigid_rho
 
 import hybrid_opt as ho
-from hybrid_opt.lifted import LiftedInputError, lifted_map, schedule
-from hybrid_opt.stability import boundary, spectral_radius, stability_map
+from hybrid_opt.analysis.stability import boundary, spectral_radius, stability_map
+from hybrid_opt.digital.lifted import LiftedInputError, lifted_map, schedule
 from symbolic.errors import HybridOptError
 from symbolic.models import get_spec
 from symbolic.numeric import resolve
@@ -152,7 +152,7 @@ def test_delay_without_sample_time_and_unsupported_models_are_refused():
     with pytest.raises(HybridOptError, match="supports"):
         spectral_radius("rigid-1dof-convex", delta=DELTA, n=0.5, k_e=1.0, sample_time=TS)
     with pytest.raises(HybridOptError, match="grid of"):
-        from hybrid_opt.lifted import sampled_loop, sampled_rho_grid
+        from hybrid_opt.digital.lifted import sampled_loop, sampled_rho_grid
 
         sampled_rho_grid(sampled_loop("rigid-1dof"), DELTA, np.linspace(0, 1, 10**5),
                          np.ones(10**6), TS, 0)

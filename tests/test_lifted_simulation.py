@@ -4,7 +4,7 @@ saturation off a sampled run lands on Phi^k X_0 (affine) at every period boundar
 import numpy as np
 import pytest
 
-from hybrid_opt.lifted import sampled_loop, schedule, step_matrices
+from hybrid_opt.digital.lifted import sampled_loop, schedule, step_matrices
 from hybrid_opt.simulate import simulate
 
 TS = 1e-3

@@ -1,4 +1,4 @@
-"""hybrid_opt.loop.Loop: one resolved model for every algorithm."""
+"""hybrid_opt.models.loop.Loop: one resolved model for every algorithm."""
 
 import dataclasses
 import pickle
@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 import scipy.linalg
 
+from hybrid_opt.analysis.stability import spectral_radius
 from hybrid_opt.design import moore_penrose_gain
-from hybrid_opt.loop import Loop, loop
-from hybrid_opt.monodromy import StabilityInputError
-from hybrid_opt.stability import spectral_radius
+from hybrid_opt.models.inputs import StabilityInputError
+from hybrid_opt.models.loop import Loop, loop
 from symbolic.errors import HybridOptError
 
 

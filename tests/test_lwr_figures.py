@@ -1,11 +1,11 @@
-"""Chapter-6 LWR figures (hybrid_opt.figures.lwr_figures), fast mode."""
+"""Chapter-6 LWR figures (hybrid_opt.figures.lwr), fast mode."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from hybrid_opt.figures import lwr_figures as lf
+from hybrid_opt.figures import lwr as lf
 
 
 @pytest.fixture(scope="module")

@@ -22,7 +22,7 @@ import scipy.linalg
 
 from hybrid_opt.cli import main
 from hybrid_opt.design.lyapunov import certify_maps, lyapunov_certificate
-from hybrid_opt.matrix_models import matrix_model
+from hybrid_opt.models.ndof.resolve import matrix_model
 
 PT = {"delta": 0.05, "n": 0.5, "k_e": 100.0}
 DOF = 3

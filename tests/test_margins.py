@@ -1,11 +1,12 @@
-"""Margins of the digital loop (hybrid_opt.margins), each checked on lifted_map itself, with
+"""Margins of the digital loop (hybrid_opt.analysis.margins), each checked on lifted_map itself,
+with
 K_d recomputed by the parameter resolution (not by the margins module's own rule)."""
 
 import pytest
 
-from hybrid_opt.lifted import LiftedInputError, lifted_map
-from hybrid_opt.margins import margins
-from hybrid_opt.stability import spectral_radius
+from hybrid_opt.analysis.margins import margins
+from hybrid_opt.analysis.stability import spectral_radius
+from hybrid_opt.digital.lifted import LiftedInputError, lifted_map
 
 TS = 1e-3
 DELTA = 0.05

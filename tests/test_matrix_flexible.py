@@ -1,4 +1,4 @@
-"""The flexible N-DOF arm on the matrix route (:mod:`hybrid_opt.matrix_flexible`).
+"""The flexible N-DOF arm on the matrix route (:mod:`hybrid_opt.models.ndof.flexible`).
 
 * N = 1: the route's matrices equal ``flexible-1dof-pd``'s (PD) and ``flexible-1dof``'s
   (P, force-rate reset) at 40 random parameter sets each (``m != M_theta``, ``m_hat != m``);
@@ -19,11 +19,11 @@ import pytest
 from test_flexible_ndof import check_first_order_reset, check_linear_reset
 from test_raw_laws import assert_jacobian, check_flow, fd_jacobian
 
-pytest.importorskip("hybrid_opt.matrix_models")
+pytest.importorskip("hybrid_opt.models.ndof.resolve")
 
-from hybrid_opt.matrix_flexible import declare  # noqa: E402, I001
-from hybrid_opt.matrix_models import matrix_model, parameter_spec  # noqa: E402
-from hybrid_opt.matrix_route import derive_matrices  # noqa: E402
+from hybrid_opt.models.ndof.flexible import declare  # noqa: E402, I001
+from hybrid_opt.models.ndof.resolve import matrix_model, parameter_spec  # noqa: E402
+from hybrid_opt.models.ndof.route import derive_matrices  # noqa: E402
 from symbolic.numeric import numeric_model, resolve  # noqa: E402
 
 N_SETS = 40

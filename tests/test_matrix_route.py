@@ -1,4 +1,4 @@
-"""The matrix route (hybrid_opt.matrix_route) against the symbolic route and the raw laws.
+"""The matrix route (hybrid_opt.models.ndof.route) against the symbolic route and the raw laws.
 
 * N = 1, 2, 3 against the symbolic route: ``tests/test_matrix_route_symbolic.py``.
 * N = 7 and 10 with random SPD matrices: the flows ``A_i X``, ``A_a X`` equal this suite's
@@ -14,8 +14,8 @@ import laws
 import numpy as np
 import pytest
 
-from hybrid_opt.matrix_models import MAX_DOF, check_dof, ke_family, matrix_model
-from hybrid_opt.matrix_route import DerivationError
+from hybrid_opt.models.ndof.resolve import MAX_DOF, check_dof, ke_family, matrix_model
+from hybrid_opt.models.ndof.route import DerivationError
 from symbolic.errors import HybridOptError
 
 
@@ -116,7 +116,7 @@ def test_expm_stack_against_scipy():
     """Pade-13 on stacks (own squaring count per matrix) = scipy.linalg.expm, one by one."""
     import scipy.linalg
 
-    from hybrid_opt.matrix_rho import expm_stack
+    from hybrid_opt.continuous.ndof_rho import expm_stack
 
     fam = ke_family("rigid-ndof-linear", dof=5)
     rng = np.random.default_rng(7)

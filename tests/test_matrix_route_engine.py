@@ -3,7 +3,7 @@
 The chapter-5 models (two plant coordinates, auxiliary spring force, measured F_ext, a free
 reset state, the controller's model m_hat in the rate condition, different state vectors
 per mode) declared here in blocks, test-locally, must give the symbolic engine's matrices
-exactly: this exercises every branch of :func:`hybrid_opt.matrix_route.derive_matrices`
+exactly: this exercises every branch of :func:`hybrid_opt.models.ndof.route.derive_matrices`
 the rigid models do not (``B_i``, ``B_a``, ``B_ai``, ``K_ai``, ``aux``, ``model_eom``).
 """
 
@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hybrid_opt.matrix_route import Block, DerivationError, MatrixSpec, derive_matrices
+from hybrid_opt.models.ndof.route import Block, DerivationError, MatrixSpec, derive_matrices
 from symbolic.model import Reset
 from symbolic.numeric import numeric_model
 

@@ -1,4 +1,4 @@
-"""The matrix route (hybrid_opt.matrix_route) against the symbolic route at N = 1, 2, 3.
+"""The matrix route (hybrid_opt.models.ndof.route) against the symbolic route at N = 1, 2, 3.
 
 Every matrix equals the symbolic engine's (:func:`symbolic.numeric.numeric_model`, exact
 rational arithmetic at the random parameters of ``tests/laws.py``) to 1e-12 relative, and
@@ -11,7 +11,7 @@ import laws
 import numpy as np
 import pytest
 
-from hybrid_opt.matrix_models import matrix_model
+from hybrid_opt.models.ndof.resolve import matrix_model
 
 SYMBOLIC = [("rigid-ndof-linear", "random0", 1), ("rigid-ndof-linear", "random1", 2),
             ("rigid-ndof-linear", "random0", 3), ("rigid-ndof-nonlinear", "random0", 1),

@@ -6,15 +6,10 @@ import numpy as np
 import pytest
 import scipy.linalg as sl
 
-from hybrid_opt.bridge import model_function
-from hybrid_opt.monodromy import (
-    StabilityInputError,
-    closed_form_rho2,
-    discrete_equivalent,
-    period_function,
-    validate_inputs,
-)
-from hybrid_opt.stability import analyse_point, spectral_radius
+from hybrid_opt.analysis.stability import analyse_point, spectral_radius
+from hybrid_opt.continuous.period_map import closed_form_rho2, discrete_equivalent, period_function
+from hybrid_opt.models.bridge import model_function
+from hybrid_opt.models.inputs import StabilityInputError, validate_inputs
 from symbolic.numeric import numeric_model
 
 pytestmark = [pytest.mark.usefixtures("vm_env"),

@@ -76,8 +76,8 @@ def test_rho_against_scipy_from_derive(capsys, dof):
 
 def test_boundary_at_dof_7_against_scipy():
     """The critical k_e at N = 7 separates rho < 1 from rho > 1 by scipy on derived matrices."""
-    from hybrid_opt.matrix_models import matrix_model
-    from hybrid_opt.stability import boundary
+    from hybrid_opt.analysis.stability import boundary
+    from hybrid_opt.models.ndof.resolve import matrix_model
 
     (b,) = boundary("rigid-ndof-linear", delta=DELTA, n=0.5, dof=7, ke_range=(1.0, 1e6),
                     points_per_decade=20)

@@ -1,4 +1,4 @@
-"""hybrid_opt.notebook: the display helpers of the chapter notebooks, without a kernel
+"""hybrid_opt.report.notebook: the display helpers of the chapter notebooks, without a kernel
 (IPython's ``display`` replaced by a list)."""
 
 from __future__ import annotations
@@ -7,8 +7,8 @@ import IPython.display
 import pytest
 import sympy as sp
 
-from hybrid_opt import notebook as nb
-from hybrid_opt.report import ReproduceError
+from hybrid_opt.report import notebook as nb
+from hybrid_opt.report.build import ReproduceError
 from symbolic.errata import LedgerRow
 from symbolic.models import get_derived, get_spec
 

@@ -16,7 +16,7 @@ notebook. What a kernel keeps is module state only (``sys.modules``, caches,
 ``os.environ``). The kernel simulates with the compiled CasADi kernels of the test cache
 when it holds them (``HYBRID_OPT_NO_COMPILE=0``, :func:`kernel_env`; the VM otherwise),
 and lists rather than draws each chapter's *other* figures
-(``HYBRID_OPT_NOTEBOOK_FIGURES=listed``, ``hybrid_opt.notebook.draws_other_figures``):
+(``HYBRID_OPT_NOTEBOOK_FIGURES=listed``, ``hybrid_opt.report.notebook.draws_other_figures``):
 each notebook's headline figure is drawn, the others are drawn by the figure tests.
 """
 
@@ -32,7 +32,7 @@ from conftest import ONE_THREAD
 from nbclient import NotebookClient
 from nbformat.v4 import new_code_cell, new_notebook
 
-from hybrid_opt.notebook import FIGURES_ENV
+from hybrid_opt.report.notebook import FIGURES_ENV
 
 NB_DIR = Path(__file__).resolve().parents[1] / "notebooks"
 EXPECTED = ("ch2_rigid_1dof.py", "ch3_preliminary.py", "ch4_ndof.py", "ch5_flexible.py",
@@ -146,7 +146,7 @@ def test_notebook_is_a_percent_source(name: str) -> None:
 def test_listed_figures_are_looked_up_not_drawn(monkeypatch, tmp_path) -> None:
     """``HYBRID_OPT_NOTEBOOK_FIGURES=listed`` lists a chapter's other figures (every id
     registered, no PNG written); an unknown mode is refused; unset draws them."""
-    from hybrid_opt import notebook as nb
+    from hybrid_opt.report import notebook as nb
 
     monkeypatch.delenv(FIGURES_ENV, raising=False)
     assert nb.draws_other_figures()

@@ -1,4 +1,4 @@
-"""Stiffness profiles (hybrid_opt.profile): parsing, validation, k_e(x) / k_e(t), force."""
+"""Stiffness profiles (hybrid_opt.adaptive.profile): parsing, validation, k_e(x) / k_e(t), force."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import scipy.integrate
 
-from hybrid_opt.profile import ProfileError, load_profile, parse_profile
+from hybrid_opt.adaptive.profile import ProfileError, load_profile, parse_profile
 from symbolic.errors import HybridOptError
 
 LAYERS = [{"x_from": 0.5, "x_to": 0.52, "k_e": 500}, {"x_from": 0.52, "x_to": 0.55, "k_e": 5000},

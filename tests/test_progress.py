@@ -1,4 +1,4 @@
-"""Progress bars (:mod:`hybrid_opt.progress`): shown on a terminal or when asked for, silent
+"""Progress bars (:mod:`hybrid_opt.runtime.progress`): shown on a terminal or when asked for, silent
 otherwise and under ``--quiet``; results never depend on them."""
 
 import io
@@ -8,8 +8,8 @@ import sys
 import pytest
 
 from hybrid_opt.cli import main
-from hybrid_opt.executor import run_map
-from hybrid_opt.progress import Progress, is_enabled, quiet, track
+from hybrid_opt.runtime.executor import run_map
+from hybrid_opt.runtime.progress import Progress, is_enabled, quiet, track
 
 pytestmark = pytest.mark.usefixtures("vm_env")
 
@@ -52,7 +52,7 @@ def test_track_and_run_map_results_unchanged(monkeypatch):
 
 
 def test_boundary_progress_is_only_output(monkeypatch):
-    from hybrid_opt.stability import boundary
+    from hybrid_opt.analysis.stability import boundary
 
     kw = dict(delta=0.05, n=[0.2, 0.3], ke_range=(1.0, 1e3), points_per_decade=20,
               preset="2.33")

@@ -22,7 +22,7 @@ def test_readme_commands_are_the_ci_commands():
 #: cheap): one task through the default process pool, so that the script still shows that
 #: a plain script without a ``__main__`` guard is not re-run by the spawned worker
 POOL_CHECK = """
-from hybrid_opt.executor import run_map
+from hybrid_opt.runtime.executor import run_map
 print("pool:", run_map(abs, [-3], workers=1))
 """
 

@@ -7,14 +7,14 @@ from html.parser import HTMLParser
 
 import pytest
 
-import hybrid_opt.report as report
+import hybrid_opt.report.build as report
 from hybrid_opt.cli import main
-from hybrid_opt.ledger import cached_ledger
+from hybrid_opt.report.ledger import cached_ledger
 from symbolic.errata import counts
 from symbolic.numeric import mode_stability, numeric_model
 
 try:
-    from hybrid_opt.figures.stability_figures import FIGURES as _STAB
+    from hybrid_opt.figures.stability import FIGURES as _STAB
 
     STABILITY = "2.3" in _STAB
 except ImportError:
@@ -50,7 +50,8 @@ def no_studies(monkeypatch):
     stability-boundary section computes one table (delta = 50 ms) instead of five: the
     tests using this fixture look at figures, not at the boundaries (the shared ``run``
     and the golden reproduce_fast case have all five)."""
-    from hybrid_opt import report_digital, report_studies
+    from hybrid_opt.report import digital_loop as report_digital
+    from hybrid_opt.report import studies as report_studies
 
     def skipped(*args, **kwargs):
         raise RuntimeError("skipped in this test")
@@ -67,7 +68,7 @@ def run(tmp_path_factory):
     what :func:`test_design_studies_in_both_reports` checks in both reports); every study's
     content, the gamma study's finding included, is compared in full by the golden
     ``reproduce_fast`` case of test_golden.py and computed by the studies' own tests."""
-    from hybrid_opt import report_studies
+    from hybrid_opt.report import studies as report_studies
 
     out = tmp_path_factory.mktemp("report") / "new" / "dir"  # created if missing
     capture = pytest.MonkeyPatch()
@@ -185,9 +186,9 @@ def test_out_that_is_a_file_is_an_error(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_stability_figures_missing_are_not_available(tmp_path, monkeypatch, no_studies):
-    monkeypatch.setitem(sys.modules, "hybrid_opt.figures.stability_figures", None)
+    monkeypatch.setitem(sys.modules, "hybrid_opt.figures.stability", None)
     reg = report.registries()
-    from hybrid_opt.figures.lwr_figures import UNAVAILABLE  # 6.4, 6.11: no gravity-free law
+    from hybrid_opt.figures.lwr import UNAVAILABLE  # 6.4, 6.11: no gravity-free law
 
     assert set(report.STABILITY_IDS) <= set(reg.ids) and set(reg.unavailable) == set(
         report.STABILITY_IDS) | set(UNAVAILABLE)
@@ -230,7 +231,7 @@ def test_design_studies_in_both_reports(run):
 
 
 def test_failing_study_is_reported_and_the_rest_runs(tmp_path):
-    from hybrid_opt import report_studies
+    from hybrid_opt.report import studies as report_studies
 
     def broken_study(out_dir, fast):
         """A study that fails."""
@@ -243,7 +244,7 @@ def test_failing_study_is_reported_and_the_rest_runs(tmp_path):
     got = report_studies.studies_section(tmp_path, True, None, (broken_study, fine_study))
     assert [s["status"] for s in got] == ["failed", "ok"]
     assert got[0]["title"] == "A study that fails." and "no <solve>" in got[0]["reason"]
-    from hybrid_opt.report_html import _html_studies, _md_studies
+    from hybrid_opt.report.html import _html_studies, _md_studies
 
     page = "\n".join(_html_studies(got))
     assert "no &lt;solve&gt;" in page and "no <solve>" not in page
@@ -254,7 +255,7 @@ def test_failing_study_is_reported_and_the_rest_runs(tmp_path):
 def test_written_files_have_the_users_mode(run):
     import stat
 
-    from hybrid_opt.cache import user_mode
+    from hybrid_opt.runtime.cache import user_mode
 
     _, out, _ = run
     for p in [*out.glob("*.png"), out / "index.html", out / "report.md"]:

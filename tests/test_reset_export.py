@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 
 from hybrid_opt.cli import main
-from hybrid_opt.codegen import find_compiler
-from hybrid_opt.design import DesignError, ExportError, moore_penrose_gain
+from hybrid_opt.design import DesignError, moore_penrose_gain
 from hybrid_opt.design.measured_reset import (
     constant_kpa,
     desired_response,
@@ -18,12 +17,14 @@ from hybrid_opt.design.measured_reset import (
     period_response,
     reset_kernels,
 )
-from hybrid_opt.design.reset_export import (
+from hybrid_opt.export.design_reset import (
     export_design_c,
     export_points_c,
     measured_reset_gain,
     reset_of,
 )
+from hybrid_opt.export.reset_c import ExportError
+from hybrid_opt.runtime.codegen import find_compiler
 
 needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 

@@ -1,4 +1,5 @@
-"""The compiled spectral-radius kernel (hybrid_opt.rho_kernel) against numpy/scipy eigvals."""
+"""The compiled spectral-radius kernel (hybrid_opt.numerics.rho_kernel) against numpy/scipy
+eigvals."""
 
 import hashlib
 import json
@@ -8,9 +9,9 @@ import numpy as np
 import pytest
 import scipy.linalg as sl
 
-from hybrid_opt import rho_kernel
-from hybrid_opt.codegen import NoCompilerWarning, find_compiler
-from hybrid_opt.rho_kernel import reset_kernel, spectral_radius, spectral_radius_kernel
+from hybrid_opt.numerics import rho_kernel
+from hybrid_opt.numerics.rho_kernel import reset_kernel, spectral_radius, spectral_radius_kernel
+from hybrid_opt.runtime.codegen import NoCompilerWarning, find_compiler
 
 needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 
@@ -133,7 +134,7 @@ def test_stack_shapes_and_size_one(cache):
 @needs_cc
 def test_cache_entry_is_checked(cache):
     """The library is loaded only if its sidecar records its hash; else it is rebuilt."""
-    from hybrid_opt.cache import atomic_write_bytes, cache_dir
+    from hybrid_opt.runtime.cache import atomic_write_bytes, cache_dir
 
     assert rho_kernel.kernel() is not None
     libs = sorted(cache_dir("kernels").glob("rho_kernel-*.so"))
@@ -184,8 +185,8 @@ def test_failing_compiler_falls_back(monkeypatch, tmp_path):
 @needs_cc
 def test_period_map_rho_against_scipy(cache):
     """rho of A_dis at N = 7 through the grid path (kernel) against two scipy expm + eigvals."""
-    from hybrid_opt.matrix_models import ke_family
-    from hybrid_opt.matrix_rho import rho_grid
+    from hybrid_opt.continuous.ndof_rho import rho_grid
+    from hybrid_opt.models.ndof.resolve import ke_family
 
     rng = np.random.default_rng(12)
     N = 7

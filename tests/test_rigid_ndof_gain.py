@@ -1,5 +1,5 @@
 """Moore-Penrose ``K_h`` of ``rigid-ndof-linear`` with ``edot_d`` freed
-(:mod:`hybrid_opt.design.rigid_ndof`, issue 12 item 1), against this suite's own laws.
+(:mod:`hybrid_opt.design.arms.rigid`, issue 12 item 1), against this suite's own laws.
 
 * the freed reset keeps the torque (4.5) continuous for every ``edot_d`` (4.21) and its
   rate only at the thesis's value (4.22): checked on ``tests/laws.py``'s implementation;
@@ -20,8 +20,8 @@ import scipy.integrate
 
 from hybrid_opt.cli import main
 from hybrid_opt.design import DesignError
-from hybrid_opt.design.rigid_ndof import rigid_ndof_gain
-from hybrid_opt.matrix_models import matrix_model
+from hybrid_opt.design.arms.rigid import rigid_ndof_gain
+from hybrid_opt.models.ndof.resolve import matrix_model
 
 DOF, DELTA, N_ADM = 3, 0.05, 0.6
 

@@ -1,4 +1,4 @@
-"""The URDF front end (:mod:`hybrid_opt.robots`, issue 12 item 2): the arm's own SX
+"""The URDF front end (:mod:`hybrid_opt.models.robots`, issue 12 item 2): the arm's own SX
 dynamics against pinocchio's algorithms, ``k_e = J^T K J`` against finite differences of
 the forward kinematics, the CLI's model parameters against pinocchio called directly, the
 cancellation of the URDF arm's M(q), C, g from the error dynamics (4.45), and bad input.
@@ -16,7 +16,7 @@ pin = pytest.importorskip("pinocchio")
 from urdf_chain import write_urdf  # noqa: E402
 
 from hybrid_opt.cli import main  # noqa: E402
-from hybrid_opt.robots import (  # noqa: E402
+from hybrid_opt.models.robots import (  # noqa: E402
     PANDA_Q,
     RobotInputError,
     arm_parameters,

@@ -6,7 +6,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from hybrid_opt.analysis.stability import boundary
 from hybrid_opt.cli import main
+from hybrid_opt.continuous.period_map import period_function
 from hybrid_opt.design import (
     DesignError,
     RobustSolveError,
@@ -16,8 +18,6 @@ from hybrid_opt.design import (
 )
 from hybrid_opt.design.context import context
 from hybrid_opt.design.robust import RobustModel as _Model
-from hybrid_opt.monodromy import period_function
-from hybrid_opt.stability import boundary
 
 PD = dict(preset="3.26", delta=0.05)
 
@@ -141,7 +141,7 @@ def delta_free():
 
 @pytest.mark.slow
 def test_range_delta_free_confirmed_by_stability_map(delta_free):
-    from hybrid_opt.stability import stability_map
+    from hybrid_opt.analysis.stability import stability_map
 
     kw = FREE
     fixed = robust_range("rigid-1dof", executor="serial", **kw)

@@ -1,10 +1,10 @@
 """Scenarios (issue 13 item 4): the sampled loop on a stiffness profile with gains chosen
-per period (:mod:`hybrid_opt.simulate.scenario`), the scheduled hybrid with online
-estimation against fixed gains (:mod:`hybrid_opt.design.scenario`), and the CLI.
+per period (:mod:`hybrid_opt.adaptive.runner`), the scheduled hybrid with online
+estimation against fixed gains (:mod:`hybrid_opt.adaptive.compare`), and the CLI.
 
 The schedules are literal tables (the cells of ``design rigid-1dof-pd --method schedule
 --ke-range 0:10000 --cells 4 --delta 0.05`` without / with ``--sample-time 0.001 --delay
-0.001``, then :func:`hybrid_opt.design.schedule_tune.tune_schedule` with noise 0.1 N), so no
+0.001``, then :func:`hybrid_opt.adaptive.tune.tune_schedule` with noise 0.1 N), so no
 test designs one."""
 
 from __future__ import annotations
@@ -14,12 +14,12 @@ import json
 import numpy as np
 import pytest
 
+from hybrid_opt.adaptive.compare import compare_scenario, default_profiles, make_estimator
+from hybrid_opt.adaptive.profile import parse_profile
+from hybrid_opt.adaptive.runner import SUBSTEPS, FixedGains, scenario_params, scenario_run
+from hybrid_opt.adaptive.schedule import schedule_from_dict
 from hybrid_opt.cli import main
-from hybrid_opt.design.scenario import compare_scenario, default_profiles, make_estimator
-from hybrid_opt.design.schedule import schedule_from_dict
-from hybrid_opt.profile import parse_profile
 from hybrid_opt.simulate import simulate
-from hybrid_opt.simulate.scenario import SUBSTEPS, FixedGains, scenario_params, scenario_run
 
 MODEL = "rigid-1dof-pd"
 PARAMS = {"m": 1.0, "m_hat": 1.0, "M_theta": 1.0, "D_theta": 14.0, "K_theta": 100.0,
@@ -243,7 +243,7 @@ def test_tuner_keeps_impedance_where_every_hybrid_fails_with_a_mass_error():
     """One stiff cell [3343, 5e4] N/m, 2 ms delay, m_hat 20 % off: the cell's hybrid gain
     (n = 0.2) is unstable at 5e4 N/m with m_hat = 0.8 m, impedance control (n = 0, always a
     candidate of the tuner) is stable at both cell ends and all three masses, so it wins."""
-    from hybrid_opt.design.schedule_tune import tune_schedule
+    from hybrid_opt.adaptive.tune import tune_schedule
 
     d = table([(0.2, [0.056046, 1.0022])], delay=0.002, sample_time=0.001)
     d["cells"][0].update(ke_lo=3343.0, ke_hi=5e4)

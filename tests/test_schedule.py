@@ -1,4 +1,4 @@
-"""Gain schedule over k_e (hybrid_opt.design.schedule): the applied maps, the JSON table and
+"""Gain schedule over k_e (hybrid_opt.adaptive.schedule): the applied maps, the JSON table and
 its bad files, the certificate verified independently, a perturbed schedule refused."""
 
 from __future__ import annotations
@@ -10,10 +10,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from hybrid_opt import lifted
-from hybrid_opt.design.gamma import tracking_error
-from hybrid_opt.design.moore_penrose import moore_penrose_gain
-from hybrid_opt.design.schedule import (
+from hybrid_opt.adaptive.schedule import (
     GainSelector,
     ScheduleError,
     applied_maps,
@@ -26,6 +23,9 @@ from hybrid_opt.design.schedule import (
     schedule_maps,
     tracking,
 )
+from hybrid_opt.design.gamma import tracking_error
+from hybrid_opt.design.moore_penrose import moore_penrose_gain
+from hybrid_opt.digital import lifted
 
 MODEL, PRESET, DELTA = "rigid-1dof-pd", "3.26", 0.05
 

@@ -7,8 +7,8 @@ import json
 
 import numpy as np
 
+from hybrid_opt.adaptive.schedule import load_schedule
 from hybrid_opt.cli import main
-from hybrid_opt.design.schedule import load_schedule
 
 
 def run(capsys, *argv):
@@ -31,7 +31,7 @@ def test_schedule_json_and_certificate_line(capsys, tmp_path):
     assert d["certified"] is True and d["dwell_periods"] is None and len(d["cells"]) == 3
     assert s.cells[0].n == 0.2
     # the certificate in the file checks by eigenvalues
-    from hybrid_opt.design.schedule import schedule_maps
+    from hybrid_opt.adaptive.schedule import schedule_maps
 
     P = np.array(d["certificate"]["P"])
     cells, nbs = schedule_maps(s)

@@ -7,9 +7,9 @@ import warnings
 import numpy as np
 import pytest
 
-from hybrid_opt import codegen
-from hybrid_opt.codegen import NoCompilerWarning, find_compiler
 from hybrid_opt.digital.steps import ideal_step, sampled_step
+from hybrid_opt.runtime import codegen
+from hybrid_opt.runtime.codegen import NoCompilerWarning, find_compiler
 from hybrid_opt.simulate import kernels, simulate
 from hybrid_opt.simulate import run as run_mod
 
@@ -175,7 +175,7 @@ def cc_env(monkeypatch, tmp_path):
     kernels.clear()
 
 
-@pytest.mark.filterwarnings("ignore::hybrid_opt.codegen.NoCompilerWarning")
+@pytest.mark.filterwarnings("ignore::hybrid_opt.runtime.codegen.NoCompilerWarning")
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_vm_results_match_the_pre_cache_implementation(vm_env, name):
     model, kw = CASES[name]
@@ -208,7 +208,7 @@ def test_compiled_results_match_and_load_from_the_disk_cache(cc_env):
         assert codegen.build_count() == built
 
 
-@pytest.mark.filterwarnings("ignore::hybrid_opt.codegen.NoCompilerWarning")
+@pytest.mark.filterwarnings("ignore::hybrid_opt.runtime.codegen.NoCompilerWarning")
 def test_chunked_kernel_equals_one_mapaccum_over_the_run(vm_env):
     steps = 2 * kernels.CHUNK + 37
     step = sampled_step("rigid-1dof", 1e-3, 2, "dp5", 2, False)
@@ -234,7 +234,7 @@ def test_chunked_kernel_equals_one_mapaccum_over_the_run(vm_env):
     assert np.array_equal(Xi.T, np.array(Xir))
 
 
-@pytest.mark.filterwarnings("ignore::hybrid_opt.codegen.NoCompilerWarning")
+@pytest.mark.filterwarnings("ignore::hybrid_opt.runtime.codegen.NoCompilerWarning")
 def test_kernels_are_reused_across_parameter_values_and_durations(vm_env):
     kw = dict(controller="hybrid", n=0.5, delta=0.05, preset="3.26", delay=0.002)
     kernels.clear()
@@ -251,7 +251,7 @@ def test_kernels_are_reused_across_parameter_values_and_durations(vm_env):
     assert kernels._accumulator.cache_info().misses == built + 1
 
 
-@pytest.mark.filterwarnings("ignore::hybrid_opt.codegen.NoCompilerWarning")
+@pytest.mark.filterwarnings("ignore::hybrid_opt.runtime.codegen.NoCompilerWarning")
 def test_ideal_run_only_for_the_metrics_and_memoised(vm_env):
     kw = dict(controller="hybrid", k_e=100.0, duration=0.3, preset="3.26", m_hat=0.8)
     run_mod.clear_memos()
@@ -265,7 +265,7 @@ def test_ideal_run_only_for_the_metrics_and_memoised(vm_env):
     assert set(full.metrics) >= {"steady_state_error", "rms_vs_ideal"}
 
 
-@pytest.mark.filterwarnings("ignore::hybrid_opt.codegen.NoCompilerWarning")
+@pytest.mark.filterwarnings("ignore::hybrid_opt.runtime.codegen.NoCompilerWarning")
 def test_ideal_result_does_not_alias_the_memo(vm_env):
     kw = dict(controller="ideal", k_e=100.0, duration=0.2, preset="2.34")
     first = simulate("rigid-1dof", **kw)

@@ -16,9 +16,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-pytest.importorskip("hybrid_opt.matrix_models")
+pytest.importorskip("hybrid_opt.models.ndof.resolve")
 
-from hybrid_opt.design.flexible_ndof import flexible_ndof_gain  # noqa: E402
+from hybrid_opt.design.arms.flexible import flexible_ndof_gain  # noqa: E402
 from hybrid_opt.simulate.arms import TwoLinkArm, pinocchio_arm  # noqa: E402
 from hybrid_opt.simulate.flexible_ndof import (  # noqa: E402
     FlexibleSimulationError,

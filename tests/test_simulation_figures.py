@@ -6,7 +6,7 @@ import math
 import pytest
 
 import hybrid_opt
-from hybrid_opt.figures.simulation_figures import CAPTIONS, FIGURES
+from hybrid_opt.figures.simulation import CAPTIONS, FIGURES
 
 NUMBERS = ["2.5", "2.6", "2.7", "2.8", "2.9", "2.10", "2.11", "2.12", "3.4", "3.5",
            "5.3", "5.4", "5.5", "5.6", "5.7", "5.8"]

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from hybrid_opt.stability import boundary, max_real_part, spectral_radius, stability_map
+from hybrid_opt.analysis.stability import boundary, max_real_part, spectral_radius, stability_map
 
 pytestmark = [pytest.mark.usefixtures("vm_env"),
               pytest.mark.filterwarnings("ignore::RuntimeWarning")]

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from hybrid_opt import spectral_radius
-from hybrid_opt.figures import stability_figures as sf
+from hybrid_opt.figures import stability as sf
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

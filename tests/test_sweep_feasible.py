@@ -59,7 +59,7 @@ def test_output_size_estimate_and_refusal(capsys):
 
 
 def test_gamma_export_skips_the_infeasible_point(sweep, tmp_path):
-    from hybrid_opt.design.reset_export import export_points_c, gamma_gains
+    from hybrid_opt.export.design_reset import export_points_c, gamma_gains
 
     gains = gamma_gains(sweep, preset="5.58")
     assert [(g.n, g.k_e) for g in gains] == [(0.5, 100.0), (0.5, 1000.0)]
@@ -149,7 +149,7 @@ def test_certificate_map_overflowing_n_is_a_row():
 
 
 def test_rho_of_an_overflowing_map_is_inf():
-    from hybrid_opt._evaluator import rho_from_vec
+    from hybrid_opt.continuous.kernels import rho_from_vec
 
     rng = np.random.default_rng(3)
     mats = rng.normal(size=(3, 4, 4))

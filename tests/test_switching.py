@@ -1,4 +1,4 @@
-"""Switched one-period maps (hybrid_opt.design.switching): common certificate, dwell time,
+"""Switched one-period maps (hybrid_opt.adaptive.switching): common certificate, dwell time,
 brute-force verification, the estimator's error, bad input."""
 
 from __future__ import annotations
@@ -6,8 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hybrid_opt.design.context import DesignError
-from hybrid_opt.design.switching import (
+from hybrid_opt.adaptive.switching import (
     cell_certificates,
     certify_switching,
     common_certificate,
@@ -17,6 +16,7 @@ from hybrid_opt.design.switching import (
     rerated_dwell,
     verify_dwell,
 )
+from hybrid_opt.design.context import DesignError
 
 # two Jordan-like maps, each with spectral radius 0.6, whose alternation diverges:
 # rho(A1 A2) = 1.64, so no common quadratic (or any) Lyapunov function exists

@@ -38,7 +38,7 @@ def test_seed_copies_missing_entries_and_never_writes_the_source(tmp_path):
 
 
 def test_session_cache_is_not_the_users(_test_cache):
-    from hybrid_opt.cache import cache_root
+    from hybrid_opt.runtime.cache import cache_root
 
     if _test_cache is not None:  # HYBRID_OPT_TEST_CACHE=user opts out
         assert cache_root() == _test_cache == type(_test_cache)(os.environ["HYBRID_OPT_CACHE"])

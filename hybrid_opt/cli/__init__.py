@@ -8,6 +8,8 @@ One module per command (``models``, ``derive``, ``check``, ``simulate``, ``stabi
 with ``boundary``, ``margins``, ``design`` with one module per method, ``reproduce``);
 each parses its options, calls the public API and prints.  No module outside this
 package imports it.
+
+May import: everything.
 """
 
 from __future__ import annotations

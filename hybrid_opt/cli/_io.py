@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hybrid_opt.cache import atomic_write_text
+from hybrid_opt.runtime.cache import atomic_write_text
 
 __all__ = ["emit_text", "write_plot", "jsonable", "plain_number", "print_exported"]
 
@@ -41,11 +41,11 @@ def jsonable(v):
 
 
 def write_plot(args, name: str, *data) -> None:
-    """``--plot F``: draw ``hybrid_opt.figures.design_figures.<name>(*data)`` and write it
+    """``--plot F``: draw ``hybrid_opt.figures.designs.<name>(*data)`` and write it
     atomically (after the computation)."""
     if getattr(args, "plot", None) is None:
         return
-    from hybrid_opt.figures import design_figures
+    from hybrid_opt.figures import designs as design_figures
 
     design_figures.save_figure(getattr(design_figures, name)(*data), args.plot)
 

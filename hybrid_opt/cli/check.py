@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from hybrid_opt.ledger import cached_ledger
+from hybrid_opt.report.ledger import cached_ledger
 from symbolic.errata import counts
 from symbolic.models import check_model_id
 

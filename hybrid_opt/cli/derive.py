@@ -67,7 +67,7 @@ def cmd_derive(args) -> None:
         print(_symbolic_output(args.model, dof, args.format))
         return
     if args.model in NDOF:  # the matrix route: numeric linear algebra on the laws, N <= 12
-        from hybrid_opt.matrix_models import matrix_model
+        from hybrid_opt.models.ndof.resolve import matrix_model
 
         derived = matrix_model(args.model, dof=dof, preset=args.preset, overrides=overrides)
         values, mats = derived.values, derived.matrices

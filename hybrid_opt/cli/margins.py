@@ -1,5 +1,5 @@
 """The ``margins`` sub-command: critical delay, critical gain and largest sample time of the
-digital loop per (n, k_e) (:mod:`hybrid_opt.margins`).
+digital loop per (n, k_e) (:mod:`hybrid_opt.analysis.margins`).
 
 Everything is validated before any computation; the JSON is written once, at the end.
 """
@@ -11,10 +11,10 @@ import math
 
 import numpy as np
 
+from hybrid_opt.analysis.margins import DELAY_CAP, KP_RANGE, margins
 from hybrid_opt.cli._args import SpecError, check_outputs, parse_range, parse_set, parse_spec
 from hybrid_opt.cli._io import emit_text
-from hybrid_opt.lifted import check_size, delay_samples, sampled_loop, schedule
-from hybrid_opt.margins import DELAY_CAP, KP_RANGE, margins
+from hybrid_opt.digital.lifted import check_size, delay_samples, sampled_loop, schedule
 from symbolic.errors import HybridOptError
 
 #: most (n, k_e) points of one run (about a second each)

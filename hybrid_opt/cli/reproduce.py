@@ -23,7 +23,7 @@ def add_parser(sub) -> None:
 
 def cmd_reproduce(args) -> None:
     """``hybrid-opt reproduce``: write the report; notes for figures that did not draw."""
-    from hybrid_opt.report import ReproduceError, reproduce
+    from hybrid_opt.report.build import ReproduceError, reproduce
 
     data = reproduce(args.figure, args.out, fast=args.fast,
                      progress=False if args.quiet else None)

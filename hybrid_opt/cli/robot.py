@@ -1,6 +1,6 @@
 """The arm options shared by the commands that take an N-DOF model (derive, stability,
 boundary, design, simulate): ``--urdf FILE`` or ``--robot panda``, ``--q``, ``--ee``,
-``--ke-cartesian``. The model parameters come from :func:`hybrid_opt.robots.arm_parameters`.
+``--ke-cartesian``. The model parameters come from :func:`hybrid_opt.models.robots.arm_parameters`.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import argparse
 import numpy as np
 
 from hybrid_opt.cli._args import check_dof_option, parse_set
-from hybrid_opt.robots import (
+from hybrid_opt.models.robots import (
     ARM_MODELS,
     FLEXIBLE_JOINT_STIFFNESS,
     PANDA_EE,

@@ -1,6 +1,6 @@
 """``hybrid-opt simulate MODEL --controller scheduled --schedule S.json --profile P``: the
 scheduled hybrid with online stiffness estimation on a stiffness profile
-(:mod:`hybrid_opt.design.scenario`), optionally side by side with impedance, admittance and
+(:mod:`hybrid_opt.adaptive.compare`), optionally side by side with impedance, admittance and
 every fixed-n hybrid of the schedule (``--compare``)."""
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ def wants_scenario(args) -> bool:
 
 def read_profile(text: str):
     """``--profile``: inline JSON (starting with ``[`` or ``{``) or a file."""
-    from hybrid_opt.profile import load_profile, parse_profile
+    from hybrid_opt.adaptive.profile import load_profile, parse_profile
 
     if text.lstrip().startswith(("[", "{")):
         return parse_profile(text)
@@ -62,8 +62,8 @@ def _finite(v):
 
 def cmd_scenario(args) -> None:
     """Run the scenario and print the metrics table (or ``--json``)."""
-    from hybrid_opt.design.scenario import SURFACE, compare_scenario, summary_lines
-    from hybrid_opt.design.schedule import load_schedule
+    from hybrid_opt.adaptive.compare import SURFACE, compare_scenario, summary_lines
+    from hybrid_opt.adaptive.schedule import load_schedule
 
     if args.controller != "scheduled":
         raise UsageError("--schedule/--profile run the scheduled controller: use "
@@ -80,7 +80,7 @@ def cmd_scenario(args) -> None:
         raise UsageError(f"--controller scheduled samples at every step: --sample-time "
                          f"{args.sample_time:g} must equal --dt {args.dt:g}")
     profile = read_profile(args.profile)
-    from hybrid_opt.estimate import RLSEstimator
+    from hybrid_opt.adaptive.estimator import RLSEstimator
 
     RLSEstimator(forgetting=args.forgetting)  # the forgetting factor, before any run
     schedule = load_schedule(args.schedule, model=None)

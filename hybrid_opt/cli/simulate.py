@@ -6,11 +6,11 @@ import sys
 
 import numpy as np
 
-from hybrid_opt.cache import atomic_write_text
 from hybrid_opt.cli import scenario
 from hybrid_opt.cli._args import UsageError, check_outputs, number_or_list, numbers, parse_set
 from hybrid_opt.cli._io import emit_text
 from hybrid_opt.cli.robot import add_robot_arguments, merge, robot_setup
+from hybrid_opt.runtime.cache import atomic_write_text
 from symbolic.models import FLEXIBLE_NDOF, NDOF, check_model_id
 
 __all__ = ["add_parser", "cmd_simulate"]

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from hybrid_opt.cache import atomic_write_text
+from hybrid_opt.analysis.stability import analyse_point, boundary, spectral_radius, stability_map
 from hybrid_opt.cli._args import (
     SpecError,
     check_delta,
@@ -24,11 +24,11 @@ from hybrid_opt.cli._args import (
 )
 from hybrid_opt.cli._io import emit_text
 from hybrid_opt.cli.robot import add_robot_arguments, arm_params
-from hybrid_opt.lifted import check_size, memory_limit, sampled_stability_map, schedule
-from hybrid_opt.lifted import sampled_loop as lifted_loop
-from hybrid_opt.loop import Loop, loop
-from hybrid_opt.monodromy import validate_inputs
-from hybrid_opt.stability import analyse_point, boundary, spectral_radius, stability_map
+from hybrid_opt.digital.lifted import check_size, memory_limit, sampled_stability_map, schedule
+from hybrid_opt.digital.lifted import sampled_loop as lifted_loop
+from hybrid_opt.models.inputs import validate_inputs
+from hybrid_opt.models.loop import Loop, loop
+from hybrid_opt.runtime.cache import atomic_write_text
 from symbolic.errors import HybridOptError
 
 __all__ = ["add_parsers", "cmd_stability", "cmd_boundary"]
@@ -151,7 +151,8 @@ def cmd_stability(args) -> None:
 
 
 def _cmd_stability_sampled(args, ns, kes, no_ke, sampled) -> None:
-    """``stability --sample-time``: rho(Phi) of the digital loop (:mod:`hybrid_opt.lifted`)."""
+    """``stability --sample-time``: rho(Phi) of the digital loop
+    (:mod:`hybrid_opt.digital.lifted`)."""
     params = arm_params(args)
     lp = lifted_loop(args.model, args.preset, **params)
     if no_ke and lp.ke_index is not None:

@@ -16,15 +16,17 @@
 * :func:`reset_kernels`, :func:`discrete_weights`, :func:`constant_kpa` - the measured-force
   reset ``u_p`` (3.99)-(3.101), (5.151)-(5.154) and its constant-force limit (6.20);
 * :func:`optimal_kpa` - ``K_pa`` of (6.20) minimising soft/hard contact tracking in simulation;
-* :func:`design_schedule` - the design tabulated over ``k_e`` cells for an online estimate,
-  with a common certificate or a dwell time of the scheduled loop;
-* :func:`export_reset_c` - the online reset ``u_h + u_p`` as standalone C (CasADi codegen).
+
+The gain schedule over ``k_e`` lives in :mod:`hybrid_opt.adaptive`, the C exports of these
+designs in :mod:`hybrid_opt.export`, and the designs on the digital loop's lifted map in
+:mod:`hybrid_opt.design.digital`.
+
+May import: everything up to :mod:`hybrid_opt.simulate`.
 """
 
 from hybrid_opt.design.bounded import BoundedGain, bounded_gain
 from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.eigen_match import EigenMatchError, EigenMatchGain, eigen_match_gain
-from hybrid_opt.design.export_c import ExportError, export_reset_c
 from hybrid_opt.design.gamma import GammaSolveError, OptimalGamma, optimal_gamma
 from hybrid_opt.design.kpa import KpaDesign, KpaSolveError, optimal_kpa
 from hybrid_opt.design.lyapunov import lyapunov_certificate, verify_certificate
@@ -49,7 +51,6 @@ from hybrid_opt.design.robust import (
     robust_minimax,
     robust_range,
 )
-from hybrid_opt.design.schedule import GainSchedule, design_schedule, load_schedule
 
 __all__ = ["DesignError", "EigenMatchError", "EigenMatchGain", "MoorePenroseGain",
            "UnboundedGainError", "eigen_match_gain", "moore_penrose_gain", "switch_gain",
@@ -57,6 +58,5 @@ __all__ = ["DesignError", "EigenMatchError", "EigenMatchGain", "MoorePenroseGain
            "lyapunov_certificate", "verify_certificate", "MonteCarloResult",
            "montecarlo_robustness", "ResetKernels", "reset_kernels", "discrete_weights",
            "constant_kpa", "u_p_continuous", "KpaDesign", "KpaSolveError", "optimal_kpa",
-           "ExportError", "export_reset_c", "RobustRange", "RobustMinimax", "RobustSolveError",
-           "robust_range", "robust_minimax", "GainSchedule", "design_schedule",
-           "load_schedule"]
+           "RobustRange", "RobustMinimax", "RobustSolveError",
+           "robust_range", "robust_minimax"]

@@ -45,7 +45,7 @@ import numpy as np
 from hybrid_opt.design.conic import solve_first
 from hybrid_opt.design.context import DesignError, context, point_matrices, resolve_desired
 from hybrid_opt.design.moore_penrose import moore_penrose_gain
-from hybrid_opt.jsonable import float_list
+from hybrid_opt.runtime.jsonable import float_list
 
 __all__ = ["BoundedGain", "bounded_gain", "solve_bounded_ls"]
 

@@ -1,5 +1,5 @@
 """Where a common Lyapunov certificate holds: :func:`certificate_map` (drawn by
-:func:`hybrid_opt.figures.design_figures.certificate_figure`).
+:func:`hybrid_opt.figures.designs.certificate_figure`).
 
 :func:`certificate_map` computes, per admittance fraction ``n``, the largest ``k`` in
 ``[lo, hi]`` such that one common quadratic ``V = X^T P X`` (Theorem 2, (3.4)-(3.18), SDP of
@@ -7,7 +7,7 @@
 ``k_e in [0, k]`` - stability even under arbitrary switching of ``k_e`` - by bisection in
 ``log k`` (certifying ``[0, k]`` gets harder as ``k`` grows: the constraint set grows), and
 the spectral radius ``rho`` on the ``n x k_e`` grid (Theorem 2 per fixed ``k_e``).  The
-``n`` values run through :func:`hybrid_opt.executor.run_map`.
+``n`` values run through :func:`hybrid_opt.runtime.executor.run_map`.
 """
 
 from __future__ import annotations
@@ -20,8 +20,8 @@ from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.infeasible import finite_or_none, guarded, infeasible_row, require_feasible
 from hybrid_opt.design.lyapunov import PeriodMaps, lyapunov_certificate
 from hybrid_opt.design.robust import first_crossing
-from hybrid_opt.executor import run_map
-from hybrid_opt.monodromy import validate_inputs
+from hybrid_opt.models.inputs import validate_inputs
+from hybrid_opt.runtime.executor import run_map
 
 __all__ = ["CertificateMap", "certificate_map"]
 
@@ -115,7 +115,7 @@ def certificate_map(model, *, delta: float, n, ke_range=(10.0, 1e6), preset: str
     ke_points, steps, ke_count : int
         SDP grid per certificate (verified 10x finer), bisection steps, ``rho`` grid size.
     executor, scheduler, workers
-        :func:`hybrid_opt.executor.run_map` (one task per ``n``).
+        :func:`hybrid_opt.runtime.executor.run_map` (one task per ``n``).
 
     Returns
     -------

@@ -5,7 +5,8 @@ The one-period map of the switched loop with a free reset input ``edot_d`` is (3
 
     X_i(t_k + delta) = A_dis X_i(t_k) + B_dis edot_d
 
-with ``A_dis``, ``B_dis`` from :func:`hybrid_opt.monodromy.period_function`.  The desired
+with ``A_dis``, ``B_dis`` from :func:`hybrid_opt.continuous.period_map.period_function`.  The
+desired
 one-period map ``A_d`` is
 
 * ``rigid-1dof-pd``: ``A_d = expm(A_des delta)`` with ``A_des`` of (3.51), (3.53);
@@ -24,10 +25,11 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 
-from hybrid_opt.bridge import ModelFunction
-from hybrid_opt.expm import expm
-from hybrid_opt.loop import Loop, loop, model_id_of
-from hybrid_opt.monodromy import period_function, validate_inputs
+from hybrid_opt.continuous.period_map import period_function
+from hybrid_opt.models.bridge import ModelFunction
+from hybrid_opt.models.inputs import validate_inputs
+from hybrid_opt.models.loop import Loop, loop, model_id_of
+from hybrid_opt.numerics.expm import expm
 from symbolic.errors import HybridOptError
 
 __all__ = ["DesignError", "SUPPORTED", "DESIRED_CHOICES", "Context", "context",
@@ -46,7 +48,8 @@ SUPPORTED: dict[str, tuple[str, tuple[str, ...]]] = {
 DESIRED_CHOICES = ("passive", "rigid", "combined")
 
 
-#: the resolved model of a design (:class:`hybrid_opt.loop.Loop`; its ``p(k_e)`` sets ``k_e``)
+#: the resolved model of a design (:class:`hybrid_opt.models.loop.Loop`; its ``p(k_e)`` sets
+# ``k_e``)
 Context = Loop
 
 
@@ -60,7 +63,7 @@ NO_RESET_INPUT = {
 #: the design methods that apply to each of them
 NO_GAIN_METHODS = {
     "rigid-ndof-linear": "moore-penrose (frees edot_d, keeping (4.21): "
-                         "hybrid_opt.design.rigid_ndof) or lyapunov (gain none)",
+                         "hybrid_opt.design.arms.rigid) or lyapunov (gain none)",
     "rigid-ndof-nonlinear": "lyapunov (gain none)",
 }
 
@@ -86,7 +89,7 @@ def _model_id(model) -> str:
 def context(model, preset: str | None, params: dict) -> Loop:
     """Resolve ``model`` at ``preset`` and ``params`` (``k_e``, ``n``, ``delta`` excluded).
 
-    ``model`` may be a :class:`hybrid_opt.loop.Loop` already (then ``preset`` and
+    ``model`` may be a :class:`hybrid_opt.models.loop.Loop` already (then ``preset`` and
     ``params`` must be empty).
     """
     model_id = _model_id(model)

@@ -30,7 +30,7 @@ import numpy as np
 import scipy.optimize
 
 from hybrid_opt.design.context import DesignError, context, point_matrices, resolve_desired
-from hybrid_opt.jsonable import float_list
+from hybrid_opt.runtime.jsonable import float_list
 
 __all__ = ["EigenMatchGain", "EigenMatchError", "eigen_match_gain", "ackermann",
            "faddeev_leverrier", "nlp_match"]
@@ -115,8 +115,8 @@ class EigenMatchGain:
     def to_statespace(self, closed: bool = False):
         """The one-period map as a discrete ``control.StateSpace``, ``dt = delta``: open
         (``A_dis``, input ``B_dis``) or ``closed`` (``A_closed``, no input)
-        (:func:`hybrid_opt.interop.to_statespace`; needs python-control)."""
-        from hybrid_opt.interop import to_statespace
+        (:func:`hybrid_opt.models.interop.to_statespace`; needs python-control)."""
+        from hybrid_opt.models.interop import to_statespace
 
         return to_statespace(self, closed=closed)
 

@@ -69,8 +69,8 @@ from hybrid_opt.design.nlp import (
     solve_checked,
     tracking_error,
 )
-from hybrid_opt.executor import run_map
-from hybrid_opt.monodromy import validate_inputs
+from hybrid_opt.models.inputs import validate_inputs
+from hybrid_opt.runtime.executor import run_map
 
 __all__ = ["GammaSolveError", "OptimalGamma", "GammaProblem", "gamma_problem",
            "optimal_gamma", "optimise_gamma", "gamma_inputs", "fit_gamma", "fit_law",
@@ -100,7 +100,7 @@ class GammaProblem:
 
     ``A0[i] + gamma * dA[i]`` is the closed map at ``k_e[i]``; ``K2[i] + gamma * dK[i]`` the
     gain.  ``fixed`` is True at ``n = 0`` (only ``gamma = 1`` is defined).  ``loop``: for a
-    larger one-period map (the digital loop's ``Phi``, :mod:`hybrid_opt.design.digital_gamma`)
+    larger one-period map (the digital loop's ``Phi``, :mod:`hybrid_opt.design.digital.gamma`)
     one ``(x0, C)`` per ``k_e``: the initial loop states (columns) and the rows ``C`` that
     read ``(e, edot)`` off the loop state; empty: ``x0`` and ``C = [I 0]``.
     """
@@ -359,7 +359,7 @@ def optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=DEFAULT_N
     ipopt : dict, optional
         IPOPT options (e.g. ``{"max_iter": 0}``).
     executor, scheduler, workers
-        Where the per-``n`` NLPs run (:func:`hybrid_opt.executor.run_map`; default a
+        Where the per-``n`` NLPs run (:func:`hybrid_opt.runtime.executor.run_map`; default a
         process pool - IPOPT is not safe in threads; one ``n`` runs in this process).
         The result does not depend on them.
     **params
@@ -371,7 +371,7 @@ def optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=DEFAULT_N
         At no ``n`` of the sweep a feasible ``gamma`` exists or IPOPT succeeded (an
         infeasible point among feasible ones is a row with ``feasible`` false and its
         ``reason``).
-    DesignError, hybrid_opt.monodromy.StabilityInputError
+    DesignError, hybrid_opt.continuous.period_map.StabilityInputError
         Invalid inputs.
     """
     ctx, ns, kes = gamma_inputs(model, preset, params, delta, n, k_e)

@@ -45,7 +45,6 @@ import math
 import warnings
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 
 import numpy as np
 import scipy.linalg
@@ -63,7 +62,7 @@ from hybrid_opt.design.measured_reset import (
 from hybrid_opt.design.moore_penrose import to_switch_gain
 
 __all__ = ["THESIS_KPA", "KpaSolveError", "KpaDesign", "KpaObjective", "optimal_kpa",
-           "linear_rho", "switch_kh", "to_json", "export_kpa_reset", "refine_scan",
+           "linear_rho", "linear_matrices", "switch_kh", "to_json", "refine_scan",
            "LINEAR_MODEL", "DEFAULT_BOUNDS", "DEFAULT_ENVIRONMENTS"]
 
 #: hand-picked values of the K_pa sweeps, Figs 6.5, 6.7, 6.12, 6.14 (n = 1, delta = 25 ms)
@@ -113,7 +112,7 @@ class KpaDesign:
     K_switch: list = field(default_factory=list)
 
 
-def _linear_matrices(desired: str, gamma: float | None, n: float, delta: float,
+def linear_matrices(desired: str, gamma: float | None, n: float, delta: float,
                      preset: str, params: dict) -> tuple[ResetKernels, np.ndarray]:
     kern = reset_kernels(LINEAR_MODEL, delta=delta, n=n, desired=desired,
                          gamma=gamma if desired == "combined" else None, preset=preset,
@@ -290,7 +289,7 @@ def optimal_kpa(*, desired: str = "passive", gamma: float | None = None, n: floa
         raise DesignError(f"duration must be a finite number > 0, got {duration!r}")
     if not isinstance(scan_points, int) or scan_points < 3:
         raise DesignError("scan_points must be an integer >= 3")
-    kern, K_h = _linear_matrices(desired, gamma, n, delta, preset, params)
+    kern, K_h = linear_matrices(desired, gamma, n, delta, preset, params)
     obj = KpaObjective(n=n, delta=delta, environments=environments,
                        K_h=switch_kh(kern, K_h), duration=duration, preset=preset,
                        overrides=params)
@@ -342,46 +341,3 @@ def to_json(r: KpaDesign) -> dict:
     d["objective_definition"] = ("sqrt(mean over environments of (RMS(q - q_ideal) / "
                                  "(q_0 K_theta / (K_theta + k_e)))^2), lwr-joint simulation")
     return _finite_or_none(d)
-
-
-def export_kpa_reset(r: KpaDesign, out_dir: str | Path, *, dt: float = 0.0005,
-                     **params) -> list[Path]:
-    """Write the online reset ``qdot_d = u_h + u_p`` of a K_pa design as standalone C.
-
-    ``u_h = K_h X_i(t_k)`` (the design's Moore-Penrose gain) and ``u_p = K_pa F(t_k + (1 -
-    n) delta)`` (6.20): the force weights of :func:`hybrid_opt.design.export_c.
-    export_reset_c` are all zero but the last, ``K_pa``.  The ZOH kernel weights of the
-    linear design model (5.151)-(5.154) at the controller period ``dt`` are stored in the
-    metadata (``kernel_weights_zoh``) for comparison.
-
-    Parameters
-    ----------
-    r : KpaDesign
-        Result of :func:`optimal_kpa`.
-    out_dir : path-like
-        Output folder (created; its parent must exist).
-    dt : float
-        Controller sample time in s (> 0).
-    **params
-        The model parameter overrides the design was made with.
-
-    Returns
-    -------
-    list of pathlib.Path
-        The files written (C source, header, harness, Makefile, metadata).
-    """
-    from hybrid_opt.design.export_c import export_reset_c
-    from hybrid_opt.design.measured_reset import discrete_weights
-
-    if not (math.isfinite(dt) and dt > 0):
-        raise DesignError(f"dt must be a finite number > 0, got {dt:g}")
-    kern, _ = _linear_matrices(r.desired, r.gamma if r.desired == "combined" else None,
-                               r.n, r.delta, r.preset, params)
-    w_kernel = discrete_weights(kern, dt, span="impedance")
-    w = np.zeros_like(w_kernel)
-    w[-1] = r.k_pa  # (6.20): u_p = K_pa F(t_k + T_i)
-    return export_reset_c(out_dir, np.array(r.K_h), w, meta={
-        "model": SIM_MODEL, "method": "kpa", "desired": r.desired, "n": r.n,
-        "delta": r.delta, "dt": dt, "k_pa": r.k_pa, "k_pa_model": r.k_pa_model,
-        "u_p_form": "u_p = K_pa F(t_k + (1 - n) delta) (6.20): last weight K_pa",
-        "kernel_weights_zoh": w_kernel.tolist()})

@@ -7,7 +7,7 @@ unilateral surface at ``q = 0`` of stiffness :data:`K_SOFT` or :data:`K_HARD`, s
 :data:`DT` (:func:`run`).  The hybrid reset's homogeneous part ``u_h`` (6.15), (6.16) is the
 Moore-Penrose gain of the linear flexible joint ``flexible-1dof-pd`` at the LWR parameters
 designed at ``k_e = 0`` (:func:`design_gain`), applied in its switch form (3.94)
-(:func:`switch_design_gain`).  The figures of :mod:`hybrid_opt.figures.lwr_figures` and the
+(:func:`switch_design_gain`).  The figures of :mod:`hybrid_opt.figures.lwr` and the
 ``K_pa`` objective of :mod:`hybrid_opt.design.kpa` run this experiment.
 """
 

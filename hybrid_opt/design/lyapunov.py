@@ -45,11 +45,12 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
+from hybrid_opt.continuous.period_map import period_function
 from hybrid_opt.design.conic import solve_first
 from hybrid_opt.design.context import NO_RESET_INPUT, DesignError, no_reset_input
 from hybrid_opt.design.moore_penrose import moore_penrose_gain
-from hybrid_opt.loop import as_loop
-from hybrid_opt.monodromy import period_function, validate_inputs
+from hybrid_opt.models.inputs import validate_inputs
+from hybrid_opt.models.loop import as_loop
 
 __all__ = ["lyapunov_certificate", "verify_certificate", "ke_grids", "PeriodMaps",
            "certify_maps", "T_MAX",
@@ -239,7 +240,7 @@ def ke_grids(k_e, points: int = KE_POINTS) -> tuple[np.ndarray, np.ndarray]:
 class PeriodMaps:
     """``A(k_e)`` for a fixed model, period and duty cycle, with or without a gain.
 
-    ``ctx`` is the resolved :class:`hybrid_opt.loop.Loop`; calling the object with a
+    ``ctx`` is the resolved :class:`hybrid_opt.models.loop.Loop`; calling the object with a
     stiffness gives the closed one-period map (3.60) (or the open map (2.28) without a
     gain) as a float array.
     """
@@ -254,7 +255,7 @@ class PeriodMaps:
         if self.ctx.ke_index is None:
             raise DesignError(f"{self.ctx.model_id} has no environment stiffness k_e")
         self.ctx.check(delta, n, 0.0)
-        fam = self.ctx.family  # N-DOF: batched numpy (hybrid_opt.matrix_rho), no SX expm
+        fam = self.ctx.family  # N-DOF: batched numpy (hybrid_opt.continuous.ndof_rho), no SX expm
         self.per = None if fam is not None else period_function(self.ctx.mf)
         self.has_b = self.ctx.mf.has("B_ai")
         if gain is None or (isinstance(gain, str) and gain == "none"):
@@ -278,7 +279,7 @@ class PeriodMaps:
             return moore_penrose_gain(self.model, delta=self.delta, n=self.n, k_e=k_e,
                                       preset=self.preset, **self.params).A_closed
         if self.per is None:
-            from hybrid_opt.matrix_rho import a_dis
+            from hybrid_opt.continuous.ndof_rho import a_dis
 
             A, B = a_dis(self.ctx.family, self.delta, self.n, float(k_e))
         else:
@@ -341,7 +342,7 @@ def lyapunov_certificate(model, *, delta: float, n: float, k_e, preset: str | No
     ------
     DesignError
         Bad ``k_e``, gain, or a model without a one-period map / ``k_e``.
-    hybrid_opt.monodromy.StabilityInputError
+    hybrid_opt.continuous.period_map.StabilityInputError
         ``delta``, ``n`` or ``k_e`` out of range.
     """
     for name, v in (("delta", delta), ("n", n)):

@@ -68,8 +68,8 @@ import scipy.integrate
 import scipy.linalg
 
 from hybrid_opt.design.context import DesignError
-from hybrid_opt.loop import Loop
-from hybrid_opt.monodromy import validate_inputs
+from hybrid_opt.models.inputs import validate_inputs
+from hybrid_opt.models.loop import Loop
 from symbolic.models import check_model_id
 
 __all__ = ["MEASURED_MODELS", "ResetKernels", "reset_kernels", "u_p_continuous",
@@ -400,7 +400,7 @@ def online_reset(K_h: np.ndarray, weights: np.ndarray, x_start: np.ndarray,
                  forces: np.ndarray) -> tuple[float, float]:
     """What a controller computes at the switch: ``(u_h, u_p) = (K_h X_i(t_k), w . F)``.
 
-    The naive numpy form of the generated C function (:mod:`hybrid_opt.design.export_c`).
+    The naive numpy form of the generated C function (:mod:`hybrid_opt.export.reset_c`).
     """
     uh = float(np.dot(np.ravel(K_h), np.ravel(x_start)))
     up = float(np.dot(np.ravel(weights), np.ravel(forces)))

@@ -20,8 +20,8 @@ import numpy as np
 
 from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.infeasible import finite_or_none, infeasible_row, require_feasible
-from hybrid_opt.executor import run_map
-from hybrid_opt.monodromy import validate_inputs
+from hybrid_opt.models.inputs import validate_inputs
+from hybrid_opt.runtime.executor import run_map
 from symbolic.models import NDOF, check_model_id, get_derived
 from symbolic.numeric import resolve
 
@@ -73,7 +73,7 @@ class MonteCarloResult:
 def _samples(model_id: str, values: dict, delta: float, n: tuple, k_e: tuple,
              spread: tuple, seeds: tuple) -> list:
     """Worker task: ``(errors, rho grid)`` for each seed (a spawned SeedSequence)."""
-    from hybrid_opt.stability import stability_map
+    from hybrid_opt.analysis.stability import stability_map
 
     out = []
     for ss in seeds:
@@ -140,7 +140,7 @@ def montecarlo_robustness(model, *, delta: float, n, k_e, samples: int = 100,
     preset, **params
         Nominal parameters, as for :func:`hybrid_opt.spectral_radius`.
     executor, scheduler, workers
-        As for :func:`hybrid_opt.executor.run_map`; results do not depend on them.
+        As for :func:`hybrid_opt.runtime.executor.run_map`; results do not depend on them.
 
     Returns
     -------

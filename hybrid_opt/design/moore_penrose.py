@@ -54,8 +54,8 @@ import numpy as np
 import scipy.linalg
 
 from hybrid_opt.design.context import DesignError, context, point_matrices, resolve_desired
-from hybrid_opt.jsonable import float_list
-from hybrid_opt.monodromy import validate_inputs
+from hybrid_opt.models.inputs import validate_inputs
+from hybrid_opt.runtime.jsonable import float_list
 
 __all__ = ["MoorePenroseGain", "UnboundedGainError", "moore_penrose_gain", "least_squares_gain",
            "combined_weight",
@@ -132,8 +132,8 @@ class MoorePenroseGain:
     def to_statespace(self, closed: bool = False):
         """The one-period map as a discrete ``control.StateSpace``, ``dt = delta``: open
         (``A_dis``, input ``B_dis``) or ``closed`` (``A_closed``, no input)
-        (:func:`hybrid_opt.interop.to_statespace`; needs python-control)."""
-        from hybrid_opt.interop import to_statespace
+        (:func:`hybrid_opt.models.interop.to_statespace`; needs python-control)."""
+        from hybrid_opt.models.interop import to_statespace
 
         return to_statespace(self, closed=closed)
 
@@ -317,7 +317,7 @@ def moore_penrose_gain(model, *, delta: float, n: float, k_e: float, desired: st
         Invalid model, desired behaviour or gamma.
     UnboundedGainError
         At ``n = 0`` where ``K_h`` has no finite limit (see module docstring).
-    hybrid_opt.monodromy.StabilityInputError
+    hybrid_opt.continuous.period_map.StabilityInputError
         ``delta``, ``n`` or ``k_e`` out of range.
 
     Examples

@@ -84,7 +84,7 @@ def tracking_error(A, A_d1, x0: np.ndarray, periods: int, output: np.ndarray | N
         Number ``K`` of periods.
     output : numpy.ndarray, optional
         The matched states ``C X`` read off a larger state (``r x nx``): for the digital
-        loop's lifted map ``Phi`` (:mod:`hybrid_opt.design.digital_gamma`) ``C`` takes
+        loop's lifted map ``Phi`` (:mod:`hybrid_opt.design.digital.gamma`) ``C`` takes
         ``(e, edot)`` from the plant rows of the loop state. Default ``C = [I 0]``.
 
     Returns

@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-from .laws import model_laws
-from .steps import plant_linearisation, reference_linearisation
+from hybrid_opt.digital.laws import model_laws
+from hybrid_opt.digital.steps import plant_linearisation, reference_linearisation
 
 
 def zoh_discretisation(a: np.ndarray, b: np.ndarray, c0: np.ndarray, dt: float) -> np.ndarray:

@@ -1,6 +1,6 @@
 """Implicit functions of the models, evaluated by a fixed number of Newton steps in CasADi.
 
-The bridge (:func:`hybrid_opt.bridge.sympy_to_casadi`) translates elementary functions
+The bridge (:func:`hybrid_opt.models.bridge.sympy_to_casadi`) translates elementary functions
 only. The lwr-joint's static link estimate ``qbar_l(theta) = h_l^-1(theta)`` (6.8)-(6.10)
 is an inverse function; :func:`convert` replaces each application by a placeholder,
 translates the rest, and substitutes the placeholder by Newton's iteration on
@@ -15,7 +15,7 @@ from collections.abc import Callable
 import casadi as ca
 import sympy as sp
 
-from hybrid_opt.bridge import sympy_to_casadi
+from hybrid_opt.models.bridge import sympy_to_casadi
 from symbolic.models.lwr import h_l, qbar_l
 
 #: function class -> the function it inverts (a SymPy callable of one argument)

@@ -41,12 +41,11 @@ from functools import cache
 import casadi as ca
 import sympy as sp
 
+from hybrid_opt.digital.inverses import convert
 from symbolic.engine import rates, signal_expr, time_derivative
 from symbolic.errors import HybridOptError
 from symbolic.model import ModelSpec
 from symbolic.models import get_spec
-
-from .inverses import convert
 
 #: 1-DOF models whose laws this module builds; the N-DOF ones (chapter 4) are simulated
 #: by :mod:`hybrid_opt.simulate.ndof`

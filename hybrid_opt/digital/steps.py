@@ -13,7 +13,7 @@ Environment and simulation parameters travel in a vector ``s``:
   (exact discretisation of a linear plant) or by Runge-Kutta substeps, and in admittance
   the reference ODE exactly under the held force by the rest of ``e``, ``[Phi_r,
   Gamma_r]`` (:func:`hybrid_opt.digital.discretise.sample_vector`). This step is the
-  one definition of the digital loop's per-sample map: :mod:`hybrid_opt.lifted` builds
+  one definition of the digital loop's per-sample map: :mod:`hybrid_opt.digital.lifted` builds
   the lifted period map from its Jacobian.
 * ``ideal_step(X, p, s)``: the desired impedance (2.2), (5.4), (6.12) on the link states.
 
@@ -29,8 +29,8 @@ from functools import cache
 
 import casadi as ca
 
-from .integrators import integrate
-from .laws import ModelLaws, UnsupportedModelError, model_laws
+from hybrid_opt.digital.integrators import integrate
+from hybrid_opt.digital.laws import ModelLaws, UnsupportedModelError, model_laws
 
 N_ENV = 8  # entries of s before K_h
 

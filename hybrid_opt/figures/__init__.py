@@ -1,4 +1,12 @@
-"""Figures of the thesis reproduced with the project's tools, and the one way they are saved."""
+"""Figures of the thesis reproduced with the project's tools, and the one way they are saved.
+
+One module per subject: stability maps (:mod:`.stability`, :mod:`.maps`), the digital
+loop (:mod:`.digital_loop`), simulations (:mod:`.simulation`, :mod:`.runs`), the LWR
+experiment (:mod:`.lwr`), designs (:mod:`.designs`, :mod:`.digital_designs`) and
+scenarios (:mod:`.scenarios`).
+
+May import: everything up to the API facade (never :mod:`hybrid_opt.report` or the CLI).
+"""
 
 from __future__ import annotations
 
@@ -56,7 +64,7 @@ def save_figure(fig, path: str | os.PathLike[str], *, dpi: int = 110, **savefig)
     The format follows the extension (checked by :func:`check_plot_path`).  Returns the
     path as a string.
     """
-    from hybrid_opt.cache import atomic_write_bytes
+    from hybrid_opt.runtime.cache import atomic_write_bytes
 
     check_plot_path(path, "figure path")
     buf = io.BytesIO()

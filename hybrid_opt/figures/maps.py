@@ -67,8 +67,8 @@ def boundary_figure(model: str, boundaries: Sequence, lo: float, hi: float,
     ----------
     model : str
         Model id (title).
-    boundaries : sequence of hybrid_opt.stability.Boundary
-        One per ``n`` (:func:`hybrid_opt.stability.boundary`).
+    boundaries : sequence of hybrid_opt.analysis.stability.Boundary
+        One per ``n`` (:func:`hybrid_opt.analysis.stability.boundary`).
     lo, hi : float
         The scanned ``k_e`` range.
     delta : float

@@ -3,11 +3,10 @@
 
 from __future__ import annotations
 
+from hybrid_opt.simulate.ndof import simulate_ndof
+from hybrid_opt.simulate.result import SimulationResult
+from hybrid_opt.simulate.run import simulate_1dof
 from symbolic.models import FLEXIBLE_NDOF, NDOF
-
-from .ndof import simulate_ndof
-from .result import SimulationResult
-from .run import simulate_1dof
 
 __all__ = ["simulate"]
 
@@ -59,7 +58,7 @@ def simulate(model: str, *, controller: str = "hybrid", n: float = 0.5, delta: f
         time.
     """
     if model in FLEXIBLE_NDOF:  # the N-DOF flexible arm (hybrid_opt.simulate.flexible_ndof)
-        from .flexible_ndof_result import simulate_flexible_result
+        from hybrid_opt.simulate.flexible_ndof_result import simulate_flexible_result
 
         run = simulate_flexible_result
     else:

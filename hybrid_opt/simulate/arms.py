@@ -10,8 +10,8 @@ Two arms with the methods of the URDF front end's ``Arm`` (``mass``, ``coriolis`
 * :func:`pinocchio_arm`: any URDF through pinocchio (``crba``, ``computeCoriolisMatrix``,
   ``computeGeneralizedGravity``, ``computeGeneralizedGravityDerivatives``); :func:`panda`
   is the 7-DOF Franka Panda of ``example-robot-data`` with its fingers locked. Both are the
-  URDF front end's :class:`hybrid_opt.robots.Arm` (one loader, in the lower layer);
-  :data:`ArmError` is its :class:`~hybrid_opt.robots.RobotInputError`.
+  URDF front end's :class:`hybrid_opt.models.robots.Arm` (one loader, in the lower layer);
+  :data:`ArmError` is its :class:`~hybrid_opt.models.robots.RobotInputError`.
 """
 
 from __future__ import annotations
@@ -21,8 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hybrid_opt.robots import PANDA_Q, Arm, load_urdf, panda
-from hybrid_opt.robots import RobotInputError as ArmError
+from hybrid_opt.models.robots import PANDA_Q, Arm, load_urdf, panda
+from hybrid_opt.models.robots import RobotInputError as ArmError
 
 __all__ = ["ArmError", "TwoLinkArm", "pinocchio_arm", "panda", "PANDA_Q"]
 
@@ -65,6 +65,6 @@ class TwoLinkArm:
 
 
 def pinocchio_arm(path: str) -> Arm:
-    """The arm of a URDF file: :func:`hybrid_opt.robots.load_urdf` (pinocchio's ``crba``,
+    """The arm of a URDF file: :func:`hybrid_opt.models.robots.load_urdf` (pinocchio's ``crba``,
     ``computeCoriolisMatrix``, ``computeGeneralizedGravity``, ...)."""
     return load_urdf(str(path))

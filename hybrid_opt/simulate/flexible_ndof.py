@@ -20,7 +20,7 @@ arm given) and the controller of ``flexible-ndof-nonlinear`` (PD form,
   with the reference ``M_theta qddot_d + D_theta qdot_d + K_theta (q_d - q_0) = tau_ext``;
 * at each impedance -> admittance switch ``q_d`` is solved (Newton) from the continuity
   of ``tau_m`` (5.77), with ``qdot_d = K_switch X_i`` (the switch-time gain of a design,
-  :mod:`hybrid_opt.design.flexible_ndof`) or 0; ``X_i = (q - q_0, qdot, theta - theta*,
+  :mod:`hybrid_opt.design.arms.flexible`) or 0; ``X_i = (q - q_0, qdot, theta - theta*,
   thetadot)``, ``theta* = q_0 + K_m^-1 g(q_0)``.
 
 ``flexible-ndof-linear`` runs the same laws with ``M`` constant and no gravity (no arm).
@@ -39,13 +39,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hybrid_opt.matrix_models import ke_matrix, matrix_model, parameter_spec
-from hybrid_opt.monodromy import validate_inputs
+from hybrid_opt.models.inputs import validate_inputs
+from hybrid_opt.models.ndof.resolve import ke_matrix, matrix_model, parameter_spec
+from hybrid_opt.simulate.arms import TwoLinkArm
 from symbolic.errors import HybridOptError
 from symbolic.models.flexible_ndof import LWR_JOINT_STIFFNESS
 from symbolic.numeric import resolve
-
-from .arms import TwoLinkArm
 
 __all__ = ["FlexibleRun", "FlexibleSimulationError", "simulate_flexible_ndof",
            "arm_overrides", "CONTROLLERS"]

@@ -21,9 +21,9 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
-from .flexible_ndof import FlexibleSimulationError, simulate_flexible_ndof
-from .ndof import ndof_metrics
-from .result import SimulationResult
+from hybrid_opt.simulate.flexible_ndof import FlexibleSimulationError, simulate_flexible_ndof
+from hybrid_opt.simulate.ndof import ndof_metrics
+from hybrid_opt.simulate.result import SimulationResult
 
 __all__ = ["simulate_flexible_result", "NEUTRAL"]
 

@@ -3,8 +3,8 @@
 A step function ``(X, [c,] *static) -> (X1, y)`` (:mod:`hybrid_opt.digital.steps`) is
 accumulated over :data:`CHUNK` steps by ``mapaccum`` and wrapped so that the static inputs
 (parameters ``p``, simulation vector ``s``, discretisation ``e``) are plain vectors, not
-repeated per step. The wrapper is compiled by :func:`hybrid_opt.codegen.compiled` (C, kept
-in the on-disk cache; the CasADi VM with a :class:`~hybrid_opt.codegen.NoCompilerWarning`
+repeated per step. The wrapper is compiled by :func:`hybrid_opt.runtime.codegen.compiled` (C, kept
+in the on-disk cache; the CasADi VM with a :class:`~hybrid_opt.runtime.codegen.NoCompilerWarning`
 without a compiler or with ``HYBRID_OPT_NO_COMPILE=1``) and memoised per process, keyed by
 the model and the parameter-independent configuration only (the step builder's arguments),
 so one kernel serves every parameter value and every duration.
@@ -23,8 +23,8 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from hybrid_opt.codegen import compile_mode, compiled
 from hybrid_opt.digital import steps as _steps
+from hybrid_opt.runtime.codegen import compile_mode, compiled
 
 #: steps per kernel call
 CHUNK = 256
@@ -39,7 +39,7 @@ BUILDERS = {
 
 def compile_disabled() -> bool:
     """True if ``HYBRID_OPT_NO_COMPILE`` asks for the CasADi VM (``cached``: not disabled,
-    :func:`hybrid_opt.codegen.compiled` loads what the cache holds)."""
+    :func:`hybrid_opt.runtime.codegen.compiled` loads what the cache holds)."""
     return compile_mode() == "never"
 
 
@@ -53,7 +53,7 @@ class Accumulator:
     mapped : bool
         Whether input 1 is a per-step input (a column per step).
     compile_c : bool
-        Compile the chunk function with :func:`hybrid_opt.codegen.compiled` (which itself
+        Compile the chunk function with :func:`hybrid_opt.runtime.codegen.compiled` (which itself
         falls back to the VM, with its warning, when it cannot compile).
     """
 

@@ -2,7 +2,7 @@
 ``rigid-ndof-nonlinear``, 4.2) with the actual control laws on the plant.
 
 The laws come from the models' :class:`~symbolic.model.ModelSpec` (``dof`` joints),
-translated by :func:`hybrid_opt.bridge.sympy_to_casadi` into CasADi ``SX`` functions of the
+translated by :func:`hybrid_opt.models.bridge.sympy_to_casadi` into CasADi ``SX`` functions of the
 plant state ``z = (q, qdot)``, the reference state ``w = (q_d, qdot_d)``, the measured
 generalised external force ``f = J^T F_ext`` and a parameter vector ``p``:
 
@@ -22,7 +22,7 @@ For ``rigid-ndof-nonlinear`` the spec's undefined M(q), C(q, qdot), G(q) are rep
 planar two-link arm with point masses at the link ends (:func:`two_link_arm`, ``dof = 2``
 only; parameters ``m_1, m_2, l_1, l_2, g`` in :data:`ARM_DEFAULTS`, overridable like model
 parameters), or by an arm from a URDF (option ``arm``, a
-:class:`hybrid_opt.robots.ArmPlant`: its own M(q), C(q, qdot), g(q) at ``q* + q``, any
+:class:`hybrid_opt.models.robots.ArmPlant`: its own M(q), C(q, qdot), g(q) at ``q* + q``, any
 dof; parameter ``g`` only); with ``gravity_compensation=False`` the controller's G(q) uses
 ``g = 0`` while the plant keeps gravity. Option ``ke_shape`` makes the environment
 ``k_e ke_shape`` (``J^T K J`` of a Cartesian stiffness) instead of ``k_e I``. In both
@@ -58,10 +58,8 @@ from dataclasses import fields
 
 import numpy as np
 
-from symbolic.numeric import resolve
-
-from .metrics import run_metrics, switch_jumps
-from .ndof_laws import (
+from hybrid_opt.simulate.metrics import run_metrics, switch_jumps
+from hybrid_opt.simulate.ndof_laws import (
     ARM_DEFAULTS,
     CONTROLLER_GRAVITY,
     NdofInputError,
@@ -69,14 +67,15 @@ from .ndof_laws import (
     ndof_laws,
     two_link_arm,
 )
-from .ndof_steps import jacobians, kernel, plant_linearisation
-from .options import Options
-from .options import coerce_options as _options
-from .result import SimulationResult
-from .run import substeps_for, zoh_discretisation
-from .schedule import check_divergence as _check_divergence
-from .schedule import divergence_time, switch_schedule
-from .schedule import step_grid as _grid
+from hybrid_opt.simulate.ndof_steps import jacobians, kernel, plant_linearisation
+from hybrid_opt.simulate.options import Options
+from hybrid_opt.simulate.options import coerce_options as _options
+from hybrid_opt.simulate.result import SimulationResult
+from hybrid_opt.simulate.run import substeps_for, zoh_discretisation
+from hybrid_opt.simulate.schedule import check_divergence as _check_divergence
+from hybrid_opt.simulate.schedule import divergence_time, switch_schedule
+from hybrid_opt.simulate.schedule import step_grid as _grid
+from symbolic.numeric import resolve
 
 #: options of the 1-DOF simulator that have no meaning here
 _UNSUPPORTED = {"k_h": (), "k_pa": 0.0, "surface": 0.5}
@@ -264,7 +263,7 @@ def simulate_ndof(model: str, *, controller: str, n: float, delta: float, k_e: f
                "env_rest": rest}
     if ke_shape is not None:  # K_e = k_e ke_shape (J^T K J of a Cartesian stiffness)
         params |= {"ke_shape": ke_shape, "K_e": kmat}
-    if arm is not None:  # coordinates are offsets from q* (hybrid_opt.robots.ArmPlant)
+    if arm is not None:  # coordinates are offsets from q* (hybrid_opt.models.robots.ArmPlant)
         params |= {"arm": arm.arm.name, "q_star": np.array(arm.q_star)}
     jumps_ai = jumps_ia = np.zeros((dof, 0))
     if o.controller == "ideal":

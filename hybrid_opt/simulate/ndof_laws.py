@@ -11,12 +11,11 @@ from functools import cache
 import casadi as ca
 import sympy as sp
 
-from hybrid_opt.bridge import sympy_to_casadi
+from hybrid_opt.models.bridge import sympy_to_casadi
+from hybrid_opt.simulate.options import SimulationInputError
 from symbolic.model import ModelSpec
 from symbolic.models import MODELS, NDOF
 from symbolic.models.ndof import sym_matrix
-
-from .options import SimulationInputError
 
 #: the planar two-link arm of ``rigid-ndof-nonlinear`` (kg, m, m/s^2)
 ARM_DEFAULTS = {"m_1": 1.0, "m_2": 1.0, "l_1": 0.5, "l_2": 0.5, "g": 9.81}
@@ -57,7 +56,7 @@ def solve(a: ca.SX, b: ca.SX) -> ca.SX:
     For the matrices met here: the SPD mass matrix of (4.1) / (4.35), and the reset
     Jacobian, block-triangular with ``K_p``-like SPD diagonal blocks (4.21)-(4.22), whose
     leading minors are nonzero. Exact arithmetic of the entries, no symbolic QR
-    (``ca.solve`` on ``SX`` loses digits, DESIGN section 5).
+    (``ca.solve`` on ``SX`` loses digits, docs/architecture.rst, Numerics).
     """
     n = a.size1()
     rows = [[a[i, j] for j in range(n)] + [b[i, k] for k in range(b.size2())]
@@ -143,7 +142,7 @@ def _arm_symbols(spec: ModelSpec, q: list, qd: list, tag: str, arm, z: ca.SX,
 def ndof_laws(model_id: str, dof: int, arm=None) -> NdofLaws:
     """Build (once per process, ``dof`` and ``arm``) the CasADi functions of an N-DOF model.
 
-    ``arm`` (``rigid-ndof-nonlinear`` only): an :class:`hybrid_opt.robots.ArmPlant`, whose
+    ``arm`` (``rigid-ndof-nonlinear`` only): an :class:`hybrid_opt.models.robots.ArmPlant`, whose
     ``M(q)``, ``C(q, qdot)``, ``g(q)`` replace the planar two-link arm (parameters ``g``
     only; the controller's mass matrix is ``m_hat M(q)``, its gravity ``g_controller``).
     """

@@ -10,9 +10,8 @@ import casadi as ca
 
 from hybrid_opt.digital.integrators import integrate
 from hybrid_opt.digital.steps import delayed, zoh_apply
-
-from .kernels import Accumulator, compile_disabled
-from .ndof_laws import NdofLaws, ndof_laws
+from hybrid_opt.simulate.kernels import Accumulator, compile_disabled
+from hybrid_opt.simulate.ndof_laws import NdofLaws, ndof_laws
 
 # --------------------------------------------------------------------------------------
 # step functions; s = [K_e (n^2, row-major), rest (n), b, c, u_max]

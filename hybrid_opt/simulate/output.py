@@ -6,9 +6,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from hybrid_opt.cache import atomic_write_text
-
-from .result import SimulationResult
+from hybrid_opt.runtime.cache import atomic_write_text
+from hybrid_opt.simulate.result import SimulationResult
 
 
 def to_json(results: list[SimulationResult], *, single: bool) -> str:

@@ -50,7 +50,8 @@ class SimulationResult:
     diverged_at: float | None = None
 
     def as_dict(self) -> dict:
-        """The JSON document of the CLI (DESIGN §4: snake_case keys, floats)."""
+        """The JSON document of the CLI (docs/architecture.rst, Interface: snake_case keys,
+        floats)."""
         return {
             "model": self.model,
             "params": {k: _plain(v) for k, v in self.params.items()},

@@ -35,16 +35,15 @@ from hybrid_opt.digital.steps import (
     n_sim,
     rest_newton,
 )
+from hybrid_opt.simulate.kernels import accumulator
+from hybrid_opt.simulate.metrics import run_metrics
+from hybrid_opt.simulate.options import Options, SimulationInputError
+from hybrid_opt.simulate.options import coerce_options as _options
+from hybrid_opt.simulate.result import SimulationResult
+from hybrid_opt.simulate.schedule import check_divergence as _check_divergence
+from hybrid_opt.simulate.schedule import divergence_time, switch_schedule
+from hybrid_opt.simulate.schedule import step_grid as _grid
 from symbolic.numeric import resolve
-
-from .kernels import accumulator
-from .metrics import run_metrics
-from .options import Options, SimulationInputError
-from .options import coerce_options as _options
-from .result import SimulationResult
-from .schedule import check_divergence as _check_divergence
-from .schedule import divergence_time, switch_schedule
-from .schedule import step_grid as _grid
 
 #: target ``|lambda_max| h`` of the automatic substep choice
 STEP_TARGET = 0.05
@@ -62,7 +61,8 @@ def _values(laws: ModelLaws, model: str, o: Options, preset: str | None,
     if "k_e" in names:
         over["k_e"] = o.k_e
     if laws.x0_name in names and (o.x0 is not None or laws.x0_name not in over):
-        over[laws.x0_name] = 1.0 if o.x0 is None else o.x0  # DESIGN: x_0 = 1 by default
+        # docs/architecture.rst: x_0 = 1 by default
+        over[laws.x0_name] = 1.0 if o.x0 is None else o.x0
     values = resolve(spec, preset, over)
     x0 = values[laws.x0_name] if laws.x0_name in values else (1.0 if o.x0 is None else o.x0)
     extra = {laws.x0_name: x0}

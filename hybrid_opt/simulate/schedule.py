@@ -6,8 +6,12 @@ from __future__ import annotations
 import numpy as np
 
 from hybrid_opt.digital.laws import ModelLaws
-
-from .options import Options, SimulationDivergedError, SimulationInputError, whole
+from hybrid_opt.simulate.options import (
+    Options,
+    SimulationDivergedError,
+    SimulationInputError,
+    whole,
+)
 
 __all__ = ["DIVERGENCE_FACTOR", "MAX_OUTPUT_BYTES", "output_bytes", "step_grid",
            "switch_schedule", "check_divergence", "divergence_time"]

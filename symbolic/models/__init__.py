@@ -1,4 +1,5 @@
-"""Every thesis model, by the ids of DESIGN.md §3, and the memoised derivations."""
+"""Every thesis model, by the ids of docs/architecture.rst, Conventions, and the memoised
+derivations."""
 
 from __future__ import annotations
 
@@ -33,9 +34,9 @@ NDOF = {"rigid-ndof-linear", "rigid-ndof-nonlinear", "flexible-ndof-linear",
         "flexible-ndof-nonlinear"}
 FLEXIBLE_NDOF = ("flexible-ndof-linear", "flexible-ndof-nonlinear")
 #: largest dof of the symbolic N-DOF declarations (SymPy inverts N x N matrices of symbols:
-#: about a minute at 6); the numeric matrix route (hybrid_opt.matrix_route) goes to 12
+#: about a minute at 6); the numeric matrix route (hybrid_opt.models.ndof.route) goes to 12
 MAX_DOF = 6
-#: largest dof of the matrix route (hybrid_opt.matrix_route.MAX_DOF)
+#: largest dof of the matrix route (hybrid_opt.models.ndof.route.MAX_DOF)
 MATRIX_MAX_DOF = 12
 
 

@@ -3,7 +3,8 @@
 Plant (5.1)-(5.3): link ``m xddot = F + F_ext``, motor ``B yddot + F = F_m``,
 spring ``F = K_m (y - x)``. The thesis's ``M`` is the link inertia ``m`` here and its
 ``B_d`` the normalised actuator inertia ``B_theta`` of (5.58). Conventions
-(DESIGN §3): ``y_0 = x_0``, ``y_d = x_d``, ``F_d = 0``, ``D_c = D_theta`` (5.21) and the
+(docs/architecture.rst, Conventions): ``y_0 = x_0``, ``y_d = x_d``, ``F_d = 0``, ``D_c = D_theta``
+(5.21) and the
 torque feedback of (5.24)/(5.60) read literally, ``K_T K_m^-1 F = K_T (y - x)``.
 """
 
@@ -72,7 +73,8 @@ def flexible_params() -> list[Param]:
 
 X_I = [(e, x - x0), (edot, xdot), (e_th, y - x0), (edot_th, ydot)]  # (5.36)-(5.38)
 X_A = X_I + [(e_d, x_d - x0), (edot_d, xdot_d)]  # (5.41)-(5.42), y_d = x_d
-REFERENCE = Reference(  # (5.28) with M_theta as the desired inertia (DESIGN §3)
+# (5.28) with M_theta as the desired inertia (docs/architecture.rst, Conventions)
+REFERENCE = Reference(
     [Coord(x_d, xdot_d, xddot_d)],
     [(F_ext - D_theta * xdot_d - K_theta * (x_d - x0)) / M_theta],
 )

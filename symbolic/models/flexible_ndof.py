@@ -22,7 +22,7 @@ here). Every gain is an N x N matrix (scalar = multiple of I); ``R = B B_theta^-
                  - K_T K_m^-1 tau - K_S K_m^-1 taudot] + (I - R) tau
 
   with the reference ``M_theta qddot_d + D_theta qdot_d + K_theta (q_d - q_0) = tau_ext``
-  (5.28), ``M_theta`` as the desired inertia (DESIGN §3);
+  (5.28), ``M_theta`` as the desired inertia (docs/architecture.rst, Conventions);
 * environment ``tau_ext = -k_e (q - q_0)`` (5.33), ``k_e`` a PSD matrix;
 * reset: the PD form keeps ``tau_m`` continuous with ``edot_d`` free (5.77) (N free
   inputs); the P form keeps ``tau_m`` and ``dtau_m/dt`` continuous (5.49)-(5.50).
@@ -235,7 +235,7 @@ def flexible_ndof_params(dof: int, *, gravity: bool = False) -> list[Param]:
     """The parameters of ``flexible-ndof-linear`` (``gravity``: ``-nonlinear``) alone.
 
     Cheap at any ``dof``: the laws (symbolic inverses) are not built; the matrix route
-    (:mod:`hybrid_opt.matrix_flexible`) resolves these.
+    (:mod:`hybrid_opt.models.ndof.flexible`) resolves these.
     """
     names = list(MATRIX_DOC) if gravity else [k for k in MATRIX_DOC if k != "G"]
     return _params(names, dof)[0]

@@ -104,7 +104,7 @@ PARAM_NAMES = {
 def ndof_params(model_id: str, dof: int) -> list[Param]:
     """The parameters of an N-DOF model (N x N matrices of entry symbols), without its laws.
 
-    Cheap at any ``dof`` (the matrix route of :mod:`hybrid_opt.matrix_route` resolves them);
+    Cheap at any ``dof`` (the matrix route of :mod:`hybrid_opt.models.ndof.route` resolves them);
     the laws of :func:`rigid_ndof_linear` need symbolic inverses and are not built.
     """
     return _params(PARAM_NAMES[model_id], dof)[0]

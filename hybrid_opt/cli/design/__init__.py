@@ -89,7 +89,7 @@ def add_parser(sub) -> None:
 
 def cmd_design(args) -> None:
     """``hybrid-opt design MODEL --method METHOD``: shared checks, then the method's module."""
-    from hybrid_opt.progress import quiet
+    from hybrid_opt.runtime.progress import quiet
 
     if args.method not in IMPLEMENTED:
         raise DesignError(f"--method {args.method!r}: implemented methods are "

@@ -1,6 +1,6 @@
 """``hybrid-opt design MODEL --method moore-penrose|gamma|kpa|robust --sample-time T_S
 [--delay T_D]``: the design on the digital loop's lifted map Phi
-(:mod:`hybrid_opt.design.digital_gain`, ``digital_gamma``, ``digital_kpa``,
+(:mod:`hybrid_opt.design.digital.moore_penrose`, ``digital_gamma``, ``digital_kpa``,
 ``digital_robust``), beside the continuous design applied to it (JSON: ``points``, each
 with ``digital`` and ``continuous_applied``, both with ``spectral_radius`` and
 ``tracking``)."""
@@ -13,7 +13,7 @@ from dataclasses import asdict
 from hybrid_opt.cli._args import SpecError, check_delta, parse_set, parse_spec, refuse_unused
 from hybrid_opt.cli._io import emit_text
 from hybrid_opt.design import DesignError
-from hybrid_opt.monodromy import validate_inputs
+from hybrid_opt.models.inputs import validate_inputs
 
 __all__ = ["cmd_digital", "MAX_POINTS", "DIGITAL_METHODS"]
 
@@ -72,7 +72,7 @@ def _compare(label: str, d: dict, c: dict) -> list[str]:
 def _cmd_kpa(args) -> None:
     """``lwr-joint --method kpa``: K_pa on Phi and the continuous K_pa applied to it."""
     from hybrid_opt.cli.design.kpa import kpa_inputs
-    from hybrid_opt.design.digital_kpa import digital_kpa
+    from hybrid_opt.design.digital.kpa import digital_kpa
 
     r = digital_kpa(**kpa_inputs(args), sample_time=args.sample_time, delay=_delay(args))
     d, c = r.digital, r.continuous_applied
@@ -88,7 +88,7 @@ def _cmd_robust(args) -> None:
     """``--method robust``: the widest stable k_e range on Phi and the continuous robust
     gain applied to it."""
     from hybrid_opt.cli._args import parse_pair
-    from hybrid_opt.design.digital_robust import digital_robust_range
+    from hybrid_opt.design.digital.robust import digital_robust_range
 
     delta = 0.05 if args.delta is None else args.delta
     check_delta(delta)
@@ -125,7 +125,7 @@ def _cmd_robust(args) -> None:
 
 def _cmd_gamma(args) -> None:
     """``--method gamma``: gamma(n) on Phi and the continuous gamma(n) applied to it."""
-    from hybrid_opt.design.digital_gamma import digital_optimal_gamma, to_json
+    from hybrid_opt.design.digital.gamma import digital_optimal_gamma, to_json
 
     if args.gamma is not None or args.desired not in (None, "combined"):
         raise DesignError("--method gamma optimises gamma of --desired combined (5.111); "
@@ -160,20 +160,20 @@ def _cmd_gamma(args) -> None:
 
 
 def _plot(args, doc: dict, x: str = "n") -> None:
-    """``--plot FILE``: :func:`hybrid_opt.figures.digital_design_figures.digital_design_figure`
+    """``--plot FILE``: :func:`hybrid_opt.figures.digital_designs.digital_design_figure`
     (its folder checked in cmd_design), written after the computation."""
     if getattr(args, "plot", None) is None:
         return
     from hybrid_opt.figures import save_figure
-    from hybrid_opt.figures.digital_design_figures import digital_design_figure
+    from hybrid_opt.figures.digital_designs import digital_design_figure
 
     save_figure(digital_design_figure(doc, x), args.plot)
 
 
 def _cmd_moore_penrose(args) -> None:
     """``--method moore-penrose``: K_h on Phi at each point of the grid."""
-    from hybrid_opt.design.digital_gain import digital_moore_penrose_gain
-    from hybrid_opt.progress import track
+    from hybrid_opt.design.digital.moore_penrose import digital_moore_penrose_gain
+    from hybrid_opt.runtime.progress import track
 
     delta = 0.05 if args.delta is None else args.delta
     check_delta(delta)

@@ -1,7 +1,7 @@
 """``hybrid-opt design MODEL --method moore-penrose`` for the N-DOF flexible arm.
 
 Each point of the ``--n`` x ``--ke`` grid (``k_e I``) gets
-:func:`hybrid_opt.design.flexible_ndof.flexible_ndof_gain`; ``--dof`` (default 2),
+:func:`hybrid_opt.design.arms.flexible.flexible_ndof_gain`; ``--dof`` (default 2),
 ``--desired passive|rigid|combined`` (default passive), ``--gamma``; ``--urdf``/``--robot``
 (``M(q*)``, ``G``, ``K_m``, ``--ke-cartesian`` as ``k_e = --ke J^T K J``, ``--dof`` the
 arm's). The JSON rows hold ``K_h`` and ``K_switch`` as ``N x 4N`` matrices (``K_switch``
@@ -19,9 +19,9 @@ from hybrid_opt.cli._args import parse_spec
 from hybrid_opt.cli._io import emit_text
 from hybrid_opt.cli.robot import arm_params
 from hybrid_opt.design import DesignError
-from hybrid_opt.design.flexible_ndof import flexible_ndof_gain
-from hybrid_opt.design.rigid_ndof import MODEL as RIGID_MODEL
-from hybrid_opt.design.rigid_ndof import rigid_ndof_gain
+from hybrid_opt.design.arms.flexible import flexible_ndof_gain
+from hybrid_opt.design.arms.rigid import MODEL as RIGID_MODEL
+from hybrid_opt.design.arms.rigid import rigid_ndof_gain
 
 __all__ = ["cmd_flexible_design"]
 
@@ -51,7 +51,7 @@ def _flexible_point(args, delta, nv, ke, dof, params, desired) -> tuple[dict, di
 
 def cmd_flexible_design(args) -> None:
     """The design command for ``flexible-ndof-linear`` / ``flexible-ndof-nonlinear`` and the
-    Moore-Penrose gain of ``rigid-ndof-linear`` (:mod:`hybrid_opt.design.rigid_ndof`)."""
+    Moore-Penrose gain of ``rigid-ndof-linear`` (:mod:`hybrid_opt.design.arms.rigid`)."""
     if args.method != "moore-penrose":
         raise DesignError(f"--method {args.method} is not available for {args.model}; use "
                           "moore-penrose")

@@ -12,7 +12,7 @@ from hybrid_opt.cli._io import emit_text, print_exported, write_plot
 from hybrid_opt.cli.robot import arm_params
 from hybrid_opt.design import DesignError
 from hybrid_opt.design.infeasible import describe, guarded, infeasible_row, require_feasible
-from hybrid_opt.monodromy import validate_inputs
+from hybrid_opt.models.inputs import validate_inputs
 
 __all__ = ["MAX_POINTS", "cmd_gains"]
 
@@ -77,7 +77,7 @@ def cmd_gains(args) -> None:
     """``hybrid-opt design``: K_h or K_ei at each point of the ``--n`` x ``--ke`` grid
     (``--method gamma``: handed to :func:`hybrid_opt.cli.design.gamma.cmd_gamma`)."""
     from hybrid_opt.design.context import context
-    from hybrid_opt.progress import track
+    from hybrid_opt.runtime.progress import track
 
     _check_options(args)
     ns, kes, desired = _grid(args)
@@ -99,7 +99,7 @@ def cmd_gains(args) -> None:
     require_feasible([row.get("reason") for row in rows], "point of the grid could be designed")
     files = None
     if getattr(args, "export_c", None) is not None:
-        from hybrid_opt.design.reset_export import export_points_c
+        from hybrid_opt.export.design_reset import export_points_c
 
         files = export_points_c(results, args.export_c, method=args.method)
     head = {"model": ctx.model_id, "method": args.method, "desired": desired,

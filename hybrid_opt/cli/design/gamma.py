@@ -24,7 +24,7 @@ def cmd_gamma(args, ns, kes, params) -> None:
     write_plot(args, "gamma_figure", r)  # --plot's folder: checked in cmd_design
     files = None
     if getattr(args, "export_c", None) is not None:
-        from hybrid_opt.design.reset_export import export_points_c, gamma_gains
+        from hybrid_opt.export.design_reset import export_points_c, gamma_gains
 
         files = export_points_c(gamma_gains(r, preset=args.preset), args.export_c,
                                 method="gamma")

@@ -16,10 +16,10 @@ from hybrid_opt.design.kpa import (
     DEFAULT_BOUNDS,
     LINEAR_MODEL,
     SIM_MODEL,
-    export_kpa_reset,
     to_json,
 )
-from hybrid_opt.figures.design_figures import plot_kpa
+from hybrid_opt.export.design_reset import export_kpa_reset
+from hybrid_opt.figures.designs import plot_kpa
 
 __all__ = ["cmd_kpa", "kpa_inputs"]
 

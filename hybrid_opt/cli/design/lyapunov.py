@@ -69,7 +69,7 @@ def cmd_certificate_map(args) -> None:
     ``10:1e6``) against the spectral radius (``certificate_map``); ``--json`` writes its
     numbers."""
     from hybrid_opt.design.certificate_map import certificate_map
-    from hybrid_opt.figures.design_figures import certificate_figure, save_figure
+    from hybrid_opt.figures.designs import certificate_figure, save_figure
 
     refuse_unused(args, ("desired", "gamma", "u_max", "ke", "samples", "seed", "kpa_range",
                          "dt"),

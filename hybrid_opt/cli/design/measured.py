@@ -9,13 +9,13 @@ import json
 from hybrid_opt.cli._args import check_delta, parse_set, parse_spec, refuse_unused
 from hybrid_opt.cli._io import emit_text, print_exported
 from hybrid_opt.design import DesignError
-from hybrid_opt.design.reset_export import DEFAULT_DT, export_points_c, measured_reset_gain
+from hybrid_opt.export.design_reset import DEFAULT_DT, export_points_c, measured_reset_gain
 
 __all__ = ["cmd_measured"]
 
 
 def cmd_measured(args) -> None:
-    """Rows of :func:`hybrid_opt.design.reset_export.measured_reset_gain` (``--ke``, if given,
+    """Rows of :func:`hybrid_opt.export.design_reset.measured_reset_gain` (``--ke``, if given,
     is recorded: the force is measured, the reset does not depend on it)."""
     if args.method != "moore-penrose":
         raise DesignError(f"--method {args.method}: the measured-force models "

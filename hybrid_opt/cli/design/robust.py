@@ -66,11 +66,11 @@ def cmd_robust(args) -> None:
     text = json.dumps(robust_api.to_json(r), indent=1, allow_nan=False)  # before any write
     files = None
     if getattr(args, "export_c", None) is not None:
-        from hybrid_opt.design.reset_export import export_design_c
+        from hybrid_opt.export.design_reset import export_design_c
 
         files = export_design_c(r, args.export_c, method="robust")
     if getattr(args, "plot", None) is not None:
-        from hybrid_opt.figures.design_figures import robust_figure, save_figure
+        from hybrid_opt.figures.designs import robust_figure, save_figure
 
         save_figure(robust_figure(r), args.plot)
     if args.json is not None:

@@ -1,12 +1,20 @@
 """``hybrid-opt design MODEL
 --method schedule --ke-range LO:HI --cells K [--n GRID] [--ke-error E] [--cell-points P]
 [--sample-time S] [--delay S] [--certify] [--json FILE]``: the gain schedule of
-:mod:`hybrid_opt.design.schedule` (:func:`cmd_schedule`), as JSON and a summary."""
+:mod:`hybrid_opt.adaptive.schedule` (:func:`cmd_schedule`), as JSON and a summary."""
 
 from __future__ import annotations
 
 import json
 
+from hybrid_opt.adaptive.schedule import (
+    CELL_POINTS,
+    DEFAULT_N_GRID,
+    KE_ERROR,
+    GainSchedule,
+    design_schedule,
+)
+from hybrid_opt.adaptive.tune import MASS_ERROR
 from hybrid_opt.cli._args import (
     SpecError,
     check_delta,
@@ -16,14 +24,6 @@ from hybrid_opt.cli._args import (
     refuse_unused,
 )
 from hybrid_opt.cli._io import emit_text
-from hybrid_opt.design.schedule import (
-    CELL_POINTS,
-    DEFAULT_N_GRID,
-    KE_ERROR,
-    GainSchedule,
-    design_schedule,
-)
-from hybrid_opt.design.schedule_tune import MASS_ERROR
 
 __all__ = ["add_arguments", "refuse_schedule_options", "cmd_schedule", "summary", "OPTIONS"]
 
@@ -50,7 +50,7 @@ def add_arguments(d) -> None:
     d.add_argument("--tune", nargs="?", type=float, const=0.0, default=None, metavar="SIGMA",
                    help="schedule: re-choose each cell's n on the sampled loop (1 ms, --delay)"
                         " by simulated impacts, force noise SIGMA N (default 0); "
-                        "hybrid_opt.design.schedule_tune")
+                        "hybrid_opt.adaptive.tune")
     d.add_argument("--tune-mass-error", type=float, default=None, metavar="E",
                    help=f"schedule --tune: relative m_hat error the tuning runs cover, in "
                         f"[0, 1) (default {MASS_ERROR:g}: m_hat = m (1 -+ E) and m)")
@@ -96,8 +96,8 @@ def cmd_schedule(args) -> None:
                         certify=bool(args.certify) and not tune, seed=seed,
                         preset=args.preset, **kw, **params)
     if tune:
-        from hybrid_opt.design.schedule import certify_schedule
-        from hybrid_opt.design.schedule_tune import tune_schedule
+        from hybrid_opt.adaptive.schedule import certify_schedule
+        from hybrid_opt.adaptive.tune import tune_schedule
 
         err = MASS_ERROR if args.tune_mass_error is None else args.tune_mass_error
         s, _ = tune_schedule(s, noise=args.tune, seed=seed, mass_error=err)

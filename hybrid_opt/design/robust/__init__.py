@@ -4,7 +4,7 @@ The thesis designs ``K_h`` (3.58), (5.96), (5.111) at one known stiffness ``k_e`
 ``n`` by inspecting stability maps (Figures 3.x, 5.x).  Here ``n`` (optionally ``delta``) and
 one **fixed** reset gain ``K`` (``edot_d = K X_i``, the same at every ``k_e``: the controller
 does not know the environment) are chosen by IPOPT through the differentiable CasADi
-one-period map (3.45)-(3.48) :func:`hybrid_opt.monodromy.period_function`::
+one-period map (3.45)-(3.48) :func:`hybrid_opt.continuous.period_map.period_function`::
 
     A(K, n, delta; k_e) = A_dis + B_dis K                                    (3.60), (5.110)
 
@@ -67,10 +67,10 @@ success (else :class:`RobustSolveError`), and ``rho`` (``numpy.linalg.eigvals``)
 are evaluated on a grid 10x finer (:func:`hybrid_opt.design.lyapunov.ke_grids`).  For the
 range, ``k_max`` is cut back to the last fine-grid point before the first ``rho >= 1`` if
 the fine grid finds one (``shrunk``); models without a reset input (``rigid-1dof``) are
-verified with :func:`hybrid_opt.stability.stability_map` itself.
+verified with :func:`hybrid_opt.analysis.stability.stability_map` itself.
 
 Sweeps (several start values of ``n``, the certificate map of
-:mod:`hybrid_opt.figures.design_figures`) run through :func:`hybrid_opt.executor.run_map`.
+:mod:`hybrid_opt.figures.designs`) run through :func:`hybrid_opt.runtime.executor.run_map`.
 """
 
 

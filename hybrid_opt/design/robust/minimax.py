@@ -23,7 +23,7 @@ from hybrid_opt.design.robust.model import (
 from hybrid_opt.design.robust.results import RobustMinimax
 from hybrid_opt.design.robust.settings import RobustSettings, check_bounds, check_common
 from hybrid_opt.design.robust.starts import run_starts
-from hybrid_opt.loop import Loop
+from hybrid_opt.models.loop import Loop
 
 __all__ = ["robust_minimax", "minimax_task"]
 
@@ -137,7 +137,7 @@ def robust_minimax(model="rigid-1dof-pd", *, delta: float = 0.05, n=0.5,
     ------
     RobustSolveError
         IPOPT failed or no stable fixed start gain exists.
-    DesignError, hybrid_opt.monodromy.StabilityInputError
+    DesignError, hybrid_opt.continuous.period_map.StabilityInputError
         Invalid input.
     """
     ns = check_common(delta, n, margin, points, periods)

@@ -8,6 +8,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from hybrid_opt.continuous.period_map import period_function
 from hybrid_opt.design.context import (
     SUPPORTED,
     DesignError,
@@ -23,8 +24,7 @@ from hybrid_opt.design.nlp import (
     solve_checked,
     tracking_error,
 )
-from hybrid_opt.loop import as_loop, model_id_of
-from hybrid_opt.monodromy import period_function
+from hybrid_opt.models.loop import as_loop, model_id_of
 from symbolic.models import NDOF
 
 __all__ = ["RobustSolveError", "RobustModel", "first_crossing", "period_variables",
@@ -106,7 +106,7 @@ def decode_period(z, i: int, n_start: float, n_bounds, delta: float,
 class RobustModel:
     """Symbolic closed map ``A(K, n, delta; k_e)``, tracking ``J`` and surrogate.
 
-    ``model`` is a model id or a :class:`hybrid_opt.loop.Loop` (then ``preset`` None and
+    ``model`` is a model id or a :class:`hybrid_opt.models.loop.Loop` (then ``preset`` None and
     ``params`` empty); ``nx`` is the size of the state ``X_i``.
     """
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from hybrid_opt.analysis.stability import stability_map
 from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.lyapunov import FINE, ke_grids
 from hybrid_opt.design.robust.model import (
@@ -25,9 +26,8 @@ from hybrid_opt.design.robust.model import (
 from hybrid_opt.design.robust.results import RobustRange
 from hybrid_opt.design.robust.settings import RobustSettings, check_bounds, check_common
 from hybrid_opt.design.robust.starts import run_starts
-from hybrid_opt.loop import Loop
-from hybrid_opt.monodromy import validate_inputs
-from hybrid_opt.stability import stability_map
+from hybrid_opt.models.inputs import validate_inputs
+from hybrid_opt.models.loop import Loop
 
 __all__ = ["robust_range", "range_task", "baseline", "bisect_range", "refine", "assess"]
 
@@ -305,7 +305,7 @@ def robust_range(model="rigid-1dof-pd", *, delta: float = 0.05, n=0.5,
 
     Parameters
     ----------
-    model : str or hybrid_opt.loop.Loop
+    model : str or hybrid_opt.models.loop.Loop
         ``rigid-1dof-pd`` / ``flexible-1dof-pd`` (``K`` free, tracking constraint) or a model
         without a reset input (``rigid-1dof``: ``n`` and ``delta`` only, (2.28)).
     delta : float
@@ -340,7 +340,7 @@ def robust_range(model="rigid-1dof-pd", *, delta: float = 0.05, n=0.5,
     ipopt : dict, optional
         IPOPT options.
     executor, scheduler, workers
-        :func:`hybrid_opt.executor.run_map` (default: process pool; one task runs here).
+        :func:`hybrid_opt.runtime.executor.run_map` (default: process pool; one task runs here).
     **params
         Model parameter overrides.
 
@@ -348,7 +348,7 @@ def robust_range(model="rigid-1dof-pd", *, delta: float = 0.05, n=0.5,
     ------
     RobustSolveError
         IPOPT failed.
-    DesignError, hybrid_opt.monodromy.StabilityInputError
+    DesignError, hybrid_opt.continuous.period_map.StabilityInputError
         Invalid input.
     """
     ns = check_common(delta, n, margin, points, periods)

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hybrid_opt.design.context import DesignError
-from hybrid_opt.monodromy import validate_inputs
+from hybrid_opt.models.inputs import validate_inputs
 
 __all__ = ["RobustSettings", "check_common", "check_bounds"]
 
@@ -23,7 +23,7 @@ class RobustSettings:
     design, ``ke_range`` by the minimax design.
     """
 
-    model: object  # a model id or a resolved hybrid_opt.loop.Loop
+    model: object  # a model id or a resolved hybrid_opt.models.loop.Loop
     preset: str | None
     params: dict
     desired: str | None

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from hybrid_opt.design.infeasible import guarded, infeasible_row
 from hybrid_opt.design.robust.model import RobustSolveError
-from hybrid_opt.executor import run_map
+from hybrid_opt.runtime.executor import run_map
 
 __all__ = ["run_starts"]
 

@@ -1,0 +1,6 @@
+"""One call per question about a loop, continuous or digital: the spectral radius and
+stability maps (Theorem 2, :mod:`.stability`), boundaries in ``k_e``, the margins of the
+digital loop (:mod:`.margins`) and maps over delay and gain (:mod:`.delay_maps`).
+
+May import: ``symbolic``, runtime, numerics, models, continuous, digital.
+"""

@@ -1,0 +1,59 @@
+"""The scenario figure: scheduled hybrid with online estimation against fixed gains.
+
+:func:`scenario_figure` draws, per scenario (:class:`hybrid_opt.adaptive.compare.
+ScenarioComparison`) a column: on top the link position of the scheduled controller, the
+best fixed-n hybrid, impedance and admittance against the desired impedance (2.2) on the
+same profile; below the estimate ``k_hat`` against the true local stiffness, and the
+scheduled ``n`` per period on a second axis.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hybrid_opt.figures import subplots
+
+__all__ = ["scenario_figure"]
+
+
+def _label(r) -> str:
+    m = r.metrics
+    rms = "diverged" if not np.isfinite(m["rms"]) else f"rms {m['rms']:.2g}"
+    return f"{r.label} ({rms}{'' if m['stable'] else ', unstable'})"
+
+
+def scenario_figure(comparisons, titles=None):
+    """One column per comparison (module doc); returns the matplotlib figure."""
+    comparisons = list(comparisons)
+    fig, axes = subplots(2, len(comparisons), figsize=(5.2 * len(comparisons), 6.4),
+                         squeeze=False, sharex="col")
+    for j, cmp in enumerate(comparisons):
+        top, bot = axes[0, j], axes[1, j]
+        sch = cmp.run("scheduled")
+        top.plot(sch.t, sch.x_ideal, "k--", lw=1.2, label="desired impedance (2.2)")
+        shown = [sch]
+        best = cmp.best_fixed()
+        if best is not None:
+            shown.append(best)
+        shown += [r for r in cmp.runs if r.label in ("impedance", "admittance")]
+        for r in shown:
+            ok = np.isfinite(r.x)
+            top.plot(r.t[ok], r.x[ok], lw=1.6 if r is sch else 0.9, label=_label(r))
+        lo = np.nanmin(sch.x_ideal)
+        hi = np.nanmax(sch.x_ideal)
+        pad = 0.15 * (hi - lo)
+        top.set_ylim(lo - pad, hi + pad)
+        top.set(ylabel="x (m)", title=(titles[j] if titles else f"{cmp.profile.kind} profile"))
+        top.legend(fontsize=7, loc="lower right")
+        bot.plot(sch.t, sch.k_true, "k-", lw=1.0, label="true local k_e")
+        bot.plot(sch.t, sch.k_hat, "C0-", lw=1.0, label="estimate k_hat (per sample)")
+        bot.set(xlabel="t (s)", ylabel="k_e (N/m)")
+        ax2 = bot.twinx()
+        ax2.step(sch.t, sch.n, "C3-", where="post", lw=1.0, label="scheduled n")
+        ax2.set_ylim(-0.05, 1.05)
+        ax2.set_ylabel("n", color="C3")
+        h1, l1 = bot.get_legend_handles_labels()
+        h2, l2 = ax2.get_legend_handles_labels()
+        bot.legend(h1 + h2, l1 + l2, fontsize=7, loc="upper right")
+    fig.tight_layout()
+    return fig
