@@ -23,6 +23,7 @@ import casadi as ca
 import numpy as np
 import scipy.optimize
 
+from hybrid_opt.analysis.results import BoundaryResult, PointDetail, StabilityMap, echo_params
 from hybrid_opt.continuous import kernels as ev
 from hybrid_opt.continuous import ndof_rho as matrix_rho
 from hybrid_opt.continuous.period_map import DES, discrete_equivalent, hurwitz_rho, period_function
@@ -42,11 +43,17 @@ __all__ = [
     "analyse_point",
     "Boundary",
     "PointAnalysis",
+    "StabilityMap",
+    "BoundaryResult",
     "SCAN_POINTS_PER_DECADE",
+    "BYTES_PER_POINT",
 ]
 
 #: default density of the k_e scan of :func:`boundary`
 SCAN_POINTS_PER_DECADE = 2000
+#: bytes per grid point of a continuous map held at once (parameters, A_dis of up to 4 x 4,
+#: eigenvalues, JSON)
+BYTES_PER_POINT = 600
 
 
 def _compile_wanted() -> bool:
@@ -186,8 +193,8 @@ def spectral_radius(model, *, delta: float, n: float, k_e: float | None = None,
 
 def stability_map(model, *, delta: float, n, k_e, preset: str | None = None,
                   sample_time: float | None = None, delay: float | None = None,
-                  **params) -> np.ndarray:
-    """Spectral radius on the grid ``n x k_e`` (2.28, Theorem 2).
+                  **params) -> StabilityMap:
+    """Spectral radius on the grid ``n x k_e`` (2.28, Theorem 2), continuous or digital.
 
     Parameters
     ----------
@@ -196,17 +203,26 @@ def stability_map(model, *, delta: float, n, k_e, preset: str | None = None,
     n : array_like
         Admittance fractions in [0, 1].  An increasing uniform grid (``linspace``) uses the
         repeated-product fast path.
-    k_e : array_like
-        Stiffnesses (>= 0).
+    k_e : array_like or None
+        Stiffnesses (>= 0); None for a model without one (``lwr-joint``).
     sample_time, delay : float, optional
         The digital loop (:func:`spectral_radius`): ``rho(Phi)`` at the nearest
         whole-sample n of each row (:func:`hybrid_opt.digital.lifted.schedule` gives it).
 
     Returns
     -------
-    numpy.ndarray
-        Shape ``(len(n), len(k_e))``; ``rho(A_dis)`` (for the convex model
-        ``rho(expm(A delta)) = exp(delta max Re eig A)``, below one iff (3.23) is Hurwitz).
+    StabilityMap
+        The map (:class:`hybrid_opt.analysis.results.StabilityMap`): it acts as the array of
+        shape ``(len(n), len(k_e))`` of ``rho(A_dis)`` (for the convex model
+        ``rho(expm(A delta)) = exp(delta max Re eig A)``, below one iff (3.23) is Hurwitz;
+        ``inf`` where the map overflows) and gives its rows, JSON (``to_dict``), CSV and
+        text; one continuous point carries its eigenvalues and DES (2.31).
+
+    Raises
+    ------
+    StabilityInputError
+        An input outside its range, a missing or superfluous ``k_e``, or a grid too large
+        for memory.
 
     Examples
     --------
@@ -216,15 +232,51 @@ def stability_map(model, *, delta: float, n, k_e, preset: str | None = None,
     array([[0.7051, 1.454 ],
            [0.7059, 5.0624]])
     """
-    if sample_time is not None or delay is not None:
-        return lifted.sampled_stability_map(model, delta=delta, n=n, k_e=k_e,
-                                            sample_time=sample_time, delay=delay,
-                                            preset=preset, **params)[0]
+    params = dict(params)
+    gains = {k: params.pop(k) for k in ("k_h", "k_pa") if k in params}
     ctx = _context(model, preset, params)
-    n = np.atleast_1d(np.asarray(n, dtype=float)).ravel()
-    ke = np.atleast_1d(np.asarray(k_e, dtype=float)).ravel()
-    _check(ctx, delta, n, ke)
-    return _rho_grid(ctx, float(delta), n, ke)
+    ns = np.atleast_1d(np.asarray(n, dtype=float)).ravel()
+    if k_e is None and ctx.ke_index is not None:
+        raise StabilityInputError(f"k_e is required for {ctx.model_id} (environment "
+                                  "stiffness in N/m)")
+    if k_e is not None and ctx.ke_index is None:
+        raise StabilityInputError(f"{ctx.model_id} has no environment stiffness; omit k_e")
+    kes = None if k_e is None else np.atleast_1d(np.asarray(k_e, dtype=float)).ravel()
+    head = {"model": ctx.model_id, "params": echo_params(ctx.values), "delta": float(delta),
+            "k_e": kes}
+    if sample_time is not None or delay is not None:
+        R, n_used = lifted.sampled_stability_map(model, delta=delta, n=ns, k_e=kes,
+                                                 sample_time=sample_time, delay=delay,
+                                                 preset=preset, **gains, **params)
+        sch = lifted.schedule(delta, float(n_used[0]), sample_time,
+                              0.0 if delay is None else delay)
+        return StabilityMap(**head, n=n_used, rho=R, sample_time=float(sample_time),
+                            delay=sch.delay * sch.sample_time)
+    if gains:
+        raise StabilityInputError(f"{', '.join(gains)}: reset gains of the digital loop; "
+                                  "give sample_time")
+    _check(ctx, delta, ns, kes)
+    _check_memory(ns.size * (1 if kes is None else kes.size))
+    if ns.size == 1 and (kes is None or kes.size == 1):
+        pa = analyse_point(ctx, delta=delta, n=float(ns[0]),
+                           k_e=None if kes is None else float(kes[0]))
+        return StabilityMap(**head, n=ns, rho=np.array([[pa.spectral_radius]]),
+                            detail=PointDetail(pa.A_dis, pa.des, pa.max_real_part))
+    if kes is None:
+        R = _rho_points(ctx, float(delta), ns, None).reshape(-1, 1)
+    else:
+        R = _rho_grid(ctx, float(delta), ns, kes)
+    return StabilityMap(**head, n=ns, rho=R)
+
+
+def _check_memory(points: int) -> None:
+    """Refuse a continuous map too large for memory (:data:`BYTES_PER_POINT` a point)."""
+    need = points * BYTES_PER_POINT
+    limit = lifted.memory_limit()
+    if need > limit:
+        raise StabilityInputError(f"grid of {points} points would need about "
+                                  f"{need / 2**30:.1f} GiB; the limit is "
+                                  f"{limit / 2**30:.1f} GiB")
 
 
 def max_real_part(model, *, n, k_e, preset: str | None = None, **params) -> np.ndarray:
@@ -270,25 +322,33 @@ def analyse_point(model, *, delta: float, n: float, k_e: float | None = None,
     """Everything about one point: ``A_dis``, ``B_dis``, rho, Theorem 2 verdict and the DES.
 
     For the convex model ``A_dis`` is ``expm(A delta)`` and the verdict is the Hurwitz test
-    of (3.23); ``des`` is then None.
+    of (3.23); ``des`` is then None.  A map that overflows (``inf`` entries: a huge
+    ``k_e`` or ``delta``) has ``rho = inf``, unstable, and no DES.  ``model`` may be a
+    resolved :class:`hybrid_opt.models.loop.Loop`.
     """
-    ctx = _context(model, preset, params)
+    ctx = model if isinstance(model, Loop) else _context(model, preset, params)
     _check(ctx, delta, n, k_e)
     P = _pmat(ctx, np.array([float(n)]), None if k_e is None else np.array([float(k_e)]))
-    if ctx.convex:
-        A = ctx.mf.matrices(P[:, 0])["A"]
-        x, rho = hurwitz_rho(A, float(delta))
-        from hybrid_opt.numerics.expm import expm
+    with np.errstate(all="ignore"):
+        if ctx.convex:
+            A = ctx.mf.matrices(P[:, 0])["A"]
+            from hybrid_opt.numerics.expm import expm
 
-        return PointAnalysis(float(n), k_e, float(delta), expm(A * float(delta)), None, rho,
-                             x < 0, None, x)
-    if ctx.family is not None:
-        A_dis, B = matrix_rho.a_dis(ctx.family, float(delta), float(n), float(k_e))
-    else:
-        per = period_function(ctx.mf)
-        A_dis, B_dis = per(ca.DM(P[:, 0]), float(delta), float(n))
-        A_dis = np.array(A_dis, dtype=float)
-        B = np.array(B_dis, dtype=float) if ctx.mf.has("B_ai") else None
+            if not np.all(np.isfinite(A)):
+                return PointAnalysis(float(n), k_e, float(delta), A, None, math.inf, False,
+                                     None, math.inf)
+            x, rho = hurwitz_rho(A, float(delta))
+            return PointAnalysis(float(n), k_e, float(delta), expm(A * float(delta)), None,
+                                 rho, x < 0, None, x)
+        if ctx.family is not None:
+            A_dis, B = matrix_rho.a_dis(ctx.family, float(delta), float(n), float(k_e))
+        else:
+            per = period_function(ctx.mf)
+            A_dis, B_dis = per(ca.DM(P[:, 0]), float(delta), float(n))
+            A_dis = np.array(A_dis, dtype=float)
+            B = np.array(B_dis, dtype=float) if ctx.mf.has("B_ai") else None
+    if not np.all(np.isfinite(A_dis)):
+        return PointAnalysis(float(n), k_e, float(delta), A_dis, B, math.inf, False, None)
     des = discrete_equivalent(A_dis, float(delta))
     rho = float(np.abs(des.eig_A_dis).max())
     return PointAnalysis(float(n), k_e, float(delta), A_dis, B, rho, rho < 1, des)
@@ -332,8 +392,9 @@ def boundary(model, *, delta: float, n, ke_range: tuple[float, float] = (1.0, 1e
              preset: str | None = None, points_per_decade: int = SCAN_POINTS_PER_DECADE,
              band: float = 0.05, rtol: float = 1e-12, progress: bool | None = None,
              sample_time: float | None = None, delay: float | None = None,
-             **params) -> list[Boundary]:
-    """Every crossing of ``rho(A_dis) = 1`` in ``k_e in [lo, hi]``, per n.
+             **params) -> BoundaryResult:
+    """Every crossing of ``rho(A_dis) = 1`` in ``k_e in [lo, hi]``, per n, continuous or
+    digital.
 
     The stable set in k_e is not an interval (docs/architecture.rst, Numerics): above the first
     critical stiffness there are re-stabilisation windows.  The search is
@@ -371,8 +432,9 @@ def boundary(model, *, delta: float, n, ke_range: tuple[float, float] = (1.0, 1e
 
     Returns
     -------
-    list of Boundary
-        One per n, in the order given.
+    BoundaryResult
+        A list of :class:`Boundary`, one per n in the order given, that also gives its
+        rows, JSON (``to_dict``) and text (:class:`hybrid_opt.analysis.results.BoundaryResult`).
     """
     sampled = sample_time is not None or delay is not None
     lp = None
@@ -395,18 +457,24 @@ def boundary(model, *, delta: float, n, ke_range: tuple[float, float] = (1.0, 1e
         raise StabilityInputError("points_per_decade must be >= 10")
     grid = _scan_grid(lo, hi, int(points_per_decade))
     out = []
+    used_delay = None
     for nv in track(ns, "boundary", enabled=progress):
         rho = None
         if sampled:
             sch = lifted.schedule(delta, float(nv), sample_time,
                                   0.0 if delay is None else delay)
             nv = sch.n
+            if used_delay is None:
+                used_delay = sch.delay * sch.sample_time
 
             def rho(nn, kk, sch=sch):
                 return lifted.sampled_rho_grid(lp, float(delta), nn[:1], kk, sch.sample_time,
                                                sch.delay)[0][0]
         out.append(_boundary_one(ctx, float(delta), float(nv), grid, band, rtol, rho))
-    return out
+    return BoundaryResult(out, model=ctx.model_id, params=echo_params(ctx.values),
+                          delta=float(delta), ke_range=(lo, hi),
+                          sample_time=float(sample_time) if sampled else None,
+                          delay=used_delay)
 
 
 def _boundary_one(ctx: Loop, delta: float, n: float, grid: np.ndarray, band: float,

@@ -24,7 +24,8 @@ from symbolic.models import NDOF, check_model_id
 __all__ = ["UsageError", "SpecError", "Parser", "MAX_COUNT", "parse_set", "check_dof_option",
            "model_params", "parse_spec",
            "parse_range", "parse_pair", "parse_ke_count", "parse_bounds", "number_or_list",
-           "numbers", "check_delta", "check_outputs", "executor_from", "refuse_unused"]
+           "numbers", "check_delta", "check_outputs", "executor_from", "refuse_unused",
+           "sampled_options", "stiffness_values"]
 
 #: largest ``count`` of a ``start:stop:count`` SPEC
 MAX_COUNT = 10_000_000
@@ -266,3 +267,42 @@ def refuse_unused(args, names: Sequence[str], message: str,
     for name in names:
         if getattr(args, name, None) is not None:
             raise error(f"--{name.replace('_', '-')} {message}")
+
+
+def sampled_options(args, n0: float) -> dict:
+    """``--sample-time`` / ``--delay`` as the API's keywords (``sample_time``, ``delay``),
+    checked against the whole-sample schedule at the first ``n``; ``{}`` for the
+    continuous analysis."""
+    ts, td = getattr(args, "sample_time", None), getattr(args, "delay", None)
+    if ts is None and td is None:
+        return {}
+    if ts is None:
+        raise SpecError("--delay needs --sample-time: the delay is a whole number of "
+                        "controller samples")
+    if not ts > 0:
+        raise SpecError(f"--sample-time must be > 0 (s), got {ts:g}")
+    td = 0.0 if td is None else td
+    from hybrid_opt.digital.lifted import schedule
+
+    try:
+        schedule(args.delta, float(n0), ts, td)
+    except HybridOptError as exc:
+        raise SpecError(f"--sample-time/--delay: {exc}") from None
+    return {"sample_time": float(ts), "delay": float(td)}
+
+
+def stiffness_values(args, *, plot_needs_ke: bool = True) -> np.ndarray | None:
+    """``--ke`` as an array, or None where the model has no stiffness (``lwr-joint``):
+    refused when missing for a model that has one, or given to one that has not."""
+    from hybrid_opt.models.loop import has_stiffness
+
+    if args.ke is None:
+        if plot_needs_ke and getattr(args, "plot", None):
+            raise SpecError("--plot draws an (n, k_e) map and needs --ke")
+        if has_stiffness(args.model):
+            raise SpecError(f"--ke is required for {args.model} (SPEC of k_e values in N/m)")
+        return None
+    kes = parse_spec(args.ke, "--ke")
+    if not has_stiffness(args.model):
+        raise SpecError(f"{args.model} has no environment stiffness; omit --ke")
+    return kes

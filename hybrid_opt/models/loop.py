@@ -21,10 +21,10 @@ from hybrid_opt.models.bridge import ModelFunction, model_function
 from hybrid_opt.models.inputs import StabilityInputError, validate_inputs
 from hybrid_opt.models.ndof.resolve import KeFamily, family_function, ke_family
 from symbolic.errors import HybridOptError
-from symbolic.models import NDOF, check_model_id, get_derived
+from symbolic.models import NDOF, check_model_id, get_derived, get_spec
 from symbolic.numeric import resolve
 
-__all__ = ["Loop", "loop", "as_loop", "model_id_of"]
+__all__ = ["Loop", "loop", "as_loop", "model_id_of", "has_stiffness"]
 
 
 def model_id_of(model) -> str:
@@ -143,6 +143,13 @@ class Loop:
             raise StabilityInputError(f"{self.id} has no environment stiffness; omit k_e")
         if self.ke_index is not None and k_e is None:
             raise StabilityInputError(f"{self.id} needs k_e (>= 0, N/m)")
+
+
+def has_stiffness(model) -> bool:
+    """Whether ``model`` has an environment stiffness ``k_e`` (every model but the
+    measured-force ``lwr-joint``), read from its declaration without deriving it."""
+    model_id = model_id_of(model)
+    return model_id in NDOF or any(p.name == "k_e" for p in get_spec(model_id).params)
 
 
 def loop(model, preset: str | None = None, **params) -> Loop:
