@@ -17,6 +17,10 @@
   reset ``u_p`` (3.99)-(3.101), (5.151)-(5.154) and its constant-force limit (6.20);
 * :func:`optimal_kpa` - ``K_pa`` of (6.20) minimising soft/hard contact tracking in simulation;
 
+:func:`moore_penrose_gain`, :func:`optimal_gamma`, :func:`optimal_kpa` and
+:func:`robust_range` take ``sample_time=`` (and ``delay=``) to design on the digital loop's
+lifted map ``Phi`` instead (:mod:`hybrid_opt.design.api`).
+
 The gain schedule over ``k_e`` lives in :mod:`hybrid_opt.adaptive`, the C exports of these
 designs in :mod:`hybrid_opt.export`, and the designs on the digital loop's lifted map in
 :mod:`hybrid_opt.design.digital`.
@@ -24,11 +28,12 @@ designs in :mod:`hybrid_opt.export`, and the designs on the digital loop's lifte
 May import: everything up to :mod:`hybrid_opt.simulate`.
 """
 
+from hybrid_opt.design.api import moore_penrose_gain, optimal_gamma, optimal_kpa, robust_range
 from hybrid_opt.design.bounded import BoundedGain, bounded_gain
 from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.eigen_match import EigenMatchError, EigenMatchGain, eigen_match_gain
-from hybrid_opt.design.gamma import GammaSolveError, OptimalGamma, optimal_gamma
-from hybrid_opt.design.kpa import KpaDesign, KpaSolveError, optimal_kpa
+from hybrid_opt.design.gamma import GammaSolveError, OptimalGamma
+from hybrid_opt.design.kpa import KpaDesign, KpaSolveError
 from hybrid_opt.design.lyapunov import lyapunov_certificate, verify_certificate
 from hybrid_opt.design.measured_reset import (
     ResetKernels,
@@ -41,7 +46,6 @@ from hybrid_opt.design.montecarlo import MonteCarloResult, montecarlo_robustness
 from hybrid_opt.design.moore_penrose import (
     MoorePenroseGain,
     UnboundedGainError,
-    moore_penrose_gain,
     switch_gain,
 )
 from hybrid_opt.design.robust import (
@@ -49,7 +53,6 @@ from hybrid_opt.design.robust import (
     RobustRange,
     RobustSolveError,
     robust_minimax,
-    robust_range,
 )
 
 __all__ = ["DesignError", "EigenMatchError", "EigenMatchGain", "MoorePenroseGain",
