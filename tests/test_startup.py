@@ -33,3 +33,21 @@ def test_every_public_name_resolves():
     for name in hybrid_opt.__all__:
         assert getattr(hybrid_opt, name) is not None, name
     assert callable(hybrid_opt.simulate)
+
+
+def test_help_loads_no_heavy_library():
+    code = ("import sys\nfrom hybrid_opt.cli import main\n"
+            "try:\n    main(['--help'])\nexcept SystemExit:\n    pass")
+    assert _loaded(code) == []
+
+
+def test_the_command_list_matches_the_commands():
+    """``hybrid-opt --help`` lists each command with the help its own module registers."""
+    from hybrid_opt.cli import COMMAND_TABLE, build_parser
+
+    def helps(parser):
+        (sub,) = [a for a in parser._actions if a.dest == "command"]
+        return {a.dest: a.help for a in sub._choices_actions}
+
+    full, short = helps(build_parser()), helps(build_parser(""))
+    assert full == short == {name: text for name, (_, text) in COMMAND_TABLE.items()}

@@ -7,52 +7,89 @@ written before the inputs have all been checked.
 One module per command (``models``, ``derive``, ``check``, ``simulate``, ``stability``
 with ``boundary``, ``margins``, ``design`` with one module per method, ``reproduce``);
 each parses its options, calls the public API and prints.  No module outside this
-package imports it.
+package imports it.  Only the module of the command run is imported (:data:`COMMAND_TABLE`),
+so ``hybrid-opt --help`` loads none of the numerics.
 
 May import: everything.
 """
 
 from __future__ import annotations
 
+import importlib
 import sys
 from collections.abc import Sequence
 
-from hybrid_opt.cli import check, derive, margins, models, reproduce, simulate, stability
-from hybrid_opt.cli import design as design_cmd
 from hybrid_opt.cli._args import Parser, SpecError, UsageError, parse_range, parse_set, parse_spec
 from symbolic.errors import HybridOptError
-from symbolic.presets import get_preset
 
 __all__ = ["build_parser", "main", "UsageError", "SpecError", "parse_set", "parse_spec",
            "parse_range"]
 
-COMMANDS = ("models", "derive", "check", "stability", "boundary", "margins", "simulate",
-            "design", "reproduce")
+#: command -> (the module that registers its parser, its line in ``hybrid-opt --help``)
+COMMAND_TABLE = {
+    "models": ("models", "list the models: id, section, states, parameters, presets"),
+    "derive": ("derive", "derive a model's closed-loop matrices and reset maps"),
+    "check": ("check", "the errata ledger: printed against derived, per entry"),
+    "simulate": ("simulate", "time simulation of the actual control laws on the plant"),
+    "stability": ("stability", "spectral radius of the one-period map on an n x k_e grid"),
+    "boundary": ("stability", "every stability crossing in k_e, per n"),
+    "margins": ("margins", "critical delay, critical gain and largest sample time of the "
+                           "digital loop"),
+    "design": ("design", "switching gains K_h (Moore-Penrose) or K_ei (eigenvalues)"),
+    "reproduce": ("reproduce", "regenerate the thesis figures and write a report "
+                               "(index.html, report.md)"),
+}
+COMMANDS = tuple(COMMAND_TABLE)
 
 
-def build_parser() -> Parser:
-    """The ``hybrid-opt`` parser with every sub-command registered."""
+def _command_module(name: str):
+    module = importlib.import_module(f"hybrid_opt.cli.{COMMAND_TABLE[name][0]}")
+    return module
+
+
+def _register(sub, module) -> None:
+    (module.add_parsers if hasattr(module, "add_parsers") else module.add_parser)(sub)
+
+
+def build_parser(command: str | None = None) -> Parser:
+    """The ``hybrid-opt`` parser: every sub-command registered, or only ``command`` (its
+    module is the only one imported, so that one command starts fast).
+
+    ``command=""`` gives the command list alone (``hybrid-opt --help``): each command a
+    one-line entry, no module imported.
+    """
     p = Parser(prog="hybrid-opt", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", parser_class=Parser)
-    models.add_parser(sub)
-    derive.add_parser(sub)
-    check.add_parser(sub)
-    simulate.add_parser(sub)
-    stability.add_parsers(sub)
-    margins.add_parser(sub)
-    design_cmd.add_parser(sub)
-    reproduce.add_parser(sub)
+    if command == "":
+        for name, (_, text) in COMMAND_TABLE.items():
+            sub.add_parser(name, help=text)
+        return p
+    names = COMMANDS if command is None else (command,)
+    done = set()
+    for name in names:
+        module = _command_module(name)
+        if module.__name__ not in done:
+            _register(sub, module)
+            done.add(module.__name__)
     return p
+
+
+def _command_of(argv: Sequence[str]) -> str:
+    """The command word of ``argv`` if it names a command, else ``""``."""
+    word = next((a for a in argv if not a.startswith("-")), "")
+    return word if word in COMMAND_TABLE else ""
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``hybrid-opt ARGV``; exit status 0, or 2 after a one-line error on stderr."""
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
     try:
-        args = parser.parse_args(argv)
+        args = build_parser(_command_of(argv)).parse_args(argv)
         if not getattr(args, "command", None):
             raise UsageError(f"missing command; choose one of: {', '.join(COMMANDS)}")
         if getattr(args, "preset", None) is not None:
+            from symbolic.presets import get_preset
+
             get_preset(args.preset, getattr(args, "model", None))
         args.func(args)
     except HybridOptError as exc:

@@ -19,7 +19,6 @@ from pathlib import Path
 import numpy as np
 
 from symbolic.errors import HybridOptError
-from symbolic.models import NDOF, check_model_id
 
 __all__ = ["UsageError", "SpecError", "Parser", "MAX_COUNT", "parse_set", "check_dof_option",
            "model_params", "parse_spec",
@@ -70,6 +69,8 @@ def parse_set(items: Sequence[str] | None) -> dict[str, object]:
 
 def check_dof_option(args) -> None:
     """``--dof`` only for the N-DOF models (one line, exit 2, otherwise)."""
+    from symbolic.models import NDOF, check_model_id
+
     if getattr(args, "dof", None) is not None and args.model not in NDOF:
         check_model_id(args.model)  # an unknown model is named as such
         raise UsageError(f"--dof applies to the N-DOF models only, not {args.model}")
