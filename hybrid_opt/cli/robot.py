@@ -106,6 +106,9 @@ def arm_params(args) -> dict:
         params.pop("dof", None)  # design passes --dof on as --set dof=N
     params = merge(arm, params, ke="shape")
     if arm is not None:
+        if args.model == "rigid-ndof-nonlinear" and getattr(args, "sample_time", None):
+            # the digital loop does not cancel M(q), g(q): it needs the arm at q*
+            params["arm"] = arm.plant
         return params | {"dof": arm.dof}
     return params if dof is None else params | {"dof": dof}
 

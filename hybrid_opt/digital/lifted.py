@@ -69,6 +69,7 @@ from functools import cache, lru_cache
 import casadi as ca
 import numpy as np
 
+from hybrid_opt.digital import arms
 from hybrid_opt.digital.discretise import (
     sample_vector,
     zoh_discretisation_stack,
@@ -188,13 +189,17 @@ def memory_limit() -> int:
     return max(int(avail) // 2, 64 << 20)
 
 
-def check_size(laws: ModelLaws, delay: int, points: int = 1) -> None:
+def check_size(laws, delay: int, points: int = 1) -> None:
     """Refuse a delay buffer (or a grid of ``points``) whose maps would not fit.
 
     Each point holds about ten ``N x N`` double matrices (``N`` the state length) while
-    its map is formed; a grid keeps four numbers per point.
+    its map is formed; a grid keeps four numbers per point. ``laws`` is a 1-DOF model's
+    :class:`ModelLaws` or an arm's :class:`hybrid_opt.digital.arms.ArmLoop`.
     """
-    N = state_size(laws, delay)
+    if isinstance(laws, arms.ArmLoop):
+        N = arms.arm_state_size(laws, delay)
+    else:
+        N = state_size(laws, delay)
     need = 10 * 8 * N * N
     limit = memory_limit()
     if N > MAX_STATE or need > limit:
@@ -260,15 +265,24 @@ def sampled_loop(model, preset: str | None = None, *, k_h=None, k_pa: float = 0.
     """Resolve a model's parameters for the digital loop (``k_h``, ``k_pa``: reset gains of
     the free reference input, module doc).
 
+    The arm models (:data:`hybrid_opt.digital.arms.ARM_MODELS`) give an
+    :class:`hybrid_opt.digital.arms.ArmLoop` (keywords of
+    :func:`hybrid_opt.digital.arms.arm_loop`: ``dof``, ``ke_shape``, ``robot``, ``urdf``,
+    ``q``, ``ee``, ``ke_cartesian``, ``arm``, ``m_hat``, matrix parameters).
+
     Raises
     ------
     LiftedInputError
-        A model without sampled laws (the convex and N-DOF models).
+        A model without sampled laws (the convex models).
     """
     model_id = model.id if hasattr(model, "spec") else str(model)
+    if model_id in arms.ARM_MODELS:
+        if k_pa:
+            raise LiftedInputError(f"{model_id} has no k_pa (a 1-DOF reset gain)")
+        return arms.arm_loop(model_id, preset, k_h=k_h, **params)
     if model_id not in SUPPORTED:
         raise LiftedInputError(f"the digital-loop analysis (sample_time) supports "
-                               f"{', '.join(SUPPORTED)}; not {model_id}")
+                               f"{', '.join(SUPPORTED + arms.ARM_MODELS)}; not {model_id}")
     for name in ("n", "k_e", "delta", "sample_time", "delay"):
         if name in params:
             raise LiftedInputError(f"{name} is an argument of its own, not a parameter")
@@ -521,6 +535,8 @@ def lifted_map(model, *, delta: float, n: float, k_e: float | None = None, sampl
     lp = sampled_loop(model, preset, k_h=k_h, k_pa=k_pa, **params)
     ke = stiffness_arg(lp, k_e)
     check_size(lp.laws, sch.delay)
+    if isinstance(lp, arms.ArmLoop):
+        return _arm_lifted(lp, ke, sch, n, delta)
     A = step_matrices(lp, ke, sch.sample_time, sch.delay)
     phi = period_map(*A, sch)
     rho = float(loop_rho(phi, lp.laws, sch.delay, sch))
@@ -532,10 +548,29 @@ def lifted_map(model, *, delta: float, n: float, k_e: float | None = None, sampl
                      active=active_states(lp.laws, sch.delay, sch))
 
 
+def _arm_lifted(lp, ke: float, sch: Schedule, n, delta) -> LiftedMap:
+    A = arms.arm_step_matrices(lp, ke, sch.sample_time, sch.delay)
+    phi = arms.arm_period_map(*A, sch)
+    act = arms.arm_active(lp, sch.delay)
+    sub = phi[np.ix_(act, act)]
+    rho = float(np.abs(np.linalg.eigvals(sub)).max()) if np.all(np.isfinite(sub)) \
+        else math.inf
+    return LiftedMap(phi, arms.arm_state_names(lp, sch.delay), n=sch.n,
+                     n_requested=float(n), samples=sch.samples,
+                     impedance_samples=sch.impedance, admittance_samples=sch.admittance,
+                     delay_samples=sch.delay, sample_time=sch.sample_time,
+                     delay=sch.delay * sch.sample_time, delta=float(delta),
+                     spectral_radius=rho, active=act, model=lp.model, dof=lp.dof,
+                     k_e=ke, ke_shape=lp.pieces.E, q_star=lp.q_star)
+
+
 def sampled_rho(lp: SampledLoop, delta: float, n: float, k_e: float | None, sample_time: float,
                 delay: int) -> float:
     """``rho(Phi)`` at one point of a resolved loop (delay in samples)."""
     sch = schedule(delta, n, sample_time, delay * sample_time)
+    if isinstance(lp, arms.ArmLoop):
+        return float(arms.arm_rho_grid(lp, [sch], np.array([float(k_e)]), sample_time,
+                                       delay)[0, 0])
     phi = period_map(*step_matrices(lp, k_e, sample_time, delay), sch)
     return float(loop_rho(phi, lp.laws, delay, sch))
 
@@ -551,6 +586,9 @@ def sampled_rho_grid(lp: SampledLoop, delta: float, n, k_e, sample_time: float, 
     kes = [None] if k_e is None else list(np.atleast_1d(np.asarray(k_e, float)).ravel())
     check_size(lp.laws, delay, ns.size * len(kes))
     schs = [schedule(delta, nv, sample_time, delay * sample_time) for nv in ns]
+    if isinstance(lp, arms.ArmLoop):
+        return (arms.arm_rho_grid(lp, schs, np.asarray(kes, dtype=float), sample_time, delay),
+                np.array([s.n for s in schs]))
     N = state_size(lp.laws, delay)
     chunk = max(1, min(len(kes), (256 << 20) // (10 * 8 * N * N)))
     out = np.empty((ns.size, len(kes)))
