@@ -41,7 +41,10 @@ Sampled (ZOH) runs advance the plant under the held command exactly where it is 
 ``rigid-ndof-linear`` without Coulomb friction: ``z(t_k + dt) = Phi z + Gamma [tau; 1]``
 by the augmented matrix exponential of its ``(A, B, c)`` (:func:`plant_linearisation`,
 :func:`hybrid_opt.simulate.run.zoh_discretisation`); otherwise, or with ``plant="rk"``, by
-Runge-Kutta substeps (option ``plant``). The reference ODE is always integrated.
+Runge-Kutta substeps (option ``plant``). In sampled runs the admittance filter moves
+exactly under the held force reading (its ZOH, as a digital filter runs it), so that a
+linear run lands on the lifted map of :mod:`hybrid_opt.digital.arms`; continuous runs
+integrate it with the plant.
 
 Results name the states after the spec's symbols, ``q_1 .. q_N, qdot_1 .. qdot_N`` and
 ``q_d_1 .. q_d_N, qdot_d_1 .. qdot_d_N`` (as the 1-DOF results use ``x, xdot, x_d,
@@ -67,7 +70,12 @@ from hybrid_opt.simulate.ndof_laws import (
     ndof_laws,
     two_link_arm,
 )
-from hybrid_opt.simulate.ndof_steps import jacobians, kernel, plant_linearisation
+from hybrid_opt.simulate.ndof_steps import (
+    jacobians,
+    kernel,
+    plant_linearisation,
+    reference_linearisation,
+)
 from hybrid_opt.simulate.options import Options
 from hybrid_opt.simulate.options import coerce_options as _options
 from hybrid_opt.simulate.result import SimulationResult
@@ -282,13 +290,15 @@ def simulate_ndof(model: str, *, controller: str, n: float, delta: float, k_e: f
             meas0 = np.concatenate([z0, f_init])
             X0 = np.concatenate([z0, w0, np.zeros(dof), f_init,
                                  np.tile(meas0, grid["delay"])])
-            if exact:  # the plant's Phi, Gamma; the substeps serve the reference only
+            if exact:  # the plant's Phi, Gamma: no substeps
                 a, b, c0 = (np.array(m) for m in plant_linearisation(model, dof)(z0, p, s))
                 e = zoh_discretisation(a, b, c0, o.dt)
-                sub = substeps_for(o, _rho(jac[3:]))
+                sub = 1
             else:
                 e = np.zeros(2 * dof * (3 * dof + 1))
-                sub = substeps_for(o, _rho(jac[2:]))
+                sub = substeps_for(o, _rho(jac[2:3]))
+            ar, br, cr = (np.array(m) for m in reference_linearisation(model, dof, arm)(p))
+            e = np.concatenate([e, zoh_discretisation(ar, br, cr, o.dt)])
             c = np.zeros((steps, 3 + 3 * dof))
             c[:, 0], c[:, 1], c[:, 2] = grid["mode"], grid["reset"], grid["update"]
             if o.noise or o.noise_states:

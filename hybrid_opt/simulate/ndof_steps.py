@@ -84,13 +84,16 @@ def sampled_step(model_id: str, dof: int, dt: float, substeps: int, method: str,
     At an update the controller samples the (delayed, noisy) ``q, qdot, tau_ext``, resets
     the reference if asked and holds its command and force reading (ZOH); the plant is
     advanced under the held command by ``e = [Phi, Gamma]`` (``exact``, a linear plant) or
-    by Runge-Kutta substeps (``e`` unused). ``y = [tau, tau_ext]``.
+    by Runge-Kutta substeps (the first half of ``e`` unused); the admittance filter (4.6),
+    (4.41) exactly under the held force reading by the second half of ``e``, ``[Phi_r,
+    Gamma_r]`` (:func:`reference_linearisation`), as a digital filter runs it and as the
+    lifted map :mod:`hybrid_opt.digital.arms` has it. ``y = [tau, tau_ext]``.
     """
     laws = ndof_laws(model_id, dof, arm)
     n = dof
     nm = 3 * n
     X, c, p, s = _symbols(laws, 6 * n + delay * nm, 3 + nm)
-    e = ca.SX.sym("e", 2 * n * (3 * n + 1))
+    e = ca.SX.sym("e", 4 * n * (3 * n + 1))
     mode, reset, update, noise = c[0], c[1], c[2], c[3:]
     z, w = X[:2 * n], X[2 * n:4 * n]
     u_held, f_held, buf = X[4 * n:5 * n], X[5 * n:6 * n], X[6 * n:]
@@ -102,14 +105,15 @@ def sampled_step(model_id: str, dof: int, dt: float, substeps: int, method: str,
     tau = ca.if_else(mode > 0.5, laws.law_a(zm, w0, fm, p), laws.law_i(zm, fm, p))
     u1 = ca.if_else(update > 0.5, _sat(tau, s, n), u_held)
     f1 = ca.if_else(update > 0.5, fm, f_held)
-    gate = 1 if laws.reference_in_impedance else mode
 
     def plant(zz: ca.SX) -> ca.SX:
         f = _env(zz[:n], s, n)
         return laws.plant(zz, u1, f + _friction(zz[n:], s, n), p)
 
-    z1 = zoh_apply(e, z, u1) if exact else integrate(plant, z, dt, substeps, method)
-    w1 = integrate(lambda ww: gate * laws.reference(ww, f1, p), w0, dt, substeps, method)
+    half = 2 * n * (3 * n + 1)
+    z1 = zoh_apply(e[:half], z, u1) if exact else integrate(plant, z, dt, substeps, method)
+    w_run = zoh_apply(e[half:], w0, f1)  # the filter's exact step under the held force
+    w1 = w_run if laws.reference_in_impedance else ca.if_else(mode > 0.5, w_run, w0)
     X1 = ca.vertcat(z1, w1, u1, f1, buf1)
     return ca.Function("ndof_sampled_step", [X, c, p, s, e], [X1, ca.vertcat(u1, f_true)],
                        ["X", "c", "p", "s", "e"], ["X1", "y"])
@@ -128,6 +132,20 @@ def plant_linearisation(model_id: str, dof: int) -> ca.Function:
     a, b = ca.jacobian(rhs, z), ca.jacobian(rhs, u)
     c0 = ca.substitute(rhs - a @ z - b @ u, ca.vertcat(z, u), ca.DM.zeros(3 * n))
     return ca.Function("ndof_plant_lin", [z, p, s], [a, b, c0])
+
+
+@cache
+def reference_linearisation(model_id: str, dof: int, arm=None) -> ca.Function:
+    """``p -> (A_r, B_r, c_r)``: the admittance filter ``wdot = A_r w + B_r tau_ext + c_r``
+    (4.6), (4.41) with ``q_0`` constant (affine in ``(w, tau_ext)``)."""
+    laws = ndof_laws(model_id, dof, arm)
+    n = dof
+    w, f = ca.SX.sym("w", 2 * n), ca.SX.sym("f", n)
+    p = ca.SX.sym("p", laws.n_p)
+    rhs = laws.reference(w, f, p)
+    a, b = ca.jacobian(rhs, w), ca.jacobian(rhs, f)
+    c0 = ca.substitute(rhs, ca.vertcat(w, f), ca.DM.zeros(3 * n))
+    return ca.Function("ndof_ref_lin", [p], [a, b, c0])
 
 
 @cache
@@ -183,4 +201,4 @@ def kernel(kind: str, *args) -> Accumulator:
 
 
 __all__ = ["continuous_step", "ideal_step", "jacobians", "kernel", "n_sim",
-           "plant_linearisation", "sampled_step"]
+           "plant_linearisation", "reference_linearisation", "sampled_step"]
