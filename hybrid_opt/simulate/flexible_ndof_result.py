@@ -18,12 +18,16 @@ defaults) are tuned for a 3.6 kg m^2 link; for arms use the LWR's, ``preset="6.5
 
 from __future__ import annotations
 
+from dataclasses import fields, replace
+
 import numpy as np
 import scipy.linalg
 
 from hybrid_opt.simulate.flexible_ndof import FlexibleSimulationError, simulate_flexible_ndof
 from hybrid_opt.simulate.ndof import ndof_metrics
+from hybrid_opt.simulate.options import SimulationDivergedError
 from hybrid_opt.simulate.result import SimulationResult
+from hybrid_opt.simulate.schedule import GROWTH_FACTOR, growth_divergence
 
 __all__ = ["simulate_flexible_result", "NEUTRAL"]
 
@@ -71,7 +75,7 @@ def simulate_flexible_result(model: str, *, controller: str, n: float, delta: fl
             raise FlexibleSimulationError(f"option {name} is not available for {model} "
                                           "(continuous laws on the flexible arm)")
     options.pop("seed", None)  # no noise: the seed changes nothing
-    options.pop("on_diverge", None)  # a diverging run raises
+    on_diverge = options.pop("on_diverge", "raise")
     arm = options.pop("arm", None)
     dof = options.pop("dof", None)
     env = options.pop("environment", "spring")
@@ -99,6 +103,17 @@ def simulate_flexible_result(model: str, *, controller: str, n: float, delta: fl
                                  controller=ctrl, dof=dof, preset=preset, overrides=overrides,
                                  sample_time=sample_time, substeps=substeps)
     values = run.values
+    period = int(round(delta / (run.t[1] - run.t[0]))) if run.t.size > 1 else 0
+    div = growth_divergence(np.column_stack([run.q, run.theta]).T, period)
+    diverged_at = None
+    if div is not None and controller != "ideal":
+        diverged_at = float(run.t[div])
+        if on_diverge == "raise":
+            raise SimulationDivergedError(
+                f"{controller} run of {model} (dof {run.q.shape[1]}) diverged at t = "
+                f"{diverged_at:.6g} s (its motion grows every period, "
+                f"{GROWTH_FACTOR:g} x that of the first)")
+        run = _truncate(run, div)
     q_ideal = _ideal(values, run.t, run.q_star, run.q[0], np.asarray(values["k_e"]))
     names = [f"{s}_{j + 1}" for s in ("q", "qdot", "theta", "thetadot") for j in range(nj)]
     cols = np.column_stack([run.q, run.qdot, run.theta, run.thetadot]).T
@@ -126,4 +141,12 @@ def simulate_flexible_result(model: str, *, controller: str, n: float, delta: fl
                if run.t.size > 1 else dt, "resets": run.resets}
     return SimulationResult(model=model, controller=controller, params=params, t=run.t,
                             states=states, force=force, control=control, mode=mode,
-                            metrics=found)
+                            metrics=found, diverged_at=diverged_at)
+
+
+def _truncate(run, stop: int):
+    """The run up to (not including) output sample ``stop``."""
+    cut = {f.name: getattr(run, f.name)[:max(stop, 1)] for f in fields(run)
+           if f.name not in ("q_star", "theta_star")
+           and isinstance(getattr(run, f.name), np.ndarray)}
+    return replace(run, **cut)

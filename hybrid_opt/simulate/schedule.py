@@ -14,7 +14,8 @@ from hybrid_opt.simulate.options import (
 )
 
 __all__ = ["DIVERGENCE_FACTOR", "MAX_OUTPUT_BYTES", "output_bytes", "step_grid",
-           "switch_schedule", "check_divergence", "divergence_time"]
+           "switch_schedule", "check_divergence", "divergence_time", "growth_divergence",
+           "GROWTH_FACTOR", "GROWTH_PERIODS"]
 
 #: ``|state|`` beyond this multiple of the problem's length scale counts as divergence
 DIVERGENCE_FACTOR = 1e6
@@ -78,6 +79,37 @@ def check_divergence(t: np.ndarray, states: np.ndarray, scale: float) -> int | N
     bad = ~np.isfinite(states) | (np.abs(states) > DIVERGENCE_FACTOR * scale)
     rows = np.nonzero(bad.any(axis=0))[0]
     return int(rows[0]) if rows.size else None
+
+
+#: a per-period increment this many times the first period's counts as unbounded growth
+GROWTH_FACTOR = 100.0
+#: ... when it has also grown in this many consecutive periods
+GROWTH_PERIODS = 4
+
+
+def growth_divergence(states: np.ndarray, period: int) -> int | None:
+    """Index of the first output sample of a run whose motion grows without bound (None if
+    none): the per-period peak increment ``max_t |x(t) - x(t - delta)|`` over a period of
+    ``period`` output steps (zero on a periodic orbit, the periodic part of the motion)
+    has grown in :data:`GROWTH_PERIODS` consecutive periods and is
+    :data:`GROWTH_FACTOR` times that of the first period: a loop with ``rho > 1`` (the
+    lifted map of :mod:`hybrid_opt.digital.arms`) gets there after ``log(100) / log(rho)``
+    periods, one whose state stays below the absolute bound of :func:`check_divergence`
+    included. ``states`` is ``(signals, samples)``."""
+    X = np.asarray(states, dtype=float)
+    if period < 1 or X.shape[1] < (GROWTH_PERIODS + 2) * period:
+        return None
+    d = np.abs(X[:, period:] - X[:, :-period]).max(axis=0)
+    k = d.size // period
+    inc = d[:k * period].reshape(k, period).max(axis=1)
+    first = inc[0]
+    if not first > 0:
+        first = np.finfo(float).tiny
+    for j in range(GROWTH_PERIODS, k):
+        window = inc[j - GROWTH_PERIODS:j + 1]
+        if inc[j] > GROWTH_FACTOR * first and np.all(np.diff(window) > 0):
+            return int((j + 1) * period)
+    return None
 
 
 def switch_schedule(grid: dict, steps: int):
