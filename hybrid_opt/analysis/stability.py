@@ -28,7 +28,7 @@ from hybrid_opt.continuous import kernels as ev
 from hybrid_opt.continuous import ndof_rho as matrix_rho
 from hybrid_opt.continuous.period_map import DES, discrete_equivalent, hurwitz_rho, period_function
 from hybrid_opt.digital import lifted
-from hybrid_opt.models.inputs import StabilityInputError
+from hybrid_opt.models.inputs import StabilityInputError, validate_inputs
 from hybrid_opt.models.loop import Loop, loop
 from hybrid_opt.runtime.codegen import compile_mode
 from hybrid_opt.runtime.progress import track
@@ -233,28 +233,28 @@ def stability_map(model, *, delta: float, n, k_e, preset: str | None = None,
            [0.7059, 5.0624]])
     """
     params = dict(params)
-    gains = {k: params.pop(k) for k in ("k_h", "k_pa") if k in params}
-    ctx = _context(model, preset, params)
     ns = np.atleast_1d(np.asarray(n, dtype=float)).ravel()
-    if k_e is None and ctx.ke_index is not None:
-        raise StabilityInputError(f"k_e is required for {ctx.model_id} (environment "
-                                  "stiffness in N/m)")
-    if k_e is not None and ctx.ke_index is None:
-        raise StabilityInputError(f"{ctx.model_id} has no environment stiffness; omit k_e")
     kes = None if k_e is None else np.atleast_1d(np.asarray(k_e, dtype=float)).ravel()
-    head = {"model": ctx.model_id, "params": echo_params(ctx.values), "delta": float(delta),
+    sampled = sample_time is not None or delay is not None
+    if sampled:  # the digital loop, resolved once (the arms take their own keywords)
+        lifted.check_sampled(sample_time, delay)
+        ctx = lifted.sampled_loop(model, preset, k_h=params.pop("k_h", None),
+                                  k_pa=params.pop("k_pa", 0.0), **params)
+    else:
+        ctx = _context(model, preset, params)
+    model_id = ctx.model if sampled else ctx.model_id
+    if kes is None and ctx.ke_index is not None:
+        raise StabilityInputError(f"k_e is required for {model_id} (environment "
+                                  "stiffness in N/m)")
+    if kes is not None and ctx.ke_index is None:
+        raise StabilityInputError(f"{model_id} has no environment stiffness; omit k_e")
+    head = {"model": model_id, "params": echo_params(ctx.values), "delta": float(delta),
             "k_e": kes}
-    if sample_time is not None or delay is not None:
-        R, n_used = lifted.sampled_stability_map(model, delta=delta, n=ns, k_e=kes,
-                                                 sample_time=sample_time, delay=delay,
-                                                 preset=preset, **gains, **params)
-        sch = lifted.schedule(delta, float(n_used[0]), sample_time,
-                              0.0 if delay is None else delay)
+    if sampled:
+        R, n_used, sch = lifted.loop_grid(ctx, delta=delta, n=ns, k_e=kes,
+                                          sample_time=sample_time, delay=delay)
         return StabilityMap(**head, n=n_used, rho=R, sample_time=float(sample_time),
                             delay=sch.delay * sch.sample_time)
-    if gains:
-        raise StabilityInputError(f"{', '.join(gains)}: reset gains of the digital loop; "
-                                  "give sample_time")
     _check(ctx, delta, ns, kes)
     _check_memory(ns.size * (1 if kes is None else kes.size))
     if ns.size == 1 and (kes is None or kes.size == 1):
@@ -437,20 +437,19 @@ def boundary(model, *, delta: float, n, ke_range: tuple[float, float] = (1.0, 1e
         rows, JSON (``to_dict``) and text (:class:`hybrid_opt.analysis.results.BoundaryResult`).
     """
     sampled = sample_time is not None or delay is not None
-    lp = None
-    if sampled:
-        if sample_time is None:
-            raise lifted.LiftedInputError(
-                "delay needs sample_time: the sensor delay is a whole number of "
-                "controller samples (give sample_time > 0)")
+    lp = ctx = None
+    if sampled:  # the digital loop, resolved once (the arms take their own keywords)
+        lifted.check_sampled(sample_time, delay)
         lp = lifted.sampled_loop(model, preset, k_h=params.pop("k_h", None),
-                         k_pa=params.pop("k_pa", 0.0), **params)
-    ctx = _context(model, preset, params)
+                                 k_pa=params.pop("k_pa", 0.0), **params)
+    else:
+        ctx = _context(model, preset, params)
+    model_id, values = (lp.model, lp.values) if sampled else (ctx.model_id, ctx.values)
     ns = np.atleast_1d(np.asarray(n, dtype=float)).ravel()
     lo, hi = (float(v) for v in ke_range)
-    if ctx.ke_index is None:
-        raise StabilityInputError(f"{ctx.model_id} has no environment stiffness k_e")
-    _check(ctx, delta, ns, np.array([lo, hi]))
+    if (lp or ctx).ke_index is None:
+        raise StabilityInputError(f"{model_id} has no environment stiffness k_e")
+    validate_inputs(delta=delta, n=ns, k_e=np.array([lo, hi]))
     if not hi > lo:
         raise StabilityInputError(f"ke_range must have lo < hi, got {lo:g}:{hi:g}")
     if points_per_decade < 10:
@@ -471,13 +470,13 @@ def boundary(model, *, delta: float, n, ke_range: tuple[float, float] = (1.0, 1e
                 return lifted.sampled_rho_grid(lp, float(delta), nn[:1], kk, sch.sample_time,
                                                sch.delay)[0][0]
         out.append(_boundary_one(ctx, float(delta), float(nv), grid, band, rtol, rho))
-    return BoundaryResult(out, model=ctx.model_id, params=echo_params(ctx.values),
+    return BoundaryResult(out, model=model_id, params=echo_params(values),
                           delta=float(delta), ke_range=(lo, hi),
                           sample_time=float(sample_time) if sampled else None,
                           delay=used_delay)
 
 
-def _boundary_one(ctx: Loop, delta: float, n: float, grid: np.ndarray, band: float,
+def _boundary_one(ctx: Loop | None, delta: float, n: float, grid: np.ndarray, band: float,
                   rtol: float, rho_points=None) -> Boundary:
     """One n of :func:`boundary`; ``rho_points(n_array, k_e_array)`` replaces the
     continuous kernel (the digital loop)."""

@@ -604,7 +604,8 @@ def sampled_rho_grid(lp: SampledLoop, delta: float, n, k_e, sample_time: float, 
     return out, np.array([s.n for s in schs])
 
 
-def _sampled_args(sample_time, delay) -> None:
+def check_sampled(sample_time, delay) -> None:
+    """Refuse a ``delay`` without a ``sample_time`` (the delay is whole samples)."""
     if sample_time is None and delay is not None:
         raise LiftedInputError("delay needs sample_time: the sensor delay is a whole number "
                                "of controller samples (give sample_time > 0)")
@@ -614,7 +615,7 @@ def sampled_spectral_radius(model, *, delta: float, n: float, k_e: float | None,
                             sample_time: float, delay: float | None = None,
                             preset: str | None = None, **params) -> float:
     """``rho(Phi)`` of the digital loop at one point (:func:`lifted_map`)."""
-    _sampled_args(sample_time, delay)
+    check_sampled(sample_time, delay)
     return lifted_map(model, delta=delta, n=n, k_e=k_e, sample_time=sample_time,
                       delay=0.0 if delay is None else delay, preset=preset,
                       **params).spectral_radius
@@ -625,9 +626,19 @@ def sampled_stability_map(model, *, delta: float, n, k_e, sample_time: float,
                           **params) -> tuple[np.ndarray, np.ndarray]:
     """``rho(Phi)`` on the grid ``n x k_e`` (``k_e=None`` for ``lwr-joint``) and the
     whole-sample n used per row."""
-    _sampled_args(sample_time, delay)
+    check_sampled(sample_time, delay)
     k_h, k_pa = params.pop("k_h", None), params.pop("k_pa", 0.0)
     lp = sampled_loop(model, preset, k_h=k_h, k_pa=k_pa, **params)
+    R, n_used, _ = loop_grid(lp, delta=delta, n=n, k_e=k_e, sample_time=sample_time,
+                             delay=delay)
+    return R, n_used
+
+
+def loop_grid(lp, *, delta: float, n, k_e, sample_time: float, delay: float | None = None
+              ) -> tuple[np.ndarray, np.ndarray, Schedule]:
+    """``rho(Phi)`` of a resolved loop (:func:`sampled_loop`) on the grid ``n x k_e``, the
+    whole-sample n used per row and the schedule of the first row (its ``delay`` in
+    samples)."""
     ns = np.atleast_1d(np.asarray(n, dtype=float)).ravel()
     sch = schedule(delta, float(ns[0]) if ns.size else 0.0, sample_time,
                    0.0 if delay is None else delay)
@@ -640,4 +651,5 @@ def sampled_stability_map(model, *, delta: float, n, k_e, sample_time: float,
             stiffness_arg(lp, kv)
         if np.any(~np.isfinite(kes)) or np.any(kes < 0):
             raise LiftedInputError("k_e must be >= 0 (environment stiffness in N/m)")
-    return sampled_rho_grid(lp, delta, ns, kes, sch.sample_time, sch.delay)
+    R, n_used = sampled_rho_grid(lp, delta, ns, kes, sch.sample_time, sch.delay)
+    return R, n_used, sch
