@@ -18,6 +18,9 @@ change the result.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from functools import lru_cache
 
 import casadi as ca
@@ -132,12 +135,42 @@ def _accumulator(kind: str, args: tuple, no_compile: bool) -> Accumulator:
     return Accumulator(BUILDERS[kind](*args), mapped=kind != "ideal")
 
 
+#: a replacement of the kernels in this context (:func:`substituted`)
+_SUBSTITUTE: ContextVar[Callable | None] = ContextVar("hybrid_opt_kernel_substitute",
+                                                      default=None)
+
+
+@contextmanager
+def substituted(factory: Callable) -> Iterator[None]:
+    """Within the block, ``factory(kind, args)`` may replace a kernel: it returns an object
+    with :meth:`Accumulator.run`'s signature, or None to keep the built one.  ``kind`` is
+    ``"sampled"``, ``"continuous"``, ``"ideal"`` or ``"ndof-<kind>"``
+    (:func:`hybrid_opt.simulate.ndof_steps.kernel`), ``args`` the step builder's arguments.
+    The software-in-the-loop run (:mod:`hybrid_opt.export.sil`) puts the compiled C
+    controller in place of the sampled step this way."""
+    token = _SUBSTITUTE.set(factory)
+    try:
+        yield
+    finally:
+        _SUBSTITUTE.reset(token)
+
+
+def substitute(kind: str, args: tuple):
+    """The replacement kernel of :func:`substituted` for ``kind``, or None."""
+    factory = _SUBSTITUTE.get()
+    return None if factory is None else factory(kind, tuple(args))
+
+
 def accumulator(kind: str, *args) -> Accumulator:
-    """The memoised, compiled kernel of ``BUILDERS[kind](*args)``.
+    """The memoised, compiled kernel of ``BUILDERS[kind](*args)`` (or its replacement,
+    :func:`substituted`).
 
     The key holds whether compilation is disabled, so a kernel built on the VM (for
     instance under ``HYBRID_OPT_NO_COMPILE=1``) is not reused once compiling is allowed.
     """
+    other = substitute(kind, args)
+    if other is not None:
+        return other
     return _accumulator(kind, tuple(args), compile_disabled())
 
 

@@ -10,7 +10,7 @@ import casadi as ca
 
 from hybrid_opt.digital.integrators import integrate
 from hybrid_opt.digital.steps import delayed, zoh_apply
-from hybrid_opt.simulate.kernels import Accumulator, compile_disabled
+from hybrid_opt.simulate.kernels import Accumulator, compile_disabled, substitute
 from hybrid_opt.simulate.ndof_laws import NdofLaws, ndof_laws
 
 # --------------------------------------------------------------------------------------
@@ -178,7 +178,11 @@ def _kernel(kind: str, args: tuple, no_compile: bool) -> Accumulator:
 
 def kernel(kind: str, *args) -> Accumulator:
     """The memoised, compiled accumulated step ``kind`` (``continuous``, ``sampled``,
-    ``ideal``) of :mod:`hybrid_opt.simulate.kernels`, built from this module's steps."""
+    ``ideal``) of :mod:`hybrid_opt.simulate.kernels`, built from this module's steps (or
+    its replacement, :func:`hybrid_opt.simulate.kernels.substituted`, as ``ndof-<kind>``)."""
+    other = substitute(f"ndof-{kind}", args)
+    if other is not None:
+        return other
     return _kernel(kind, tuple(args), compile_disabled())
 
 
