@@ -58,6 +58,9 @@ def add_parser(sub) -> None:
                      help="spring F_ext = -k_e (x - REST) (default 0)")
     env.add_argument("--surface", type=float, help="unilateral spring surface at Q")
     env.add_argument("--free", action="store_true", help="no environment")
+    s.add_argument("--controller-impl", choices=["python", "c"], default="python",
+                   help="c: the exported C controller (hybrid-opt export) compiled and run "
+                        "in the loop in place of the Python step (needs --dt = --sample-time)")
     s.add_argument("--json", nargs="?", const="-", metavar="F")
     s.add_argument("--csv", metavar="F")
     s.add_argument("--plot", metavar="F")
@@ -132,6 +135,8 @@ def cmd_simulate(args) -> None:
     check_outputs(args, error=UsageError)
     controllers = (["hybrid", "impedance", "admittance", "ideal"] if args.controller == "all"
                    else [args.controller])
+    if args.controller_impl == "c":  # the C controller in the loop (hybrid_opt.export.sil)
+        from hybrid_opt.export.sil import simulate_c as simulate
     runs = []
     for c in controllers:  # every run first: nothing is written on an error
         runs.append(simulate(args.model, controller=c, n=args.n, delta=args.delta, k_e=ke,
