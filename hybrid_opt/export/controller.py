@@ -440,7 +440,7 @@ _HEADER = """\
  *   5. evaluates the impedance law or the admittance law on the reference;
  *   6. clamps each command to [-params.saturation, params.saturation];
  *   7. advances the admittance reference filter one sample under the force just read
- *      (exact zero-order-hold discretisation at HC_SAMPLE_TIME@REFNOTE@).
+ *      @REFNOTE@.
  *   The command in out->command is to be applied at once and held until the next call
  *   (zero-order hold), exactly the loop whose one-period map Phi has spectral radius
  *   HC_RHO_PHI (< 1: stable; the per-period error shrinks by about this factor).
@@ -714,10 +714,11 @@ def render(ce: ControllerExport, name: str = LIB_NAME) -> tuple[str, str]:
         " * LINKING: no libm function is called (isfinite is a macro); -lm is harmless.\n"
     kh = m.get("k_h") or []
     rho = m.get("rho_phi")
-    ref_note = "" if not ce.reference_in_impedance else \
-        (f"; this model's reference also runs in impedance samples, integrated by "
-         f"{m.get('reference_substeps')} {m.get('reference_method')} substeps exactly as the "
-         "simulator does")
+    ref_note = "(its exact zero-order-hold discretisation at HC_SAMPLE_TIME)" \
+        if not ce.reference_in_impedance else \
+        (f"(in every sample, impedance ones too: {m.get('reference_substeps')} "
+         f"{m.get('reference_method')} Runge-Kutta\n *      substeps over HC_SAMPLE_TIME, "
+         "the simulator's own integration of the reference ODE)")
     common = {"LIB": name, "MODEL": ce.model, "VERSION": str(m.get("version", ""))}
     offset = np.asarray(m.get("force_offset") or [0.0], float)
     if offset.size == 1:
