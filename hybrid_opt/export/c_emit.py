@@ -7,6 +7,8 @@ operations, in the very order, of the function it comes from: the exported contr
 the simulator's step, not a transcription of it.  No CasADi runtime, no allocation, no
 global state; the only library calls are the elementary functions the expression itself
 uses (:attr:`Emitted.libm`: ``sqrt``, ``exp``, ``sin`` ... where the model needs them).
+Inputs may be read from ``static const`` arrays (the baked parameters): the C compiler
+folds everything that depends on them alone.
 ``fmin``/``fmax``/``sign`` become comparisons (they differ from C's ``fmin`` only on NaN).
 """
 
@@ -58,16 +60,23 @@ def c_double(x: float) -> str:
 @dataclass(frozen=True)
 class Emitted:
     """C of one function: ``code`` (a ``static void`` definition), the elementary functions
-    it calls (``libm``) and its operation count (``operations``)."""
+    it calls (``libm``), the constant arrays it reads (``constants``) and its operation
+    count before the C compiler's constant folding (``operations``)."""
 
     code: str
     libm: frozenset[str]
+    constants: frozenset[str]
     operations: int
 
 
 def emit_function(fun: ca.Function, cname: str, args: list[str], results: list[str], *,
-                  doc: str = "") -> Emitted:
+                  constants: dict[int, str] | None = None, doc: str = "") -> Emitted:
     """``static void cname(const double* args..., double* results...)`` of an SX function.
+
+    Each instruction becomes one ``const double`` of its own (single assignment), so the C
+    compiler folds whatever depends on constants only, with IEEE arithmetic, exactly as
+    the run-time evaluation would round it (CasADi's own symbolic folding reassociates,
+    ``(x * 3) / 3 -> x``, and would change the last digits).
 
     Parameters
     ----------
@@ -76,8 +85,10 @@ def emit_function(fun: ca.Function, cname: str, args: list[str], results: list[s
     cname : str
         C name of the function.
     args, results : list of str
-        C parameter names of the inputs (``const double*``) and outputs (``double*``).
-        An output may not alias an input (results are written as soon as computed).
+        C parameter names of the inputs (``const double*``) and outputs (``double*``);
+        an input listed in ``constants`` gets no parameter (its name is unused).
+    constants : dict, optional
+        Input index -> name of a ``static const double`` array the code reads instead.
     doc : str
         A comment line above the function.
 
@@ -86,6 +97,7 @@ def emit_function(fun: ca.Function, cname: str, args: list[str], results: list[s
     CEmitError
         A non-``SX`` function, sparse inputs or outputs, or an operation without C here.
     """
+    constants = dict(constants or {})
     if not fun.is_a("SXFunction"):
         raise CEmitError(f"{fun.name()}: only SX functions are emitted as plain C")
     if len(args) != fun.n_in() or len(results) != fun.n_out():
@@ -97,42 +109,49 @@ def emit_function(fun: ca.Function, cname: str, args: list[str], results: list[s
     for i in range(fun.n_out()):
         if not fun.sparsity_out(i).is_dense():
             raise CEmitError(f"{fun.name()}: output {i} is sparse")
-    lines, libm = [], set()
-    used = set()
+    lines: list[str] = []
+    libm: set[str] = set()
+    used: set[int] = set()
+    cur: dict[int, str] = {}  # work index -> the variable holding it now
     ops = 0
     for k in range(fun.n_instructions()):
         op = fun.instruction_id(k)
         ins, outs = fun.instruction_input(k), fun.instruction_output(k)
+        if op == ca.OP_OUTPUT:
+            lines.append(f"{results[outs[0]]}[{outs[1]}] = {cur[ins[0]]};")
+            continue
+        var = f"v{k}"
         if op == ca.OP_INPUT:
             used.add(ins[0])
-            lines.append(f"a[{outs[0]}] = {args[ins[0]]}[{ins[1]}];")
-            continue
-        if op == ca.OP_OUTPUT:
-            lines.append(f"{results[outs[0]]}[{outs[1]}] = a[{ins[0]}];")
-            continue
-        if op == ca.OP_CONST:
-            lines.append(f"a[{outs[0]}] = {c_double(fun.instruction_constant(k))};")
-            continue
-        x = [f"a[{i}]" for i in ins]
-        if op in _BINARY:
-            rhs = _BINARY[op].format(*x)
-        elif op in _UNARY:
-            rhs = _UNARY[op].format(*x)
-        elif op in _LIBM1:
-            libm.add(_LIBM1[op])
-            rhs = f"{_LIBM1[op]}({x[0]})"
-        elif op in _LIBM2:
-            libm.add(_LIBM2[op])
-            rhs = f"{_LIBM2[op]}({x[0]}, {x[1]})"
+            src = constants.get(ins[0], args[ins[0]])
+            rhs = f"{src}[{ins[1]}]"
+        elif op == ca.OP_CONST:
+            rhs = c_double(fun.instruction_constant(k))
         else:
-            raise CEmitError(f"{fun.name()}: CasADi operation {op} has no plain-C form here")
-        ops += 1
-        lines.append(f"a[{outs[0]}] = {rhs};")
-    params = [f"const double* {a}" for a in args] + [f"double* {r}" for r in results]
+            x = [cur[i] for i in ins]
+            if op in _BINARY:
+                rhs = _BINARY[op].format(*x)
+            elif op in _UNARY:
+                rhs = _UNARY[op].format(*x)
+            elif op in _LIBM1:
+                libm.add(_LIBM1[op])
+                rhs = f"{_LIBM1[op]}({x[0]})"
+            elif op in _LIBM2:
+                libm.add(_LIBM2[op])
+                rhs = f"{_LIBM2[op]}({x[0]}, {x[1]})"
+            else:
+                raise CEmitError(f"{fun.name()}: CasADi operation {op} has no plain-C form "
+                                 "here")
+            ops += 1
+        lines.append(f"const double {var} = {rhs};")
+        cur[outs[0]] = var
+    params = [f"const double* {a}" for i, a in enumerate(args) if i not in constants]
+    params += [f"double* {r}" for r in results]
     body = "\n".join("  " + ln for ln in lines)
-    unused = "".join(f"  (void){a};\n" for i, a in enumerate(args) if i not in used)
-    size = max(int(fun.sz_w()), 1)
+    unused = "".join(f"  (void){a};\n" for i, a in enumerate(args)
+                     if i not in used and i not in constants)
     head = f"/* {doc} */\n" if doc else ""
-    code = (f"{head}static void {cname}({', '.join(params)}) {{\n  double a[{size}];\n"
-            f"{unused}{body}\n}}\n")
-    return Emitted(code=code, libm=frozenset(libm), operations=ops)
+    code = f"{head}static void {cname}({', '.join(params)}) {{\n{unused}{body}\n}}\n"
+    return Emitted(code=code, libm=frozenset(libm),
+                   constants=frozenset(constants[i] for i in used if i in constants),
+                   operations=ops)

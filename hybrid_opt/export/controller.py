@@ -107,7 +107,10 @@ class ControllerExport:
     schedule : Schedule
         Samples per period, impedance / admittance samples, delay (samples), ``T_s``.
     functions : dict
-        Kind -> ``casadi.Function`` ``(y, w, u_max) -> (u, w_next)``.
+        Kind -> ``casadi.Function`` ``(y, w, u_max, p, s, e) -> (u, w_next)``.
+    constants : dict
+        ``p``, ``s`` (without the saturation entry) and ``e``: the values baked into the C
+        as ``static const`` arrays (read-only; the C compiler folds them).
     coord_names, ref_names : tuple of str
         The measured positions and velocities, the reference states.
     meta : dict
@@ -122,6 +125,7 @@ class ControllerExport:
     coord_names: tuple[str, ...]
     ref_names: tuple[str, ...]
     reference_in_impedance: bool
+    constants: dict = field(default_factory=dict)
     meta: dict = field(default_factory=dict)
 
 
@@ -141,22 +145,26 @@ def _check_vector(v, size: int, what: str) -> np.ndarray:
     return a
 
 
-def _kind_functions(step: ca.Function, lay: Layout, p: np.ndarray, s: np.ndarray,
-                    e: np.ndarray) -> dict:
-    """The three sample kinds of ``step`` (module doc) as ``(y, w, u_max) -> (u, w1)``."""
+def _kind_functions(step: ca.Function, lay: Layout) -> dict:
+    """The three sample kinds of ``step`` (module doc) as ``(y, w, u_max, p, s_rest, e) ->
+    (u, w1)``: the step's own graph with its flags fixed (``s_rest`` is ``s`` without the
+    saturation entry, ``u_max``)."""
     y = ca.SX.sym("y", lay.nm)
     w = ca.SX.sym("w", lay.nw)
     umax = ca.SX.sym("u_max")
-    s_sym = ca.vertcat(ca.DM(s[:lay.umax]), umax, ca.DM(s[lay.umax + 1:]))
+    p = ca.SX.sym("p", step.nnz_in(2))
+    s_rest = ca.SX.sym("s", step.nnz_in(3) - 1)
+    e = ca.SX.sym("e", step.nnz_in(4))
+    s = ca.vertcat(s_rest[:lay.umax], umax, s_rest[lay.umax:])
     X = ca.vertcat(ca.DM.zeros(lay.nz), w, ca.DM.zeros(lay.nu + lay.nf), y)
     out = {}
     for kind, (mode, reset) in KINDS.items():
         c = ca.DM([mode, reset, 1.0] + [0.0] * lay.nm)
-        X1, _ = step(X, c, ca.DM(p), s_sym, ca.DM(e))
+        X1, _ = step(X, c, p, s, e)
         w1 = X1[lay.nz:lay.nz + lay.nw]
         u1 = X1[lay.nz + lay.nw:lay.nz + lay.nw + lay.nu]
-        out[kind] = ca.Function(f"hc_{kind}", [y, w, umax], [u1, w1], ["y", "w", "u_max"],
-                                ["u", "w_next"])
+        out[kind] = ca.Function(f"hc_{kind}", [y, w, umax, p, s_rest, e], [u1, w1],
+                                ["y", "w", "u_max", "p", "s", "e"], ["u", "w_next"])
     return out
 
 
@@ -219,8 +227,9 @@ def controller_from_vectors(model: str, p, s, e_ref, sched: Schedule, *, dof: in
         dof = None
     if not (np.all(np.isfinite(p)) and np.all(np.isfinite(e))):
         raise ExportError(f"{model}: the controller's parameters must be finite")
+    constants = {"p": p, "s": np.delete(s, lay.umax), "e": e}
     return ControllerExport(model=model, dof=dof, layout=lay, schedule=sched,
-                            functions=_kind_functions(step, lay, p, s, e),
+                            functions=_kind_functions(step, lay), constants=constants,
                             coord_names=tuple(coords), ref_names=tuple(refs),
                             reference_in_impedance=in_imp, meta=dict(meta or {}))
 
@@ -705,8 +714,9 @@ def render(ce: ControllerExport, name: str = LIB_NAME) -> tuple[str, str]:
             "reset": "first admittance sample: reset, admittance law, reference filter",
             "admittance": "admittance sample: admittance law, reference filter"}
     for kind, fun in ce.functions.items():
-        emitted[kind] = emit_function(fun, cnames[kind], ["y", "w", "u_max"],
-                                      ["u", "w_next"], doc=docs[kind])
+        emitted[kind] = emit_function(fun, cnames[kind], ["y", "w", "u_max", "p", "s", "e"],
+                                      ["u", "w_next"], doc=docs[kind],
+                                      constants={3: "hc_p", 4: "hc_s", 5: "hc_e"})
     libm = sorted(set().union(*(e.libm for e in emitted.values())))
     m, sch, lay = ce.meta, ce.schedule, ce.layout
     libm_note = (" * LINKING: libm functions used: " + ", ".join(libm) + " (link with -lm);"
@@ -739,8 +749,16 @@ def render(ce: ControllerExport, name: str = LIB_NAME) -> tuple[str, str]:
         "PARAMS": "\n".join(_param_lines(m)), "NQ": str(lay.nq), "NF": str(lay.nf),
         "NU": str(lay.nu), "NW": str(lay.nw), "LIBM": libm_note.rstrip("\n"),
         "REFNOTE": ref_note})
+    used = set().union(*(e.constants for e in emitted.values()))
+    arrays = "".join(
+        f"static const double {cname}[{max(np.size(v), 1)}] = "
+        f"{{{', '.join(c_double(x) for x in np.ravel(v)) or '0.0'}}};\n"
+        for name, cname in (("p", "hc_p"), ("s", "hc_s"), ("e", "hc_e")) if cname in used
+        for v in [ce.constants[name]])
     source = _fill(_SOURCE, common | {
-        "FUNCTIONS": "\n".join(e.code for e in emitted.values()),
+        "FUNCTIONS": ("/* the parameters (p), environment model (s) and reference ZOH (e) of "
+                      "the step, read-only */\n" + arrays + "\n"
+                      + "\n".join(e.code for e in emitted.values())),
         "OFFSET": ", ".join(c_double(v) for v in offset),
         "REF_IN_IMP": "1" if ce.reference_in_impedance else "0"})
     return header, source
