@@ -23,9 +23,9 @@ straight-line C.  For ``rigid-ndof-linear`` the step is
 :func:`hybrid_opt.simulate.ndof_steps.sampled_step` (its reference ODE runs in both modes and
 is integrated by the simulator's Runge-Kutta substeps, so the C does the same).
 
-The library keeps no globals and allocates nothing: a :c:type:`hc_state_t` holds the
+The library keeps no globals and allocates nothing: a ``hc_state_t`` holds the
 clock, the reference, the held command and force, and the parameters
-(:c:type:`hc_params_t`: saturation and force-sensor offset).  The header documents the
+(``hc_params_t``: saturation and force-sensor offset).  The header documents the
 sample-by-sample contract and embeds what it was generated from (model, preset, gains,
 schedule, ``rho(Phi)``, version).
 
