@@ -5,7 +5,8 @@ printed as one line on stderr with exit status 2, never a traceback, and nothing
 written before the inputs have all been checked.
 
 One module per command (``models``, ``derive``, ``check``, ``simulate``, ``stability``
-with ``boundary``, ``margins``, ``design`` with one module per method, ``reproduce``);
+with ``boundary``, ``margins``, ``design`` with one module per method, ``export``,
+``reproduce``);
 each parses its options, calls the public API and prints.  No module outside this
 package imports it.  Only the module of the command run is imported (:data:`COMMAND_TABLE`),
 so ``hybrid-opt --help`` loads none of the numerics.
@@ -36,10 +37,14 @@ COMMAND_TABLE = {
     "margins": ("margins", "critical delay, critical gain and largest sample time of the "
                            "digital loop"),
     "design": ("design", "switching gains K_h (Moore-Penrose) or K_ei (eigenvalues)"),
+    "export": ("export", "the whole digital controller as C99 (hybrid_controller.h/.c): "
+                         "hc_init, hc_step, hc_reset"),
     "reproduce": ("reproduce", "regenerate the thesis figures and write a report "
                                "(index.html, report.md)"),
 }
-COMMANDS = tuple(COMMAND_TABLE)
+#: the commands in the order the "missing command" message names them
+COMMANDS = ("models", "derive", "check", "stability", "boundary", "margins", "simulate",
+            "design", "export", "reproduce")
 
 
 def _command_module(name: str):
@@ -64,7 +69,7 @@ def build_parser(command: str | None = None) -> Parser:
         for name, (_, text) in COMMAND_TABLE.items():
             sub.add_parser(name, help=text)
         return p
-    names = COMMANDS if command is None else (command,)
+    names = tuple(COMMAND_TABLE) if command is None else (command,)
     done = set()
     for name in names:
         module = _command_module(name)
