@@ -96,3 +96,12 @@ def test_boundary_result_is_a_list_that_knows_its_json():
     assert doc["results"][0]["critical_ke"] == one.critical_ke
     assert doc["ke_range"] == [1.0, 1e6] and doc["analysis"] == "continuous"
     assert b.lines()[0].startswith("n=0.2")
+
+
+def test_the_whole_sample_n_is_said():
+    m = stability_map("rigid-1dof", delta=0.02, n=[0.33, 0.5], k_e=[100.0], sample_time=0.001,
+                      **PT)
+    assert list(m.n) == pytest.approx([0.35, 0.5])
+    assert m.rounding_note() == "n rounded to whole samples of T_s = 0.001 s: 0.33 -> 0.35"
+    assert stability_map("rigid-1dof", delta=0.02, n=[0.5], k_e=[100.0], sample_time=0.001,
+                         **PT).rounding_note() is None

@@ -86,6 +86,8 @@ class StabilityMap(np.lib.mixins.NDArrayOperatorsMixin):
         The digital loop's controller period and sensor delay (s); None: continuous.
     detail : PointDetail or None
         The eigenvalues of a one-point continuous map.
+    n_requested : numpy.ndarray or None
+        The ``n`` asked for, where the digital loop used the nearest whole-sample ``n``.
     """
 
     model: str
@@ -97,6 +99,7 @@ class StabilityMap(np.lib.mixins.NDArrayOperatorsMixin):
     sample_time: float | None = None
     delay: float | None = None
     detail: PointDetail | None = field(default=None, repr=False)
+    n_requested: np.ndarray | None = field(default=None, repr=False)
 
     # --- the array it holds
     def __array__(self, dtype=None, copy=None):
@@ -125,6 +128,19 @@ class StabilityMap(np.lib.mixins.NDArrayOperatorsMixin):
     def stable(self) -> np.ndarray:
         """``rho < 1`` per point (overflowing points are unstable)."""
         return self.rho < 1
+
+    def rounding_note(self) -> str | None:
+        """``"n rounded to whole samples: 0.33 -> 0.34, ..."`` where the digital loop used
+        another ``n`` than asked for (None where it did not)."""
+        if self.n_requested is None:
+            return None
+        moved = [(a, b) for a, b in zip(self.n_requested, self.n, strict=True)
+                 if not math.isclose(a, b, rel_tol=0, abs_tol=1e-12)]
+        if not moved:
+            return None
+        pairs = ", ".join(f"{a:g} -> {b:g}" for a, b in moved[:5])
+        more = f" (and {len(moved) - 5} more)" if len(moved) > 5 else ""
+        return (f"n rounded to whole samples of T_s = {self.sample_time:g} s: {pairs}{more}")
 
     def rows(self) -> list[dict]:
         """One dict per point, row-major: ``n``, ``k_e``, ``spectral_radius`` (None where

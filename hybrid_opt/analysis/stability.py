@@ -254,7 +254,7 @@ def stability_map(model, *, delta: float, n, k_e, preset: str | None = None,
         R, n_used, sch = lifted.loop_grid(ctx, delta=delta, n=ns, k_e=kes,
                                           sample_time=sample_time, delay=delay)
         return StabilityMap(**head, n=n_used, rho=R, sample_time=float(sample_time),
-                            delay=sch.delay * sch.sample_time)
+                            delay=sch.delay * sch.sample_time, n_requested=ns)
     _check(ctx, delta, ns, kes)
     _check_memory(ns.size * (1 if kes is None else kes.size))
     if ns.size == 1 and (kes is None or kes.size == 1):

@@ -10,6 +10,7 @@ error leaves nothing behind.
 from __future__ import annotations
 
 import json
+import sys
 
 from hybrid_opt.analysis.stability import boundary, stability_map
 from hybrid_opt.cli._args import (
@@ -45,6 +46,8 @@ def cmd_stability(args) -> None:
     check_outputs(args)
     res = stability_map(args.model, delta=args.delta, n=ns, k_e=kes, preset=args.preset,
                         **sampled, **arm_params(args))
+    if res.rounding_note():
+        print(f"hybrid-opt: note: {res.rounding_note()}", file=sys.stderr)
     fig = None
     if args.plot:
         from hybrid_opt.figures.maps import stability_map_figure
