@@ -776,6 +776,9 @@ def load_schedule(path, *, model: str | None = None) -> GainSchedule:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise ScheduleError(f"schedule: cannot read {p}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise ScheduleError(f"schedule: {p} is not a text file (a JSON schedule of design "
+                            "--method schedule --json FILE)") from None
     try:
         d = json.loads(text)
     except json.JSONDecodeError as exc:

@@ -13,8 +13,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 
@@ -38,12 +38,26 @@ class SpecError(HybridOptError):
     """A malformed SPEC or range."""
 
 
+#: option values that start with a minus but are values, not options: a negative number
+#: (``-1``, ``-1e5``, ``-.5``, ``-inf``, ``-nan``), a list or range starting with one
+#: (``-1,-1``, ``-1:10``)
+_VALUE_WITH_MINUS = re.compile(r"^-(?:\d|\.\d|inf|nan)", re.IGNORECASE)
+
+
 class Parser(argparse.ArgumentParser):
     """An :class:`argparse.ArgumentParser` whose errors are one line (:class:`UsageError`,
-    exit 2 through :func:`hybrid_opt.cli.main`), not argparse's usage dump."""
+    exit 2 through :func:`hybrid_opt.cli.main`), not argparse's usage dump, and that takes
+    an option value with a leading minus (``--ke -1e5``, ``--friction -1,-1``,
+    ``--ke-range -1:10``) as the value, so that the value itself is checked."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _VALUE_WITH_MINUS
 
     def error(self, message: str) -> None:
-        raise UsageError(f"{self.prog}: {message}")
+        # main() prints "hybrid-opt: error: "; a sub-command names itself once after it
+        where = self.prog.removeprefix("hybrid-opt").strip()
+        raise UsageError(f"{where}: {message}" if where else message)
 
 
 def parse_set(items: Sequence[str] | None) -> dict[str, object]:
@@ -235,14 +249,19 @@ def check_delta(delta: float, *, finite: bool = True, unit: bool = True,
 
 def check_outputs(args, flags: Sequence[str] = ("json", "csv", "plot"),
                   error: type[HybridOptError] = SpecError) -> None:
-    """Before any computation: the folder of every output file exists (``-``: stdout) and
-    ``--plot`` has a known image format."""
+    """Before any computation: every output file can be written (``-`` and ``/dev/stdout``:
+    standard output; not a folder, its folder exists and takes a new file,
+    :func:`hybrid_opt.runtime.outputs.output_problem`) and ``--plot`` has a known image
+    format."""
+    from hybrid_opt.runtime.outputs import output_problem
+
     for flag in flags:
         path = getattr(args, flag, None)
-        if path in (None, "-"):
+        if path is None or not isinstance(path, str):  # --json alone (check, models): a flag
             continue
-        if not Path(path).resolve().parent.is_dir():
-            raise error(f"--{flag.replace('_', '-')}: folder of {path!r} does not exist")
+        problem = output_problem(path)
+        if problem is not None:
+            raise error(f"--{flag.replace('_', '-')}: {problem}")
     plot = getattr(args, "plot", None) if "plot" in flags else None
     if plot:
         from hybrid_opt.figures import check_plot_path

@@ -1,21 +1,26 @@
-"""Output of the command modules: text to stdout or a file (written atomically, after every
-computation), and plain JSON values of numpy data."""
+"""Output of the command modules: text to stdout or a file (written after every computation:
+through symbolic links, in place into devices, else atomically with the user's file mode,
+:func:`hybrid_opt.runtime.outputs.write_output`), and plain JSON values of numpy data."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from hybrid_opt.runtime.cache import atomic_write_text
+from hybrid_opt.runtime.outputs import is_stdout, write_output
 
 __all__ = ["emit_text", "write_plot", "jsonable", "plain_number", "print_exported"]
 
 
-def emit_text(text: str, dest: str | None) -> None:
-    """A command's output: printed when ``dest`` is None or ``-``, else written atomically."""
-    if dest is None or dest == "-":
-        print(text)
+def emit_text(text: str, dest: str | None, *, newline: bool = True) -> None:
+    """A command's output (JSON, CSV): printed when ``dest`` is None, ``-`` or
+    ``/dev/stdout``, else written as a file (:func:`~hybrid_opt.runtime.outputs.write_output`;
+    its folder was checked before the computation, :func:`hybrid_opt.cli._args.check_outputs`).
+    """
+    end = "\n" if newline else ""
+    if dest is None or is_stdout(dest):
+        print(text, end=end)
     else:
-        atomic_write_text(dest, text + "\n", shared=True)
+        write_output(dest, text + end)
 
 
 def plain_number(v):

@@ -10,7 +10,6 @@ from hybrid_opt.cli import scenario
 from hybrid_opt.cli._args import UsageError, check_outputs, number_or_list, numbers, parse_set
 from hybrid_opt.cli._io import emit_text
 from hybrid_opt.cli.robot import add_robot_arguments, merge, robot_setup
-from hybrid_opt.runtime.cache import atomic_write_text
 from symbolic.models import FLEXIBLE_NDOF, NDOF, check_model_id
 
 __all__ = ["add_parser", "cmd_simulate"]
@@ -146,7 +145,7 @@ def cmd_simulate(args) -> None:
     if args.json is not None:
         emit_text(to_json(runs, single=len(runs) == 1), args.json)
     if args.csv:
-        atomic_write_text(args.csv, to_csv(runs))
+        emit_text(to_csv(runs), args.csv, newline=False)
     if args.plot:
         plot_runs(runs, args.plot)
     if args.json is None:

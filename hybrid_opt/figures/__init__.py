@@ -64,7 +64,7 @@ def save_figure(fig, path: str | os.PathLike[str], *, dpi: int = 110, **savefig)
     The format follows the extension (checked by :func:`check_plot_path`).  Returns the
     path as a string.
     """
-    from hybrid_opt.runtime.cache import atomic_write_bytes
+    from hybrid_opt.runtime.outputs import write_output
 
     check_plot_path(path, "figure path")
     buf = io.BytesIO()
@@ -74,7 +74,7 @@ def save_figure(fig, path: str | os.PathLike[str], *, dpi: int = 110, **savefig)
         pyplot = sys.modules.get("matplotlib.pyplot")
         if pyplot is not None:  # a figure made with pyplot (not by :func:`subplots`)
             pyplot.close(fig)
-    atomic_write_bytes(path, buf.getvalue(), shared=True)
+    write_output(path, buf.getvalue())  # atomically; a killed run's temporary removed
     return str(path)
 
 

@@ -21,7 +21,11 @@ it gives
   algorithms, which check it. The computed-torque laws (4.37), (4.39) use the same
   functions, so M, C and g cancel from the error dynamics relative to ``r`` of (4.45).
 
-Bad input (a file that does not parse, a joint type other than revolute or prismatic, a
+A ``continuous`` joint (a revolute joint without limits, which pinocchio models with two
+coordinates ``cos q, sin q``) is read as revolute: the joint limits play no part here.
+
+Bad input (a file that does not parse, a joint type other than revolute, continuous or
+prismatic, a
 configuration of the wrong length, an end-effector frame that does not exist, ``M(q*)``
 not symmetric positive definite, the optional extra missing) raises
 :class:`RobotInputError` with one line naming the problem.
@@ -114,12 +118,46 @@ def _quiet_stderr():
         os.close(saved)
 
 
+def _continuous_as_revolute(text: str) -> str | None:
+    """The URDF ``text`` with every ``continuous`` joint made ``revolute`` (limits added
+    where it has none: pinocchio's parser wants them on a revolute joint); None if it has
+    no continuous joint, or does not parse as XML (left to the URDF parser to report)."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError:
+        return None
+    joints = [j for j in root.iter("joint") if j.get("type") == "continuous"]
+    if not joints:
+        return None
+    for joint in joints:
+        joint.set("type", "revolute")
+        limit = joint.find("limit")
+        if limit is None:
+            limit = ET.SubElement(joint, "limit")
+        limit.set("lower", limit.get("lower", "-1e10"))
+        limit.set("upper", limit.get("upper", "1e10"))
+        limit.set("effort", limit.get("effort", "0"))
+        limit.set("velocity", limit.get("velocity", "0"))
+    return ET.tostring(root, encoding="unicode")
+
+
 def _read_model(path: Path, what: str):
     pin = _pin()
     if not path.is_file():
         raise RobotInputError(f"{what}: no such file {str(path)!r}")
     try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RobotInputError(f"{what}: cannot read {str(path)!r} as a URDF "
+                              f"({getattr(exc, 'strerror', None) or 'not a text file'})") \
+            from None
+    revolute = _continuous_as_revolute(text)
+    try:
         with _quiet_stderr():
+            if revolute is not None:
+                return pin.buildModelFromXML(revolute)
             return pin.buildModelFromUrdf(str(path))
     except (RuntimeError, ValueError, OSError) as exc:
         first = (str(exc).strip().splitlines() or ["not a valid URDF"])[0]
@@ -205,7 +243,8 @@ class Arm:
             if joint.nq != 1 or joint.nv != 1:
                 raise RobotInputError(
                     f"{name}: joint {model.names[j]!r} is a {joint.shortname()} "
-                    f"({joint.nq} coordinates); only revolute and prismatic joints are supported")
+                    f"({joint.nq} coordinates); only revolute, continuous and prismatic joints "
+                    "are supported")
             # the motion subspace at q = 0 in the joint's own frame: [linear; angular]
             s = _motion_axis(pin, model, data, j)
             rev = bool(np.linalg.norm(s[3:]) > 0.5)
@@ -238,7 +277,7 @@ class Arm:
     def mass(self, q) -> np.ndarray:
         """``M(q)`` by pinocchio's ``crba`` (symmetrised: crba fills the upper triangle)."""
         pin = _pin()
-        m = np.array(pin.crba(self.model, self._data, self._q(q)))
+        m = np.array(pin.crba(self.model, self._data, self._q(q))).reshape(self.dof, self.dof)
         return np.triu(m) + np.triu(m, 1).T
 
     def coriolis(self, q, qd) -> np.ndarray:
@@ -263,8 +302,9 @@ class Arm:
         pin = _pin()
         qq = self._q(q)
         fid = self.model.getFrameId(self.ee)
-        return np.array(pin.computeFrameJacobian(self.model, self._data, qq, fid,
-                                                 pin.ReferenceFrame.LOCAL_WORLD_ALIGNED))
+        J = pin.computeFrameJacobian(self.model, self._data, qq, fid,
+                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        return np.array(J).reshape(6, self.dof)  # pinocchio: a flat (6,) for one joint
 
     def ee_position(self, q) -> np.ndarray:
         """World position of the end-effector frame."""
@@ -312,7 +352,7 @@ def _motion_axis(pin, model, data, j: int) -> np.ndarray:
     q = pin.neutral(model)
     pin.computeJointJacobians(model, data, q)
     J = np.array(pin.getJointJacobian(model, data, j, pin.ReferenceFrame.LOCAL))
-    return J[:, model.joints[j].idx_v]
+    return J.reshape(6, model.nv)[:, model.joints[j].idx_v]  # a flat (6,) for one joint
 
 
 @cache

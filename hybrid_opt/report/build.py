@@ -122,8 +122,12 @@ def valid_ids(reg: Registry | None = None) -> list[str]:
 # ---------------------------------------------------------------- sections
 def _make_figure(number: str, func: Callable, out_dir: Path, fast: bool) -> dict:
     """Render into a temporary file in ``out_dir`` and move it to ``fig-<number>.png``."""
+    from hybrid_opt.runtime.outputs import remove_stale_temporaries, temporary_prefix
+
     dest = out_dir / f"fig-{number}.png"
-    fd, tmp = tempfile.mkstemp(dir=out_dir, prefix=f".fig-{number}.", suffix=".png")
+    remove_stale_temporaries(out_dir, dest.name)  # a killed run's (kill -9) temporary
+    fd, tmp = tempfile.mkstemp(dir=out_dir, prefix=temporary_prefix(dest.name),
+                               suffix=".png")
     os.close(fd)
     t0 = time.monotonic()
     try:
@@ -310,13 +314,11 @@ def _select(reg: Registry, figures: Iterable[str] | None) -> list[str]:
 
 
 def _check_out(out: Path) -> None:
-    for p in (out, *out.parents):
-        if p.exists():
-            if not p.is_dir():
-                raise ReproduceError(f"--out: {str(p)!r} exists and is not a folder")
-            if not os.access(p, os.W_OK | os.X_OK):
-                raise ReproduceError(f"--out: folder {str(p)!r} is not writable")
-            return
+    from hybrid_opt.runtime.outputs import folder_problem
+
+    problem = folder_problem(out)
+    if problem is not None:
+        raise ReproduceError(f"--out: {problem}")
 
 
 def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEFAULT_OUT, *,
@@ -348,14 +350,18 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
     from hybrid_opt.report import digital_loop as report_digital
     from hybrid_opt.report import studies as report_studies
     from hybrid_opt.report.html import render_html, render_markdown
-    from hybrid_opt.runtime.cache import atomic_write_text
+    from hybrid_opt.runtime.outputs import write_output
 
     t0 = time.monotonic()
     reg = registries()
     ids = _select(reg, figures)
     out_dir = Path(out)
     _check_out(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ReproduceError(f"--out: cannot make folder {str(out_dir)!r} "
+                             f"({exc.strerror or exc})") from None
     todo = sum(k not in reg.unavailable for k in ids)
     bar = Progress(todo + len(BOUNDARY_DELTAS) + len(DESIGN_CASES)
                    + len(report_studies.STUDIES) + 2, "reproduce", enabled=progress)
@@ -380,7 +386,7 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
     data["seconds"] = time.monotonic() - t0
     files = {"index.html": render_html(data), "report.md": render_markdown(data)}
     for name, text in files.items():
-        atomic_write_text(out_dir / name, text, shared=True)
+        write_output(out_dir / name, text)
     study_files = [out_dir / st["figure"] for st in [*studies, digital] if st.get("figure")]
     data["files"] = [str(out_dir / f["path"]) for f in figs if f["status"] == "ok"]
     data["files"] += [str(p) for p in study_files] + [str(out_dir / name) for name in files]

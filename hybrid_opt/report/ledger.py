@@ -3,6 +3,7 @@ report)."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 from pathlib import Path
 
@@ -19,7 +20,9 @@ def cached_ledger(models: tuple[str, ...] | None) -> list[LedgerRow]:
     """The ledger, cached on disk under a hash of every source file of ``symbolic`` and
     the SymPy version (the verdicts are SymPy's simplifications).
 
-    The cache holds plain JSON (parsed, never evaluated); a corrupt entry is rebuilt.
+    The cache holds plain JSON (parsed, never evaluated); a corrupt entry is rebuilt; a
+    cache that cannot be made or written (a read-only file system) is skipped: the ledger
+    is derived and not stored.
 
     Parameters
     ----------
@@ -33,10 +36,14 @@ def cached_ledger(models: tuple[str, ...] | None) -> list[LedgerRow]:
     """
     sources = sorted(Path(symbolic.__file__).parent.rglob("*.py"))
     digest = key(*(p.read_bytes() for p in sources), repr(models), sympy.__version__)
-    path = cache_dir("ledger") / f"{digest}.json"
+    try:
+        path = cache_dir("ledger") / f"{digest}.json"
+    except OSError:  # no usable cache folder: derive, store nothing
+        return list(ledger(models))
     try:
         return [LedgerRow(**row) for row in json.loads(path.read_text())]
     except (OSError, ValueError, TypeError):
         rows = list(ledger(models))
-        atomic_write_text(path, json.dumps([r.as_dict() for r in rows]))
+        with contextlib.suppress(OSError):  # a read-only cache: the rows are still right
+            atomic_write_text(path, json.dumps([r.as_dict() for r in rows]))
         return rows
