@@ -28,17 +28,32 @@ class ParameterError(HybridOptError):
     """A parameter value that is unknown, not a number, or breaks its rule."""
 
 
+#: a matrix that must be symmetric may be asymmetric by rounding up to this, relative to its
+#: largest entry (``Q diag Q^T`` in floating point); it is then symmetrised
+SYMMETRY_RTOL = 1e-12
+
+
+def _asymmetry(a: np.ndarray) -> float:
+    """``max |A - A^T| / max |A|`` (0 for the zero matrix)."""
+    scale = float(np.abs(a).max(initial=0.0))
+    return 0.0 if scale == 0 else float(np.abs(a - a.T).max()) / scale
+
+
 def _check_rule(p: Param, value: Value) -> None:
     rule = p.rule
     if p.is_matrix:
         a = np.asarray(value, dtype=float)
         if not np.all(np.isfinite(a)):
             raise ParameterError(f"{p.name} must be finite")
-        if rule in ("spd", "psd", "symmetric") and not np.allclose(a, a.T, rtol=0, atol=1e-12):
-            raise ParameterError(f"{p.name} {RULES[rule]} (it is not symmetric)")
+        if rule in ("spd", "psd", "symmetric") and _asymmetry(a) > SYMMETRY_RTOL:
+            raise ParameterError(f"{p.name} {RULES[rule]} (it is not symmetric: "
+                                 f"max |A - A^T| / max |A| = {_asymmetry(a):.3g} > "
+                                 f"{SYMMETRY_RTOL:g})")
         if rule in ("spd", "psd"):
-            low = float(np.linalg.eigvalsh((a + a.T) / 2).min())
-            tol = 1e-12 * max(1.0, float(np.abs(a).max()))  # round-off of a float k k^T
+            big = max(1.0, float(np.abs(a).max()))
+            # scaled first: (a + a^T) / 2 of entries near 1e308 would overflow
+            low = float(np.linalg.eigvalsh((a / big + a.T / big) / 2).min()) * big
+            tol = 1e-12 * big  # round-off of a float k k^T
             if (rule == "spd" and low <= 0) or (rule == "psd" and low < -tol):
                 raise ParameterError(f"{p.name} {RULES[rule]} (smallest eigenvalue {low:g})")
         return
@@ -64,7 +79,12 @@ def _as_value(p: Param, value, dof: int) -> Value:
         if a.shape != (dof, dof):
             raise ParameterError(f"{p.name} must be a scalar, {dof} diagonal values or a "
                                  f"{dof}x{dof} matrix, got shape {a.shape}")
+        if (p.rule in ("spd", "psd", "symmetric") and np.all(np.isfinite(a))
+                and _asymmetry(a) <= SYMMETRY_RTOL):
+            a = a / 2 + a.T / 2  # symmetric to rounding: made exactly symmetric
         return a
+    if np.ndim(value) > 0:
+        raise ParameterError(f"{p.name} must be one number, got {np.size(value)} values")
     try:
         return float(value)
     except (TypeError, ValueError):
@@ -226,7 +246,11 @@ def mode_stability(mats: dict[str, np.ndarray]) -> dict[str, dict]:
     for mode, key in (("impedance", "A_i"), ("admittance", "A_a"), ("convex", "A")):
         if key not in mats:
             continue
-        ev = np.linalg.eigvals(mats[key])
+        a = np.asarray(mats[key], dtype=float)
+        if not np.all(np.isfinite(a)):
+            raise ParameterError(f"{key} has entries beyond double precision (inf or nan): "
+                                 "the parameters overflow; give smaller values")
+        ev, resolved = _eigenvalues(a)
         # ties in the real part (a conjugate pair, or equal modes such as N joints with
         # the same impedance) are broken by the imaginary part, at a rounding tolerance,
         # so the order does not depend on the LAPACK build
@@ -234,10 +258,46 @@ def mode_stability(mats: dict[str, np.ndarray]) -> dict[str, dict]:
         order = np.lexsort((np.round(ev.imag / scale, 9), np.round(ev.real / scale, 9)))
         slow, fast = ev[order[-1]], ev[order[0]]
         out[mode] = {
-            "stable": bool(ev.real.max() < 0),
+            "stable": bool(ev.real.max() < 0) if resolved else None,
             "max_real_part": float(ev.real.max()),
             "slowest_eigenvalue": [float(slow.real), float(slow.imag)],
             "fastest_eigenvalue": [float(fast.real), float(fast.imag)],
             "eigenvalues": [[float(v.real), float(v.imag)] for v in ev[order[::-1]]],
         }
+        if not resolved:
+            out[mode]["reason"] = (f"{key} spans {_span(a):.0f} decades: its slowest "
+                                   "eigenvalues are lost to rounding in double precision")
     return out
+
+
+#: largest matrix whose eigenvalues are recomputed in high precision (mpmath, about 0.1 s
+#: at 8 x 8) when double precision cannot tell their real parts' sign
+HIGH_PRECISION_MAX = 8
+
+
+def _span(a: np.ndarray) -> float:
+    """Decades between the largest and the smallest nonzero ``|a_ij|``."""
+    nz = np.abs(a[a != 0])
+    return 0.0 if nz.size == 0 else float(np.log10(nz.max() / nz.min()))
+
+
+def _eigenvalues(a: np.ndarray) -> tuple[np.ndarray, bool]:
+    """Eigenvalues of ``a`` and whether the largest real part's sign is resolved.
+
+    LAPACK's eigenvalues are accurate to about ``eps |lambda|_max``; where the largest real
+    part is below ``1e4 eps |lambda|_max`` (a matrix spanning many decades, ``K_p =
+    1e308``: the slow modes come out as 0) they are recomputed with mpmath at ``30 +``
+    (decades spanned by the entries) digits, for matrices up to
+    :data:`HIGH_PRECISION_MAX`; a larger one is reported as not resolved.
+    """
+    ev = np.linalg.eigvals(a)
+    scale = float(np.abs(ev).max(initial=0.0))
+    if abs(float(ev.real.max())) > 1e4 * np.finfo(float).eps * scale or _span(a) < 8:
+        return ev, True
+    if a.shape[0] > HIGH_PRECISION_MAX:
+        return ev, False
+    import mpmath
+
+    with mpmath.workdps(30 + int(math.ceil(_span(a)))):
+        hp = mpmath.eig(mpmath.matrix(a.tolist()), left=False, right=False)
+    return np.array([complex(v) for v in hp]), True

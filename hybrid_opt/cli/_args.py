@@ -61,7 +61,8 @@ class Parser(argparse.ArgumentParser):
 
 
 def parse_set(items: Sequence[str] | None) -> dict[str, object]:
-    """``NAME=VALUE`` pairs; VALUE is a number or a JSON list (a matrix for N-DOF models)."""
+    """``NAME=VALUE`` pairs; VALUE is a number, comma-separated numbers (the diagonal of an
+    N-DOF model's matrix) or a JSON list (a matrix for N-DOF models)."""
     out: dict[str, object] = {}
     for item in items or []:
         name, sep, text = item.partition("=")
@@ -69,9 +70,16 @@ def parse_set(items: Sequence[str] | None) -> dict[str, object]:
             raise UsageError(f"--set expects NAME=VALUE, got {item!r}")
         text = text.strip()
         try:
-            value = json.loads(text) if text.startswith("[") else float(text)
+            if text.startswith("["):
+                value = json.loads(text)
+            elif "," in text:
+                value = [float(v) for v in text.split(",")]
+            else:
+                value = float(text)
         except ValueError:
-            raise UsageError(f"--set {name}: {text!r} is not a number") from None
+            what = ("a number, comma-separated numbers (a diagonal) or a JSON matrix"
+                    if text.startswith("[") or "," in text else "a number")
+            raise UsageError(f"--set {name}: {text!r} is not {what}") from None
         if isinstance(value, list):
             try:
                 value = np.asarray(value, dtype=float)

@@ -41,15 +41,20 @@ def cmd_margins(args) -> None:
         raise SpecError(f"{ns.size} x {len(kes)} points; margins takes about a second per "
                         f"point: at most {MAX_POINTS} per run")
     params = parse_set(args.set)
+    if np.any((ns < 0) | (ns > 1)):
+        raise SpecError("--n: n must lie in [0, 1] (admittance fraction)")
     try:
         sch = schedule(args.delta, float(ns[0]), args.sample_time, args.delay)
-        if np.any((ns < 0) | (ns > 1)):
-            raise SpecError("--n: n must lie in [0, 1] (admittance fraction)")
+    except HybridOptError as exc:
+        raise SpecError(f"--delta/--sample-time/--delay: {exc}") from None
+    try:
         cap = None if args.max_delay is None else delay_samples(args.max_delay,
                                                                 sch.sample_time)
     except HybridOptError as exc:
-        raise SpecError(f"--sample-time/--delay: {exc}") from None
-    kp = KP_RANGE if args.kp_range is None else parse_range(args.kp_range)
+        raise SpecError(f"--max-delay: {exc}".replace("delay must", "it must")) from None
+    kp = KP_RANGE if args.kp_range is None else parse_range(args.kp_range, "--kp-range")
+    if kp[0] <= 0:
+        raise SpecError(f"--kp-range: need 0 < LO < HI, got {args.kp_range!r}")
     check_outputs(args)
     lp = sampled_loop(args.model, args.preset, **params)
     if args.ke is None and lp.ke_index is not None:
@@ -60,11 +65,13 @@ def cmd_margins(args) -> None:
     points = []
     for nv in ns:
         for kv in kes:
-            m = margins(args.model, delta=args.delta, n=float(nv),
-                        k_e=None if kv is None else float(kv), sample_time=args.sample_time,
-                        delay=args.delay, preset=args.preset,
-                        max_delay=None if cap is None else cap * sch.sample_time,
-                        kp_range=kp, **params)
+            with np.errstate(all="ignore"):  # an overflowing point: rho = inf, unstable
+                m = margins(args.model, delta=args.delta, n=float(nv),
+                            k_e=None if kv is None else float(kv),
+                            sample_time=args.sample_time, delay=args.delay,
+                            preset=args.preset,
+                            max_delay=None if cap is None else cap * sch.sample_time,
+                            kp_range=kp, **params)
             points.append({k: _json_value(v) for k, v in m.as_dict().items()})
     doc = {"model": args.model,
            "params": {k: float(v) for k, v in lp.values.items()},
@@ -75,14 +82,17 @@ def cmd_margins(args) -> None:
         return
     for p in points:
         ke = "-" if p["k_e"] is None else f"{p['k_e']:.6g}"
-        print(f"n={p['n']:<6.4g} k_e={ke:<10} rho sampled={_g(p['sampled_spectral_radius'])} "
-              f"continuous={_g(p['continuous_spectral_radius'])}  critical delay="
+        print(f"n={p['n']:<6.4g} k_e={ke:<10} rho sampled="
+              f"{_g(p['sampled_spectral_radius'], 'inf')} "
+              f"continuous={_g(p['continuous_spectral_radius'], 'inf')}  critical delay="
               f"{_g(p['critical_delay'])} s{' (cap)' if p['delay_capped'] else ''}  "
               f"critical K_p={_g(p['critical_gain'])}  max T_s={_g(p['max_sample_time'])} s")
 
 
-def _g(v) -> str:
-    return "none" if v is None else f"{v:.6g}"
+def _g(v, missing: str = "none") -> str:
+    """A number of the JSON points for the table; ``missing`` for null (a spectral radius
+    is null when it overflows: inf, unstable)."""
+    return missing if v is None else f"{v:.6g}"
 
 
 def add_parser(sub) -> None:

@@ -23,15 +23,17 @@ def add_arguments(s) -> None:
     g.add_argument("--profile", metavar="PROFILE",
                    help='JSON file or inline JSON list of {"x_from","x_to","k_e"} or '
                         '{"t_from","t_to","k_e"} segments')
-    g.add_argument("--estimator", choices=["rls", "kalman"], default="rls")
-    g.add_argument("--forgetting", type=float, default=0.98,
-                   help="RLS forgetting factor in (0, 1]")
+    g.add_argument("--estimator", choices=["rls", "kalman"],
+                   help="stiffness estimator (default rls)")
+    g.add_argument("--forgetting", type=float,
+                   help="RLS forgetting factor in (0, 1] (default 0.98)")
     g.add_argument("--dwell", type=int, help="periods between gain changes (default: the "
                                              "schedule's dwell_periods, else 1)")
     g.add_argument("--compare", action="store_true",
                    help="also impedance, admittance and each fixed-n hybrid of the schedule")
-    g.add_argument("--noise-states", type=float, default=0.0,
-                   help="sigma of the position / velocity measurement noise")
+    g.add_argument("--noise-states", type=float,
+                   help="sigma of the position / velocity measurement noise (default 0; "
+                        "sampled runs)")
 
 
 def wants_scenario(args) -> bool:
@@ -70,12 +72,7 @@ def cmd_scenario(args) -> None:
                          "--controller scheduled (and --compare for the others)")
     if args.schedule is None or args.profile is None:
         raise UsageError("--controller scheduled needs --schedule FILE and --profile PROFILE")
-    for flag in ("k_h", "friction", "saturation", "dof", "set"):
-        if getattr(args, flag, None) is not None:
-            raise UsageError(f"--{flag.replace('_', '-')} does not apply to --controller "
-                             "scheduled (the gains come from the schedule)")
-    if args.csv or args.plot:
-        raise UsageError("--controller scheduled writes --json only")
+    # the options this mode ignores were refused by hybrid_opt.cli.simulate.refuse_ignored
     if args.sample_time != args.dt:
         raise UsageError(f"--controller scheduled samples at every step: --sample-time "
                          f"{args.sample_time:g} must equal --dt {args.dt:g}")

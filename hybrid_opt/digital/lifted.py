@@ -86,7 +86,7 @@ from symbolic.numeric import resolve
 
 __all__ = ["LiftedInputError", "LiftedMap", "Schedule", "lifted_map", "schedule",
            "sampled_rho", "sampled_rho_grid", "SampledLoop", "sampled_loop", "step_matrices",
-           "period_map", "loop_rho", "MAX_STATE", "memory_limit"]
+           "period_map", "loop_rho", "MAX_STATE", "memory_limit", "whole_sample_n"]
 
 #: longest loop state (plant + reference + 2 held + d measurement vectors) accepted
 MAX_STATE = 3000
@@ -115,8 +115,15 @@ class Schedule:
         return self.admittance / self.samples
 
 
+#: most samples of one period or delay (beyond, "whole number" has no meaning in doubles)
+MAX_SAMPLES = 2**52
+
+
 def _whole(value: float, step: float, what: str, rule: str) -> int:
     r = value / step
+    if not math.isfinite(r) or abs(r) > MAX_SAMPLES:
+        raise LiftedInputError(f"{what} = {value:g} s is {r:.3g} samples of sample_time = "
+                               f"{step:g} s: more than {MAX_SAMPLES:.3g}")
     k = round(r)
     if abs(r - k) > WHOLE_TOL * max(1.0, abs(r)):
         raise LiftedInputError(f"{what} = {value:g} s is not a whole number of samples of "
@@ -165,6 +172,53 @@ def schedule(delta: float, n: float, sample_time: float, delay: float = 0.0) -> 
         raise LiftedInputError(f"n must lie in [0, 1] (admittance fraction), got {nv:g}")
     pa = int(math.floor(nv * P + 0.5))
     return Schedule(P, P - pa, pa, delay_samples(delay, ts), ts)
+
+
+def whole_sample_n(delta: float, n: float, sample_time: float) -> tuple[float, str | None]:
+    """The rule for an ``n`` that is not a whole number of samples: the nearest whole-sample
+    admittance fraction ``round(n P) / P`` (``P = delta / sample_time``; halves up), the one
+    :func:`schedule` uses, and a note saying so when it differs from ``n``.
+
+    The commands that take ``--n`` with a sample time (``stability``, ``margins``,
+    ``simulate``) run at this ``n`` and print the note.
+
+    Parameters
+    ----------
+    delta : float
+        Switching period (s), a whole multiple of ``sample_time``.
+    n : float
+        Requested admittance fraction (2.13), in [0, 1].
+    sample_time : float
+        Controller period (s), > 0.
+
+    Returns
+    -------
+    n_used : float
+        ``P_a / P``.
+    note : str or None
+        ``"n = 0.33 is 6.6 of the 20 samples of a period; using the nearest whole-sample
+        n = 0.35 (7 samples)"``; None if ``n`` is whole-sample already.
+
+    Raises
+    ------
+    LiftedInputError
+        As :func:`schedule` (``delta`` not a whole multiple of ``sample_time``, ``n``
+        outside [0, 1], ...).
+
+    Examples
+    --------
+    >>> whole_sample_n(0.02, 0.33, 0.001)[0]
+    0.35
+    >>> whole_sample_n(0.02, 0.35, 0.001)
+    (0.35, None)
+    """
+    sch = schedule(delta, n, sample_time)
+    nv = float(n)
+    if abs(sch.admittance - nv * sch.samples) <= WHOLE_TOL * max(1.0, nv * sch.samples):
+        return sch.n, None
+    return sch.n, (f"n = {nv:g} is {nv * sch.samples:.6g} of the {sch.samples} samples of a "
+                   f"period; using the nearest whole-sample n = {sch.n:.6g} "
+                   f"({sch.admittance} sample{'s' if sch.admittance != 1 else ''})")
 
 
 def state_names(laws: ModelLaws, delay: int) -> tuple[str, ...]:

@@ -152,7 +152,8 @@ def _simulate(s: FigureSetting, controller: str, n: float, fast: bool, **change)
 
 def _facts(r) -> dict:
     div = r.diverged_at
-    out = {k: (None if div is not None else float(r.metrics[k])) for k in _METRICS}
+    out = {k: (None if div is not None or r.metrics[k] is None else float(r.metrics[k]))
+           for k in _METRICS}
     grows = div is None and float(np.max(np.abs(r.states["x"]))) > GROWTH * r.params["x0"]
     return out | {"diverged_at": div, "unbounded": grows}
 
@@ -163,8 +164,10 @@ def _summary(label: str, f: dict) -> str:
     if f["unbounded"]:
         return (f"{label} grows without bound (x(T) = {f['final_position']:.3g} m, no "
                 "blow-up within the run)")
+    over = f["overshoot_percent"]
     return (f"{label}: x(T) = {f['final_position']:.4g} m, steady-state error "
-            f"{f['steady_state_error']:+.2g} m, overshoot {f['overshoot_percent']:.3g} %, "
+            f"{f['steady_state_error']:+.2g} m, overshoot "
+            f"{'undefined' if over is None else f'{over:.3g} %'}, "
             f"rms vs ideal {f['rms_vs_ideal']:.2g} m")
 
 

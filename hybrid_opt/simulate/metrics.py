@@ -7,9 +7,19 @@ import numpy as np
 SETTLING_BAND = 0.02
 
 
+#: a commanded step below this fraction of the position scale counts as none
+NO_STEP = 1e-12
+#: notes of the metrics that are null (JSON ``metric_notes``)
+NO_STEP_NOTE = "no commanded step (x0 = x_init): overshoot and settling are undefined"
+NOT_MOVED_NOTE = ("the run ends where it started (final - x_init below 1e-6 of the "
+                  "commanded step): overshoot and settling are undefined")
+NOT_SETTLED_NOTE = "not settled within the run (outside the 2 % band until its last sample)"
+
+
 def settling_time(t: np.ndarray, x: np.ndarray, final: float, start: float,
-                  band: float = SETTLING_BAND) -> float:
-    """First time after which ``|x - final| <= band |final - start|`` for good (s)."""
+                  band: float = SETTLING_BAND) -> float | None:
+    """First time after which ``|x - final| <= band |final - start|`` for good (s); None
+    if only the last sample is inside the band (not settled within the run)."""
     span = abs(final - start)
     if span == 0:
         return 0.0
@@ -17,7 +27,9 @@ def settling_time(t: np.ndarray, x: np.ndarray, final: float, start: float,
     if outside.size == 0:
         return float(t[0])
     last = outside[-1]
-    return float(t[min(last + 1, len(t) - 1)])
+    if last + 1 >= len(t) - 1:
+        return None
+    return float(t[last + 1])
 
 
 def overshoot(x: np.ndarray, final: float, start: float) -> float:
@@ -26,7 +38,25 @@ def overshoot(x: np.ndarray, final: float, start: float) -> float:
     if span == 0:
         return 0.0
     beyond = np.max(np.sign(span) * (x - final))
-    return float(max(beyond, 0.0) / abs(span) * 100.0)
+    return float(max(beyond, 0.0) / abs(span) * 100.0) + 0.0  # never -0
+
+
+def step_metrics(t: np.ndarray, x: np.ndarray, final: float, *, x0: float,
+                 x_init: float) -> tuple[dict[str, float | None], dict[str, str]]:
+    """``overshoot_percent`` and ``settling_time`` of a step from ``x_init`` towards
+    ``x0``, and the notes of those that are None: no commanded step (``x0 = x_init``, a
+    joint that is only carried along), a run that ends where it started, a run that does
+    not settle before its end."""
+    step = abs(x0 - x_init)
+    if step <= NO_STEP * max(1.0, abs(x0), abs(x_init)):
+        return ({"overshoot_percent": None, "settling_time": None},
+                {"overshoot_percent": NO_STEP_NOTE, "settling_time": NO_STEP_NOTE})
+    if abs(final - x_init) < 1e-6 * step:
+        return ({"overshoot_percent": None, "settling_time": None},
+                {"overshoot_percent": NOT_MOVED_NOTE, "settling_time": NOT_MOVED_NOTE})
+    settle = settling_time(t, x, final, x_init)
+    out = {"overshoot_percent": overshoot(x, final, x_init), "settling_time": settle}
+    return out, ({} if settle is not None else {"settling_time": NOT_SETTLED_NOTE})
 
 
 def switch_jumps(jumps_ai: np.ndarray, jumps_ia: np.ndarray) -> dict[str, float]:
@@ -39,24 +69,28 @@ def switch_jumps(jumps_ai: np.ndarray, jumps_ia: np.ndarray) -> dict[str, float]
 
 def run_metrics(t: np.ndarray, x: np.ndarray, x_ideal: np.ndarray, force: np.ndarray,
                 *, x0: float, x_init: float, jumps_ai: np.ndarray,
-                jumps_ia: np.ndarray) -> dict[str, float]:
+                jumps_ia: np.ndarray) -> dict:
     """Metrics of a link-position response ``x`` (module doc).
 
     ``steady_state_error`` is the final position minus the ideal response's final value
     (the ideal's steady state with the same environment; in contact it differs from x_0,
     ``final_error_vs_x0`` gives ``x(T) - x_0``). Overshoot and 2 % settling time are
     measured against the run's own final value; ``rms_vs_ideal`` is the RMS of
-    ``x - x_ideal`` over the run; ``peak_force`` the largest ``|F_ext|``.
+    ``x - x_ideal`` over the run; ``peak_force`` the largest ``|F_ext|``. Overshoot and
+    settling time are None where undefined (:func:`step_metrics`), with the reason under
+    ``metric_notes`` (a dict of metric name to note, present only then).
     """
     final = float(x[-1])
+    step, notes = step_metrics(t, x, final, x0=x0, x_init=x_init)
     out = {
         "steady_state_error": final - float(x_ideal[-1]),
         "final_error_vs_x0": final - x0,
         "final_position": final,
-        "overshoot_percent": overshoot(x, final, x_init),
-        "settling_time": settling_time(t, x, final, x_init),
+        **step,
         "rms_vs_ideal": float(np.sqrt(np.mean((x - x_ideal) ** 2))),
         "peak_force": float(np.max(np.abs(force))),
     }
     out.update(switch_jumps(jumps_ai, jumps_ia))
+    if notes:
+        out["metric_notes"] = notes
     return out

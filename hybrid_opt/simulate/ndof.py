@@ -58,7 +58,12 @@ from dataclasses import fields
 
 import numpy as np
 
-from hybrid_opt.simulate.metrics import run_metrics, switch_jumps
+from hybrid_opt.simulate.metrics import (
+    NO_STEP_NOTE,
+    NOT_SETTLED_NOTE,
+    run_metrics,
+    switch_jumps,
+)
 from hybrid_opt.simulate.ndof_laws import (
     ARM_DEFAULTS,
     CONTROLLER_GRAVITY,
@@ -169,24 +174,35 @@ def ndof_metrics(t: np.ndarray, q: np.ndarray, q_ideal: np.ndarray, force: np.nd
     settling time of the worst joint, switch jumps as the largest ``|Delta tau|``
     (``jumps_*`` are ``(N, switches)``).
     """
-    out: dict[str, float] = {}
+    out: dict = {}
     per = []
+    notes: dict[str, str] = {}
     for j in range(q.shape[0]):
         m = run_metrics(t, q[j], q_ideal[j], force[j], x0=float(q0[j]),
                         x_init=float(q_init[j]), jumps_ai=jumps_ai[j], jumps_ia=jumps_ia[j])
+        notes |= {f"{k}_q_{j + 1}": v for k, v in m.pop("metric_notes", {}).items()}
         per.append(m)
         out |= {f"{k}_q_{j + 1}": v for k, v in m.items()}
     norm = np.linalg.norm
+    worst = {}
+    for key in ("overshoot_percent", "settling_time"):  # the worst joint that has one
+        vals = [m[key] for m in per if m[key] is not None]
+        unsettled = key == "settling_time" and any(
+            notes.get(f"{key}_q_{j + 1}") == NOT_SETTLED_NOTE for j in range(len(per)))
+        worst[key] = None if unsettled or not vals else max(vals)
+        if worst[key] is None:
+            notes[key] = NOT_SETTLED_NOTE if unsettled else NO_STEP_NOTE
     out |= {
         "steady_state_error": float(norm(q[:, -1] - q_ideal[:, -1])),
         "final_error_vs_x0": float(norm(q[:, -1] - q0)),
         "final_position": float(norm(q[:, -1])),
-        "overshoot_percent": max(m["overshoot_percent"] for m in per),
-        "settling_time": max(m["settling_time"] for m in per),
+        **worst,
         "rms_vs_ideal": float(np.sqrt(np.mean(np.sum((q - q_ideal) ** 2, axis=0)))),
         "peak_force": float(norm(force, axis=0).max()),
     }
     out |= switch_jumps(norm(jumps_ai, axis=0), norm(jumps_ia, axis=0))
+    if notes:
+        out["metric_notes"] = notes
     return out
 
 

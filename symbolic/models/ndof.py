@@ -34,8 +34,13 @@ def geometric_mean(a, b):
         w, v = np.linalg.eigh((m + m.T) / 2)
         return (v * w**p) @ v.T
 
+    # (s a) # (t b) = sqrt(s t) (a # b): scaled to entries of 1, so that K_p = 1e308
+    # does not overflow on the way
+    sa = float(np.abs(a).max()) or 1.0
+    sb = float(np.abs(b).max()) or 1.0
+    a, b = np.asarray(a, dtype=float) / sa, np.asarray(b, dtype=float) / sb
     ah, aih = power(a, 0.5), power(a, -0.5)
-    return ah @ power(aih @ b @ aih, 0.5) @ ah
+    return (np.sqrt(sa) * np.sqrt(sb)) * (ah @ power(aih @ b @ aih, 0.5) @ ah)
 
 
 MATRIX_DOC = {

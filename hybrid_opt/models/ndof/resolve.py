@@ -129,7 +129,16 @@ def matrix_model(model_id: str, *, dof: int | None = None, preset: str | None = 
     MatrixModel
     """
     dof, values = _resolved(model_id, dof, preset, overrides, k_e)
-    mats, exact = _derive_at(model_id, dof, values)
+    try:
+        with np.errstate(all="ignore"):
+            mats, exact = _derive_at(model_id, dof, values)
+    except np.linalg.LinAlgError as exc:  # parameters near the float range's end
+        raise DerivationError(f"{model_id}: the parameters overflow double precision in the "
+                              f"derivation ({exc}); give smaller values") from None
+    bad = [k for k, v in mats.items() if not np.all(np.isfinite(v))]
+    if bad:
+        raise DerivationError(f"{model_id}: {', '.join(bad)} overflow double precision (inf "
+                              "or nan entries); give smaller parameter values")
     r = _route(model_id)
     spec = r.declare(values, dof, 0 if r.draws > 1 else None)
     return MatrixModel(model_id, dof, values, mats, spec.state_names, exact, list(r.notes))
