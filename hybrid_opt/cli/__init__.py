@@ -20,6 +20,7 @@ from collections.abc import Sequence
 from hybrid_opt.cli import check, derive, margins, models, reproduce, simulate, stability
 from hybrid_opt.cli import design as design_cmd
 from hybrid_opt.cli._args import Parser, SpecError, UsageError, parse_range, parse_set, parse_spec
+from hybrid_opt.cli.robot import cartesian_ke_default
 from symbolic.errors import HybridOptError
 from symbolic.presets import get_preset
 
@@ -54,6 +55,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise UsageError(f"missing command; choose one of: {', '.join(COMMANDS)}")
         if getattr(args, "preset", None) is not None:
             get_preset(args.preset, getattr(args, "model", None))
+        cartesian_ke_default(args)
         args.func(args)
     except HybridOptError as exc:
         print(f"hybrid-opt: error: {exc}", file=sys.stderr)

@@ -261,8 +261,12 @@ def check_outputs(args, flags: Sequence[str] = ("json", "csv", "plot"),
     standard output; not a folder, its folder exists and takes a new file,
     :func:`hybrid_opt.runtime.outputs.output_problem`) and ``--plot`` has a known image
     format."""
-    from hybrid_opt.runtime.outputs import output_problem
+    from hybrid_opt.runtime.outputs import is_stdout, output_problem
 
+    to_stdout = [f"--{f.replace('_', '-')}" for f in flags
+                 if isinstance(getattr(args, f, None), str) and is_stdout(getattr(args, f))]
+    if len(to_stdout) > 1:
+        raise error(f"{' and '.join(to_stdout)} both go to standard output; give one a file")
     for flag in flags:
         path = getattr(args, flag, None)
         if path is None or not isinstance(path, str):  # --json alone (check, models): a flag

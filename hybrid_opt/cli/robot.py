@@ -48,7 +48,16 @@ def add_robot_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--ke-cartesian", metavar="KX,KY,KZ[,KRX,KRY,KRZ]",
                    help="environment as a Cartesian stiffness at --ee (N/m, N m/rad), "
                         "k_e = J^T K J at q*; where the command takes --ke it multiplies "
-                        "this (0,0,1: --ke is the stiffness along z)")
+                        "this (0,0,1: --ke is the stiffness along z; without --ke it is "
+                        "the stiffness itself)")
+
+
+def cartesian_ke_default(args) -> None:
+    """``--ke-cartesian`` without ``--ke`` (stability, design): the Cartesian stiffness is
+    the environment itself, ``--ke 1`` (``simulate`` fills in its own defaults)."""
+    if (getattr(args, "ke_cartesian", None) is not None and hasattr(args, "ke")
+            and args.ke is None and getattr(args, "command", None) != "simulate"):
+        args.ke = "1"
 
 
 def robot_setup(args, model_id: str) -> ArmParameters | None:
@@ -110,4 +119,5 @@ def arm_params(args) -> dict:
     return params if dof is None else params | {"dof": dof}
 
 
-__all__ = ["ROBOTS", "add_robot_arguments", "arm_params", "merge", "robot_setup"]
+__all__ = ["ROBOTS", "add_robot_arguments", "arm_params", "cartesian_ke_default", "merge",
+           "robot_setup"]

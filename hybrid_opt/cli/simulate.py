@@ -11,6 +11,7 @@ from hybrid_opt.cli import scenario
 from hybrid_opt.cli._args import UsageError, check_outputs, number_or_list, numbers, parse_set
 from hybrid_opt.cli._io import emit_text
 from hybrid_opt.cli.robot import add_robot_arguments, merge, robot_setup
+from hybrid_opt.runtime.outputs import is_stdout
 from symbolic.models import FLEXIBLE_NDOF, NDOF, check_model_id
 
 __all__ = ["add_parser", "cmd_simulate"]
@@ -243,7 +244,7 @@ def cmd_simulate(args) -> None:
         emit_text(to_csv(runs), args.csv, newline=False)
     if args.plot:
         plot_runs(runs, args.plot)
-    if args.json is None:
+    if args.json is None and not is_stdout(args.csv):  # the table, unless stdout has data
         for r in runs:
             m = r.metrics
             print(f"{r.controller:<11} final {m['final_position']:.6g}  ss error vs ideal "

@@ -19,7 +19,7 @@ CLIP = 1e3
 
 
 def _positive(v) -> np.ndarray:
-    a = np.asarray(v, dtype=float)
+    a = np.asarray([np.inf if x is None else x for x in v], dtype=float)  # null: diverges
     return np.minimum(np.where(a > 0, a, np.nan), CLIP)
 
 

@@ -154,9 +154,14 @@ def _cmd_gamma(args) -> None:
     for p in doc["points"]:
         d, c = p["digital"], p["continuous_applied"]
         flag = "" if d["feasible"] else "  (no gamma meets rho <= 1 - margin)"
-        print(f"{p['n']:6.3g} | {d['gamma']:8.4f} {d['spectral_radius']:9.5g} "
-              f"{d['tracking']:10.4g} | {'':20}{c['gamma']:8.4f} {c['spectral_radius']:9.5g} "
-              f"{c['tracking']:10.4g}{flag}")
+        print(f"{p['n']:6.3g} | {_f(d['gamma'], '8.4f')} {_f(d['spectral_radius'], '9.5g')} "
+              f"{_f(d['tracking'], '10.4g')} | {'':20}{_f(c['gamma'], '8.4f')} "
+              f"{_f(c['spectral_radius'], '9.5g')} {_f(c['tracking'], '10.4g')}{flag}")
+
+
+def _f(v, fmt: str) -> str:
+    """A number of the JSON document for the table; null (not finite) as ``inf``."""
+    return format(float("inf") if v is None else v, fmt)
 
 
 def _plot(args, doc: dict, x: str = "n") -> None:

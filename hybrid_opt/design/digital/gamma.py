@@ -56,6 +56,7 @@ from hybrid_opt.design.gamma import (
 from hybrid_opt.design.moore_penrose import moore_penrose_gain
 from hybrid_opt.design.nlp import tracking_error
 from hybrid_opt.digital.lifted import schedule
+from hybrid_opt.runtime.jsonable import finite_or_none
 
 __all__ = ["DigitalGamma", "digital_gamma_problem", "digital_optimal_gamma", "loop_initial",
            "penalty_coordinates",            "to_json"]
@@ -258,7 +259,8 @@ def digital_optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=D
 
 
 def to_json(r: DigitalGamma) -> dict:
-    """JSON document of a :class:`DigitalGamma`: one row per ``n`` with both designs."""
+    """JSON document of a :class:`DigitalGamma`: one row per ``n`` with both designs (null
+    where a value is not finite: the tracking of a diverging design)."""
     def fl(a):
         return [float(v) for v in np.asarray(a, dtype=float)]
 
@@ -281,4 +283,4 @@ def to_json(r: DigitalGamma) -> dict:
             "fit_law": "gamma(n) = (1 - n) * (1 + sum_k c_k n^k), k = 1..d",
             "fit_coefficients": {"digital": fl(r.fit_coefficients_digital),
                                  "continuous": fl(r.fit_coefficients_continuous)},
-            "points": rows}
+            "points": finite_or_none(rows)}  # a diverging design's inf tracking: null
