@@ -149,8 +149,12 @@ def test_cli_simulate_flexible_urdf(urdf2, capsys):
                           "0.02", "--n", "0.5", "--delta", "0.01", "--json")
     assert code == 0, err
     doc = json.loads(out)
-    assert doc["params"]["x0"] == Q  # the virtual equilibrium is q*
-    np.testing.assert_allclose(doc["params"]["x_init"], np.array(Q) + 0.01)
+    # positions as offsets from q* (as --x-init is given), stated in the JSON; the virtual
+    # equilibrium is q* itself
+    assert doc["joint_positions"] == {"convention": "offsets from q_star", "q_star": Q}
+    assert doc["params"]["x0"] == [0.0, 0.0]
+    np.testing.assert_allclose(doc["params"]["x_init"], [0.01, 0.01])
+    np.testing.assert_allclose([doc["states"]["q_1"][0], doc["states"]["q_2"][0]], 0.01)
     np.testing.assert_allclose(np.array(doc["params"]["K_m"]), 24000.0 * np.eye(2))
 
 
