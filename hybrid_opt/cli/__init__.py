@@ -21,6 +21,7 @@ import sys
 from collections.abc import Sequence
 
 from hybrid_opt.cli._args import Parser, SpecError, UsageError, parse_range, parse_set, parse_spec
+from hybrid_opt.cli.robot import cartesian_ke_default
 from symbolic.errors import HybridOptError
 
 __all__ = ["build_parser", "main", "UsageError", "SpecError", "parse_set", "parse_spec",
@@ -96,6 +97,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             from symbolic.presets import get_preset
 
             get_preset(args.preset, getattr(args, "model", None))
+        cartesian_ke_default(args)
         args.func(args)
     except HybridOptError as exc:
         print(f"hybrid-opt: error: {exc}", file=sys.stderr)
