@@ -18,7 +18,6 @@ from urdf_chain import write_urdf
 
 from hybrid_opt.cli import main
 
-INTEGRATOR = pytest.mark.xfail(strict=False, reason="issue 17 rewrite of cli/stability.py")
 PROFILE = '[{"t_from": 0.1, "t_to": 1.0, "k_e": 100}]'
 S1 = ["rigid-1dof", "--delta", "0.05", "--n", "0.5"]
 
@@ -98,17 +97,12 @@ BAD = [
     (["derive", "rigid-ndof-linear", "--dof", "2", "--set", "K_p=1e308"], "double precision"),
     (["simulate", "rigid-1dof", "--n", "1.5"], "n"),
     # the integrator's (issue 17): one overflowing point of stability
-    pytest.param(["stability", *S1, "--ke", "1e308"], "", marks=INTEGRATOR),
-    pytest.param(["stability", "rigid-1dof", "--delta", "1e308", "--n", "0.5", "--ke", "100"],
-                 "", marks=INTEGRATOR),
-    pytest.param(["stability", "rigid-ndof-linear", "--delta", "0.05", "--n", "0.5", "--ke",
-                  "1e308"], "", marks=INTEGRATOR),
+    (["stability", *S1, "--ke", "1e308"], ""),
+    (["stability", "rigid-1dof", "--delta", "1e308", "--n", "0.5", "--ke", "100"], ""),
+    (["stability", "rigid-ndof-linear", "--delta", "0.05", "--n", "0.5", "--ke", "1e308"], ""),
     pytest.param(["stability", "flexible-1dof", "--delta", "500", "--n", "0.5", "--ke", "100"],
-                 "", marks=[INTEGRATOR, pytest.mark.slow]),
-    # 74 s before the rewrite: not run until then (flip run=False after the merge)
-    pytest.param(["boundary", *S1, "--ke-range", "1:1e308"], "",
-                 marks=pytest.mark.xfail(run=False, reason="issue 17 rewrite of "
-                                         "cli/stability.py (74 s before it)")),
+                 "", marks=pytest.mark.slow),
+    (["boundary", *S1, "--ke-range", "1:1e308"], ""),
 ]
 
 #: the integrator's cases end with a correct result (exit 0) or one line (exit 2)

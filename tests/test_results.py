@@ -102,6 +102,7 @@ def test_the_whole_sample_n_is_said():
     m = stability_map("rigid-1dof", delta=0.02, n=[0.33, 0.5], k_e=[100.0], sample_time=0.001,
                       **PT)
     assert list(m.n) == pytest.approx([0.35, 0.5])
-    assert m.rounding_note() == "n rounded to whole samples of T_s = 0.001 s: 0.33 -> 0.35"
+    assert m.rounding_note() == ("n = 0.33 is 6.6 of the 20 samples of a period; using the "
+                                 "nearest whole-sample n = 0.35 (7 samples)")
     assert stability_map("rigid-1dof", delta=0.02, n=[0.5], k_e=[100.0], sample_time=0.001,
                          **PT).rounding_note() is None

@@ -130,17 +130,20 @@ class StabilityMap(np.lib.mixins.NDArrayOperatorsMixin):
         return self.rho < 1
 
     def rounding_note(self) -> str | None:
-        """``"n rounded to whole samples: 0.33 -> 0.34, ..."`` where the digital loop used
-        another ``n`` than asked for (None where it did not)."""
-        if self.n_requested is None:
+        """Where the digital loop used another ``n`` than asked for, the note of
+        :func:`hybrid_opt.digital.lifted.whole_sample_n` (one per moved ``n``, ``; ``
+        between them); None where it did not."""
+        if self.n_requested is None or self.sample_time is None:
             return None
-        moved = [(a, b) for a, b in zip(self.n_requested, self.n, strict=True)
-                 if not math.isclose(a, b, rel_tol=0, abs_tol=1e-12)]
-        if not moved:
+        from hybrid_opt.digital.lifted import whole_sample_n
+
+        notes = [whole_sample_n(self.delta, float(a), self.sample_time)[1]
+                 for a in self.n_requested]
+        notes = [x for x in notes if x]
+        if not notes:
             return None
-        pairs = ", ".join(f"{a:g} -> {b:g}" for a, b in moved[:5])
-        more = f" (and {len(moved) - 5} more)" if len(moved) > 5 else ""
-        return (f"n rounded to whole samples of T_s = {self.sample_time:g} s: {pairs}{more}")
+        more = f" (and {len(notes) - 3} more)" if len(notes) > 3 else ""
+        return "; ".join(notes[:3]) + more
 
     def rows(self) -> list[dict]:
         """One dict per point, row-major: ``n``, ``k_e``, ``spectral_radius`` (None where

@@ -54,6 +54,8 @@ SCAN_POINTS_PER_DECADE = 2000
 #: bytes per grid point of a continuous map held at once (parameters, A_dis of up to 4 x 4,
 #: eigenvalues, JSON)
 BYTES_PER_POINT = 600
+#: most k_e points one boundary scan evaluates (100 decades at the default density)
+MAX_SCAN_POINTS = 200_000
 
 
 def _compile_wanted() -> bool:
@@ -455,6 +457,10 @@ def boundary(model, *, delta: float, n, ke_range: tuple[float, float] = (1.0, 1e
     if points_per_decade < 10:
         raise StabilityInputError("points_per_decade must be >= 10")
     grid = _scan_grid(lo, hi, int(points_per_decade))
+    if grid.size > MAX_SCAN_POINTS:
+        raise StabilityInputError(
+            f"ke_range {lo:g}:{hi:g} needs {grid.size} scan points ({points_per_decade} per "
+            f"decade); at most {MAX_SCAN_POINTS}: narrow the range")
     out = []
     used_delay = None
     for nv in track(ns, "boundary", enabled=progress):
@@ -476,6 +482,12 @@ def boundary(model, *, delta: float, n, ke_range: tuple[float, float] = (1.0, 1e
                           delay=used_delay)
 
 
+def _finite(rho: np.ndarray) -> np.ndarray:
+    """rho with an overflowing (inf or nan) map read as very unstable (the root finders
+    need finite values)."""
+    return np.where(np.isfinite(rho), np.minimum(rho, 1e300), 1e300)
+
+
 def _boundary_one(ctx: Loop | None, delta: float, n: float, grid: np.ndarray, band: float,
                   rtol: float, rho_points=None) -> Boundary:
     """One n of :func:`boundary`; ``rho_points(n_array, k_e_array)`` replaces the
@@ -484,10 +496,12 @@ def _boundary_one(ctx: Loop | None, delta: float, n: float, grid: np.ndarray, ba
         def rho_points(nn, kk):
             return _rho_points(ctx, delta, nn, kk)
     nn = np.full(grid.size, n)
-    rho = rho_points(nn, grid)
+    with np.errstate(all="ignore"):
+        rho = _finite(rho_points(nn, grid))
 
     def f(k: float) -> float:
-        return float(rho_points(np.array([n]), np.array([k]))[0]) - 1.0
+        with np.errstate(all="ignore"):
+            return float(_finite(rho_points(np.array([n]), np.array([k])))[0]) - 1.0
 
     g = rho - 1.0
     brackets: list[tuple[float, float]] = []

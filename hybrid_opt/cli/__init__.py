@@ -21,7 +21,6 @@ import sys
 from collections.abc import Sequence
 
 from hybrid_opt.cli._args import Parser, SpecError, UsageError, parse_range, parse_set, parse_spec
-from hybrid_opt.cli.robot import cartesian_ke_default
 from symbolic.errors import HybridOptError
 
 __all__ = ["build_parser", "main", "UsageError", "SpecError", "parse_set", "parse_spec",
@@ -97,6 +96,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             from symbolic.presets import get_preset
 
             get_preset(args.preset, getattr(args, "model", None))
+        from hybrid_opt.cli.robot import cartesian_ke_default
+
         cartesian_ke_default(args)
         args.func(args)
     except HybridOptError as exc:

@@ -25,7 +25,6 @@ from hybrid_opt.cli._args import (
 from hybrid_opt.cli._io import emit_text
 from hybrid_opt.cli.robot import add_robot_arguments, arm_params
 from hybrid_opt.models.inputs import validate_inputs
-from hybrid_opt.runtime.cache import atomic_write_text
 
 __all__ = ["add_parsers", "cmd_stability", "cmd_boundary"]
 
@@ -56,7 +55,7 @@ def cmd_stability(args) -> None:
     if args.json is not None:
         emit_text(json.dumps(res.to_dict(), indent=1, allow_nan=False), args.json)
     if args.csv:
-        atomic_write_text(args.csv, res.csv())
+        emit_text(res.csv(), args.csv, newline=False)
     if fig is not None:
         _save_plot(fig, args.plot)
     if args.json is None:
