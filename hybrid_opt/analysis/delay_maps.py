@@ -13,6 +13,11 @@ from the delayed measurements); the loop is stable iff ``rho(Phi) < 1``.
 * :func:`gain_delay_map`: ``rho(Phi)`` at one ``(n, k_e)`` over ``K_p x delay``, with
   ``K_d`` following the model's rule (recomputed from ``K_p`` unless a preset fixes it,
   :func:`hybrid_opt.analysis.margins.gain_columns`).
+* :func:`gain_delay_crossings`: per whole-sample delay, the exact ``rho(Phi) = 1``
+  crossings in ``K_p`` (log scan, then ``brentq``, as
+  :func:`hybrid_opt.analysis.margins.margins` finds its critical gain): the delay is
+  discrete, so these are the points of the boundary, not a contour interpolated between
+  delay rows.
 """
 
 from __future__ import annotations
@@ -21,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hybrid_opt.analysis.margins import gain_columns
+from hybrid_opt.analysis.margins import gain_columns, gain_crossings
 from hybrid_opt.digital.lifted import (
     LiftedInputError,
     check_size,
@@ -36,7 +41,8 @@ from hybrid_opt.digital.lifted import (
 )
 from symbolic.presets import get_preset
 
-__all__ = ["DelayMap", "GainDelayMap", "critical_delay_map", "gain_delay_map"]
+__all__ = ["DelayMap", "GainDelayMap", "GainCrossings", "critical_delay_map", "gain_delay_map",
+           "gain_delay_crossings"]
 
 
 @dataclass(frozen=True)
@@ -64,6 +70,24 @@ class GainDelayMap:
     k_e: float | None
     sample_time: float
     delta: float
+
+
+@dataclass(frozen=True)
+class GainCrossings:
+    """The ``rho(Phi) = 1`` crossings in ``K_p`` at one whole-sample delay.
+
+    ``crossings`` in increasing ``K_p`` (N/m); ``stable_intervals`` the stable pieces of
+    ``kp_range``; ``critical_gain`` the first stable -> unstable crossing from the low end
+    (None if the low end is unstable or nothing crosses); ``capped``: stable at the top of
+    ``kp_range`` (the largest stable gain is at least ``kp_range[1]``).
+    """
+
+    delay: float
+    crossings: list
+    stable_intervals: list
+    critical_gain: float | None
+    capped: bool
+    kp_range: tuple
 
 
 def critical_delay_map(model, *, delta: float, n, k_e, sample_time: float, max_delay: float,
@@ -145,3 +169,51 @@ def gain_delay_map(model, *, delta: float, n: float, k_e: float | None, sample_t
     return GainDelayMap(k_p=kps, delay=np.array(ds, float) * sample_time, spectral_radius=out,
                         n_used=n_used, k_e=ke, sample_time=float(sample_time),
                         delta=float(delta))
+
+
+def gain_delay_crossings(model, *, delta: float, n: float, k_e: float | None,
+                         sample_time: float, delays, kp_range: tuple[float, float],
+                         preset: str | None = None, points_per_decade: int = 40,
+                         **params) -> list[GainCrossings]:
+    """Exact ``rho(Phi) = 1`` crossings in ``K_p`` per delay at one ``(n, k_e)`` (module doc).
+
+    Parameters
+    ----------
+    model, delta, n, k_e, sample_time, preset, **params
+        As for :func:`hybrid_opt.digital.lifted.lifted_map`.
+    delays : array_like
+        Sensor delays (s), whole numbers of samples.
+    kp_range : (float, float)
+        ``0 < lo < hi`` (N/m), the range searched.
+    points_per_decade : int
+        Density of the log scan whose sign changes ``brentq`` refines (>= 10); a pair of
+        crossings closer than one scan step can be missed.
+
+    Returns
+    -------
+    list of GainCrossings
+        One per delay, in the order given; ``K_d`` follows ``K_p`` as in
+        :func:`gain_delay_map`.
+    """
+    lp = sampled_loop(model, preset, **params)
+    if "K_p" not in lp.laws.param_names:
+        raise LiftedInputError(f"{lp.model} has no K_p")
+    lo, hi = (float(v) for v in kp_range)
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
+        raise LiftedInputError(f"kp_range must be 0 < lo < hi, got {lo:g}:{hi:g}")
+    if points_per_decade < 10:
+        raise LiftedInputError("points_per_decade must be >= 10")
+    ke = stiffness_arg(lp, k_e)
+    fixed = set(params) | (set(get_preset(preset).values) if preset is not None else set())
+    out = []
+    for v in np.atleast_1d(np.asarray(delays, float)):
+        d = delay_samples(float(v), sample_time)
+        check_size(lp.laws, d)
+        sch = schedule(delta, n, sample_time, d * sample_time)
+        roots, intervals, critical, _ = gain_crossings(lp, fixed, ke, sch, (lo, hi),
+                                                       int(points_per_decade))
+        out.append(GainCrossings(delay=d * float(sample_time), crossings=roots,
+                                 stable_intervals=intervals, critical_gain=critical,
+                                 capped=bool(intervals and intervals[-1][1] >= hi),
+                                 kp_range=(lo, hi)))
+    return out

@@ -51,7 +51,7 @@ from hybrid_opt.digital.lifted import (
 )
 from symbolic.presets import get_preset
 
-__all__ = ["margins", "Margins", "DELAY_CAP", "KP_RANGE"]
+__all__ = ["margins", "Margins", "gain_columns", "gain_crossings", "DELAY_CAP", "KP_RANGE"]
 
 #: default cap of the critical-delay search, in samples
 DELAY_CAP = 20
@@ -133,7 +133,37 @@ def gain_columns(lp: SampledLoop, fixed: set[str], kps) -> np.ndarray:
     return P
 
 
-def _gain_crossings(lp: SampledLoop, fixed: set[str], k_e, sch, kp_range, per_decade: int):
+def gain_crossings(lp: SampledLoop, fixed: set[str], k_e, sch, kp_range,
+                   per_decade: int) -> tuple[list[float], list[list[float]], float | None,
+                                             float | None]:
+    """Every crossing of ``rho(Phi) = 1`` in ``K_p`` over ``kp_range`` (module doc).
+
+    Parameters
+    ----------
+    lp : SampledLoop
+        The loop (:func:`hybrid_opt.digital.lifted.sampled_loop`).
+    fixed : set of str
+        Parameters a preset or the caller fixes; the other derived ones (``K_d``) follow
+        ``K_p`` by their rule (:func:`gain_columns`).
+    k_e : float or None
+        Environment stiffness (N/m), as :func:`hybrid_opt.digital.lifted.stiffness_arg`
+        returns it.
+    sch : hybrid_opt.digital.lifted.Schedule
+        Sample time, whole-sample n and delay.
+    kp_range : (float, float)
+        ``0 < lo < hi`` (N/m).
+    per_decade : int
+        Points per decade of the log-spaced scan whose sign changes are refined by
+        ``brentq`` (to 1e-12 relative).
+
+    Returns
+    -------
+    tuple
+        ``(crossings, stable_intervals, critical, largest)``: the roots in increasing
+        order, the stable intervals of ``kp_range``, the first stable -> unstable crossing
+        from the low end (None if the low end is unstable or nothing crosses) and the top
+        of the highest stable interval (``hi`` if that end is stable).
+    """
     lo, hi = kp_range
     grid = np.geomspace(lo, hi, max(16, int(math.ceil(per_decade * math.log10(hi / lo)))))
     g = _rho_cols(lp, gain_columns(lp, fixed, grid), k_e, sch) - 1.0
@@ -233,7 +263,7 @@ def margins(model, *, delta: float, n: float, k_e: float | None, sample_time: fl
     rho_c = spectral_radius(model, delta=delta, n=sch.n, k_e=ke, preset=preset, **params)
     d_crit, d_bad = _critical_delay(lp, delta, sch.n, ke, sch.sample_time, cap)
     fixed = set(params) | (set(get_preset(preset).values) if preset is not None else set())
-    roots, intervals, critical, largest = _gain_crossings(
+    roots, intervals, critical, largest = gain_crossings(
         lp, fixed, ke, sch, (lo, hi), int(kp_points_per_decade))
     kp0 = float(lp.values["K_p"])
     ts_max, ts_any, checked = _max_sample_time(lp, delta, n, ke, sch.sample_time, delay,

@@ -22,10 +22,15 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib import colormaps
-from matplotlib.colors import BoundaryNorm, ListedColormap
+from matplotlib.colors import BoundaryNorm, ListedColormap, TwoSlopeNorm
 from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
-from hybrid_opt.analysis.delay_maps import critical_delay_map, gain_delay_map
+from hybrid_opt.analysis.delay_maps import (
+    critical_delay_map,
+    gain_delay_crossings,
+    gain_delay_map,
+)
 from hybrid_opt.analysis.stability import stability_map
 from hybrid_opt.continuous import regions
 from hybrid_opt.figures import save_figure, subplots
@@ -42,7 +47,8 @@ from hybrid_opt.figures.stability import (
 )
 
 __all__ = ["FIGURES", "CAPTIONS", "SAMPLE_TIME", "DELAYS", "POINT_2_34", "fig_2_3_digital",
-           "fig_2_4_digital", "fig_delay_map", "fig_gain_delay_map", "whole_sample_edges"]
+           "fig_2_4_digital", "fig_delay_map", "fig_gain_delay_map", "whole_sample_edges",
+           "whole_sample_n", "boundary_maps"]
 
 #: controller sample time (s): 1 kHz, the LWR / Franka / iiwa rate
 SAMPLE_TIME = 0.001
@@ -53,8 +59,9 @@ POINT_2_34 = {"model": "rigid-1dof", "preset": "2.34", "delta": 0.05, "n": 0.5, 
 #: grids (n points, k_e points): default and fast, those of the continuous figures (one
 #: compiled grid kernel serves both)
 GRID = {False: (N_FINE, KE_FINE), True: (N_FAST, KE_FAST)}
-#: grids of the sampled maps (the continuous boundary is drawn on :data:`GRID`)
-SAMPLED_GRID = {False: (101, 201), True: (21, 41)}
+#: k_e points of the sampled maps, default and fast (their n: the whole-sample n of each
+#: delta, :func:`whole_sample_n`; the continuous boundary is drawn on :data:`GRID`)
+SAMPLED_KE = {False: 201, True: 41}
 #: deltas drawn in the fast variant
 FAST_DELTAS = {"2.3": (0.010, 0.060), "2.4": (0.010, 0.040)}
 #: critical-delay map: cap (s) and grid, default and fast
@@ -64,14 +71,17 @@ DELAY_GRID = {False: (51, 101), True: (11, 21)}
 KP_RANGE = (1e3, 1e7)
 KP_POINTS = {False: 161, True: 21}
 GAIN_DELAYS = {False: tuple(range(0, 11)), True: (0, 1, 2, 3)}
+#: scan density (points per decade) of the exact crossings, default and fast
+KP_PER_DECADE = {False: 40, True: 20}
 
 _MODEL, _PRESET = "rigid-1dof", "2.33"
 
 CAPTIONS = {
     "2.3-digital": (
         "Fig. 2.3 for the digital loop - rho(Phi) = 1 of rigid-1dof at (2.33), sampled at 1 kHz "
-        "with 0, 1 and 2 ms sensor delay (one panel each, solid), over the continuous boundary "
-        "rho(A_dis) = 1 (dashed). The text claims the stable region grows as delta decreases."
+        "with 0, 1 and 2 ms sensor delay (one panel each, solid, on the whole-sample n = k/P "
+        "the loop runs; its stable side shaded), over the continuous boundary rho(A_dis) = 1 "
+        "(dashed). The text claims the stable region grows as delta decreases."
     ),
     "2.4-digital": (
         "Fig. 2.4 for the digital loop - as Fig. 2.3 digital for delta = 10-40 ms. The text "
@@ -85,8 +95,9 @@ CAPTIONS = {
     ),
     "2.34-gain-delay": (
         "Stability of the digital loop over (K_p, delay) at the (2.34) point (rigid-1dof, "
-        "n = 0.5, k_e = 100 N/m, delta = 50 ms, 1 kHz), K_d = 1.4 sqrt(K_p m): log10 rho(Phi), "
-        "rho = 1 contour black. The thesis uses K_p = 1e6 with a 2 ms delay."
+        "n = 0.5, k_e = 100 N/m, delta = 50 ms, 1 kHz), K_d = 1.4 sqrt(K_p m): log10 rho(Phi) "
+        "per whole-sample delay (one row each, blue stable), the exact rho = 1 crossings of "
+        "each row black. The thesis uses K_p = 1e6 with a 2 ms delay."
     ),
 }
 
@@ -106,8 +117,8 @@ def _findings(number: str, measured: str) -> dict:
     return {"claim": cap[i:].strip() if i >= 0 else "", "measured": measured.strip()}
 
 
-def _grid(fast: bool, grid: dict | None = None):
-    nn, nk = (grid or GRID)[fast]
+def _grid(fast: bool):
+    nn, nk = GRID[fast]
     return np.linspace(0.0, 1.0, nn), np.geomspace(KE_LO, KE_HI, nk)
 
 
@@ -124,22 +135,47 @@ def _axes(ax, title: str) -> None:
     ax.set_title(title, fontsize=10)
 
 
+def whole_sample_n(delta: float) -> np.ndarray:
+    """The admittance fractions the digital loop runs at period ``delta``: ``k / P`` for
+    ``k = 0 .. P``, ``P = delta / T_s`` (:data:`SAMPLE_TIME`)."""
+    P = round(delta / SAMPLE_TIME)
+    return np.arange(P + 1) / P
+
+
 @lru_cache(maxsize=64)
 def _sampled(delta: float, delay: float, fast: bool) -> np.ndarray:
-    n, ke = _grid(fast, SAMPLED_GRID)
-    return stability_map(_MODEL, delta=delta, n=n, k_e=ke, preset=_PRESET,
+    ke = np.geomspace(KE_LO, KE_HI, SAMPLED_KE[fast])
+    return stability_map(_MODEL, delta=delta, n=whole_sample_n(delta), k_e=ke, preset=_PRESET,
                          sample_time=SAMPLE_TIME, delay=delay)
 
 
 def boundary_maps(deltas, fast: bool) -> dict:
-    """Continuous and sampled maps of rigid-1dof at (2.33) for each delta and delay (the
-    sampled ones on :data:`SAMPLED_GRID`, shared by Figs 2.3 and 2.4 digital)."""
+    """Continuous and sampled maps of rigid-1dof at (2.33) for each delta and delay.
+
+    The continuous maps are on :data:`GRID`; the sampled ones on the whole-sample n of
+    each delta (:func:`whole_sample_n`, the only n the loop runs: a map over a finer n
+    grid would repeat rows at n it does not run) and the k_e of :data:`SAMPLED_KE`,
+    shared by Figs 2.3 and 2.4 digital.
+
+    Parameters
+    ----------
+    deltas : sequence of float
+        Periods (s), whole numbers of samples.
+    fast : bool
+        The coarse grids.
+
+    Returns
+    -------
+    dict
+        ``n``, ``k_e`` (continuous grid), ``continuous`` (delta -> rho), ``sampled``
+        ((delta, delay) -> rho on ``n_sampled[delta] x k_e_sampled``).
+    """
     n, ke = _grid(fast)
     cont = {d: stability_map(_MODEL, delta=d, n=n, k_e=ke, preset=_PRESET) for d in deltas}
     samp = {(d, t): _sampled(d, t, fast) for d in deltas for t in DELAYS}
-    ns, kes = _grid(fast, SAMPLED_GRID)
-    return {"n": n, "k_e": ke, "continuous": cont, "sampled": samp, "n_sampled": ns,
-            "k_e_sampled": kes}
+    kes = np.geomspace(KE_LO, KE_HI, SAMPLED_KE[fast])
+    return {"n": n, "k_e": ke, "continuous": cont, "sampled": samp,
+            "n_sampled": {d: whole_sample_n(d) for d in deltas}, "k_e_sampled": kes}
 
 
 def _boundary_figure(num: str, deltas, out_path, fast: bool):
@@ -151,12 +187,22 @@ def _boundary_figure(num: str, deltas, out_path, fast: bool):
         for d, c in zip(deltas, COLOURS, strict=False):
             ax.contour(n, ke, maps["continuous"][d].T, levels=[1.0], colors=[c],
                        linewidths=0.9, linestyles="--")
-            r = maps["sampled"][(d, t)]
-            if (r < 1).any() and (r >= 1).any():
-                ax.contour(maps["n_sampled"], maps["k_e_sampled"], r.T, levels=[1.0],
-                           colors=[c], linewidths=1.4)
-            handles.append(Line2D([], [], color=c, label=f"$\\delta$ = {d * 1e3:.0f} ms"))
-        handles.append(Line2D([], [], color="k", ls="--", label="continuous (2.28)"))
+            r, ns = maps["sampled"][(d, t)], maps["n_sampled"][d]
+            stable = r < 1
+            if stable.any():  # the stable side (rho < 1, as the contour), in its colour
+                ax.contourf(ns, maps["k_e_sampled"], np.minimum(r, 2.0).T, levels=[0.0, 1.0],
+                            colors=[c], alpha=0.12)
+            drawn = stable.any() and not stable.all()
+            if drawn:
+                ax.contour(ns, maps["k_e_sampled"], r.T, levels=[1.0], colors=[c],
+                           linewidths=1.4)
+            where = "" if drawn else (" (all stable)" if stable.all() else " (all unstable)")
+            handles.append(Line2D([], [], color=c, linewidth=1.4,
+                                  label=f"$\\delta$ = {d * 1e3:.0f} ms{where}"))
+        handles += [Line2D([], [], color="0.3", linewidth=1.4, label="sampled rho(Phi) = 1"),
+                    Line2D([], [], color="0.3", linewidth=0.9, ls="--",
+                           label="continuous rho(A_dis) = 1 (2.28)"),
+                    Patch(facecolor="0.3", alpha=0.12, label="stable (sampled)")]
         _axes(ax, f"Fig. {num} digital: 1 kHz, delay {t * 1e3:.0f} ms")
         ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.9)
     return maps, fig
@@ -202,7 +248,8 @@ def fig_2_3_digital(out_path, *, fast: bool = False) -> dict:
              "stable_region_grows_as_delta_decreases_continuous": _grows(cont, deltas),
              "stable_region_grows_as_delta_decreases_sampled": grows,
              "grid": [int(maps["n"].size), int(maps["k_e"].size)],
-             "grid_sampled": [int(maps["n_sampled"].size), int(maps["k_e_sampled"].size)]}
+             "grid_sampled": {_ms(d): [int(v.size), int(maps["k_e_sampled"].size)]
+                              for d, v in maps["n_sampled"].items()}}
     parts = [f"delay {t}: " + ", ".join(f"{d} {v:.3f}" for d, v in fr.items())
              + f" (grows as delta decreases: {'yes' if grows[t] else 'no'})"
              for t, fr in samp.items()]
@@ -276,7 +323,8 @@ def fig_2_4_digital(out_path, *, fast: bool = False) -> dict:
              "n_edge_deltas_s": list(DELTAS_2_4),
              "n_edge_ke_points": int(kes.size),
              "grid": [int(n.size), int(ke.size)],
-             "grid_sampled": [int(maps["n_sampled"].size), int(maps["k_e_sampled"].size)]}
+             "grid_sampled": {_ms(d): [int(v.size), int(maps["k_e_sampled"].size)]
+                              for d, v in maps["n_sampled"].items()}}
     parts = []
     for t, v in lead.items():
         e = example.get(t)
@@ -359,6 +407,10 @@ def fig_delay_map(out_path, *, fast: bool = False) -> dict:
 def fig_gain_delay_map(out_path, *, fast: bool = False) -> dict:
     """Stability map over (K_p, delay) at the (2.34) point.
 
+    The delay is a whole number of samples, so the map is drawn as one row per delay (no
+    contour interpolated through fractional delays) and each row's exact ``rho(Phi) = 1``
+    crossings in ``K_p`` are marked (:func:`hybrid_opt.analysis.delay_maps.gain_delay_crossings`).
+
     Parameters
     ----------
     out_path : str or Path
@@ -369,26 +421,43 @@ def fig_gain_delay_map(out_path, *, fast: bool = False) -> dict:
     Returns
     -------
     dict
-        ``{"path", "caption", "facts", "findings"}``; ``facts["largest_stable_k_p"]`` per
-        delay is the largest grid K_p below which every grid K_p is stable.
+        ``{"path", "caption", "facts", "findings"}``; ``facts["critical_k_p"]`` per delay is
+        the exact first stable -> unstable crossing from the low end of :data:`KP_RANGE`,
+        ``facts["crossings"]`` every crossing, ``facts["largest_stable_k_p"]`` the largest
+        grid K_p below which every grid K_p is stable.
     """
     p = POINT_2_34
+    delays = [k * SAMPLE_TIME for k in GAIN_DELAYS[fast]]
     g = gain_delay_map(p["model"], delta=p["delta"], n=p["n"], k_e=p["k_e"],
                        sample_time=SAMPLE_TIME, k_p=np.geomspace(*KP_RANGE, KP_POINTS[fast]),
-                       delays=[k * SAMPLE_TIME for k in GAIN_DELAYS[fast]],
-                       preset=p["preset"])
+                       delays=delays, preset=p["preset"])
+    exact = gain_delay_crossings(p["model"], delta=p["delta"], n=p["n"], k_e=p["k_e"],
+                                 sample_time=SAMPLE_TIME, delays=delays, kp_range=KP_RANGE,
+                                 preset=p["preset"], points_per_decade=KP_PER_DECADE[fast])
     rho = g.spectral_radius
     fig, ax = subplots(figsize=(7.0, 5.0))
     lg = np.log10(np.maximum(rho, 1e-300))
-    mesh = ax.pcolormesh(g.k_p, g.delay * 1e3, lg.T, cmap="RdBu_r", vmin=-2, vmax=2,
-                         shading="nearest", rasterized=True)
-    if (rho < 1).any() and (rho >= 1).any():
-        ax.contour(g.k_p, g.delay * 1e3, rho.T, levels=[1.0], colors="k", linewidths=1.2)
+    ms = g.delay * 1e3
+    # centred on rho = 1 with each side stretched to its own range (the stable side is
+    # close to 1 here: a symmetric scale would show it white)
+    norm = TwoSlopeNorm(0.0, vmin=min(float(lg.min()), -1e-3), vmax=min(max(float(lg.max()),
+                                                                            1e-3), 2.0))
+    mesh = ax.pcolormesh(g.k_p, ms, lg.T, cmap="RdBu_r", norm=norm, shading="nearest",
+                         rasterized=True)
+    for y in ms[:-1] + 0.5 * np.diff(ms):  # the rows are the only delays the loop runs
+        ax.axhline(y, color="w", linewidth=0.6)
+    half = 0.5 * (ms[1] - ms[0]) if ms.size > 1 else 0.5
+    for y, c in zip(ms, exact, strict=True):
+        for k in c.crossings:
+            ax.plot([k, k], [y - half, y + half], color="k", linewidth=1.6)
+    ax.plot([], [], color="k", linewidth=1.6, label="exact crossing rho(Phi) = 1")
     ax.plot([1e6], [2.0], "k*", ms=10, label="thesis: $K_p$ = 1e6, 2 ms")
-    fig.colorbar(mesh, ax=ax, label="log10 rho(Phi)")
+    fig.colorbar(mesh, ax=ax, label="log10 rho(Phi) (blue: stable)")
     ax.set_xscale("log")
+    ax.set_xlim(*KP_RANGE)
     ax.set_xlabel("$K_p$ (N/m), $K_d$ = 1.4 sqrt($K_p$ m)")
-    ax.set_ylabel("sensor delay (ms)")
+    ax.set_ylabel("sensor delay (ms, whole samples)")
+    ax.set_yticks(ms)
     ax.set_title("rigid-1dof (2.34), n = 0.5, $k_e$ = 100 N/m, $\\delta$ = 50 ms, 1 kHz",
                  fontsize=10)
     ax.legend(loc="upper right", fontsize=8)
@@ -397,15 +466,30 @@ def fig_gain_delay_map(out_path, *, fast: bool = False) -> dict:
         ok = rho[:, j] < 1
         k = int(np.argmin(ok)) if not ok.all() else ok.size
         largest[_ms(t)] = float(g.k_p[k - 1]) if k > 0 else None
+    critical = {_ms(c.delay): c.critical_gain for c in exact}
     facts = {"model": p["model"], "preset": p["preset"], "n": g.n_used, "k_e": g.k_e,
              "delta": p["delta"], "sample_time": SAMPLE_TIME, "k_p_range": list(KP_RANGE),
              "delays_s": [float(v) for v in g.delay], "largest_stable_k_p": largest,
+             "critical_k_p": critical,
+             "crossings": {_ms(c.delay): c.crossings for c in exact},
+             "stable_intervals": {_ms(c.delay): c.stable_intervals for c in exact},
+             "stable_at_range_end": {_ms(c.delay): c.capped for c in exact},
              "rho_at_thesis_gain": {_ms(t): float(rho[int(np.argmin(abs(np.log(g.k_p / 1e6)))),
                                                      j]) for j, t in enumerate(g.delay)},
              "grid": [int(g.k_p.size), int(g.delay.size)]}
-    measured = ("Measured largest grid K_p stable from the low end: "
-                + ", ".join(f"delay {t} {'none' if v is None else f'{v:.3g}'} N/m"
-                            for t, v in largest.items())
+
+    def crit(c) -> str:
+        if c.critical_gain is None:
+            return (f">= {KP_RANGE[1]:g}" if c.capped else "none") + " N/m"
+        more = len(c.crossings) - 1
+        return f"{c.critical_gain:.3g} N/m" + (f" (then {more} more crossing(s): "
+                                               + ", ".join(f"{v:.3g}" for v in
+                                                           c.crossings[1:]) + ")"
+                                               if more else "")
+
+    measured = ("Measured exact critical K_p (first rho(Phi) = 1 crossing from "
+                f"{KP_RANGE[0]:g} N/m): "
+                + ", ".join(f"delay {_ms(c.delay)} {crit(c)}" for c in exact)
                 + "; rho at K_p = 1e6: "
                 + ", ".join(f"{t} {v:.3g}" for t, v in facts["rho_at_thesis_gain"].items())
                 + ".")

@@ -247,8 +247,11 @@ def _figure(number: str, out_path, *, fast: bool = False, overrides: dict | None
 
     fig, axes = subplots(1, 2 if diverged else 1, figsize=(12, 4.6) if diverged
                              else (7, 4.6), squeeze=False)
+    # with overrides the runs are not the thesis's setting: the panel names what changed
+    setting = ("thesis setting" if not overrides else "thesis setting but " + ", ".join(
+        f"{k} = {v:.3g}" for k, v in overrides.items()))
     _draw(axes[0, 0], [(label, r, styles[label]) for label, r in main.items()],
-          "(a) thesis setting (2 ms delay)" if diverged else "thesis setting", ylabel)
+          f"(a) {setting} ({DELAY * 1e3:g} ms delay)" if diverged else setting, ylabel)
     if diverged:
         curves = [(label, r, styles[label]) for label, r in nodelay.items()]
         curves += [(f"{label}, continuous, no noise", r, styles[label] | {"linestyle": "-."})

@@ -30,8 +30,8 @@ import numpy as np
 from hybrid_opt.runtime.progress import Progress
 from symbolic.errors import HybridOptError
 
-__all__ = ["ReproduceError", "STABILITY_IDS", "DEFAULT_OUT", "registries", "valid_ids",
-           "reproduce"]
+__all__ = ["ReproduceError", "STABILITY_IDS", "DEFAULT_OUT", "SECTIONS", "FIGURE_SECTIONS",
+           "registries", "valid_ids", "reproduce"]
 
 #: the figures of :mod:`hybrid_opt.figures.stability` (listed "not available" if the
 #: module cannot be imported)
@@ -319,8 +319,26 @@ def _check_out(out: Path) -> None:
             return
 
 
+#: the report's computed sections besides the figures; a run with ``figures`` builds
+#: :data:`FIGURE_SECTIONS` only, unless ``sections`` names more
+SECTIONS = ("ledger", "modes", "boundaries", "design", "studies", "digital")
+FIGURE_SECTIONS = ("ledger", "modes")
+
+
+def _sections(figures, sections) -> set[str]:
+    if sections is None:
+        return set(FIGURE_SECTIONS if figures else SECTIONS)
+    wanted = {str(s) for s in sections}
+    unknown = sorted(wanted - set(SECTIONS))
+    if unknown:
+        raise ReproduceError(f"unknown section(s) {', '.join(unknown)}; valid: "
+                             + ", ".join(SECTIONS))
+    return wanted
+
+
 def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEFAULT_OUT, *,
-              fast: bool = False, progress: bool | None = None) -> dict:
+              fast: bool = False, progress: bool | None = None,
+              sections: Iterable[str] | None = None) -> dict:
     """Regenerate the figures and write ``index.html`` and ``report.md`` into ``out``.
 
     Parameters
@@ -332,56 +350,77 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
     fast : bool
         The figure functions' fast mode and a coarser n grid for the boundary tables.
     progress : bool, optional
-        Show a progress line on stderr; default: only if stderr is a TTY.
+        Show one progress bar on stderr; default: only if stderr is a terminal. The
+        computations inside never draw bars of their own (they run under
+        :func:`hybrid_opt.runtime.progress.quiet`), so ``False`` means no bar at all.
+    sections : iterable of str, optional
+        Which of :data:`SECTIONS` to compute; default: all of them for the whole report,
+        only :data:`FIGURE_SECTIONS` (the cached ledger and the mode checks) when
+        ``figures`` are given: a figure needs no design study. A section left out is
+        named in the report.
 
     Returns
     -------
     dict
         The report data (``figures``, ``ledger``, ``boundaries``, ``design``, ``studies``,
-        ``modes``, ``disagreements``, ``files``, ``seconds``).
+        ``digital``, ``modes``, ``disagreements``, ``omitted``, ``files``, ``seconds``).
 
     Raises
     ------
     ReproduceError
-        An unknown figure id or an unusable output folder (nothing is written).
+        An unknown figure id or section, or an unusable output folder (nothing is written).
     """
     from hybrid_opt.report import digital_loop as report_digital
     from hybrid_opt.report import studies as report_studies
     from hybrid_opt.report.html import render_html, render_markdown
     from hybrid_opt.runtime.cache import atomic_write_text
+    from hybrid_opt.runtime.progress import quiet
 
     t0 = time.monotonic()
     reg = registries()
     ids = _select(reg, figures)
+    todo_sections = _sections(figures, sections)
     out_dir = Path(out)
     _check_out(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     todo = sum(k not in reg.unavailable for k in ids)
-    bar = Progress(todo + len(BOUNDARY_DELTAS) + len(DESIGN_CASES)
-                   + len(report_studies.STUDIES) + 2, "reproduce", enabled=progress)
-    figs = figures_section(reg, ids, out_dir, fast, bar)
-    bar.step("errata ledger")
-    led = ledger_section()
-    bounds = boundary_section(fast, bar)
-    design = design_section(bar)
-    studies = report_studies.studies_section(out_dir, fast, bar, report_studies.STUDIES)
-    bar.step("the controller as it runs")
-    try:
-        digital = report_digital.digital_section(out_dir, fast, figs)
-    except Exception as exc:  # noqa: BLE001 - the section must not lose the report
-        digital = {"id": "digital", "title": "The controller as it runs", "status": "failed",
-                   "reason": f"{type(exc).__name__}: {exc}", "columns": [], "rows": [],
-                   "findings": []}
-    bar.finish()
-    modes = mode_section()
+    has = todo_sections.__contains__
+    bar = Progress(todo + has("ledger") + has("digital")
+                   + has("boundaries") * len(BOUNDARY_DELTAS)
+                   + has("design") * len(DESIGN_CASES)
+                   + has("studies") * len(report_studies.STUDIES), "reproduce",
+                   enabled=progress)
+    with quiet():  # one bar: the figures, studies and executors inside draw none
+        figs = figures_section(reg, ids, out_dir, fast, bar)
+        led = {"counts": {}, "total": 0, "agreeing": 0, "disagreeing": []}
+        if has("ledger"):
+            bar.step("errata ledger")
+            led = ledger_section()
+        bounds = boundary_section(fast, bar) if has("boundaries") else None
+        design = design_section(bar) if has("design") else []
+        studies = (report_studies.studies_section(out_dir, fast, bar, report_studies.STUDIES)
+                   if has("studies") else [])
+        digital = None
+        if has("digital"):
+            bar.step("the controller as it runs")
+            try:
+                digital = report_digital.digital_section(out_dir, fast, figs)
+            except Exception as exc:  # noqa: BLE001 - the section must not lose the report
+                digital = {"id": "digital", "title": "The controller as it runs",
+                           "status": "failed", "reason": f"{type(exc).__name__}: {exc}",
+                           "columns": [], "rows": [], "findings": []}
+        bar.finish()
+        modes = mode_section() if has("modes") else []
     data = {"fast": fast, "figures": figs, "ledger": led, "boundaries": bounds,
             "design": design, "studies": studies, "digital": digital, "modes": modes,
+            "omitted": [s for s in SECTIONS if s not in todo_sections],
             "disagreements": disagreements(figs, led, modes, studies)}
     data["seconds"] = time.monotonic() - t0
     files = {"index.html": render_html(data), "report.md": render_markdown(data)}
     for name, text in files.items():
         atomic_write_text(out_dir / name, text, shared=True)
-    study_files = [out_dir / st["figure"] for st in [*studies, digital] if st.get("figure")]
+    study_files = [out_dir / st["figure"] for st in [*studies, digital or {}]
+                   if st.get("figure")]
     data["files"] = [str(out_dir / f["path"]) for f in figs if f["status"] == "ok"]
     data["files"] += [str(p) for p in study_files] + [str(out_dir / name) for name in files]
     return data

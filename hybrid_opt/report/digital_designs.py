@@ -71,6 +71,7 @@ def _robust(fast: bool) -> list[dict]:
                                                 r.tracking_continuous_design,
                                                 k_max=r.k_max_continuous_design,
                                                 K_h=r.K_continuous),
+                    "k_max_continuous_switch_loop": r.k_max_continuous_switch_loop,
                     "k_max_continuous_loop": r.k_max_continuous_loop,
                     "kept_continuous": r.kept_continuous})
     return out
@@ -92,10 +93,14 @@ def _gamma() -> list[dict]:
                     "delay": d,
                     "digital": _side(r.rho_digital[0], r.tracking_digital[0],
                                      gamma=float(r.gamma_digital[0]),
+                                     family=r.family[0],
+                                     objective=float(r.objective_digital[0]),
                                      feasible=bool(r.feasible[0])),
                     "continuous_applied": _side(r.rho_continuous_design[0],
                                                 r.tracking_continuous_design[0],
-                                                gamma=float(r.gamma_continuous[0])),
+                                                gamma=float(r.gamma_continuous[0]),
+                                                objective=float(
+                                                    r.objective_continuous_design[0])),
                     "rho_continuous_loop": float(r.rho_continuous_closed[0])})
     return out
 
@@ -123,7 +128,8 @@ def _kpa() -> list[dict]:
 def _value(p: dict, side: str) -> str:
     s = p[side]
     if "gamma" in s:
-        return f"gamma {s['gamma']:.3g}"
+        on = f" ({s['family']} gains)" if s.get("family") == "continuous" else ""
+        return f"gamma {s['gamma']:.3g}{on}, J {s['objective']:.3g}"
     if "k_pa" in s:
         return f"K_pa {s['k_pa']:+.3g}"
     if "k_max" in s:
@@ -176,7 +182,11 @@ def design_subsection(fast: bool) -> dict:
                  "k_max of the digital design], tracking at k_e = 0."
                  f" gamma(n): {GAMMA_CASE['model']} preset {GAMMA_CASE['preset']}, delta "
                  f"{GAMMA_CASE['delta']:g} s, n {GAMMA_CASE['n']:g}, rho the largest over k_e "
-                 "= 0, 100, 1000 N/m, tracking the J of the gamma design on Phi. K_pa: "
+                 "= 0, 100, 1000 N/m, J the design's objective on Phi (tracking + gain penalty), "
+                 "minimised over the line of the Moore-Penrose gains on Phi and the line of "
+                 "the continuous gains at the reset sample (it holds the continuous design: "
+                 "'(continuous gains)' where the optimum lies there), tracking its tracking "
+                 "term. K_pa: "
                  "lwr-joint preset 6.5, n = 1; rho the largest rho(Phi) over soft and hard "
                  "bilateral contact, tracking the simulated J with the 1 kHz, delayed "
                  "controller (diverges: a run diverged).")

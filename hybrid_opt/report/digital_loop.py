@@ -18,11 +18,14 @@ from pathlib import Path
 from hybrid_opt.analysis.margins import margins
 from hybrid_opt.report.digital_designs import design_subsection
 
-__all__ = ["digital_section", "CONVENTION", "POINTS", "SAMPLE_TIME", "THESIS_DELAY"]
+__all__ = ["digital_section", "mass_sentence", "CONVENTION", "POINTS", "SAMPLE_TIME",
+           "THESIS_DELAY", "KP_RANGE"]
 
 SAMPLE_TIME = 0.001
 THESIS_DELAY = 0.002
 DELTA = 0.05
+#: K_p search range of the margins (N/m)
+KP_RANGE = (10.0, 1e7)
 #: (figures, model, preset, n, k_e) of the delayed simulation figures (Figs 2.8, 2.12 run
 #: the n of 2.5-2.7 and more; their rows are those n)
 POINTS = (
@@ -57,10 +60,39 @@ CONVENTION = (
     "u_k and the force reading F_(k-d) are held over the sample (zero-order hold); the plant "
     "advances exactly under the held u_k; in admittance samples the reference ODE advances "
     "exactly under the held force, in impedance samples the reference is held. Phi = "
-    "A_adm^(P_a - 1) R A_imp^(P - P_a); the loop is stable iff rho(Phi) < 1. The linear "
-    "analysis has the exact mass (the thesis's simulations use an 80 % estimate, noise and, "
-    "in chapter 5, friction)."
+    "A_adm^(P_a - 1) R A_imp^(P - P_a); the loop is stable iff rho(Phi) < 1."
 )
+
+
+def mass_sentence(points) -> str:
+    """What the linear analysis assumes of the mass estimate: ``m_hat / m`` of each
+    (model, preset) in ``points`` (dicts with ``model`` and ``preset``), from the resolved
+    parameters (:func:`symbolic.numeric.resolve`; a preset that prints no ``m_hat`` gets
+    the derived ``m_hat = m``), and what the analysis leaves out.
+
+    Parameters
+    ----------
+    points : iterable of dict
+        The table's rows, each with ``"model"`` and ``"preset"``.
+
+    Returns
+    -------
+    str
+        One sentence for the section's text.
+    """
+    from symbolic.models import get_spec
+    from symbolic.numeric import resolve
+
+    parts = []
+    for model, preset in dict.fromkeys((p["model"], p["preset"]) for p in points):
+        v = resolve(get_spec(model), preset)
+        ratio = float(v["m_hat"]) / float(v["m"])
+        parts.append(f"{model} at {preset}: m_hat = m" if ratio == 1.0 else
+                     f"{model} at {preset}: m_hat = {ratio:.3g} m, the thesis's "
+                     f"{ratio:.0%} estimate")
+    return ("The linear analysis uses each preset's mass estimate (" + "; ".join(parts)
+            + ") but neither noise nor friction (the thesis's simulations add noise and, in "
+            "chapter 5, friction).")
 
 
 def _f(v, fmt: str = ".3g") -> str:
@@ -70,7 +102,7 @@ def _f(v, fmt: str = ".3g") -> str:
 def _point(figs, model, preset, n, k_e, fast: bool) -> dict:
     m = margins(model, delta=DELTA, n=n, k_e=k_e, sample_time=SAMPLE_TIME, delay=THESIS_DELAY,
                 preset=preset, max_delay=0.005 if fast else 0.010,
-                kp_points_per_decade=10 if fast else 40, kp_range=(10.0, 1e7))
+                kp_points_per_decade=10 if fast else 40, kp_range=KP_RANGE)
     return {"figures": list(figs), "model": model, "preset": preset, "n": m.n, "k_e": k_e,
             "k_p": m.k_p, "sample_time": SAMPLE_TIME, "delay": THESIS_DELAY,
             "continuous_spectral_radius": m.continuous_spectral_radius,
@@ -78,7 +110,12 @@ def _point(figs, model, preset, n, k_e, fast: bool) -> dict:
             "reproducible": bool(m.sampled_spectral_radius < 1),
             "critical_delay": m.critical_delay, "critical_delay_capped": m.delay_capped,
             "largest_stable_k_p": m.critical_gain if m.sampled_spectral_radius >= 1
-            else m.largest_stable_gain}
+            else m.largest_stable_gain,
+            # the search ends at kp_range[1]: a gain stable up to there is a lower bound
+            "largest_stable_k_p_capped": m.sampled_spectral_radius < 1
+            and m.largest_stable_gain is not None
+            and m.largest_stable_gain >= m.kp_range[1] * (1 - 1e-12),
+            "kp_range": list(m.kp_range)}
 
 
 def _verdict(p: dict) -> str:
@@ -88,7 +125,7 @@ def _verdict(p: dict) -> str:
         return f"reproducible for K_p <= {p['largest_stable_k_p']:.3g} N/m at 2 ms"
     if p["continuous_spectral_radius"] >= 1:
         return "unstable even in continuous time"
-    return "no stable K_p in [10, 1e7] N/m at 2 ms"
+    return f"no stable K_p in [{KP_RANGE[0]:g}, {KP_RANGE[1]:g}] N/m at 2 ms"
 
 
 def digital_section(out_dir: Path, fast: bool, figures: list[dict] | None = None) -> dict:
@@ -115,7 +152,8 @@ def digital_section(out_dir: Path, fast: bool, figures: list[dict] | None = None
              _f(p["continuous_spectral_radius"]), _f(p["sampled_spectral_radius"]),
              "none" if p["critical_delay"] is None else
              (">= " if p["critical_delay_capped"] else "") + f"{p['critical_delay'] * 1e3:.0f}",
-             _f(p["largest_stable_k_p"]), _verdict(p)] for p in points]
+             (">= " if p["largest_stable_k_p_capped"] else "") + _f(p["largest_stable_k_p"]),
+             _verdict(p)] for p in points]
     claims = [{"figure": f["number"], **(f.get("findings") or {})} for f in figures or ()
               if f.get("kind") == "digital" and f.get("status") == "ok"]
     target = next(p for p in points if REDRAW in p["figures"])
@@ -137,12 +175,14 @@ def digital_section(out_dir: Path, fast: bool, figures: list[dict] | None = None
                                            key=lambda s: tuple(map(int, s.split(".")))))
             + " (rho(Phi) up to " + f"{max(p['sampled_spectral_radius'] for p in bad):.3g}"
             + "), although the continuous analysis calls the rigid points stable.")
-    text = (CONVENTION + " Table: per delayed simulation figure of the thesis (K_p of the "
-            "preset, delta = 50 ms, T_s = 1 ms, delay 2 ms) the continuous rho(A_dis), "
-            "rho(Phi), the critical delay (largest stable delay at the preset gain, ms) and "
-            "the largest stable K_p at 2 ms (hybrid_opt.analysis.margins; K_d follows K_p by the "
-            "model's rule)." + (" --fast: chapter-5 rows omitted (full report has them)."
-                                if fast else "")
+    text = (CONVENTION + " " + mass_sentence(points) + " Table: per delayed simulation "
+            "figure of the thesis (K_p of the preset, delta = 50 ms, T_s = 1 ms, delay 2 ms) "
+            "the continuous rho(A_dis), rho(Phi), the critical delay (largest stable delay at "
+            "the preset gain, ms) and the largest stable K_p at 2 ms "
+            "(hybrid_opt.analysis.margins; K_d follows K_p by the model's rule; '>=' where "
+            "K_p is stable up to the end of the search range "
+            f"[{KP_RANGE[0]:g}, {KP_RANGE[1]:g}] N/m)."
+            + (" --fast: chapter-5 rows omitted (full report has them)." if fast else "")
             + " Rerun one row: hybrid-opt margins rigid-1dof --preset 2.34 --delta 0.05 "
             "--n 0.5 --ke 100 --sample-time 0.001 --delay 0.002.")
     if redrawn:

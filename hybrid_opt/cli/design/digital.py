@@ -112,13 +112,16 @@ def _cmd_robust(args) -> None:
          "tracking": r.tracking_digital}
     c = {"K_h": r.K_continuous, "k_max": r.k_max_continuous_design,
          "spectral_radius": r.rho_continuous_design, "tracking": r.tracking_continuous_design,
+         "k_max_continuous_switch_loop": r.k_max_continuous_switch_loop,
          "k_max_continuous_loop": r.k_max_continuous_loop}
     doc = {"method": "robust", "analysis": "sampled", **row,
            "points": [{"n": r.n, "digital": d, "continuous_applied": c}]}
     _emit(args, doc, [f"{r.model} robust range on Phi (n={r.n:g}, T_s={r.sample_time:g} s, "
                       f"delay {r.delay:g} s): stable k_e in [0, {r.k_max_digital:.6g}] N/m; "
-                      f"continuous gain on Phi [0, {r.k_max_continuous_design:.6g}] (on "
-                      f"A_dis [0, {r.k_max_continuous_loop:.6g}])",
+                      "continuous design's gain in its switch form (3.94), as applied: on Phi "
+                      f"[0, {r.k_max_continuous_design:.6g}], on A_dis "
+                      f"[0, {r.k_max_continuous_switch_loop:.6g}] (as designed, on X_i(t_k), "
+                      f"on A_dis [0, {r.k_max_continuous_loop:.6g}])",
                       *_compare("designed on Phi", d, c),
                       "  (rho: the largest rho(Phi) on [0, k_max of the digital design])"])
 
@@ -149,14 +152,17 @@ def _cmd_gamma(args) -> None:
         return
     print(f"T_s={r.sample_time:g} s delay={r.delay:g} s delta={r.delta:g} s; rho(Phi) max "
           f"over k_e {', '.join(f'{k:g}' for k in r.k_e)}")
-    print(f"{'n':>6} | {'gamma':>8} {'rho':>9} {'tracking':>10} | continuous applied: "
-          f"{'gamma':>8} {'rho':>9} {'tracking':>10}")
+    print("J: the design's objective on Phi (tracking + gain penalty); family: the line of "
+          "gains the optimum lies on (digital: Moore-Penrose on Phi, continuous: the "
+          "continuous gains at the reset sample)")
+    print(f"{'n':>6} | {'gamma':>8} {'family':>10} {'J':>10} {'rho':>9} {'tracking':>10} | "
+          f"continuous applied: {'gamma':>8} {'J':>10} {'rho':>9} {'tracking':>10}")
     for p in doc["points"]:
         d, c = p["digital"], p["continuous_applied"]
         flag = "" if d["feasible"] else "  (no gamma meets rho <= 1 - margin)"
-        print(f"{p['n']:6.3g} | {d['gamma']:8.4f} {d['spectral_radius']:9.5g} "
-              f"{d['tracking']:10.4g} | {'':20}{c['gamma']:8.4f} {c['spectral_radius']:9.5g} "
-              f"{c['tracking']:10.4g}{flag}")
+        print(f"{p['n']:6.3g} | {d['gamma']:8.4f} {d['family']:>10} {d['objective']:10.4g} "
+              f"{d['spectral_radius']:9.5g} {d['tracking']:10.4g} | {'':20}{c['gamma']:8.4f} "
+              f"{c['objective']:10.4g} {c['spectral_radius']:9.5g} {c['tracking']:10.4g}{flag}")
 
 
 def _plot(args, doc: dict, x: str = "n") -> None:

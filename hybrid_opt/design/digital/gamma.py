@@ -26,6 +26,17 @@ runs with ``A_dis -> Phi`` restricted to the active loop states
 With ``d = 0`` the active loop state is the plant state and ``Phi(gamma) -> T^-1
 A(gamma) T`` as ``T_s -> 0``: the digital ``J`` and ``gamma`` tend to the continuous ones.
 
+The optimum over the family must not be worse than the continuous design applied to
+``Phi``, which is not on that line: the continuous design's own line, ``Phi(K_c2 + gamma
+(K_c1 - K_c2))`` with its passive and rigid gains in the switch form (3.94) applied at the
+reset sample, is affine in ``gamma`` as well and holds the continuous design's point
+``gamma_c``. :func:`digital_optimal_gamma` optimises ``J`` on both lines (the same NLP,
+the same gain penalty, normalised by the digital passive gain), scores the continuous
+point itself, and keeps the best ``J`` among the candidates with ``rho(Phi) <= 1 -
+margin`` (``family`` says which line it is on). So the optimised objective is the same
+``J`` on ``Phi`` for every candidate, and the result's ``J`` is never above the
+continuous design's where that one meets the bound.
+
 :func:`digital_optimal_gamma` returns, in the same run, the continuous optimum (its
 ``gamma`` and its continuous gains ``K_switch``, (3.94), applied at the reset sample of the
 same digital loop) with ``rho(Phi)`` and the tracking term on ``Phi`` of both designs.
@@ -33,6 +44,7 @@ same digital loop) with ``rho(Phi)`` and the tracking term on ``Phi`` of both de
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 
 import casadi as ca
@@ -95,28 +107,49 @@ def _rho(A: np.ndarray) -> float:
 
 def digital_gamma_problem(model, *, delta: float, n: float, k_e, sample_time: float,
                           delay: float = 0.0, preset: str | None = None, periods: int = 20,
-                          weight: float = 1e-4, x0=DEFAULT_X0,
+                          weight: float = 1e-4, x0=DEFAULT_X0, gains=None,
                           **params) -> tuple[GammaProblem, list]:
     """:class:`GammaProblem` on ``Phi`` at one whole-sample ``n`` for all ``k_e`` (module
-    doc) and the lifted structures per ``k_e``."""
+    doc) and the lifted structures per ``k_e``.
+
+    Parameters
+    ----------
+    model, delta, n, k_e, preset, periods, weight, x0, **params
+        As for :func:`hybrid_opt.design.gamma.optimal_gamma` at one ``n`` (rounded to
+        whole samples).
+    sample_time, delay : float
+        The digital loop (s; the delay a whole number of samples).
+    gains : sequence of (array_like, array_like), optional
+        Per ``k_e`` the passive and rigid gains ``(K_1, K_2)`` spanning the family
+        ``K_2 + gamma (K_1 - K_2)``, on the delayed measured ``X_i`` at the reset sample;
+        default the Moore-Penrose gains on ``Phi``. The gain penalty is normalised by the
+        digital passive gain either way, so that ``J`` of two families compares.
+
+    Returns
+    -------
+    tuple
+        ``(problem, structures)``: the :class:`GammaProblem` and the lifted structures
+        (:func:`hybrid_opt.design.digital.moore_penrose.lifted_gain_structure`) per ``k_e``.
+    """
     ctx = context(model, preset, dict(params))
     x0 = np.asarray(x0, dtype=float).T
     A0s, dAs, K2s, dKs, k1s, Ad1s, loop, sts = [], [], [], [], [], [], [], []
-    for ke in k_e:
+    for i, ke in enumerate(k_e):
         st = lifted_gain_structure(model, delta=delta, n=n, k_e=ke, sample_time=sample_time,
                                    delay=delay, preset=preset, **params)
         nu = st["schedule"].n
         mp = point_matrices(ctx, "passive", delta=delta, n=nu, k_e=st["k_e"])
         mr = point_matrices(ctx, "rigid", delta=delta, n=nu, k_e=st["k_e"])
-        K1 = phi_gain(st, mp["W"], mp["A_d"])[0].reshape(-1)
-        K2 = phi_gain(st, mr["W"], mr["A_d"])[0].reshape(-1)
+        K1d = phi_gain(st, mp["W"], mp["A_d"])[0].reshape(-1)
+        K1, K2 = ((K1d, phi_gain(st, mr["W"], mr["A_d"])[0].reshape(-1)) if gains is None
+                  else (np.ravel(gains[i][0]).astype(float), np.ravel(gains[i][1]).astype(float)))
         A2 = closed_phi(st, K2)
         A0s.append(A2)
         dAs.append(closed_phi(st, K1) - A2)  # exact: Phi is affine in K
         E = penalty_coordinates(st)
         K2s.append(K2 @ E)
         dKs.append((K1 - K2) @ E)
-        k1s.append(float((K1 @ E) @ (K1 @ E)) or 1.0)
+        k1s.append(float((K1d @ E) @ (K1d @ E)) or 1.0)
         Ad1s.append(mr["A_d"][:2, :2])  # A_d1 (5.103)
         loop.append(loop_initial(st, x0))
         sts.append(st)
@@ -143,7 +176,11 @@ class DigitalGamma:
     :class:`hybrid_opt.design.gamma.OptimalGamma`), ``gamma_continuous`` the continuous
     optimum at the same whole-sample ``n``. ``rho_*``/``tracking_*`` are ``rho(Phi)`` and the
     tracking term on ``Phi`` of the digital design and of the continuous design applied to
-    the digital loop; ``rho_continuous_closed`` the continuous design on ``A_dis``.
+    the digital loop (``objective_continuous_design`` its ``J`` on ``Phi``, the same
+    objective); ``rho_continuous_closed`` the continuous design on ``A_dis``. ``family``
+    per ``n``: ``"digital"`` if the optimum lies on the line of the Moore-Penrose gains on
+    ``Phi``, ``"continuous"`` if on the line of the continuous gains applied at the reset
+    sample (which holds the continuous design's point; module doc).
     """
 
     model: str
@@ -163,6 +200,8 @@ class DigitalGamma:
     gamma_continuous: np.ndarray
     rho_continuous_design: np.ndarray
     tracking_continuous_design: np.ndarray
+    objective_continuous_design: np.ndarray
+    family: tuple
     rho_continuous_closed: np.ndarray
     fit_coefficients_continuous: np.ndarray
     settings: dict
@@ -212,28 +251,53 @@ def digital_optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=D
     if not (np.allclose(cont.n, nu) and tuple(cont.k_e) == kes):
         raise DesignError(f"continuous: a gamma design on n = {nu.tolist()} and k_e = "
                           f"{list(kes)} is needed")
-    rows, probs, gam, reasons = [], [], [], []
+    rows, probs, gam, reasons, family = [], [], [], [], []
     for i, v in enumerate(nu):
         prob, sts = digital_gamma_problem(model, delta=delta, n=v, k_e=kes,
                                           sample_time=sample_time, delay=delay, preset=preset,
                                           periods=periods, weight=weight, **params)
-        try:
-            g, why = optimise_gamma(prob, bound, ipopt), None
-        except GammaSolveError as exc:
-            grid = np.linspace(0.0, 1.0, SCAN_POINTS)
-            g, why = float(grid[int(np.argmin(prob(grid)[1].max(axis=1)))]), str(exc)
         gc = float(cont.gamma[i])
-        Kc = [moore_penrose_gain(model, delta=delta, n=float(v), k_e=ke, desired="combined",
-                                 gamma=gc, preset=preset, **params).K_switch for ke in kes]
-        Ac = [closed_phi(st, k) for st, k in zip(sts, Kc, strict=True)]
-        Ad, _ = prob.closed(g)
-        m = prob.metrics(g)
+
+        def k_switch(g, ke, v=v):
+            return moore_penrose_gain(model, delta=delta, n=float(v), k_e=ke,
+                                      desired="combined", gamma=g, preset=preset,
+                                      **params).K_switch
+        # the continuous design's family (its passive and rigid gains in the switch form,
+        # applied at the reset sample): it holds the continuous design's point gc
+        probc, _ = digital_gamma_problem(model, delta=delta, n=v, k_e=kes,
+                                         sample_time=sample_time, delay=delay, preset=preset,
+                                         periods=periods, weight=weight,
+                                         gains=[(k_switch(1.0, ke), k_switch(0.0, ke))
+                                                for ke in kes], **params)
+        cands, why = [], None
+        try:
+            cands.append(("digital", prob, optimise_gamma(prob, bound, ipopt)))
+        except GammaSolveError as exc:
+            why = str(exc)
+        with contextlib.suppress(GammaSolveError):
+            cands.append(("continuous", probc, optimise_gamma(probc, bound, ipopt)))
+        cands.append(("continuous", probc, gc))
+        scored = [(pr.metrics(g), fam, pr, g) for fam, pr, g in cands]
+        good = [c for c in scored if c[0]["spectral_radius"] <= bound + 1e-9]
+        if good:  # the best J of either family: never worse than the continuous point
+            m, fam, best, g = min(good, key=lambda c: c[0]["objective"])
+            why = None
+        else:  # no gamma meets the bound: the digital scan's best surrogate, and why
+            grid = np.linspace(0.0, 1.0, SCAN_POINTS)
+            g = float(grid[int(np.argmin(prob(grid)[1].max(axis=1)))])
+            fam, best, m = "digital", prob, prob.metrics(g)
+            why = why or (f"n={v:g}: no gamma of either family keeps rho(Phi) <= {bound:g} "
+                          "for all k_e")
+        Ac, _ = probc.closed(gc)
+        Ad, _ = best.closed(g)
         rows.append({"objective": m["objective"], "rho": m["spectral_radius"],
-                     "tracking": _tracking(prob, Ad), "rho_c": max(_rho(a) for a in Ac),
-                     "tracking_c": _tracking(prob, Ac)})
-        probs.append(prob)
+                     "tracking": _tracking(best, Ad), "rho_c": max(_rho(a) for a in Ac),
+                     "tracking_c": _tracking(probc, Ac),
+                     "objective_c": probc.metrics(gc)["objective"]})
+        probs.append(best)
         gam.append(g)
         reasons.append(why)
+        family.append(fam)
     ok = [r is None for r in reasons]  # no feasible n: no fit, every row flagged
     coef = fit_gamma([p for p, k in zip(probs, ok, strict=True) if k],
                      np.array(gam)[ok], degree, bound, ipopt) if any(ok) else np.zeros(0)
@@ -250,6 +314,7 @@ def digital_optimal_gamma(model="flexible-1dof-pd", *, delta: float = 0.025, n=D
         feasible=(col("rho") <= bound + 1e-9) & np.array(ok), reason=tuple(reasons),
         fit_coefficients_digital=coef, gamma_continuous=np.asarray(cont.gamma, dtype=float),
         rho_continuous_design=col("rho_c"), tracking_continuous_design=col("tracking_c"),
+        objective_continuous_design=col("objective_c"), family=tuple(family),
         rho_continuous_closed=np.asarray(cont.spectral_radius, dtype=float),
         fit_coefficients_continuous=np.asarray(cont.fit_coefficients, dtype=float),
         settings={**cont.settings, "initial_loop_state": "X0 on the plant, the buffer "
@@ -267,11 +332,13 @@ def to_json(r: DigitalGamma) -> dict:
                          "spectral_radius": float(r.rho_digital[i]),
                          "tracking": float(r.tracking_digital[i]),
                          "objective": float(r.objective_digital[i]),
+                         "family": r.family[i],
                          "feasible": bool(r.feasible[i]),
                          **({"reason": r.reason[i]} if r.reason[i] else {})},
              "continuous_applied": {"gamma": float(r.gamma_continuous[i]),
                                     "spectral_radius": float(r.rho_continuous_design[i]),
                                     "tracking": float(r.tracking_continuous_design[i]),
+                                    "objective": float(r.objective_continuous_design[i]),
                                     "spectral_radius_continuous_loop":
                                         float(r.rho_continuous_closed[i])}}
             for i in range(r.n.size)]

@@ -24,9 +24,11 @@ design swaps that map in, with the same pieces as the continuous one:
 In the same run the continuous robust design is applied to the digital loop: its gain in the
 switch form (3.94), ``K_switch = K expm(-A_i (1 - n) delta)`` with ``A_i`` at the nominal
 stiffness (:func:`hybrid_opt.design.moore_penrose.switch_gain`), at the reset sample; its
-verified range on ``Phi`` is the comparison. The NLP starts from that gain and, should its
-verified range come out narrower, the continuous gain is kept (``kept_continuous``), so the
-digital range is never the narrower one.
+verified range on ``Phi`` is the comparison, beside the range of the same switch-form gain
+on the continuous loop (like with like: the continuous design's own range is that of its
+gain on ``X_i(t_k)``, another feedback away from ``k_nominal``). The NLP starts from that
+gain and, should its verified range come out narrower, the continuous gain is kept
+(``kept_continuous``), so the digital range is never the narrower one.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+import scipy.linalg
 
 from hybrid_opt.design.context import DesignError, context, point_matrices, resolve_desired
 from hybrid_opt.design.digital.moore_penrose import closed_phi, lifted_gain_structure, phi_tracking
@@ -61,10 +64,14 @@ class DigitalRobust:
 
     ``K_h`` is the digital gain (on the delayed measured ``X_i`` at the reset sample),
     ``K_continuous`` the continuous robust gain in its switch form; ``k_max_*`` their
-    verified ranges on ``Phi``, ``k_max_continuous_loop`` the continuous design's range on
-    ``A_dis``. ``rho_*`` is the largest ``rho(Phi)`` on the fine grid of ``[0,
-    k_max_digital]`` (the continuous gain above 1 there: it fails inside the digital
-    range); ``tracking_*`` the one-period tracking error at ``k_nominal``.
+    verified ranges on ``Phi``; on the continuous loop, ``k_max_continuous_switch_loop`` is
+    the range of ``K_continuous`` (the switch form, as the controller applies it: the
+    like-for-like comparison with ``k_max_continuous_design``) and
+    ``k_max_continuous_loop`` the range of the gain as designed, on ``X_i(t_k)`` (the
+    continuous design's own result; the two forms agree only at ``k_nominal``). ``rho_*``
+    is the largest ``rho(Phi)`` on the fine grid of ``[0, k_max_digital]`` (the continuous
+    gain above 1 there: it fails inside the digital range); ``tracking_*`` the one-period
+    tracking error at ``k_nominal``.
     """
 
     model: str
@@ -80,6 +87,7 @@ class DigitalRobust:
     K_continuous: list
     k_max_digital: float
     k_max_continuous_design: float
+    k_max_continuous_switch_loop: float
     k_max_continuous_loop: float
     k_max_nlp: float
     rho_digital: float
@@ -211,6 +219,25 @@ def digital_robust_range(model="rigid-1dof-pd", *, delta: float = 0.05, n: float
                               points=10 * int(points))
 
     k_c = k_max_of(Kc)
+
+    def rho_switch_continuous(kes) -> np.ndarray:
+        """rho of the continuous loop with ``Kc`` applied at the switch: on ``X_i(t_k)``
+        it is ``Kc expm(A_i(k_e) (1 - n) delta)`` at each ``k_e`` (the impedance phase
+        is autonomous, ``k_e`` in ``A_i``)."""
+        out = []
+        for k in np.atleast_1d(kes):
+            try:
+                mk = point_matrices(ctx, desired, delta=delta, n=nu, k_e=float(k))
+            except DesignError:  # the map overflows: unstable
+                out.append(np.inf)
+                continue
+            A_i = np.asarray(ctx.mf.matrices(ctx.p(float(k)))["A_i"], dtype=float)
+            K_eq = Kc @ scipy.linalg.expm(A_i * (1.0 - nu) * delta)
+            out.append(float(np.abs(np.linalg.eigvals(
+                mk["A_dis"] + np.outer(mk["B_dis"].reshape(-1), K_eq))).max()))
+        return np.array(out)
+
+    k_cs = first_crossing(rho_switch_continuous, 0.0, ke_cap, points=10 * int(points))
     k_d = k_max_of(best) if best is not None else -1.0
     kept = best is None or k_d < k_c
     if kept:
@@ -232,7 +259,7 @@ def digital_robust_range(model="rigid-1dof-pd", *, delta: float = 0.05, n: float
         k_nominal=float(k_nominal), ke_cap=float(ke_cap),
         K_h=[float(v) for v in np.ravel(best)], K_continuous=[float(v) for v in Kc],
         k_max_digital=float(k_d), k_max_continuous_design=float(k_c),
-        k_max_continuous_loop=float(cont.k_max),
+        k_max_continuous_switch_loop=float(k_cs), k_max_continuous_loop=float(cont.k_max),
         k_max_nlp=float(G[lo - 1]) if lo > 0 else 0.0,
         rho_digital=rho_max(best), rho_continuous_design=rho_max(Kc),
         tracking_digital=phi_tracking(st0, W, A_d, best),
