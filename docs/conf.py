@@ -30,6 +30,8 @@ nb_execution_mode = "off"
 source_suffix = {".rst": "restructuredtext", ".md": "myst-nb", ".py": "myst-nb"}
 exclude_patterns = ["_build", "conf.py", "**/__pycache__", "**/.ipynb_checkpoints"]
 myst_enable_extensions = ["dollarmath", "amsmath"]
+# README.md is included as the user guide (docs/guide.md): its "#section" links resolve
+myst_heading_anchors = 3
 suppress_warnings = ["mystnb.unknown_mime_type"]
 
 autosummary_generate = True

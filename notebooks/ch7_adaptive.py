@@ -32,17 +32,15 @@
 #   (2.13) at every fixed $n$ of the table (`hybrid_opt.adaptive.compare`).
 
 # %%
-from IPython.display import display
-
 from hybrid_opt.adaptive.compare import compare_scenario, default_profiles
 from hybrid_opt.adaptive.estimator_study import convergence_table
 from hybrid_opt.adaptive.profile import parse_profile
 from hybrid_opt.adaptive.schedule import design_schedule
 from hybrid_opt.adaptive.tune import tune_schedule
 from hybrid_opt.figures.scenarios import scenario_figure
-from hybrid_opt.report.notebook import figure_dir, md_table
+from hybrid_opt.report.notebook import figure_dir, md_table, show_plot
 
-figure_dir()  # the CasADi virtual machine, no compile time
+FIG_DIR = figure_dir()  # the CasADi VM (no C compile); PNGs to a temporary folder
 
 # %% [markdown]
 # ## Estimator convergence
@@ -107,4 +105,19 @@ for name, cmp in zip(default_profiles(), cmps, strict=True):
 # true local stiffness and the scheduled $n$ per period.
 
 # %%
-display(scenario_figure(cmps, titles=list(default_profiles())))
+png = show_plot(scenario_figure(cmps, titles=list(default_profiles())), FIG_DIR, "scenarios.png")
+
+# %% [markdown]
+# The claim of the section, checked: in each scenario every controller stays stable and
+# the scheduled hybrid tracks the desired impedance at least as well as the best
+# fixed-$n$ hybrid of its own table (within 1 %).
+
+# %%
+for name, cmp in zip(default_profiles(), cmps, strict=True):
+    best = cmp.best_fixed()
+    sched_rms = cmp.run("scheduled").metrics["rms"]
+    assert all(r["stable"] for r in cmp.rows()), name
+    assert best is not None and sched_rms <= 1.01 * best.metrics["rms"], (
+        name, sched_rms, best.metrics["rms"])
+    print(f"{name}: scheduled rms {sched_rms:.4g}, best fixed ({best.label}) "
+          f"{best.metrics['rms']:.4g}")

@@ -38,6 +38,10 @@ NAMES = ["m", "M", "M_theta", "M_d", "D_theta", "K_theta", "K_p", "K_d", "k_e", 
 
 @dataclass(frozen=True)
 class LedgerRow:
+    """One entry of the errata ledger: a printed matrix entry against the derivation,
+    with the verdict (``agrees``, ``thesis-typo``, ``ocr-artefact``, ``unexplained``) and
+    the reason.
+    """
     model: str
     equation: str
     entry: str
@@ -47,6 +51,7 @@ class LedgerRow:
     reason: str
 
     def as_dict(self) -> dict:
+        """The row as a plain dict (the ``check --json`` entry)."""
         return asdict(self)
 
 
@@ -213,6 +218,7 @@ def ledger(models: tuple[str, ...] | None = None) -> tuple[LedgerRow, ...]:
 
 
 def counts(rows) -> dict[str, int]:
+    """Number of ledger rows per verdict."""
     out: dict[str, int] = {}
     for r in rows:
         out[r.verdict] = out.get(r.verdict, 0) + 1

@@ -54,6 +54,7 @@ class Param:
 
     @property
     def is_matrix(self) -> bool:
+        """Whether the parameter is a matrix (the N-DOF models)."""
         return isinstance(self.symbol, sp.MatrixBase)
 
 
@@ -131,6 +132,7 @@ class ModelSpec:
     dof: int = 1
 
     def param(self, name: str) -> Param:
+        """The parameter called ``name`` (KeyError if none)."""
         for p in self.params:
             if p.name == name:
                 return p
@@ -166,8 +168,12 @@ class DerivedModel:
 
     @property
     def id(self) -> str:
+        """The model's id."""
         return self.spec.id
 
     def state_names(self, mode: str) -> list[str]:
+        """Names of the states of ``mode`` (``"impedance"`` or ``"admittance"``): the
+        spec's if it names them, else the state symbols.
+        """
         names = self.spec.state_names.get(mode)
         return names if names else [str(s) for s in self.states[mode]]

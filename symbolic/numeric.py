@@ -166,6 +166,7 @@ def specialise(spec: ModelSpec, subs: dict) -> ModelSpec:
 
 
 def to_float(m: sp.Matrix) -> np.ndarray:
+    """A SymPy matrix of numbers as a float array (each entry evaluated to 30 digits first)."""
     return np.array([[float(sp.N(v, 30)) for v in row] for row in m.tolist()], dtype=float)
 
 

@@ -14,6 +14,10 @@ from .errors import HybridOptError
 
 @dataclass(frozen=True)
 class Preset:
+    """A parameter preset named by the thesis equation that prints it: the printed
+    ``values``, the models it fits, the parameters it leaves to their rules (``derived``)
+    and notes on how the printed values are read.
+    """
     name: str
     description: str
     values: dict[str, float]
@@ -70,10 +74,30 @@ NDOF_ALIASES = {"m": "M", "m_hat": "M_hat"}
 
 
 class UnknownPresetError(HybridOptError):
+    """A preset name that does not exist, or one that does not fit the model."""
     pass
 
 
 def get_preset(name: str, model_id: str | None = None) -> Preset:
+    """The preset ``name``, checked to fit ``model_id`` when given.
+
+    Parameters
+    ----------
+    name : str
+        Thesis equation number of the preset (``"2.33"``).
+    model_id : str, optional
+        Model it must fit.
+
+    Returns
+    -------
+    Preset
+
+    Raises
+    ------
+    UnknownPresetError
+        Unknown name (the valid ones listed) or a preset for other models (the fitting
+        ones listed).
+    """
     if name not in PRESETS:
         raise UnknownPresetError(f"unknown preset {name!r}; valid presets: {', '.join(PRESETS)}")
     preset = PRESETS[name]

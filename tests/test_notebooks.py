@@ -113,9 +113,15 @@ def test_notebook_executes(name: str, kernel) -> None:
     nb = read_notebook(name)
     _run(kernel, new_notebook(cells=[new_code_cell(RESET)]))
     _run(kernel, nb)  # raises CellExecutionError on the first failing cell
-    errors = [o for c in nb.cells if c.cell_type == "code"
-              for o in c.get("outputs", []) if o.get("output_type") == "error"]
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])]
+    errors = [o for o in outputs if o.get("output_type") == "error"]
     assert not errors, errors
+    # a figure shown as its repr, a bare return value of a helper (a temporary folder)
+    texts = [o.get("data", {}).get("text/plain", "") for o in outputs
+             if o.get("output_type") in ("execute_result", "display_data")
+             and "image/png" not in o.get("data", {})]
+    assert not [t for t in texts if t.startswith("<Figure size")], name
+    assert not [t for t in texts if t.startswith(("'/", '"/'))], (name, texts)
 
 
 @pytest.mark.slow
@@ -157,3 +163,31 @@ def test_listed_figures_are_looked_up_not_drawn(monkeypatch, tmp_path) -> None:
     others = nb.show_chapter_figures("2", "2.3", str(tmp_path))
     assert "2.4" in others and "2.3" not in others
     assert not list(tmp_path.iterdir())
+
+
+def test_figure_dir_silences_only_its_own_choice(monkeypatch) -> None:
+    """:func:`figure_dir` picks the CasADi VM for a reader who set nothing, without the
+    ``NoCompilerWarning`` that names a variable the reader never set; a reader who set
+    ``HYBRID_OPT_NO_COMPILE`` still gets it."""
+    import warnings
+
+    import casadi as ca
+
+    from hybrid_opt.report.notebook import figure_dir
+    from hybrid_opt.runtime.codegen import NoCompilerWarning, compiled
+
+    x = ca.SX.sym("x")
+    fun = ca.Function("nb_probe", [x], [2 * x])
+    for preset in (None, "1"):
+        if preset is None:
+            monkeypatch.delenv("HYBRID_OPT_NO_COMPILE", raising=False)
+        else:
+            monkeypatch.setenv("HYBRID_OPT_NO_COMPILE", preset)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", NoCompilerWarning)
+            folder = figure_dir()
+            assert os.environ["HYBRID_OPT_NO_COMPILE"] == "1"
+            assert compiled(fun) is fun  # the VM either way
+        os.rmdir(folder)
+        got = [w for w in caught if issubclass(w.category, NoCompilerWarning)]
+        assert bool(got) == (preset is not None), (preset, [str(w.message) for w in got])

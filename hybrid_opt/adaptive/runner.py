@@ -94,6 +94,9 @@ class FixedGains:
     k_pa: float | None = None
 
     def update(self, k_hat: float) -> PeriodGains:
+        """The same gains every period: ``n``, ``k_switch`` and ``k_pa`` of this table row,
+        whatever the stiffness estimate ``k_hat`` (N/m, ignored).
+        """
         del k_hat
         return PeriodGains(self.n, np.asarray(self.k_switch, dtype=float), self.k_pa)
 

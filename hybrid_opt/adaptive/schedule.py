@@ -164,10 +164,12 @@ class Gains(tuple):
 
     @property
     def n(self) -> float:
+        """Admittance fraction of the cell."""
         return self[0]
 
     @property
     def k_switch(self) -> np.ndarray:
+        """The cell's reset gain on the state at the switch (3.94)."""
         return self[1]
 
 

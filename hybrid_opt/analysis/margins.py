@@ -85,6 +85,7 @@ class Margins:
     sample_time_candidates: int = 0
 
     def as_dict(self) -> dict:
+        """The margins as a plain dict (the CLI's JSON point; None where none exists)."""
         return asdict(self)
 
 

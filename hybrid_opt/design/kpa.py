@@ -114,6 +114,28 @@ class KpaDesign:
 
 def linear_matrices(desired: str, gamma: float | None, n: float, delta: float,
                      preset: str, params: dict) -> tuple[ResetKernels, np.ndarray]:
+    """The reset kernels of the linear LWR joint at one design point and their
+    homogeneous gain, for the linear analysis of a ``K_pa`` design.
+
+    Parameters
+    ----------
+    desired : {"passive", "rigid", "combined"}
+        Desired behaviour of the reset (5.89), (5.102), (5.111).
+    gamma : float or None
+        Weight of the passive gain in (5.111); used only with ``desired="combined"``.
+    n, delta : float
+        Admittance fraction and period (s).
+    preset : str
+        Parameter preset (6.5).
+    params : dict
+        Parameter overrides.
+
+    Returns
+    -------
+    tuple
+        ``(kernels, K_h)``: :class:`hybrid_opt.design.measured_reset.ResetKernels` and the
+        gain on ``X_i(t_k)`` its homogeneous part gives.
+    """
     kern = reset_kernels(LINEAR_MODEL, delta=delta, n=n, desired=desired,
                          gamma=gamma if desired == "combined" else None, preset=preset,
                          **params)

@@ -87,14 +87,17 @@ class ModelLaws:
 
     @property
     def nz(self) -> int:
+        """Number of plant coordinates ``z``."""
         return len(self.coord_names)
 
     @property
     def nw(self) -> int:
+        """Number of admittance reference states ``w``."""
         return len(self.ref_names)
 
     @property
     def ni(self) -> int:
+        """Number of impedance-mode states ``X_i`` (the length of a reset gain)."""
         return self.states_i.size1_out(0)
 
 

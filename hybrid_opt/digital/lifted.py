@@ -452,14 +452,17 @@ class LiftedMap(tuple):
 
     @property
     def phi(self) -> np.ndarray:
+        """The one-period map ``Phi`` of the loop state."""
         return self[0]
 
     @property
     def state_names(self) -> tuple[str, ...]:
+        """Names of the loop-state entries (rows of ``phi``)."""
         return self[1]
 
     @property
     def stable(self) -> bool:
+        """Whether ``rho(Phi) < 1``."""
         return bool(self.spectral_radius < 1)
 
     def to_statespace(self):

@@ -36,6 +36,9 @@ N_ENV = 8  # entries of s before K_h
 
 
 def n_sim(laws: ModelLaws) -> int:
+    """Length of the simulation-parameter vector ``s`` of ``laws`` (module doc): the
+    :data:`N_ENV` environment entries and one ``K_h`` entry per impedance state.
+    """
     return N_ENV + laws.ni
 
 
@@ -95,6 +98,24 @@ def _link(laws: ModelLaws, z: ca.SX) -> tuple[ca.SX, ca.SX]:
 
 @cache
 def continuous_step(model_id: str, dt: float, substeps: int, method: str) -> ca.Function:
+    """One output step of the continuous-time loop (module doc), memoised.
+
+    Parameters
+    ----------
+    model_id : str
+        Model with digital laws (:func:`hybrid_opt.digital.laws.model_laws`).
+    dt : float
+        Output step (s).
+    substeps : int
+        Integrator steps per output step.
+    method : str
+        Integrator (:func:`hybrid_opt.digital.integrators.integrate`).
+
+    Returns
+    -------
+    casadi.Function
+        ``(X, c, p, s) -> (X1, y)``, ``y = [u, u_i, u_a, u_a before the reset, F_ext]``.
+    """
     laws = model_laws(model_id)
     nz, nw = laws.nz, laws.nw
     X = ca.SX.sym("X", nz + nw)
@@ -174,6 +195,25 @@ def sampled_step(model_id: str, dt: float, substeps: int, method: str, delay: in
 
 @cache
 def ideal_step(model_id: str, dt: float, substeps: int, method: str) -> ca.Function:
+    """One output step of the desired impedance (2.2), (5.4), (6.12) on the link states.
+
+    Parameters
+    ----------
+    model_id : str
+        Model with digital laws.
+    dt : float
+        Output step (s).
+    substeps : int
+        Integrator steps per output step.
+    method : str
+        Integrator (:func:`hybrid_opt.digital.integrators.integrate`).
+
+    Returns
+    -------
+    casadi.Function
+        ``(X, p, s) -> (X1, y)`` with ``X`` the link position and velocity, ``y`` the contact
+        force at the step's start.
+    """
     laws = model_laws(model_id)
     X = ca.SX.sym("X", 2)
     p = ca.SX.sym("p", len(laws.param_names))

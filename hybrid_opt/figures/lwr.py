@@ -113,10 +113,12 @@ class LwrSetting:
 
     @property
     def k_e(self) -> float:
+        """Joint stiffness of the setting's environment (Nm/rad; 0 in free space)."""
         return {"free": 0.0, "soft": K_SOFT, "hard": K_HARD}[self.env]
 
     @property
     def title(self) -> str:
+        """The thesis's figure title for this setting."""
         what = _PASSIVE if self.desired == "passive" else _COMBINED
         if self.env == "free":
             tail = "" if self.gravity else (" ignoring gravity" if self.desired == "passive"

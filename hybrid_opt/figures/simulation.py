@@ -87,6 +87,7 @@ class FigureSetting:
 
     @property
     def contact(self) -> str:
+        """The thesis's name of the contact (soft for ``k_e <= 100`` N/m, else stiff)."""
         return _SOFT if self.k_e <= 100 else _STIFF
 
 

@@ -195,6 +195,27 @@ class Arm:
 
     @classmethod
     def build(cls, model, name: str, ee: str | None) -> Arm:
+        """An :class:`Arm` from a loaded Pinocchio model, its joints checked.
+
+        Parameters
+        ----------
+        model : pinocchio.Model
+            The kinematic model (revolute and prismatic joints only).
+        name : str
+            The arm's name, for messages.
+        ee : str or None
+            Link or frame of the end effector (None: the last body frame).
+
+        Returns
+        -------
+        Arm
+
+        Raises
+        ------
+        RobotInputError
+            No movable joint, a joint with more than one coordinate, or no link or frame
+        ``ee``.
+        """
         pin = _pin()
         if model.nv == 0:
             raise RobotInputError(f"{name}: the URDF has no movable joint")
@@ -223,6 +244,7 @@ class Arm:
 
     @property
     def dof(self) -> int:
+        """Number of joints."""
         return int(self.model.nv)
 
     def _q(self, q) -> np.ndarray:
@@ -300,6 +322,7 @@ class ArmPlant:
 
     @property
     def dof(self) -> int:
+        """Number of joints of the arm."""
         return self.arm.dof
 
     def functions(self, q_offset, qd, g):
@@ -426,6 +449,9 @@ class ArmParameters:
     defaults: dict = field(default_factory=dict)
 
     def k_e(self, scale: float = 1.0) -> np.ndarray | None:
+        """The joint-space stiffness ``scale * J^T K J`` (N m/rad), None without a
+        Cartesian contact.
+        """
         return None if self.ke_shape is None else float(scale) * self.ke_shape
 
     @property

@@ -30,7 +30,7 @@ __all__ = ["FIGURES_ENV", "check_ledger", "code_span", "draws_other_figures", "f
            "ledger_summary", "markdown_table",
            "md_table", "plain_text", "show_chapter_figures", "show_declaration",
            "show_declarations", "show_derived", "show_figure", "show_ledger", "show_matrices",
-           "show_params", "stability_rows", "stability_table"]
+           "show_params", "show_plot", "stability_rows", "stability_table"]
 
 
 def _display(*objs: Any) -> None:
@@ -305,12 +305,51 @@ def figure_dir() -> str:
     The figures simulate through CasADi; ``HYBRID_OPT_NO_COMPILE=1`` uses its virtual
     machine (no C compiler needed, no compile time in a notebook). A kernel started with
     ``HYBRID_OPT_NO_COMPILE`` already set keeps that choice (``0``: the compiled
-    simulators of the cache, as the notebook tests do when it holds them). The PNGs go to
-    a new temporary folder, so running a notebook leaves no files in the repository.
-    Returns that folder.
+    simulators of the cache, as the notebook tests do when it holds them). Where this
+    function makes the choice itself, the :class:`~hybrid_opt.runtime.codegen.NoCompilerWarning`
+    that names the variable is silenced: the reader never set it, the VM is what was
+    asked for. The PNGs go to a new temporary folder, so running a notebook leaves no
+    files in the repository. Returns that folder.
     """
-    os.environ.setdefault("HYBRID_OPT_NO_COMPILE", "1")
+    if "HYBRID_OPT_NO_COMPILE" not in os.environ:
+        import warnings
+
+        from hybrid_opt.runtime.codegen import NoCompilerWarning
+
+        os.environ["HYBRID_OPT_NO_COMPILE"] = "1"
+        warnings.filterwarnings("ignore", message="compilation disabled by HYBRID_OPT_NO_COMPILE",
+                                category=NoCompilerWarning)
     return tempfile.mkdtemp()
+
+
+def show_plot(fig: Any, fig_dir: str, name: str) -> str:
+    """Write the Matplotlib figure ``fig`` as ``fig_dir/name`` (PNG) and show it.
+
+    The package's figures are built without pyplot (:func:`hybrid_opt.figures.subplots`),
+    so a notebook shows such a figure as its ``<Figure ...>`` text; this shows the image.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure (closed afterwards by :func:`hybrid_opt.figures.save_figure`).
+    fig_dir : str
+        Folder of :func:`figure_dir`.
+    name : str
+        File name, e.g. ``"scenarios.png"``.
+
+    Returns
+    -------
+    str
+        The PNG's path.
+    """
+    from IPython.display import Image
+
+    from hybrid_opt.figures import save_figure
+
+    png = os.path.join(fig_dir, name)
+    save_figure(fig, png)
+    _display(Image(png))
+    return png
 
 
 def show_figure(number: str, fig_dir: str, *, fast: bool = True) -> dict:

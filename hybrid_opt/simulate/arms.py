@@ -39,9 +39,11 @@ class TwoLinkArm:
 
     @property
     def dof(self) -> int:
+        """Number of joints (2)."""
         return 2
 
     def mass(self, q) -> np.ndarray:
+        """Joint-space mass matrix ``M(q)`` (kg m^2)."""
         m1, m2, l1, l2 = self.m_1, self.m_2, self.l_1, self.l_2
         c2 = math.cos(q[1])
         m11 = (m1 + m2) * l1**2 + m2 * l2**2 + 2 * m2 * l1 * l2 * c2
@@ -49,15 +51,29 @@ class TwoLinkArm:
         return np.array([[m11, m12], [m12, m2 * l2**2]])
 
     def coriolis(self, q, qd) -> np.ndarray:
+        """Coriolis matrix ``C(q, qdot)`` with ``C qdot`` the velocity torques (N m).
+
+        Parameters
+        ----------
+        q, qd : array_like
+            Joint angles (rad) and velocities (rad/s).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``2 x 2``.
+        """
         h = self.m_2 * self.l_1 * self.l_2 * math.sin(q[1])
         return np.array([[-h * qd[1], -h * (qd[0] + qd[1])], [h * qd[0], 0.0]])
 
     def gravity(self, q) -> np.ndarray:
+        """Gravity torques ``g(q)`` (N m), angles from the horizontal."""
         m1, m2, l1, l2, g = self.m_1, self.m_2, self.l_1, self.l_2, self.g
         c1, c12 = math.cos(q[0]), math.cos(q[0] + q[1])
         return np.array([(m1 + m2) * g * l1 * c1 + m2 * g * l2 * c12, m2 * g * l2 * c12])
 
     def gravity_jacobian(self, q) -> np.ndarray:
+        """``dg/dq`` (N m/rad), for the linearisation about a configuration."""
         m1, m2, l1, l2, g = self.m_1, self.m_2, self.l_1, self.l_2, self.g
         s1, s12 = math.sin(q[0]), math.sin(q[0] + q[1])
         a = -m2 * g * l2 * s12

@@ -100,6 +100,9 @@ class NdofLaws:
 
     @property
     def n_p(self) -> int:
+        """Length of the parameter vector ``p``: the matrix parameters (``dof^2`` each), the
+        rest position, one scalar and the arm's parameters.
+        """
         return len(self.param_names) * self.dof**2 + self.dof + 1 + len(self.arm_names)
 
 

@@ -19,6 +19,9 @@ from hybrid_opt.simulate.ndof_laws import NdofLaws, ndof_laws
 
 
 def n_sim(dof: int) -> int:
+    """Length of the simulation vector ``s`` of an N-DOF step: ``K_e`` (``dof^2``), the
+    rest position (``dof``), ``b``, ``c`` and ``u_max``.
+    """
     return dof * dof + dof + 3
 
 

@@ -174,6 +174,7 @@ class Options:
 
     @property
     def continuous(self) -> bool:
+        """Whether the run is in continuous time (``sample_time == 0``)."""
         return self.sample_time == 0
 
 

@@ -40,4 +40,13 @@ def to_csv(results: list[SimulationResult]) -> str:
 
 
 def write_text(path: str | Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically (the folder must exist).
+
+    Parameters
+    ----------
+    path : str or Path
+        File to write.
+    text : str
+        Its content.
+    """
     atomic_write_text(path, text)

@@ -45,6 +45,7 @@ class UnknownModelError(HybridOptError):
 
 
 def check_model_id(model_id: str) -> str:
+    """``model_id`` if it names a model, else :class:`UnknownModelError` listing the valid ids."""
     if model_id not in MODELS:
         raise UnknownModelError(
             f"unknown model {model_id!r}; valid models: {', '.join(MODELS)}"

@@ -50,6 +50,7 @@ class qbar_l(sp.Function):  # noqa: N801 - the thesis's symbol
     """
 
     def fdiff(self, argindex: int = 1) -> sp.Expr:
+        """The derivative of the inverse function: ``1 / h_l'(qbar_l(theta))``."""
         return 1 / sp.diff(h_l(q), q).xreplace({q: self})
 
 

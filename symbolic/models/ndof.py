@@ -65,6 +65,7 @@ def sym_matrix(name: str, n: int, *, symmetric: bool = True) -> sp.Matrix:
 
 
 def vec(name: str, n: int) -> sp.Matrix:
+    """The column of real symbols ``name_1 .. name_n``."""
     return sp.Matrix([sp.Symbol(f"{name}_{i + 1}", real=True) for i in range(n)])
 
 

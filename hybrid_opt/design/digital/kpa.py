@@ -65,6 +65,7 @@ class DigitalKpa:
     solver: dict
 
     def to_dict(self) -> dict:
+        """The result as a JSON-ready dict (``bounds`` as a list)."""
         d = asdict(self)
         d["bounds"] = list(self.bounds)
         return d

@@ -87,6 +87,7 @@ class DigitalGain:
     tracking_open: float
 
     def to_dict(self) -> dict:
+        """The result as a JSON-ready dict, the gains ``K_h`` and ``K_continuous`` as flat lists."""
         out = {k: getattr(self, k) for k in self.__dataclass_fields__}
         for k in ("K_h", "K_continuous"):
             out[k] = [float(v) for v in np.ravel(out[k])]

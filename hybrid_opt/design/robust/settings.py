@@ -42,6 +42,30 @@ class RobustSettings:
 
 
 def check_common(delta, n, margin, points, periods) -> np.ndarray:
+    """Check the inputs every robust design shares; the ``n`` values as a flat array.
+
+    Parameters
+    ----------
+    delta : float
+        Period (s), a scalar.
+    n : float or array_like
+        Admittance fraction(s), not empty, each in [0, 1].
+    margin : float
+        Stability margin, ``rho <= 1 - margin``, in [0, 1).
+    points : int
+        Design-grid size, 3 to 400.
+    periods : int
+        Periods of the tracking objective, >= 1.
+
+    Returns
+    -------
+    numpy.ndarray
+
+    Raises
+    ------
+    DesignError
+        The first input out of range, named.
+    """
     ns = np.atleast_1d(np.asarray(n, dtype=float)).reshape(-1)
     if ns.size == 0:
         raise DesignError("n must not be empty")
@@ -58,6 +82,26 @@ def check_common(delta, n, margin, points, periods) -> np.ndarray:
 
 
 def check_bounds(b, name: str, lo: float, hi: float) -> tuple[float, float] | None:
+    """Check an optional bound pair ``(lo, hi)`` inside ``[lo_limit, hi_limit]``.
+
+    Parameters
+    ----------
+    b : pair of float or None
+        The bounds given (None: the variable is fixed).
+    name : str
+        Option name for the error message (``n_bounds``, ``delta_bounds``).
+    lo, hi : float
+        The admissible range: ``lo <= b[0] < b[1] <= hi``.
+
+    Returns
+    -------
+    tuple of float or None
+
+    Raises
+    ------
+    DesignError
+        ``b`` is not a pair of numbers or leaves the range.
+    """
     if b is None:
         return None
     try:

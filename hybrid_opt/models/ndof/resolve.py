@@ -152,12 +152,27 @@ class KeFamily:
     state_names: dict[str, list[str]]
 
     def has(self, name: str) -> bool:
+        """Whether the family holds the matrix ``name``."""
         return name in self.base
 
     def at(self, s: float) -> dict[str, np.ndarray]:
+        """Every matrix at stiffness scale ``s`` (``k_e = s E``): ``base + s slope``."""
         return {k: self.base[k] + float(s) * self.slope[k] for k in self.base}
 
     def stack(self, name: str, s: np.ndarray) -> np.ndarray:
+        """The matrix ``name`` at each scale of ``s``, stacked ``(len(s), rows, cols)``.
+
+        Parameters
+        ----------
+        name : str
+            Matrix name (``A_i``, ...).
+        s : array_like
+            Stiffness scales.
+
+        Returns
+        -------
+        numpy.ndarray
+        """
         s = np.asarray(s, dtype=float).reshape(-1, 1, 1)
         return self.base[name][None] + s * self.slope[name][None]
 
