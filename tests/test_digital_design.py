@@ -44,8 +44,12 @@ def test_gamma_tends_to_the_continuous_optimum(flex_continuous):
         r = _gamma(flex_continuous, ts)
         assert r.feasible[0] and r.n[0] == 0.6
         errs.append(abs(r.gamma_digital[0] - r.gamma_continuous[0]))
-        # both designs on the same Phi: the digital one tracks at least as well
+        # both designs on the same Phi: the digital one tracks at least as well, and its
+        # objective J is never above that of the continuous point (issue 21)
         assert r.tracking_digital[0] <= r.tracking_continuous_design[0] * (1 + 1e-9)
+        assert r.family[0] in ("digital", "continuous")
+        if r.rho_continuous_design[0] <= 0.99:
+            assert r.objective_digital[0] <= r.objective_continuous_design[0] * (1 + 1e-12)
     assert errs[1] < 2e-3 and errs[1] < 0.3 * errs[0]
 
 
@@ -102,6 +106,30 @@ def test_robust_range_on_phi(rigid_continuous, d):
     assert rho(0.999 * r.k_max_digital) < 1.0
     if r.k_max_digital < RIGID["ke_cap"]:
         assert rho(1.01 * r.k_max_digital) >= 1.0
+
+    # like with like: the continuous gain in its switch form on the continuous loop,
+    # independently: A_i from the SymPy model, A_dis and B_dis from moore_penrose_gain
+    import scipy.linalg
+
+    from symbolic.numeric import numeric_model
+
+    Kc = np.asarray(r.K_continuous, dtype=float)
+
+    def rho_switch(k):
+        A_i = numeric_model("rigid-1dof-pd", preset="3.26", overrides={"k_e": k})[2]["A_i"]
+        mp = moore_penrose_gain("rigid-1dof-pd", delta=0.02, n=0.5, k_e=k, preset="3.26")
+        K_eq = Kc @ scipy.linalg.expm(A_i * 0.5 * 0.02)  # on X_i(t_k): (3.94) undone at k
+        return max(abs(np.linalg.eigvals(mp.A_dis + np.outer(mp.B_dis, K_eq))))
+
+    ks = r.k_max_continuous_switch_loop
+    assert 0 < ks <= RIGID["ke_cap"] and rho_switch(0.999 * ks) < 1.0
+    if ks < RIGID["ke_cap"]:
+        assert rho_switch(1.01 * ks) >= 1.0
+    # at k_nominal = 0 the two forms are one feedback
+    K0 = np.asarray(rigid_continuous.K_h, dtype=float)
+    mp0 = moore_penrose_gain("rigid-1dof-pd", delta=0.02, n=0.5, k_e=0.0, preset="3.26")
+    assert rho_switch(0.0) == pytest.approx(
+        max(abs(np.linalg.eigvals(mp0.A_dis + np.outer(mp0.B_dis, K0)))), rel=1e-9)
 
 
 def test_robust_rejects_a_continuous_design_at_another_n(rigid_continuous):

@@ -93,3 +93,37 @@ def test_whole_sample_edges_fig_2_4_claim():
     assert np.all(e2[1] > e2[0])
     e0 = whole_sample_edges((0.01, 0.02), 0.0, ke)
     assert np.all(e0[1] <= e0[0])
+
+
+def test_gain_delay_crossings_are_exact():
+    """Each whole-sample delay's rho(Phi) = 1 crossings in K_p, checked by
+    spectral_radius just below and above (K_d = 1.4 sqrt(K_p m), preset 2.34 derives
+    it); the issue's values (2.30e6, 5.74e5, 3.86e5, 3.13e5 for d = 0..3) as a check."""
+    from hybrid_opt.analysis.delay_maps import gain_delay_crossings
+
+    got = gain_delay_crossings("rigid-1dof", delta=0.05, n=0.5, k_e=100.0, sample_time=TS,
+                               delays=[0.0, TS, 2 * TS, 3 * TS], kp_range=(1e3, 1e7),
+                               preset="2.34", points_per_decade=20)
+    crit = [c.critical_gain for c in got]
+    assert crit == pytest.approx([2.30e6, 5.74e5, 3.86e5, 3.13e5], rel=5e-3)
+
+    def rho(kp, d):
+        return spectral_radius("rigid-1dof", delta=0.05, n=0.5, k_e=100.0, preset="2.34",
+                               sample_time=TS, delay=d, K_p=kp, K_d=1.4 * np.sqrt(kp))
+
+    for c in got:
+        assert not c.capped and c.stable_intervals[0][0] == 1e3
+        for k in c.crossings:
+            below, above = rho(k * (1 - 1e-6), c.delay), rho(k * (1 + 1e-6), c.delay)
+            assert (below - 1) * (above - 1) < 0, (c.delay, k, below, above)
+    # one sample of delay: a stable window above the first crossing
+    assert len(got[1].crossings) == 3 and rho(7.8e5, TS) < 1 < rho(6.5e5, TS)
+
+
+def test_digital_section_states_the_mass_estimate():
+    from hybrid_opt.report.digital_loop import mass_sentence
+
+    text = mass_sentence([{"model": "rigid-1dof", "preset": "2.34"},
+                          {"model": "flexible-1dof", "preset": "5.58"}])
+    assert "rigid-1dof at 2.34: m_hat = 0.8 m" in text
+    assert "flexible-1dof at 5.58: m_hat = m" in text and "exact mass" not in text

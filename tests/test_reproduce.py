@@ -75,6 +75,8 @@ def run(tmp_path_factory):
     err = io.StringIO()
     capture.setattr(sys, "stderr", err)
     capture.setattr(report_studies, "STUDIES", (report_studies.adaptive_study,))
+    # a --figure run builds only the figure's sections; these tests read every section
+    capture.setattr(report, "FIGURE_SECTIONS", report.SECTIONS)
     try:
         rc = main(["reproduce", "--fast", "--out", str(out), "--figure", "3.5",
                    "--figure", "2.3"])
@@ -288,3 +290,112 @@ def test_findings_are_the_captions_own_sentences(run):
         i = claim.index(" Measured")
         assert claim.startswith("The text claims") and claim[:i] in cap
         assert cap.endswith(claim[i + 1:])
+
+
+class _Terminal(io.StringIO):
+    """A stderr that says it is a terminal (where bars are drawn by default)."""
+
+    def isatty(self) -> bool:
+        return True
+
+
+def _probe_registry(seen: list):
+    """A registry of one cheap figure that records whether a bar would be drawn inside
+    it and draws one of its own if allowed (what the studies' executors do)."""
+    from hybrid_opt.runtime.progress import Progress, is_enabled
+
+    def figure(out_path, *, fast=False):
+        seen.append(is_enabled())
+        with Progress(3, "inner") as bar:
+            for _ in range(3):
+                bar.step()
+        from hybrid_opt.figures import save_figure, subplots
+
+        fig, ax = subplots()
+        ax.plot([0, 1], [0, 1])
+        save_figure(fig, out_path)
+        return {"caption": "Figure 2.5: probe.", "facts": {}}
+
+    return report.Registry(figures={"2.5": figure}, captions={"2.5": "c"},
+                           kinds={"2.5": "simulation"})
+
+
+def test_quiet_draws_no_bar_on_a_terminal(tmp_path, monkeypatch, capsys):
+    """``reproduce --quiet`` with stderr a terminal: no bar at all, neither the run's nor
+    one inside a figure or study (issue 21); without it, one bar, never a nested one."""
+    seen = []
+    monkeypatch.setattr(report, "registries", lambda: _probe_registry(seen))
+    term = _Terminal()
+    monkeypatch.setattr(sys, "stderr", term)
+    assert main(["reproduce", "--quiet", "--fast", "--out", str(tmp_path / "q"),
+                 "--figure", "2.5"]) == 0
+    assert term.getvalue() == "" and seen == [False]
+    term = _Terminal()
+    monkeypatch.setattr(sys, "stderr", term)
+    assert main(["reproduce", "--fast", "--out", str(tmp_path / "b"), "--figure", "2.5"]) == 0
+    assert "reproduce" in term.getvalue() and "inner" not in term.getvalue()
+    assert seen == [False, False]
+    assert "probe." in (tmp_path / "b" / "report.md").read_text()
+
+
+def test_figure_run_builds_only_what_the_figure_needs(tmp_path, monkeypatch):
+    """``--figure``: the figure, the ledger and the mode checks; no boundary table, design
+    table, design study or digital section is computed, and the report says so."""
+    from hybrid_opt.report import digital_loop as report_digital
+    from hybrid_opt.report import studies as report_studies
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("built for a --figure run")
+
+    monkeypatch.setattr(report, "registries", lambda: _probe_registry([]))
+    for mod, name in ((report, "boundary_section"), (report, "design_section"),
+                      (report_studies, "studies_section"),
+                      (report_digital, "digital_section")):
+        monkeypatch.setattr(mod, name, forbidden)
+    data = report.reproduce(["2.5"], tmp_path, fast=True, progress=False)
+    assert data["omitted"] == ["boundaries", "design", "studies", "digital"]
+    assert data["ledger"]["total"] > 0 and data["modes"]
+    md, page = (tmp_path / "report.md").read_text(), (tmp_path / "index.html").read_text()
+    assert "Sections not built in this run" in md and "design studies" in md
+    assert "## Stability boundaries" not in md and 'href="#studies"' not in page
+    assert "## Errata ledger" in md and 'href="#ledger"' in page
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fig-2.5.png", "index.html",
+                                                          "report.md"]
+    with pytest.raises(report.ReproduceError, match="unknown section.*valid: ledger"):
+        report.reproduce(["2.5"], tmp_path / "x", sections=["ledger", "nope"])
+    assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize("number, caption, shown", [
+    ("5.6", "Figure 5.6: Stiff contact response.", "Stiff contact response."),
+    ("2.4", "Fig. 2.4 - Stability boundaries.", "Stability boundaries."),
+    ("2.4", "Fig. 2.3 - another figure's label.", "Fig. 2.3 - another figure's label."),
+    ("2.3-digital", "Fig. 2.3 for the digital loop - rho.", "Fig. 2.3 for the digital loop - rho."),
+    ("6.10", "Figure 6.10. Free space.", "Free space."),
+])
+def test_caption_label_not_repeated(number, caption, shown):
+    from hybrid_opt.report.html import caption_text
+
+    assert caption_text(number, caption) == shown
+
+
+def test_tables_scroll_and_ledger_expressions_wrap():
+    """Every table sits in a scrolling box (a phone-width page never widens), the
+    ledger's printed and derived expressions are <code> (which may break anywhere)."""
+    from hybrid_opt.report.html import _CSS, render_html
+
+    row = {"model": "m", "equation": "2.21", "entry": "A[1,1]", "printed": "a" * 300,
+           "derived": "b**2*c" * 50, "verdict": "thesis-typo", "reason": "r"}
+    data = {"fast": True, "seconds": 1.0, "figures": [], "omitted": [],
+            "ledger": {"counts": {"thesis-typo": 1}, "total": 1, "agreeing": 0,
+                       "disagreeing": [row]},
+            "boundaries": None, "design": [], "studies": [], "digital": None, "modes": [],
+            "disagreements": {"simulation": [], "why": [], "stability": [], "modes": [],
+                              "ledger": None, "design": []}}
+    page = render_html(data)
+    assert page.count("<table>") == page.count('<div class="tw"><table>') == 2
+    assert f"<td><code>{'a' * 300}</code></td>" in page
+    assert ".tw{overflow-x:auto" in _CSS and "code{" in _CSS and "overflow-wrap:anywhere" in _CSS
+    parser = _Balance()
+    parser.feed(page)
+    assert parser.errors == [] and parser.stack == []

@@ -1,9 +1,11 @@
-"""Adaptive hybrid control: the online ``k_e`` estimator (:mod:`.estimator`), stiffness
-profiles (:mod:`.profile`), the gain schedule over ``k_e`` with its certificate or dwell
-time (:mod:`.schedule`, :mod:`.switching`), its tuning on the sampled loop
-(:mod:`.tune`), the per-sample scheduled step (:mod:`.step`) and scenario runs
-(:mod:`.runner`), the comparison against fixed gains (:mod:`.compare`) and the
-estimator study (:mod:`.estimator_study`).
+"""Adaptive hybrid control: the online ``k_e`` estimator (:mod:`~hybrid_opt.adaptive.estimator`),
+stiffness profiles (:mod:`~hybrid_opt.adaptive.profile`), the gain schedule over ``k_e`` with its
+certificate or dwell time (:mod:`~hybrid_opt.adaptive.schedule`,
+:mod:`~hybrid_opt.adaptive.switching`), its tuning on the sampled loop
+(:mod:`~hybrid_opt.adaptive.tune`), the per-sample scheduled step (:mod:`~hybrid_opt.adaptive.step`)
+and scenario runs (:mod:`~hybrid_opt.adaptive.runner`), the comparison against fixed gains
+(:mod:`~hybrid_opt.adaptive.compare`) and the estimator study
+(:mod:`~hybrid_opt.adaptive.estimator_study`).
 
 May import: everything up to :mod:`hybrid_opt.design` (the gains it tabulates).
 """

@@ -1,9 +1,10 @@
 """Figures of the thesis reproduced with the project's tools, and the one way they are saved.
 
-One module per subject: stability maps (:mod:`.stability`, :mod:`.maps`), the digital
-loop (:mod:`.digital_loop`), simulations (:mod:`.simulation`, :mod:`.runs`), the LWR
-experiment (:mod:`.lwr`), designs (:mod:`.designs`, :mod:`.digital_designs`) and
-scenarios (:mod:`.scenarios`).
+One module per subject: stability maps (:mod:`~hybrid_opt.figures.stability`,
+:mod:`~hybrid_opt.figures.maps`), the digital loop (:mod:`~hybrid_opt.figures.digital_loop`),
+simulations (:mod:`~hybrid_opt.figures.simulation`, :mod:`~hybrid_opt.figures.runs`), the LWR
+experiment (:mod:`~hybrid_opt.figures.lwr`), designs (:mod:`~hybrid_opt.figures.designs`,
+:mod:`~hybrid_opt.figures.digital_designs`) and scenarios (:mod:`~hybrid_opt.figures.scenarios`).
 
 May import: everything up to the API facade (never :mod:`hybrid_opt.report` or the CLI).
 """

@@ -1,7 +1,9 @@
-"""``hybrid-opt reproduce``: the report (:mod:`.build`), its studies (:mod:`.studies`,
-:mod:`.digital_loop`, :mod:`.digital_designs`, :mod:`.adaptive`), its rendering as HTML and
-Markdown (:mod:`.html`), the errata ledger cache (:mod:`.ledger`) and the chapter
-notebooks' display helpers (:mod:`.notebook`).
+"""``hybrid-opt reproduce``: the report (:mod:`~hybrid_opt.report.build`), its studies
+(:mod:`~hybrid_opt.report.studies`, :mod:`~hybrid_opt.report.digital_loop`,
+:mod:`~hybrid_opt.report.digital_designs`, :mod:`~hybrid_opt.report.adaptive`), its rendering as
+HTML and Markdown (:mod:`~hybrid_opt.report.html`), the errata ledger cache
+(:mod:`~hybrid_opt.report.ledger`) and the chapter notebooks' display helpers
+(:mod:`~hybrid_opt.report.notebook`).
 
 May import: everything but :mod:`hybrid_opt.cli`.
 """

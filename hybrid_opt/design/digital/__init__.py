@@ -1,7 +1,8 @@
 """Designs on the digital loop's lifted map ``Phi``: Moore-Penrose ``K_h``
-(:mod:`.moore_penrose`), optimal ``gamma(n)`` (:mod:`.gamma`), ``K_pa`` (:mod:`.kpa`) and
-the widest stable ``k_e`` range (:mod:`.robust`), each beside the continuous design
-applied to ``Phi``.
+(:mod:`~hybrid_opt.design.digital.moore_penrose`), optimal ``gamma(n)``
+(:mod:`~hybrid_opt.design.digital.gamma`), ``K_pa`` (:mod:`~hybrid_opt.design.digital.kpa`) and the
+widest stable ``k_e`` range (:mod:`~hybrid_opt.design.digital.robust`), each beside the continuous
+design applied to ``Phi``.
 
 May import: as :mod:`hybrid_opt.design`.
 """
