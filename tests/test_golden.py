@@ -116,7 +116,8 @@ CASES = {
     "design_robust_minimax_text": ["design", "rigid-1dof-pd", *PD, "--method", "robust",
                                    "--objective", "minimax", "--n", "0.5", "--ke-range",
                                    "0:1000", "--workers", "1"],
-    "reproduce_fast": ["reproduce", "--fast", "--figure", "2.4", "--out", "{tmp}/rep"],
+    "reproduce_fast": ["reproduce", "--fast", "--figure", "2.4", "--sections", "all", "--out",
+                       "{tmp}/rep"],
     # errors: one line on stderr, exit 2 (messages byte-identical through the refactor)
     "err_no_command": [],
     "err_design_method": ["design", "rigid-1dof", "--method", "nope"],

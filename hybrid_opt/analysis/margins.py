@@ -116,7 +116,18 @@ def _critical_delay(lp: SampledLoop, delta, n, k_e, ts, cap: int) -> tuple[int |
 
 def gain_columns(lp: SampledLoop, fixed: set[str], kps) -> np.ndarray:
     """Parameter columns of ``lp`` at each ``K_p`` of ``kps``, the derived defaults not in
-    ``fixed`` (``K_d = 1.4 sqrt(K_p m)`` ...) recomputed by their rule."""
+    ``fixed`` (``K_d = 1.4 sqrt(K_p m)`` ...) recomputed by their rule.
+
+    Parameters
+    ----------
+    lp : SampledLoop
+        The loop (:func:`hybrid_opt.digital.lifted.sampled_loop`); its ``p`` gives the other
+        parameters.
+    fixed : set of str
+        Parameters set explicitly (by a preset or an override): not recomputed.
+    kps : array_like
+        Position gains ``K_p`` (N/m), one column each.
+    """
     spec = lp.laws.spec
     derived = [p for p in spec.params if p.derived is not None and p.name not in fixed
                and not p.is_matrix]

@@ -230,6 +230,17 @@ def stability_map(model, *, delta: float, n, k_e, preset: str | None = None,
 def max_real_part(model, *, n, k_e, preset: str | None = None, **params) -> np.ndarray:
     """``max Re eig(A)`` of the convex model (3.23) on the grid ``n x k_e`` (Hurwitz test).
 
+    Parameters
+    ----------
+    model : str or model object
+        A convex model (``rigid-1dof-convex``).
+    n, k_e : array_like
+        The grid (k_e in N/m).
+    preset : str, optional
+        Parameter preset.
+    **params
+        Parameter overrides.
+
     Returns
     -------
     numpy.ndarray
@@ -271,6 +282,20 @@ def analyse_point(model, *, delta: float, n: float, k_e: float | None = None,
 
     For the convex model ``A_dis`` is ``expm(A delta)`` and the verdict is the Hurwitz test
     of (3.23); ``des`` is then None.
+
+    Parameters
+    ----------
+    model : str or model object
+        Model id or object, as for :func:`spectral_radius`.
+    delta, n : float
+        Period (s) and admittance fraction.
+    k_e : float, optional
+        Environment stiffness (N/m); None for a model whose stiffness is fixed by its
+        parameters (the N-DOF ``K_e``).
+    preset : str, optional
+        Parameter preset.
+    **params
+        Parameter overrides.
     """
     ctx = _context(model, preset, params)
     _check(ctx, delta, n, k_e)
@@ -361,6 +386,13 @@ def boundary(model, *, delta: float, n, ke_range: tuple[float, float] = (1.0, 1e
         Admittance fractions.
     ke_range : (float, float)
         ``(lo, hi)`` with ``0 <= lo < hi``.
+    points_per_decade : int
+        Density of the scan (step 1), at least 16 points in all.
+    band : float
+        How close to 1 an interior extremum of the sampled rho must come to be refined
+        (step 2).
+    rtol : float
+        Relative tolerance of each crossing in ``k_e`` (step 3).
     progress : bool, optional
         A progress bar over ``n`` on stderr (:class:`hybrid_opt.runtime.progress.Progress`);
         default:
@@ -468,7 +500,17 @@ def stable_intervals(roots, lo: float, hi: float,
                      stable_lo: bool) -> tuple[list[list[float]], float | None]:
     """The stable intervals of ``[lo, hi]`` cut at the sorted ``rho = 1`` crossings
     ``roots`` (stable at ``lo`` iff ``stable_lo``) and the first stable-to-unstable
-    crossing (None if there is none)."""
+    crossing (None if there is none).
+
+    Parameters
+    ----------
+    roots : sequence of float
+        The crossings, sorted.
+    lo, hi : float
+        The range they cut.
+    stable_lo : bool
+        Whether ``lo`` itself is stable.
+    """
     intervals: list[list[float]] = []
     state, start, critical = stable_lo, lo, None
     for r in roots:

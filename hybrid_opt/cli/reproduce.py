@@ -18,15 +18,23 @@ def add_parser(sub) -> None:
                    help="output folder (default ./hybrid-opt-report; created if missing)")
     r.add_argument("--fast", action="store_true", help="coarser grids and shorter runs")
     r.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    r.add_argument("--sections", metavar="LIST",
+                   help="comma list of the computed sections to build (ledger, modes, "
+                        "boundaries, design, studies, digital) or 'all'; default: all, or "
+                        "ledger,modes with --figure")
     r.set_defaults(func=cmd_reproduce)
 
 
 def cmd_reproduce(args) -> None:
     """``hybrid-opt reproduce``: write the report; notes for figures that did not draw."""
-    from hybrid_opt.report.build import ReproduceError, reproduce
+    from hybrid_opt.report.build import SECTIONS, ReproduceError, reproduce
 
+    sections = None
+    if args.sections is not None:
+        sections = [v.strip() for v in args.sections.split(",") if v.strip()]
+        sections = list(SECTIONS) if sections == ["all"] else sections
     data = reproduce(args.figure, args.out, fast=args.fast,
-                     progress=False if args.quiet else None)
+                     progress=False if args.quiet else None, sections=sections)
     bad = [f for f in data["figures"] if f["status"] != "ok"]
     for f in bad:
         print(f"hybrid-opt: note: figure {f['number']} {f['status']}: {f['reason']}",

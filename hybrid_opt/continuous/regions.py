@@ -61,7 +61,15 @@ def area(stable: np.ndarray) -> float:
 
 
 def n_edge(stable: np.ndarray, n: np.ndarray) -> np.ndarray:
-    """Per k_e column: the largest grid n with ``[0, n]`` stable (-inf if n = 0 is not)."""
+    """Per k_e column: the largest grid n with ``[0, n]`` stable (-inf if n = 0 is not).
+
+    Parameters
+    ----------
+    stable : numpy.ndarray
+        Boolean ``(len(n), len(k_e))`` map.
+    n : numpy.ndarray
+        The grid's n, increasing.
+    """
     bad = ~stable
     first_bad = np.where(bad.any(axis=0), bad.argmax(axis=0), n.size)
     return np.where(first_bad > 0, n[np.maximum(first_bad - 1, 0)], -np.inf)
@@ -74,7 +82,17 @@ def components(mask: np.ndarray) -> int:
 
 def detached(unstable: np.ndarray, ke: np.ndarray, split: float) -> dict:
     """Unstable components (8-neighbourhood): the largest, and where the others lie in k_e
-    (how many start above ``split``, N/m; stable components in all and above ``split``)."""
+    (how many start above ``split``, N/m; stable components in all and above ``split``).
+
+    Parameters
+    ----------
+    unstable : numpy.ndarray
+        Boolean ``(len(n), len(k_e))`` map.
+    ke : numpy.ndarray
+        The grid's k_e (N/m).
+    split : float
+        Stiffness (N/m) above which components are counted separately.
+    """
     lab, count = scipy.ndimage.label(unstable, structure=np.ones((3, 3)))
     out = {"components": int(count), "main_ke": [None, None], "detached_min_ke": None,
            "detached_above_split": 0,

@@ -158,7 +158,23 @@ class GammaProblem:
 def gamma_problem(ctx, *, delta: float, n: float, k_e, periods: int = 20,
                   weight: float = 1e-4, x0=DEFAULT_X0) -> GammaProblem:
     """Build :class:`GammaProblem` at one ``n`` (``ctx`` from
-    :func:`hybrid_opt.design.context.context`)."""
+    :func:`hybrid_opt.design.context.context`).
+
+    Parameters
+    ----------
+    ctx : hybrid_opt.models.loop.Loop
+        The resolved ``flexible-1dof-pd`` loop.
+    delta, n : float
+        Period (s) and admittance fraction (``n = 0``: only ``gamma = 1`` is defined).
+    k_e : sequence of float
+        Environment stiffnesses (N/m) the objective sums over.
+    periods : int
+        ``K``, periods of the tracking term.
+    weight : float
+        ``w`` of the relative gain penalty.
+    x0 : array_like
+        Initial impedance states, one row each (:data:`DEFAULT_X0`).
+    """
     x0 = np.asarray(x0, dtype=float).T
     A0s, dAs, K2s, dKs, k1s, Ad1s = [], [], [], [], [], []
     fixed = float(n) == 0.0
@@ -199,7 +215,17 @@ def _solve(x, f, gcon, x0, lbx, ubx, lbg, ubg, options, what: str) -> np.ndarray
 
 def optimise_gamma(prob: GammaProblem, bound: float, options) -> float:
     """The optimal ``gamma`` at one ``n``: IPOPT on ``J`` s.t. the surrogate bound, started
-    from the best feasible scan point (module doc); :class:`GammaSolveError` if none."""
+    from the best feasible scan point (module doc); :class:`GammaSolveError` if none.
+
+    Parameters
+    ----------
+    prob : GammaProblem
+        ``J`` and the surrogate at one ``n`` (:func:`gamma_problem`).
+    bound : float
+        ``1 - margin``: the surrogate ``|A^P|_F^(1/P)`` must stay below it at every ``k_e``.
+    options : dict or None
+        IPOPT options.
+    """
     grid = np.linspace(0.0, 1.0, SCAN_POINTS)
     J, s = prob(grid)
     ok = s.max(axis=1) <= bound
@@ -277,13 +303,36 @@ class OptimalGamma:
 
 
 def fit_law(c, n):
-    """``(1 - n)(1 + sum_k c_k n^k)``."""
+    """``(1 - n)(1 + sum_k c_k n^k)``.
+
+    Parameters
+    ----------
+    c : sequence of float
+        The coefficients ``c_1 .. c_d``.
+    n : float or array_like
+        Admittance fractions.
+    """
     n = np.asarray(n, dtype=float)
     return (1.0 - n) * (1.0 + sum(ck * n ** (k + 1) for k, ck in enumerate(c)))
 
 
 def fit_gamma(probs, gammas, degree, bound, options) -> np.ndarray:
-    """Coefficients of the smooth law through the interior ``n`` (module doc)."""
+    """Coefficients of the smooth law through the interior ``n`` (module doc).
+
+    Parameters
+    ----------
+    probs : sequence of GammaProblem
+        One per ``n`` (those at ``n = 0`` and ``n = 1`` are left out: the law is exact there).
+    gammas : sequence of float
+        The per-``n`` optima (the law's objective is summed ``J``, not a fit to these; they
+        pair with ``probs``).
+    degree : int
+        Number ``d`` of coefficients.
+    bound : float
+        ``1 - margin``, imposed on the law at every ``n``.
+    options : dict or None
+        IPOPT options.
+    """
     inner = [(p, g) for p, g in zip(probs, gammas, strict=True) if 0.0 < p.n < 1.0]
     d = min(int(degree), len(inner))
     if d == 0:
@@ -317,7 +366,21 @@ def fit_gamma(probs, gammas, degree, bound, options) -> np.ndarray:
 def gamma_inputs(model, preset: str | None, params: dict, delta: float, n,
                  k_e) -> tuple:
     """``(ctx, n array, k_e tuple)`` of the gamma designs, checked (``flexible-1dof-pd``,
-    non-empty grids, valid values)."""
+    non-empty grids, valid values).
+
+    Parameters
+    ----------
+    model : str or model object
+        Must be ``flexible-1dof-pd``.
+    preset : str or None
+        Parameter preset.
+    params : dict
+        Parameter overrides.
+    delta : float
+        Period (s).
+    n, k_e : float or array_like
+        Admittance fractions and stiffnesses (N/m), not empty.
+    """
     ctx = context(model, preset, params)
     if ctx.model_id != "flexible-1dof-pd":
         raise DesignError("optimal gamma (5.111) is defined for flexible-1dof-pd only")

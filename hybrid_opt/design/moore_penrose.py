@@ -255,7 +255,19 @@ def gain_at_point(m: dict, desired: str, ctx, n: float, k_e: float,
             delta: float) -> tuple[np.ndarray, bool]:
     """``(K_h, limit)`` for a non-combined desired behaviour at one point (3.58), (5.96),
     (5.109), with the ``n = 0`` limit rule; ``m`` holds ``A_dis, B_dis, A_d, W`` of
-    :func:`hybrid_opt.design.context.point_matrices` and ``ctx`` is the resolved loop."""
+    :func:`hybrid_opt.design.context.point_matrices` and ``ctx`` is the resolved loop.
+
+    Parameters
+    ----------
+    m : dict
+        ``A_dis``, ``B_dis``, ``A_d``, ``W`` at the point.
+    desired : {"passive", "rigid"}
+        Desired behaviour (its ``W`` and ``A_d`` are in ``m``).
+    ctx : hybrid_opt.models.loop.Loop
+        The resolved loop (for the Taylor coefficients at ``n = 0``).
+    n, k_e, delta : float
+        The design point.
+    """
     W = m["W"]
     B = W @ m["B_dis"]
     D = W @ m["A_d"] - W @ m["A_dis"]

@@ -145,6 +145,18 @@ def delay_samples(delay, sample_time: float) -> int:
 def schedule(delta: float, n: float, sample_time: float, delay: float = 0.0) -> Schedule:
     """The sample grid of one period (module doc), validated.
 
+    Parameters
+    ----------
+    delta : float
+        Switching period (s), a whole number ``P`` of samples.
+    n : float
+        Requested admittance fraction in [0, 1]; the period runs ``P_a = round(n P)``
+        admittance samples (:attr:`Schedule.n` is the fraction used).
+    sample_time : float
+        Controller sample time ``T_s`` (s), > 0.
+    delay : float
+        Sensor delay (s), a whole number of samples.
+
     Raises
     ------
     LiftedInputError
@@ -259,6 +271,20 @@ def sampled_loop(model, preset: str | None = None, *, k_h=None, k_pa: float = 0.
                  **params) -> SampledLoop:
     """Resolve a model's parameters for the digital loop (``k_h``, ``k_pa``: reset gains of
     the free reference input, module doc).
+
+    Parameters
+    ----------
+    model : str or model object
+        One of :data:`hybrid_opt.digital.laws.SUPPORTED`.
+    preset : str, optional
+        Parameter preset.
+    k_h : array_like, optional
+        Reset gain ``K_h`` on the measured ``X_i`` (PD, measured and ``lwr-joint`` models);
+        default 0.
+    k_pa : float
+        Measured-force reset gain ``K_pa`` (6.20); default 0.
+    **params
+        Parameter overrides.
 
     Raises
     ------
@@ -388,7 +414,21 @@ def step_matrices(lp: SampledLoop, k_e: float | None, sample_time: float, delay:
     """The per-sample maps ``(A_imp, R, A_adm)`` at ``k_e`` (module doc); with ``affine``
     also their offsets ``(c_imp, c_R, c_adm)`` (``X -> A X + c`` about the linearisation
     point) and that point, from the same ``e`` the simulator uses
-    (:func:`hybrid_opt.digital.discretise.sample_vector`)."""
+    (:func:`hybrid_opt.digital.discretise.sample_vector`).
+
+    Parameters
+    ----------
+    lp : SampledLoop
+        The resolved loop (:func:`sampled_loop`).
+    k_e : float or None
+        Environment stiffness (N/m).
+    sample_time : float
+        ``T_s`` (s).
+    delay : int
+        Sensor delay in samples.
+    affine : bool
+        Also return the offsets and the linearisation point.
+    """
     if not affine:
         return tuple(m[0] for m in step_stack(lp, [k_e], sample_time, delay))
     p, s = lp.at(k_e)
@@ -409,7 +449,15 @@ def _power(a: np.ndarray, k: int) -> np.ndarray:
 def period_map(A_imp: np.ndarray, R: np.ndarray, A_adm: np.ndarray, sch: Schedule
                ) -> np.ndarray:
     """``Phi = A_adm^(P_a-1) R A_imp^(P_i)`` (``A_imp^P`` at ``P_a = 0``), by repeated
-    squaring; stacks ``(..., N, N)`` work elementwise."""
+    squaring; stacks ``(..., N, N)`` work elementwise.
+
+    Parameters
+    ----------
+    A_imp, R, A_adm : numpy.ndarray
+        The per-sample maps (:func:`step_matrices`), or stacks of them.
+    sch : Schedule
+        The period's sample grid (:func:`schedule`).
+    """
     if sch.admittance == 0:
         return _power(A_imp, sch.samples)
     return _power(A_adm, sch.admittance - 1) @ R @ _power(A_imp, sch.impedance)
@@ -424,7 +472,19 @@ def active_states(laws: ModelLaws, delay: int, sch: Schedule) -> np.ndarray:
 
 
 def loop_rho(phi: np.ndarray, laws: ModelLaws, delay: int, sch: Schedule) -> np.ndarray:
-    """``rho(Phi)`` over the active states (module doc); stacks give an array."""
+    """``rho(Phi)`` over the active states (module doc); stacks give an array.
+
+    Parameters
+    ----------
+    phi : numpy.ndarray
+        ``Phi`` or a stack of them (:func:`period_map`).
+    laws : ModelLaws
+        The model's digital laws (which states are active).
+    delay : int
+        Sensor delay in samples (the buffer's size).
+    sch : Schedule
+        The period's sample grid.
+    """
     idx = active_states(laws, delay, sch)
     sub = phi[..., idx[:, None], idx[None, :]]
     if not np.all(np.isfinite(sub)):
@@ -537,7 +597,21 @@ def lifted_map(model, *, delta: float, n: float, k_e: float | None = None, sampl
 
 def sampled_rho(lp: SampledLoop, delta: float, n: float, k_e: float | None, sample_time: float,
                 delay: int) -> float:
-    """``rho(Phi)`` at one point of a resolved loop (delay in samples)."""
+    """``rho(Phi)`` at one point of a resolved loop (delay in samples).
+
+    Parameters
+    ----------
+    lp : SampledLoop
+        The resolved loop (:func:`sampled_loop`).
+    delta, n : float
+        Period (s) and admittance fraction (rounded to whole samples).
+    k_e : float or None
+        Environment stiffness (N/m).
+    sample_time : float
+        ``T_s`` (s).
+    delay : int
+        Sensor delay in samples.
+    """
     sch = schedule(delta, n, sample_time, delay * sample_time)
     phi = period_map(*step_matrices(lp, k_e, sample_time, delay), sch)
     return float(loop_rho(phi, lp.laws, delay, sch))
@@ -549,6 +623,19 @@ def sampled_rho_grid(lp: SampledLoop, delta: float, n, k_e, sample_time: float, 
 
     The per-sample maps are built once per ``k_e`` (they do not depend on n), the period
     maps once per distinct whole-sample n, batched over ``k_e``.
+
+    Parameters
+    ----------
+    lp : SampledLoop
+        The resolved loop (:func:`sampled_loop`).
+    delta : float
+        Period (s).
+    n, k_e : array_like
+        The grid (``k_e`` None for a model without one).
+    sample_time : float
+        ``T_s`` (s).
+    delay : int
+        Sensor delay in samples.
     """
     ns = np.atleast_1d(np.asarray(n, dtype=float)).ravel()
     kes = [None] if k_e is None else list(np.atleast_1d(np.asarray(k_e, float)).ravel())

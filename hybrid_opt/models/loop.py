@@ -88,6 +88,19 @@ class Loop:
         ``ke_shape`` (N-DOF only) makes the stiffness ``k_e ke_shape`` instead of
         ``k_e I`` (``J^T K J`` of a Cartesian stiffness, :mod:`hybrid_opt.models.robots`).
         Unknown parameter names are a one-line error of :func:`symbolic.numeric.resolve`.
+
+        Parameters
+        ----------
+        model : str or model object
+            Model id or object (:func:`model_id_of`).
+        preset : str, optional
+            Parameter preset.
+        params : dict, optional
+            Parameter overrides by name (``ke_shape`` may be passed here too).
+        dof : int, optional
+            Joints of an N-DOF model.
+        ke_shape : array_like, optional
+            The stiffness's shape ``E`` of an N-DOF model (``k_e E``).
         """
         model_id = model_id_of(model)
         params = dict(params or {})
@@ -112,7 +125,15 @@ class Loop:
         return cls(model_id, mf, p0, values, ke, nn)
 
     def p(self, k_e: float | None = None, n: float | None = None) -> np.ndarray:
-        """A copy of ``p0`` with ``k_e`` (and, for the convex model, ``n``) set."""
+        """A copy of ``p0`` with ``k_e`` (and, for the convex model, ``n``) set.
+
+        Parameters
+        ----------
+        k_e : float, optional
+            Environment stiffness (N/m); ignored for a model without one.
+        n : float, optional
+            Admittance fraction, a parameter of the convex model only.
+        """
         out = self.p0.copy()
         if k_e is not None and self.ke_index is not None:
             out[self.ke_index] = float(k_e)
@@ -121,7 +142,15 @@ class Loop:
         return out
 
     def columns(self, n: np.ndarray, k_e: np.ndarray | None) -> np.ndarray:
-        """Parameter columns (``np x M``) for the points ``(n_m, k_e_m)``."""
+        """Parameter columns (``np x M``) for the points ``(n_m, k_e_m)``.
+
+        Parameters
+        ----------
+        n : numpy.ndarray
+            The points' admittance fractions (used by the convex model).
+        k_e : numpy.ndarray or None
+            The points' stiffnesses (N/m), same length.
+        """
         P = np.repeat(self.p0[:, None], n.size, axis=1)
         if self.ke_index is not None and k_e is not None:
             P[self.ke_index] = k_e
@@ -131,6 +160,15 @@ class Loop:
 
     def check(self, delta, n, k_e) -> None:
         """Validate ``delta``, ``n``, ``k_e`` (scalars or arrays) for this loop.
+
+        Parameters
+        ----------
+        delta : float or array_like
+            Period(s) (s), > 0.
+        n : float or array_like
+            Admittance fraction(s) in [0, 1].
+        k_e : float or array_like or None
+            Stiffness(es) (N/m), >= 0; None for a model without one.
 
         Raises
         ------
@@ -152,6 +190,16 @@ def loop(model, preset: str | None = None, **params) -> Loop:
     ``k_e E`` (default ``E = I``); ``n``, ``k_e`` and ``delta`` are
     arguments of the algorithms, not parameters (one-line error).
 
+    Parameters
+    ----------
+    model : str, model object or Loop
+        Model id, :class:`symbolic.model.ModelSpec` / derived model, or a :class:`Loop`
+        (returned as it is; a preset or override with one is an error).
+    preset : str, optional
+        Parameter preset.
+    **params
+        Parameter overrides by name, ``dof`` and ``ke_shape``.
+
     Examples
     --------
     >>> lp = loop("rigid-1dof-pd", preset="3.26")
@@ -172,5 +220,15 @@ def loop(model, preset: str | None = None, **params) -> Loop:
 
 
 def as_loop(model, preset: str | None, params: dict) -> Loop:
-    """``model`` as a :class:`Loop` (the algorithms' ``model: str | Loop`` argument)."""
+    """``model`` as a :class:`Loop` (the algorithms' ``model: str | Loop`` argument).
+
+    Parameters
+    ----------
+    model : str, model object or Loop
+        As for :func:`loop`.
+    preset : str or None
+        Parameter preset.
+    params : dict
+        Parameter overrides.
+    """
     return loop(model, preset, **dict(params))

@@ -84,6 +84,13 @@ def charpoly4(A, absA):
 
     ``A`` and ``absA`` are 4 x 4 nested lists of entries (numpy arrays or SX) and of their
     absolute values.
+
+    Parameters
+    ----------
+    A : nested list
+        The 4 x 4 entries (numpy arrays of one batch, or CasADi SX).
+    absA : nested list
+        Their absolute values (for the error bounds).
     """
     memo: dict = {}
 
@@ -191,7 +198,17 @@ def _qrho(al, be, o):
 
 
 def quartic_rho(a, b, c, d, eta, o):
-    """``(rho, relative error estimate)`` of the largest root modulus of the monic quartic."""
+    """``(rho, relative error estimate)`` of the largest root modulus of the monic quartic.
+
+    Parameters
+    ----------
+    a, b, c, d : numpy.ndarray or casadi.SX
+        Coefficients of ``x^4 + a x^3 + b x^2 + c x + d``.
+    eta : sequence
+        Bounds of the coefficients' absolute errors (:func:`charpoly4`).
+    o : type
+        The back end's operations (numpy or SX: ``fmax``, ``sqrt``, ``where``, ...).
+    """
     sig = o.fmax(o.fmax(o.fabs(a), o.sqrt(o.fabs(b))),
                  o.fmax(o.cbrt(o.fabs(c)), o.sqrt(o.sqrt(o.fabs(d)))))
     s = o.where(sig > 0, o.pow2_ceil(o.where(sig > 0, sig, 1.0)), 1.0)
@@ -246,7 +263,15 @@ def quartic_rho(a, b, c, d, eta, o):
 
 
 def rho4(A, o=_Sx):
-    """``(rho, relative error estimate)`` for a 4 x 4 matrix (SX by default)."""
+    """``(rho, relative error estimate)`` for a 4 x 4 matrix (SX by default).
+
+    Parameters
+    ----------
+    A : casadi.SX or numpy.ndarray
+        The 4 x 4 matrix (indexable as ``A[i, j]``).
+    o : type
+        The back end's operations (default SX).
+    """
     M = [[A[i, j] for j in range(4)] for i in range(4)]
     Mabs = [[o.fabs(v) for v in row] for row in M]
     coef, eta = charpoly4(M, Mabs)
