@@ -94,6 +94,7 @@ def _sphinx_dir(tmp_path: Path, config) -> Path:
     for part in (sys.version, sphinx.__version__, *MODULES,
                  *sorted(p.name for p in (ROOT / "notebooks").glob("*.py"))):
         h.update(part.encode() + b"\0")
+    h.update((ROOT / "README.md").read_bytes())  # included by docs/guide.md
     for f in sorted((ROOT / "docs").rglob("*")):
         if f.is_file() and not {"_build", "api"} & set(f.relative_to(ROOT / "docs").parts):
             h.update(str(f.relative_to(ROOT)).encode() + b"\0" + f.read_bytes() + b"\0")
@@ -128,6 +129,8 @@ def test_sphinx_builds_without_warnings(tmp_path: Path, pytestconfig) -> None:
                     ignore=shutil.ignore_patterns("_build", "api", "notebooks"))
     if not (src / "notebooks").is_symlink():
         (src / "notebooks").symlink_to(ROOT / "notebooks", target_is_directory=True)
+    if not (work / "README.md").is_symlink():  # docs/guide.md includes ../README.md
+        (work / "README.md").symlink_to(ROOT / "README.md")
     env = {**os.environ, "PYTHONPATH": str(ROOT), "HYBRID_OPT_NO_COMPILE": "1"}
     done = subprocess.run(
         [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html",
@@ -143,5 +146,13 @@ def test_sphinx_builds_without_warnings(tmp_path: Path, pytestconfig) -> None:
                    "symbolic.engine", "symbolic.numeric"):
         assert module in pages, sorted(pages)
     assert len(pages) >= len(MODULES) - 5, (len(pages), len(MODULES))
+    # the modules behind names the package re-exports (issue 21): their own pages
+    for module, names in (("hybrid_opt.models.loop", ("Loop", "as_loop", "model_id_of")),
+                          ("hybrid_opt.analysis.margins", ("Margins", "margins"))):
+        page = (html / "api" / f"{module}.html").read_text()
+        for name in names:
+            assert f'id="{module}.{name}"' in page, (module, name)
+    guide = (html / "guide.html").read_text()  # the README: CLI guide and JSON schemas
+    assert "JSON schemas" in guide and "hybrid-opt reproduce" in guide
     for nb in ("ch2_rigid_1dof", "ch3_preliminary", "ch4_ndof", "ch5_flexible", "ch6_lwr"):
         assert "show_" in (html / "notebooks" / f"{nb}.html").read_text(), nb

@@ -91,6 +91,16 @@ def context(model, preset: str | None, params: dict) -> Loop:
 
     ``model`` may be a :class:`hybrid_opt.models.loop.Loop` already (then ``preset`` and
     ``params`` must be empty).
+
+    Parameters
+    ----------
+    model : str, model object or Loop
+        The model to design for.
+    preset : str or None
+        Parameter preset.
+    params : dict
+        Parameter overrides (``n``, ``k_e``, ``delta``, ``desired`` and ``gamma`` are
+        arguments of the designs: a :class:`DesignError`).
     """
     model_id = _model_id(model)
     for name in ("n", "k_e", "delta", "desired", "gamma"):
@@ -104,7 +114,15 @@ def context(model, preset: str | None, params: dict) -> Loop:
 
 
 def resolve_desired(model, desired: str | None) -> str:
-    """The desired behaviour for ``model`` (None -> the model default), or a one-line error."""
+    """The desired behaviour for ``model`` (None -> the model default), or a one-line error.
+
+    Parameters
+    ----------
+    model : str or model object
+        One of the models the designs support.
+    desired : str or None
+        ``"rigid"``, ``"passive"``, ``"combined"`` (where the model defines it) or None.
+    """
     model_id = _model_id(model)
     default, allowed = SUPPORTED[model_id]
     if desired is None:
@@ -164,7 +182,17 @@ def design_function(mf: ModelFunction, desired: str) -> ca.Function:
 def point_matrices(ctx: Loop, desired: str, *, delta: float, n: float,
                    k_e: float) -> dict[str, np.ndarray]:
     """Float ``A_dis, B_dis, A_d, W`` at one point (inputs validated; a map that overflows,
-    a huge ``delta`` times an unstable mode's growth rate, is a :class:`DesignError`)."""
+    a huge ``delta`` times an unstable mode's growth rate, is a :class:`DesignError`).
+
+    Parameters
+    ----------
+    ctx : hybrid_opt.models.loop.Loop
+        The resolved loop (:func:`context`).
+    desired : str
+        Desired behaviour (:func:`resolve_desired`): selects ``A_d`` and ``W``.
+    delta, n, k_e : float
+        The design point (s, -, N/m), scalars.
+    """
     validate_inputs(delta=delta, n=n, k_e=k_e)
     for name, v in (("delta", delta), ("n", n), ("k_e", k_e)):
         if np.ndim(v) != 0:

@@ -144,7 +144,15 @@ def linear_matrices(desired: str, gamma: float | None, n: float, delta: float,
 
 def switch_kh(kern: ResetKernels, K_h: np.ndarray) -> np.ndarray:
     """``K_switch = K_h expm(-A_i T_i)`` (3.94), (6.16): ``K_h`` on the state at the switch,
-    the simulator's ``k_h`` (``A_i`` of the linear model, force-free; ``K_h`` at ``n = 1``)."""
+    the simulator's ``k_h`` (``A_i`` of the linear model, force-free; ``K_h`` at ``n = 1``).
+
+    Parameters
+    ----------
+    kern : ResetKernels
+        The linear model's matrices at the design point (``delta``, ``n``).
+    K_h : numpy.ndarray
+        Gain on ``X_i(t_k)``.
+    """
     return to_switch_gain(K_h, kern.matrices["A_i"], delta=kern.delta, n=kern.n)
 
 
@@ -152,7 +160,19 @@ def linear_rho(kern: ResetKernels, K_h: np.ndarray, k_e: float, k_pa: float) -> 
     """``rho`` of the one-period map of the linear model with a bilateral contact ``k_e``
     and the reset the simulator applies, ``u = K_switch X_i(t_k + T_i) + K_pa F(t_k + T_i)``
     with ``K_switch = K_h expm(-A_i T_i)`` (3.94), (6.15), (6.20) (:func:`switch_kh`; at
-    ``k_e = 0`` this is ``u = K_h X_i(t_k)`` (3.88), and at ``n = 1`` for every ``k_e``)."""
+    ``k_e = 0`` this is ``u = K_h X_i(t_k)`` (3.88), and at ``n = 1`` for every ``k_e``).
+
+    Parameters
+    ----------
+    kern : ResetKernels
+        The linear model's matrices at the design point.
+    K_h : numpy.ndarray
+        Gain on ``X_i(t_k)`` (applied in its switch form).
+    k_e : float
+        Bilateral contact stiffness (Nm/rad).
+    k_pa : float
+        Measured-force reset gain ``K_pa``.
+    """
     M = kern.matrices
     nx = M["A_i"].shape[0]
     c_i, c_a = np.eye(1, nx), np.eye(1, M["A_a"].shape[0])
@@ -233,7 +253,17 @@ def _bracket(grid: np.ndarray, vals: np.ndarray) -> tuple[int, float, float]:
 def refine_scan(J: Callable[[float], float], grid: np.ndarray, vals: np.ndarray,
                 points: int) -> tuple[float, float, dict, dict]:
     """A dense scan of the coarse bracket, then bounded Brent in the dense bracket; the
-    best point seen wins (the objective is jagged at small scales: module docstring)."""
+    best point seen wins (the objective is jagged at small scales: module docstring).
+
+    Parameters
+    ----------
+    J : callable
+        The objective of ``K_pa`` (one simulation batch per call).
+    grid, vals : numpy.ndarray
+        The coarse scan and its objective values.
+    points : int
+        Size of the dense scan of the best coarse bracket.
+    """
     i, a, b = _bracket(grid, vals)
     dense = np.linspace(a, b, points)
     dvals = np.array([J(float(v)) for v in dense])

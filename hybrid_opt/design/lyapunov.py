@@ -214,6 +214,13 @@ def ke_grids(k_e, points: int = KE_POINTS) -> tuple[np.ndarray, np.ndarray]:
     logarithmic for large ``k_e``, and ``lo = 0`` allowed); a list is used as given.  The
     fine grid puts :data:`FINE` - 1 extra points (uniform in ``log(1 + k_e)``) between
     neighbours, so it contains the design grid.
+
+    Parameters
+    ----------
+    k_e : (float, float) or sequence of float
+        A range ``(lo, hi)`` (N/m, ``0 <= lo < hi``) or the values themselves.
+    points : int
+        Design-grid size of a range (>= 2).
     """
     if isinstance(k_e, tuple) and len(k_e) == 2:
         lo, hi = (float(v) for v in k_e)

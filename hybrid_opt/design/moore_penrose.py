@@ -142,6 +142,15 @@ def to_switch_gain(K_h, A_i, *, delta: float, n: float) -> np.ndarray:
     """``K_h expm(-A_i (1 - n) delta)`` (3.94): ``K_h`` of ``X_i(t_k)`` as the gain on
     ``X_i(t_k + (1 - n) delta)``, for given matrices (``K_h`` ``m x nx``, ``A_i`` ``nx x nx``).
 
+    Parameters
+    ----------
+    K_h : array_like
+        ``m x nx`` gain on ``X_i(t_k)``.
+    A_i : array_like
+        ``nx x nx`` impedance matrix of the design point.
+    delta, n : float
+        Period (s) and admittance fraction: the impedance phase lasts ``(1 - n) delta``.
+
     Returns
     -------
     numpy.ndarray
@@ -189,6 +198,13 @@ def switch_gain(model, K_h, *, delta: float, n: float, k_e: float, preset: str |
 def combined_weight(n: float, gamma=None) -> float:
     """The weight ``gamma`` of the passive gain in ``K_h = gamma K_h1 + (1 - gamma) K_h2``
     (5.111): ``gamma`` itself (checked to lie in [0, 1]) or the default ``(1 - n)^2`` (6.21).
+
+    Parameters
+    ----------
+    n : float
+        Admittance fraction (for the default).
+    gamma : float, optional
+        The weight; default ``(1 - n)^2``.
     """
     g = (1.0 - float(n)) ** 2 if gamma is None else gamma
     try:

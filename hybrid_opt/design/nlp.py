@@ -31,7 +31,17 @@ ROBUST_IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
 def ipopt_options(defaults: dict, options: dict | None,
                   plain: tuple[str, ...] = ("print_time",)) -> dict:
     """``defaults`` updated by the user's ``options``; a key without a dot (other than the
-    nlpsol options in ``plain``) is an IPOPT option (``tol`` -> ``ipopt.tol``)."""
+    nlpsol options in ``plain``) is an IPOPT option (``tol`` -> ``ipopt.tol``).
+
+    Parameters
+    ----------
+    defaults : dict
+        The design's nlpsol options.
+    options : dict or None
+        The user's, by IPOPT name (``tol``) or full name (``ipopt.tol``).
+    plain : tuple of str
+        nlpsol options that are not IPOPT's (kept without the prefix).
+    """
     return {**defaults, **{(k if "." in k or k in plain else f"ipopt.{k}"): v
                            for k, v in (options or {}).items()}}
 
@@ -44,6 +54,21 @@ def solve_checked(x, f, g, x0, lbx, ubx, lbg, ubg, options: dict, what: str, *,
     ``options`` are the complete nlpsol options (:func:`ipopt_options`).  Returns the
     solution and a status dict (``solver``, ``return_status``, ``success``,
     ``iterations``); raises ``error`` naming ``what`` if IPOPT reports no success.
+
+    Parameters
+    ----------
+    x, f, g : casadi.SX or casadi.MX
+        Decision variables, objective and constraints.
+    x0, lbx, ubx, lbg, ubg : array_like
+        Start point and bounds.
+    options : dict
+        nlpsol options.
+    what : str
+        What is solved, for the error message (``"level 3"``).
+    error : type
+        The :class:`DesignError` subclass to raise.
+    name : str
+        Name of the CasADi solver.
     """
     solver = ca.nlpsol(name, "ipopt", {"x": x, "f": f, "g": g}, options)
     sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
@@ -57,7 +82,15 @@ def solve_checked(x, f, g, x0, lbx, ubx, lbg, ubg, options: dict, what: str, *,
 
 
 def log_root_norm(A, squarings: int):
-    """``log |A^P|_F / P`` with ``P = 2^squarings``, by renormalised squaring (smooth)."""
+    """``log |A^P|_F / P`` with ``P = 2^squarings``, by renormalised squaring (smooth).
+
+    Parameters
+    ----------
+    A : casadi.SX or casadi.MX
+        A square matrix expression.
+    squarings : int
+        ``log2 P``.
+    """
     M, L = A, 0
     for _ in range(squarings):
         c = ca.sqrt(ca.sumsqr(M))

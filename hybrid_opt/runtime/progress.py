@@ -24,7 +24,15 @@ _ALLOWED: ContextVar[bool] = ContextVar("hybrid_opt_progress_allowed", default=T
 
 def is_enabled(enabled: bool | None = None, stream: TextIO | None = None) -> bool:
     """Whether a bar is shown: ``enabled`` if given, else stderr (``stream``) is a terminal
-    and progress output is not switched off by :func:`quiet`."""
+    and progress output is not switched off by :func:`quiet`.
+
+    Parameters
+    ----------
+    enabled : bool, optional
+        An explicit choice (wins over everything).
+    stream : file, optional
+        The bar's stream (default stderr).
+    """
     if enabled is not None:
         return bool(enabled)
     if not _ALLOWED.get():
@@ -74,7 +82,15 @@ class Progress:
                              dynamic_ncols=True, mininterval=0.2)
 
     def step(self, label: str | None = None, count: int = 1) -> None:
-        """Advance by ``count``; ``label`` names the step (shown after the counter)."""
+        """Advance by ``count``; ``label`` names the step (shown after the counter).
+
+        Parameters
+        ----------
+        label : str, optional
+            Name of the step just done (shown after the counter).
+        count : int
+            Steps to advance.
+        """
         if self._bar is not None:
             if label is not None:
                 self._bar.set_postfix_str(label, refresh=False)
@@ -97,7 +113,21 @@ class Progress:
 
 def track(items: Iterable[T], desc: str, *, total: int | None = None,
           enabled: bool | None = None, min_total: int = 2) -> Iterator[T]:
-    """Iterate over ``items`` with a :class:`Progress` bar (shown as for :func:`is_enabled`)."""
+    """Iterate over ``items`` with a :class:`Progress` bar (shown as for :func:`is_enabled`).
+
+    Parameters
+    ----------
+    items : iterable
+        What to iterate over.
+    desc : str
+        Name of the computation on the bar.
+    total : int, optional
+        Number of items (default ``len(items)``; 0 if it has none).
+    enabled : bool, optional
+        Force the bar on or off (:func:`is_enabled`).
+    min_total : int
+        No bar for fewer items (default 2: one item has nothing to show).
+    """
     if total is None:
         try:
             total = len(items)  # type: ignore[arg-type]

@@ -76,7 +76,15 @@ __all__ = ["DigitalGamma", "digital_gamma_problem", "digital_optimal_gamma", "lo
 def loop_initial(st: dict, x0) -> tuple[np.ndarray, np.ndarray]:
     """``(X0, C)`` on the active loop states of ``st`` (:func:`lifted_gain_structure`):
     the impedance states ``x0`` (columns) put on the plant, the buffer holding their
-    measurement, and the rows ``C`` reading ``(e, edot)`` (module doc)."""
+    measurement, and the rows ``C`` reading ``(e, edot)`` (module doc).
+
+    Parameters
+    ----------
+    st : dict
+        The lifted structure at one ``k_e``.
+    x0 : array_like
+        Initial impedance states ``X_i``, one column each.
+    """
     T, Ai, act = st["T"], st["A_imp"], st["active"]
     nz, N, d = T.shape[1], st["phi0"].shape[0], st["schedule"].delay
     z0 = np.linalg.solve(T, np.asarray(x0, dtype=float))

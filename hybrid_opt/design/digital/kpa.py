@@ -74,7 +74,27 @@ class DigitalKpa:
 def phi_rho_kpa(k_pa: float, *, K_switch, environments: dict, delta: float, n: float,
                 sample_time: float, delay: int, preset: str, **params) -> dict:
     """``rho(Phi)`` per environment of :data:`LINEAR_MODEL` with the reset ``K_switch``,
-    ``k_pa`` (module doc; ``delay`` in samples)."""
+    ``k_pa`` (module doc; ``delay`` in samples).
+
+    Parameters
+    ----------
+    k_pa : float
+        The measured-force reset gain ``K_pa`` (6.20).
+    K_switch : array_like
+        Reset gain on the measured ``X_i`` at the reset sample.
+    environments : dict
+        Name -> joint stiffness (Nm/rad) of each contact.
+    delta, n : float
+        Period (s) and admittance fraction.
+    sample_time : float
+        ``T_s`` (s).
+    delay : int
+        Sensor delay in samples.
+    preset : str
+        Parameter preset (6.5).
+    **params
+        Parameter overrides.
+    """
     lp = sampled_loop(LINEAR_MODEL, preset, k_h=np.ravel(K_switch), k_pa=float(k_pa), **params)
     r = sampled_rho_grid(lp, delta, [n], list(environments.values()), sample_time, delay)[0][0]
     return {k: float(v) for k, v in zip(environments, r, strict=True)}

@@ -99,6 +99,19 @@ def lifted_gain_structure(model, *, delta: float, n: float, k_e: float, sample_t
     """``Phi_0, g, L, T`` of ``Phi(K) = Phi_0 + g K L`` (module doc), the schedule and the
     active states.
 
+    Parameters
+    ----------
+    model : str or model object
+        A model with a free reset input (``rigid-1dof-pd``, ``flexible-1dof-pd``, ...).
+    delta, n, k_e : float
+        The design point (``n`` rounded to whole samples).
+    sample_time, delay : float
+        The digital loop (s; the delay a whole number of samples).
+    preset : str, optional
+        Parameter preset.
+    **params
+        Parameter overrides.
+
     Raises
     ------
     DesignError
@@ -149,7 +162,17 @@ def lifted_gain_structure(model, *, delta: float, n: float, k_e: float, sample_t
 
 def phi_gain(st: dict, W: np.ndarray, A_d: np.ndarray) -> tuple[np.ndarray, float, float]:
     """``(K, tracking_open, target_norm)`` minimising ``|G K L - D|_F`` (module doc) on the
-    structure ``st`` of :func:`lifted_gain_structure`."""
+    structure ``st`` of :func:`lifted_gain_structure`.
+
+    Parameters
+    ----------
+    st : dict
+        The lifted structure (:func:`lifted_gain_structure`).
+    W : numpy.ndarray
+        Weight of the tracking error (``I`` or ``C = [I 0]``).
+    A_d : numpy.ndarray
+        The desired one-period map (3.53), (5.92), (5.102).
+    """
     act, nz = st["active"], st["T"].shape[1]
     TEz = st["T"] @ np.eye(st["phi0"].shape[0])[:nz]
     G = (W @ TEz @ st["g"]).reshape(-1, 1)
@@ -161,7 +184,15 @@ def phi_gain(st: dict, W: np.ndarray, A_d: np.ndarray) -> tuple[np.ndarray, floa
 
 
 def closed_phi(st: dict, K) -> np.ndarray:
-    """``Phi(K) = Phi_0 + g K L`` restricted to the active loop states (module doc)."""
+    """``Phi(K) = Phi_0 + g K L`` restricted to the active loop states (module doc).
+
+    Parameters
+    ----------
+    st : dict
+        The lifted structure (:func:`lifted_gain_structure`).
+    K : array_like
+        Reset gain on the delayed measured ``X_i``.
+    """
     act = st["active"]
     phi = st["phi0"] + np.outer(st["g"], np.ravel(K) @ st["L"])
     return phi[np.ix_(act, act)]
@@ -169,7 +200,17 @@ def closed_phi(st: dict, K) -> np.ndarray:
 
 def phi_tracking(st: dict, W, A_d, K) -> float:
     """The one-period tracking error of ``Phi(K)`` relative to ``|W A_d T E_z|_F`` (module
-    doc) on the active loop states."""
+    doc) on the active loop states.
+
+    Parameters
+    ----------
+    st : dict
+        The lifted structure (:func:`lifted_gain_structure`).
+    W, A_d : numpy.ndarray
+        Weight and desired map, as for :func:`phi_gain`.
+    K : array_like
+        Reset gain on the delayed measured ``X_i``.
+    """
     act, nz = st["active"], st["T"].shape[1]
     TEz = st["T"] @ np.eye(st["phi0"].shape[0])[:nz]
     phi = st["phi0"] + np.outer(st["g"], np.ravel(K) @ st["L"])

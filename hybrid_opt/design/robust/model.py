@@ -71,6 +71,21 @@ def period_variables(zs: list, lbx: list, ubx: list, z0: list, n_start: float, n
 
     ``(nv, dv, di, log_d0)``: ``n`` and ``delta`` as symbols (or the fixed numbers), the
     index of ``log delta`` in ``z0`` (None if fixed) and its start value.
+
+    Parameters
+    ----------
+    zs, lbx, ubx, z0 : list
+        The NLP's decision symbols, bounds and start, appended to in place.
+    n_start : float
+        Start (or fixed value) of ``n``.
+    n_bounds : (float, float) or None
+        Bounds of a free ``n``; None: ``n`` fixed at ``n_start``.
+    delta : float
+        The fixed period (s) when ``delta_bounds`` is None.
+    d_start : float
+        Start of a free ``delta`` (s).
+    delta_bounds : (float, float) or None
+        Bounds of a free ``delta`` (s); None: fixed.
     """
     if n_bounds is not None:
         nv = ca.MX.sym("n")
@@ -95,7 +110,17 @@ def decode_period(z, i: int, n_start: float, n_bounds, delta: float,
                   delta_bounds) -> tuple[float, float, int]:
     """``(n, delta, j)`` read from ``z[i:]`` as :func:`period_variables` laid them out
     (``n`` if free, then ``log delta`` if free; else the fixed values), and the index ``j``
-    after them."""
+    after them.
+
+    Parameters
+    ----------
+    z : array_like
+        The NLP's solution.
+    i : int
+        Index of the first period variable in ``z``.
+    n_start, n_bounds, delta, delta_bounds
+        As given to :func:`period_variables`.
+    """
     n_o = float(z[i]) if n_bounds is not None else float(n_start)
     i += n_bounds is not None
     d_o = float(np.exp(z[i])) if delta_bounds is not None else float(delta)
@@ -162,7 +187,17 @@ class RobustModel:
 
     def evaluate(self, K, n: float, delta: float, kes) -> tuple[np.ndarray, np.ndarray]:
         """``(J, rho)`` at the stiffnesses ``kes`` (exact ``rho`` by ``eigvals``); ``K`` is
-        one gain (``nx``) or one per stiffness (``N x nx``)."""
+        one gain (``nx``) or one per stiffness (``N x nx``).
+
+        Parameters
+        ----------
+        K : array_like or None
+            One gain (``nx``), one per stiffness (``N x nx``) or None (no reset gain).
+        n, delta : float
+            Admittance fraction and period (s).
+        kes : array_like
+            Stiffnesses (N/m).
+        """
         kes = np.asarray(kes, dtype=float).reshape(-1)
         nx = self.nx
         K = np.zeros(nx) if K is None else np.asarray(K, dtype=float)
@@ -173,7 +208,15 @@ class RobustModel:
         return np.array(J, dtype=float).reshape(-1), np.abs(np.linalg.eigvals(A)).max(axis=1)
 
     def mp_gains(self, n: float, delta: float, kes) -> np.ndarray:
-        """Moore-Penrose gains (3.58), (5.96), (5.109) at each ``k_e`` (``n > 0``), N x nx."""
+        """Moore-Penrose gains (3.58), (5.96), (5.109) at each ``k_e`` (``n > 0``), N x nx.
+
+        Parameters
+        ----------
+        n, delta : float
+            Admittance fraction (> 0) and period (s).
+        kes : array_like
+            Stiffnesses (N/m).
+        """
         if not n > 0:
             raise DesignError("the Moore-Penrose baseline needs n > 0 (B_dis = 0 at n = 0)")
         kes = np.asarray(kes, dtype=float).reshape(-1)
@@ -191,7 +234,15 @@ class RobustModel:
         return np.array(Ks)
 
     def evaluate_scheduled(self, n: float, delta: float, kes) -> tuple[np.ndarray, np.ndarray]:
-        """``(J, rho)`` with the thesis's gain ``K_h(k_e)`` recomputed at each ``k_e``."""
+        """``(J, rho)`` with the thesis's gain ``K_h(k_e)`` recomputed at each ``k_e``.
+
+        Parameters
+        ----------
+        n, delta : float
+            Admittance fraction (> 0) and period (s).
+        kes : array_like
+            Stiffnesses (N/m).
+        """
         return self.evaluate(self.mp_gains(n, delta, kes), n, delta, kes)
 
 
@@ -201,6 +252,17 @@ def first_crossing(rho_of, lo: float, hi: float, points: int = 400,
 
     Scans ``points`` values uniform in ``log(1 + k_e)`` and bisects the first sign change
     to relative tolerance ``tol``.  ``rho_of`` maps an array of ``k_e`` to ``rho``.
+
+    Parameters
+    ----------
+    rho_of : callable
+        Array of ``k_e`` -> array of ``rho``.
+    lo, hi : float
+        The interval (N/m), ``0 <= lo < hi``.
+    points : int
+        Scan size.
+    tol : float
+        Relative tolerance of the bisection.
     """
     grid = np.expm1(np.linspace(np.log1p(lo), np.log1p(hi), int(points)))
     rho = np.asarray(rho_of(grid), dtype=float)
@@ -224,7 +286,17 @@ def bisect_levels(level, points: int, z0) -> tuple[int, int, object, object]:
     ``(z, status)`` for a verified design stable on the first ``L`` grid points or ``(None,
     None)``; feasibility is monotone (nested constraint sets). Returns ``(lo, hi, best,
     best_status)``: the largest feasible level ``lo`` (0: none) and the smallest infeasible
-    one ``hi`` (``points + 1``: none), each solve warm-started from the last feasible."""
+    one ``hi`` (``points + 1``: none), each solve warm-started from the last feasible.
+
+    Parameters
+    ----------
+    level : callable
+        ``level(L, z_start) -> (z, status)`` or ``(None, None)``.
+    points : int
+        Number of grid levels.
+    z0 : array_like
+        Start of the first solve.
+    """
     lo, hi, best, best_st, z_lo, L = 0, int(points) + 1, None, None, z0, int(points)
     while True:
         z, st = level(L, z_lo)
@@ -254,6 +326,21 @@ def solve_delta(x, f, g, x0, lbx, ubx, lbg, ubg, options, what: str, di: int | N
     the bound ``delta = delta_0``, which lies in the bounds) is returned; if the pinned
     solve fails the free one is tried from ``x0``.  ``status['delta']`` tells which.  Every
     returned point comes from a successful IPOPT solve; else :class:`RobustSolveError`.
+
+    Parameters
+    ----------
+    x, f, g : casadi.MX
+        Decision variables, objective and constraints.
+    x0, lbx, ubx, lbg, ubg : array_like
+        Start and bounds.
+    options : dict
+        nlpsol options.
+    what : str
+        What is solved, for the error message.
+    di : int or None
+        Index of ``log delta`` in ``x`` (None: ``delta`` fixed, one plain solve).
+    log_d0 : float
+        Start value of ``log delta``.
     """
     if di is None:
         return _solve(x, f, g, x0, lbx, ubx, lbg, ubg, options, what)

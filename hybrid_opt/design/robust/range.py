@@ -37,7 +37,17 @@ def baseline(m: RobustModel, s: RobustSettings, n_start: float) -> dict:
     (its nominal tracking ``J_ref`` and stable range ``k_base``), that gain fixed at
     ``k_nominal[0]`` (``K_fix``, ``k_fix``) and the start gain ``K_start`` at ``n_start``;
     for a model without a reset input the open map at ``baseline_n``.  ``rho_base(k)`` is
-    the baseline's spectral radius."""
+    the baseline's spectral radius.
+
+    Parameters
+    ----------
+    m : RobustModel
+        The symbolic closed map of the model.
+    s : RobustSettings
+        The design's settings (``delta``, ``ke_cap``, ``baseline_n``, ``k_nominal``).
+    n_start : float
+        The start ``n`` of this NLP (for ``K_start``).
+    """
     delta, ke_cap, baseline_n = s.delta, s.ke_cap, s.baseline_n
     kn = np.asarray(s.k_nominal, dtype=float)
     if m.gain:
@@ -180,7 +190,19 @@ def bisect_range(prob: _RangeProblem) -> tuple[int, int, np.ndarray, dict]:
 
 def refine(prob: _RangeProblem, lo: int, hi: int, best, best_st: dict):
     """Refine the upper end between the last feasible level ``lo`` and the first infeasible
-    ``hi`` (``REFINE`` bisection steps in ``log(1 + k)``): ``(z, status, k_nlp)``."""
+    ``hi`` (``REFINE`` bisection steps in ``log(1 + k)``): ``(z, status, k_nlp)``.
+
+    Parameters
+    ----------
+    prob : _RangeProblem
+        The range NLP of one start.
+    lo, hi : int
+        The last feasible and the first infeasible level (:func:`bisect_range`).
+    best : array_like
+        The design at level ``lo``.
+    best_st : dict
+        Its solver status.
+    """
     k_nlp = float(prob.G[lo - 1])
     if prob.zs and hi <= prob.s.points:
         a, b = np.log1p(k_nlp), np.log1p(float(prob.G[hi - 1]))
@@ -199,7 +221,18 @@ def assess(prob: _RangeProblem, z, k_level: float | None) -> dict | None:
     end ``k_c`` (first ``rho >= 1``, at least ``k_level``), ``rho`` on the design and fine
     grids, and the verified end ``k_ver`` (cut back to the last stable fine point,
     ``shrunk``).  ``k_level=None``: ``z`` is not an NLP optimum, its level is where the
-    exact ``rho`` meets the margin on ``G[:j]`` (``None`` if not even at ``k_e = 0``)."""
+    exact ``rho`` meets the margin on ``G[:j]`` (``None`` if not even at ``k_e = 0``).
+
+    Parameters
+    ----------
+    prob : _RangeProblem
+        The range NLP of one start.
+    z : array_like
+        The design (decision vector) to assess.
+    k_level : float or None
+        The level (N/m) the NLP reached with ``z``, or None: the level is then the last
+        design-grid point where the exact rho meets the margin.
+    """
     m, G, points, margin = prob.m, prob.G, prob.s.points, prob.s.margin
     n_o, d_o, K_o = prob.decode(z)
     if m.gain:
@@ -231,7 +264,17 @@ def range_task(s: RobustSettings, n_start: float,
                delta_start: float | None = None) -> RobustRange:
     """One range NLP from ``n_start`` and ``delta_start`` (default ``delta``, the thesis
     design's period) (a worker task of :func:`robust_range`): :func:`baseline`, the levels
-    (:func:`bisect_range`, :func:`refine`) and the verification (:func:`assess`)."""
+    (:func:`bisect_range`, :func:`refine`) and the verification (:func:`assess`).
+
+    Parameters
+    ----------
+    s : RobustSettings
+        The design's validated settings.
+    n_start : float
+        Start value of ``n``.
+    delta_start : float, optional
+        Start value of ``delta`` (s) when it is free.
+    """
     delta, n_bounds, delta_bounds, ke_cap = s.delta, s.n_bounds, s.delta_bounds, s.ke_cap
     d_start = float(delta if delta_start is None else delta_start)
     m = RobustModel(s.model, s.preset, s.params, s.desired, s.periods)
