@@ -22,7 +22,19 @@ def zoh_discretisation(a: np.ndarray, b: np.ndarray, c0: np.ndarray, dt: float) 
     """``e = [Phi, Gamma]`` (column-major) of ``zdot = a z + b u + c0`` with ``u`` held over
     ``dt``: ``z(dt) = Phi z + Gamma [u; 1]``, from the augmented matrix exponential
     ``expm([[a, b, c0], [0, 0, 0]] dt) = [[Phi, Gamma], [0, I]]`` (applied by
-    :func:`hybrid_opt.digital.steps.zoh_apply`)."""
+    :func:`hybrid_opt.digital.steps.zoh_apply`).
+
+    Parameters
+    ----------
+    a : numpy.ndarray
+        ``nz x nz`` plant matrix.
+    b : numpy.ndarray
+        ``nz x nu`` input matrix.
+    c0 : numpy.ndarray
+        ``nz`` (or ``nz x 1``) constant term.
+    dt : float
+        Hold time (s).
+    """
     nz = a.shape[0]
     gam = np.column_stack([np.reshape(b, (nz, -1)), np.reshape(c0, (nz, 1))])
     aug = np.zeros((nz + gam.shape[1], nz + gam.shape[1]))
@@ -36,7 +48,15 @@ def zoh_discretisation_stack(a: np.ndarray, b: np.ndarray, c0: np.ndarray,
                              dt: float) -> np.ndarray:
     """:func:`zoh_discretisation` of stacks ``a (K, nz, nz)``, ``b (K, nz, nu)``,
     ``c0 (K, nz, 1)`` in one batched ``expm`` of the distinct ones: the ``e`` vectors as
-    rows ``(K, ...)``."""
+    rows ``(K, ...)``.
+
+    Parameters
+    ----------
+    a, b, c0 : numpy.ndarray
+        Stacks of the plant, input and constant terms, one per row.
+    dt : float
+        Hold time (s).
+    """
     K, nz = a.shape[0], a.shape[1]
     gam = np.concatenate([b.reshape(K, nz, -1), c0.reshape(K, nz, 1)], axis=2)
     m = nz + gam.shape[2]
@@ -51,7 +71,17 @@ def zoh_discretisation_stack(a: np.ndarray, b: np.ndarray, c0: np.ndarray,
 
 def reference_discretisation(model: str, p: np.ndarray, dt: float) -> np.ndarray:
     """``[Phi_r, Gamma_r]`` (column-major) of the reference ODE under a force held over
-    ``dt`` (module doc)."""
+    ``dt`` (module doc).
+
+    Parameters
+    ----------
+    model : str
+        Model id (its reference ODE, (2.10), (5.28), (6.12)).
+    p : numpy.ndarray
+        Parameter vector of the model's laws.
+    dt : float
+        Hold time (s).
+    """
     a, b, c0 = (np.array(m, dtype=float) for m in reference_linearisation(model)(p))
     return zoh_discretisation(a, b, c0, dt)
 
@@ -59,7 +89,17 @@ def reference_discretisation(model: str, p: np.ndarray, dt: float) -> np.ndarray
 def plant_matrices(model: str, z: np.ndarray, p: np.ndarray,
                    s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(A, B, c)`` of the plant with the spring environment linearised at ``z``
-    (:func:`hybrid_opt.digital.steps.plant_linearisation`)."""
+    (:func:`hybrid_opt.digital.steps.plant_linearisation`).
+
+    Parameters
+    ----------
+    model : str
+        Model id.
+    z : numpy.ndarray
+        Plant state of the linearisation.
+    p, s : numpy.ndarray
+        Parameter and simulation vectors (:mod:`hybrid_opt.digital.steps`).
+    """
     a, b, c0 = plant_linearisation(model)(z, 0.0, p, s)
     return np.array(a, dtype=float), np.array(b, dtype=float), np.array(c0, dtype=float)
 
@@ -68,7 +108,21 @@ def sample_vector(model: str, z: np.ndarray, p: np.ndarray, s: np.ndarray, dt: f
                   exact: bool) -> np.ndarray:
     """The ``e`` input of the sampled step: the plant's ZOH ``[Phi, Gamma]`` linearised at
     ``z`` (zeros unless ``exact``: a Runge-Kutta plant), then the reference's exact
-    ``[Phi_r, Gamma_r]``."""
+    ``[Phi_r, Gamma_r]``.
+
+    Parameters
+    ----------
+    model : str
+        Model id.
+    z : numpy.ndarray
+        Plant state of the linearisation.
+    p, s : numpy.ndarray
+        Parameter and simulation vectors.
+    dt : float
+        Sample time (s).
+    exact : bool
+        Whether the plant is advanced exactly (linear plant) or by Runge-Kutta.
+    """
     laws = model_laws(model)
     nz = laws.nz
     if exact:

@@ -30,7 +30,19 @@ def order(method: str) -> int:
 
 
 def rk_step(f: Callable[[ca.SX], ca.SX], x: ca.SX, h: float | ca.SX, method: str = "dp5") -> ca.SX:
-    """One explicit Runge-Kutta step of size ``h`` for the autonomous ODE ``xdot = f(x)``."""
+    """One explicit Runge-Kutta step of size ``h`` for the autonomous ODE ``xdot = f(x)``.
+
+    Parameters
+    ----------
+    f : callable
+        Right-hand side ``x -> xdot`` on CasADi expressions.
+    x : casadi.SX
+        State.
+    h : float or casadi.SX
+        Step size (s).
+    method : {"dp5", "rk4"}
+        The tableau (:data:`METHODS`).
+    """
     a, b, _ = METHODS[method]
     ks: list[ca.SX] = []
     for row in a:
@@ -48,7 +60,21 @@ def rk_step(f: Callable[[ca.SX], ca.SX], x: ca.SX, h: float | ca.SX, method: str
 
 def integrate(f: Callable[[ca.SX], ca.SX], x: ca.SX, h: float, substeps: int,
               method: str = "dp5") -> ca.SX:
-    """``substeps`` steps of size ``h / substeps`` (unrolled into the expression graph)."""
+    """``substeps`` steps of size ``h / substeps`` (unrolled into the expression graph).
+
+    Parameters
+    ----------
+    f : callable
+        Right-hand side ``x -> xdot`` on CasADi expressions.
+    x : casadi.SX
+        Initial state.
+    h : float
+        Total step (s).
+    substeps : int
+        Number of Runge-Kutta steps.
+    method : {"dp5", "rk4"}
+        The tableau.
+    """
     hs = h / substeps
     for _ in range(substeps):
         x = rk_step(f, x, hs, method)

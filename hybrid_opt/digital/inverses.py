@@ -40,7 +40,15 @@ def _newton_inverse(forward: Callable[[sp.Expr], sp.Expr], arg: ca.SX,
 
 
 def convert(exprs: list[sp.Expr], symbols: dict[sp.Symbol, ca.SX]) -> list[ca.SX]:
-    """Translate expressions to CasADi, implicit functions included (see module doc)."""
+    """Translate expressions to CasADi, implicit functions included (see module doc).
+
+    Parameters
+    ----------
+    exprs : list of sympy.Expr
+        The expressions (may hold the implicit functions of the module doc).
+    symbols : dict
+        SymPy symbol -> CasADi symbol.
+    """
     apps: dict[sp.Basic, sp.Dummy] = {}
     for e in exprs:
         for a in sp.sympify(e).atoms(sp.Function):

@@ -43,7 +43,15 @@ def n_sim(laws: ModelLaws) -> int:
 
 
 def env_force(x: ca.SX, s: ca.SX) -> tuple[ca.SX, ca.SX]:
-    """(F_ext, local stiffness) at link position ``x``: spring (2.35) or unilateral surface."""
+    """(F_ext, local stiffness) at link position ``x``: spring (2.35) or unilateral surface.
+
+    Parameters
+    ----------
+    x : casadi.SX
+        Link position.
+    s : casadi.SX
+        Simulation vector (module doc: stiffness, rest, unilateral flag, side, ...).
+    """
     k_e, rest, uni, side = s[0], s[1], s[2], s[3]
     pen = side * (x - rest)
     spring = -k_e * (x - rest)
@@ -75,6 +83,19 @@ def delayed(now: ca.SX, buf: ca.SX, update: ca.SX, nm: int,
 
     ``buf`` holds the last ``delay`` measurement vectors of length ``nm``, oldest first;
     it shifts only at a controller update.
+
+    Parameters
+    ----------
+    now : casadi.SX
+        This sample's measurement (length ``nm``).
+    buf : casadi.SX
+        The buffer (``delay * nm``).
+    update : casadi.SX
+        1 at a controller update, else 0.
+    nm : int
+        Length of one measurement.
+    delay : int
+        Delay in samples (0: ``now`` is used, the buffer is empty).
     """
     if not delay:
         return now, buf
@@ -84,7 +105,17 @@ def delayed(now: ca.SX, buf: ca.SX, update: ca.SX, nm: int,
 def zoh_apply(e: ca.SX, z: ca.SX, u: ca.SX) -> ca.SX:
     """``Phi z + Gamma [u; 1]``: the exact step of a linear plant under the held ``u``, with
     ``e = [Phi, Gamma]`` column-major
-    (:func:`hybrid_opt.digital.discretise.zoh_discretisation`)."""
+    (:func:`hybrid_opt.digital.discretise.zoh_discretisation`).
+
+    Parameters
+    ----------
+    e : casadi.SX
+        ``[Phi, Gamma]`` column-major.
+    z : casadi.SX
+        Plant state.
+    u : casadi.SX
+        The held input.
+    """
     nz, nu = z.numel(), u.numel()
     phi = ca.reshape(e[:nz * nz], nz, nz)
     gam = ca.reshape(e[nz * nz:], nz, nu + 1)
@@ -154,7 +185,23 @@ def n_sampled_e(laws: ModelLaws) -> int:
 def sampled_step(model_id: str, dt: float, substeps: int, method: str, delay: int,
                  exact: bool) -> ca.Function:
     """One output step of the digital loop (module doc); ``dt``, ``substeps`` and
-    ``method`` only matter for a Runge-Kutta plant (``exact=False``)."""
+    ``method`` only matter for a Runge-Kutta plant (``exact=False``).
+
+    Parameters
+    ----------
+    model_id : str
+        Model with digital laws.
+    dt : float
+        Sample time (s).
+    substeps : int
+        Runge-Kutta steps per sample.
+    method : str
+        Integrator.
+    delay : int
+        Sensor delay in samples.
+    exact : bool
+        Advance the plant by the exact ZOH map from ``e`` (a linear plant).
+    """
     laws = model_laws(model_id)
     nz, nw = laws.nz, laws.nw
     nm = nz + 1
@@ -242,7 +289,15 @@ def ideal_jacobian(model_id: str) -> ca.Function:
 @cache
 def rest_newton(model_id: str, iterations: int = 30) -> ca.Function:
     """The positions after the link at rest with ``F_ext = u = 0``, ``(x_init, p) -> zs``:
-    ``iterations`` Newton steps ``zs - acc / (d acc / d zs)`` from ``zs = x_init``."""
+    ``iterations`` Newton steps ``zs - acc / (d acc / d zs)`` from ``zs = x_init``.
+
+    Parameters
+    ----------
+    model_id : str
+        Model with digital laws.
+    iterations : int
+        Newton steps.
+    """
     laws = model_laws(model_id)
     half = laws.nz // 2
     zs = ca.SX.sym("zs", half - 1)

@@ -32,7 +32,15 @@ def plot_formats() -> list[str]:
 
 
 def check_plot_path(path: str | os.PathLike[str], flag: str = "--plot") -> None:
-    """Check a plot destination before any computation: folder exists, format known."""
+    """Check a plot destination before any computation: folder exists, format known.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file to be written.
+    flag : str
+        The option named in the error message.
+    """
     p = Path(path)
     if not p.resolve().parent.is_dir():
         raise PlotPathError(f"{flag}: folder of {str(path)!r} does not exist")
@@ -50,6 +58,14 @@ def subplots(nrows: int = 1, ncols: int = 1, **kw):
     :func:`save_figure` writes it in any format of :func:`plot_formats`.  ``figsize``,
     ``dpi``, ``layout`` and ``constrained_layout`` go to the figure, the rest to
     :meth:`matplotlib.figure.Figure.subplots`.
+
+    Parameters
+    ----------
+    nrows, ncols : int
+        Grid of axes.
+    **kw
+        Figure options (``figsize``, ``dpi``, ``layout``, ``constrained_layout``) and
+        ``Figure.subplots`` options (``sharex``, ``squeeze``, ...).
     """
     from matplotlib.figure import Figure
 
@@ -64,6 +80,17 @@ def save_figure(fig, path: str | os.PathLike[str], *, dpi: int = 110, **savefig)
 
     The format follows the extension (checked by :func:`check_plot_path`).  Returns the
     path as a string.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str or path-like
+        Destination; its suffix picks the format.
+    dpi : int
+        Resolution of raster formats.
+    **savefig
+        Further ``Figure.savefig`` options (``bbox_inches``, ...).
     """
     from hybrid_opt.runtime.cache import atomic_write_bytes
 
@@ -84,6 +111,13 @@ def figure_function(figure, number: str):
 
     ``figure(number, out_path, fast=fast)`` draws from a per-figure settings table and
     returns ``{"path", "caption", "facts"}``.
+
+    Parameters
+    ----------
+    figure : callable
+        The generic drawer, ``figure(number, out_path, fast=...)``.
+    number : str
+        Thesis figure number (``"2.5"``).
     """
 
     def make(out_path, *, fast: bool = False) -> dict:

@@ -28,6 +28,15 @@ def certificate_figure(cm: CertificateMap, *, ax=None, mark=None):
 
     ``mark``: optional ``(n, k)`` point (e.g. a robust design) drawn as a star.
     Returns the matplotlib Figure.
+
+    Parameters
+    ----------
+    cm : CertificateMap
+        The certificate map (:func:`hybrid_opt.design.certificate_map.certificate_map`).
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on (default: a new figure).
+    mark : (float, float), optional
+        A point ``(n, k_e)`` to mark.
     """
     if ax is None:
         fig, ax = subplots(figsize=(6.4, 4.4))
@@ -136,6 +145,13 @@ def gain_figure(rows, method: str):
     desired ``rho(A_d)`` (dotted) and ``rho = 1`` against ``k_e`` (one line per ``n``; against
     ``n`` if the grid has one ``k_e``).  Right: the gain entries on the same axis; bounded
     also the Moore-Penrose gain (thin dashed) and the bound ``+-u_max``.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The results' ``to_dict()`` rows.
+    method : {"moore-penrose", "eigen-match", "bounded"}
+        Which design they come from (names the gain and the extra curves).
     """
     if not rows:
         raise ValueError("gain_figure: no design points")
@@ -307,7 +323,15 @@ def montecarlo_figure(r):
 
 def plot_kpa(r, path: str | os.PathLike[str]) -> None:
     """Objective vs ``K_pa`` (the scan), with the optimum, the kernel gain and the thesis
-    values marked; written atomically.  ``r`` is a :class:`hybrid_opt.design.kpa.KpaDesign`."""
+    values marked; written atomically.  ``r`` is a :class:`hybrid_opt.design.kpa.KpaDesign`.
+
+    Parameters
+    ----------
+    r : hybrid_opt.design.kpa.KpaDesign
+        The design and its scan.
+    path : str or path-like
+        Destination file.
+    """
     fig, ax = subplots(figsize=(7.5, 4.5))
     ys = np.array([np.nan if not math.isfinite(v) else v for v in r.scan["objective"]])
     ax.plot(r.scan["k_pa"], ys, "o-", ms=3, color="tab:blue", label="scan (lwr-joint)")

@@ -28,7 +28,16 @@ def digital_design_figure(doc: dict, x: str = "n"):
     design applied to the digital loop, against ``x`` (a key of each point of
     ``doc["points"]``, whose ``"digital"`` and ``"continuous_applied"`` hold
     ``spectral_radius`` and ``tracking``); a third panel draws the designed parameter
-    (:data:`PARAMETERS`) where the points carry one.  Returns the matplotlib Figure."""
+    (:data:`PARAMETERS`) where the points carry one.  Returns the matplotlib Figure.
+
+    Parameters
+    ----------
+    doc : dict
+        The JSON document of a digital design (``points`` with ``digital`` and
+        ``continuous_applied``).
+    x : str
+        The key of each point drawn on the horizontal axis (``"n"`` or ``"k_e"``).
+    """
     pts = doc["points"]
     xs = np.array([p[x] for p in pts], dtype=float)
     par = next((k for k in PARAMETERS if k in pts[0]["digital"]), None)

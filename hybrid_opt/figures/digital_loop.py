@@ -265,7 +265,17 @@ def whole_sample_edges(deltas, delay: float, ke) -> np.ndarray:
     loop, over the whole-sample ``n = k / P`` of ``delta = P T_s`` (the only n the loop
     runs: exact in n, no n-grid resolution), -inf where n = 0 is unstable. The per-sample
     maps do not depend on delta or n: built once per ``k_e``
-    (:func:`hybrid_opt.digital.lifted.step_stack`)."""
+    (:func:`hybrid_opt.digital.lifted.step_stack`).
+
+    Parameters
+    ----------
+    deltas : sequence of float
+        Periods (s), whole numbers of samples.
+    delay : float
+        Sensor delay (s), whole samples.
+    ke : array_like
+        Stiffnesses (N/m).
+    """
     from hybrid_opt.digital import lifted
 
     lp = lifted.sampled_loop(_MODEL, _PRESET)

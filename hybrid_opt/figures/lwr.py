@@ -431,6 +431,14 @@ CAPTIONS = {k: f"Figure {k}: {s.title}. Thesis: {s.thesis}" for k, s in SETTINGS
 
 
 def make_all(out_dir, *, fast: bool = False) -> dict[str, dict]:
-    """All figures as ``fig_<number>.png`` in ``out_dir``."""
+    """All figures as ``fig_<number>.png`` in ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Folder of the PNGs.
+    fast : bool
+        The figures' fast mode.
+    """
     out = Path(out_dir)
     return {k: f(out / f"fig_{k.replace('.', '_')}.png", fast=fast) for k, f in FIGURES.items()}

@@ -14,6 +14,15 @@ def plot_runs(results: list[SimulationResult], path: str | Path, title: str | No
     """Link position of every run against time, saved atomically (format from the suffix).
 
     N-DOF runs (``force`` of shape ``(N, steps + 1)``) plot every joint position.
+
+    Parameters
+    ----------
+    results : list of SimulationResult
+        The runs (:func:`hybrid_opt.simulate.simulate`).
+    path : str or Path
+        Destination file.
+    title : str, optional
+        Figure title.
     """
     fig, ax = subplots(figsize=(7, 4))
     joints = results[0].force.shape[0] if results[0].force.ndim == 2 else 1

@@ -23,7 +23,15 @@ def _label(r) -> str:
 
 
 def scenario_figure(comparisons, titles=None):
-    """One column per comparison (module doc); returns the matplotlib figure."""
+    """One column per comparison (module doc); returns the matplotlib figure.
+
+    Parameters
+    ----------
+    comparisons : list of ScenarioComparison
+        One per column (:func:`hybrid_opt.adaptive.compare.compare_scenario`).
+    titles : list of str, optional
+        Column titles.
+    """
     comparisons = list(comparisons)
     fig, axes = subplots(2, len(comparisons), figsize=(5.2 * len(comparisons), 6.4),
                          squeeze=False, sharex="col")

@@ -324,13 +324,33 @@ CAPTIONS = {
 
 def redraw(number: str, out_path, *, fast: bool = False, overrides: dict) -> dict:
     """Figure ``number`` of :data:`SETTINGS` drawn with parameter ``overrides`` (e.g. the
-    largest ``K_p`` the digital loop survives); returns what the figure functions return."""
+    largest ``K_p`` the digital loop survives); returns what the figure functions return.
+
+    Parameters
+    ----------
+    number : str
+        A figure of :data:`SETTINGS`.
+    out_path : str or Path
+        PNG to write.
+    fast : bool
+        Shorter runs.
+    overrides : dict
+        Parameter values replacing the setting's (``{"K_p": 3e5}``).
+    """
     if number not in SETTINGS:
         raise KeyError(number)
     return _figure(number, out_path, fast=fast, overrides=overrides)
 
 
 def make_all(out_dir, *, fast: bool = False) -> dict[str, dict]:
-    """All figures as ``fig_<number>.png`` in ``out_dir``."""
+    """All figures as ``fig_<number>.png`` in ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Folder of the PNGs.
+    fast : bool
+        The figures' fast mode.
+    """
     out = Path(out_dir)
     return {k: f(out / f"fig_{k.replace('.', '_')}.png", fast=fast) for k, f in FIGURES.items()}

@@ -119,7 +119,17 @@ def _grids(fast: bool) -> tuple[np.ndarray, np.ndarray, int]:
 def admittance_limit(preset: str, lo: float = KE_LO, hi: float = KE_HI,
                      **params) -> float | None:
     """:func:`hybrid_opt.continuous.regions.admittance_limit` of ``rigid-1dof`` on ``[KE_LO,
-    KE_HI]``."""
+    KE_HI]``.
+
+    Parameters
+    ----------
+    preset : str
+        Parameter preset of ``rigid-1dof``.
+    lo, hi : float
+        The ``k_e`` window (N/m).
+    **params
+        Parameter overrides.
+    """
     return regions.admittance_limit(_SWITCHED, preset, lo, hi, **params)
 
 
