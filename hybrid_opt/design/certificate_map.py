@@ -116,6 +116,10 @@ def certificate_map(model, *, delta: float, n, ke_range=(10.0, 1e6), preset: str
         SDP grid per certificate (verified 10x finer), bisection steps, ``rho`` grid size.
     executor, scheduler, workers
         :func:`hybrid_opt.runtime.executor.run_map` (one task per ``n``).
+    preset : str, optional
+        Parameter preset.
+    **params
+        Parameter overrides.
 
     Returns
     -------

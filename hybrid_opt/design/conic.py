@@ -13,6 +13,15 @@ def solve_first(prob, solvers=("CLARABEL", "SCS"), settled=SETTLED) -> tuple[str
     """Solve the cvxpy problem ``prob`` with each installed solver of ``solvers`` in turn
     until its status is one of ``settled``.
 
+    Parameters
+    ----------
+    prob : cvxpy.Problem
+        The problem.
+    solvers : sequence of str
+        Solver names in order of preference.
+    settled : collection of str
+        Statuses that end the search.
+
     Returns
     -------
     (str, str)

@@ -33,7 +33,17 @@ def finite_or_none(value) -> float | None:
 
 def infeasible_row(reason: str, best_rho=None, **where) -> dict:
     """The row of an infeasible point: ``where`` (e.g. ``n``, ``k_e``), ``feasible`` false,
-    the ``reason`` and ``spectral_radius_best`` (the best ``rho`` reached, or ``None``)."""
+    the ``reason`` and ``spectral_radius_best`` (the best ``rho`` reached, or ``None``).
+
+    Parameters
+    ----------
+    reason : str
+        Why the point has no design.
+    best_rho : float, optional
+        The best spectral radius reached.
+    **where
+        The point's coordinates (``n``, ``k_e``, ...).
+    """
     return {**where, "feasible": False, "reason": str(reason),
             "spectral_radius_best": finite_or_none(best_rho)}
 
@@ -42,7 +52,15 @@ def guarded(func, *args) -> tuple:
     """Worker wrapper: ``(func(*args), None, None)``, or ``(None, reason, best_rho)`` when the
     point fails with one of :data:`POINT_FAILURES` (``best_rho``: the exception's
     ``best_rho`` attribute if it has one, else ``None``; picklable: a module-level
-    function)."""
+    function).
+
+    Parameters
+    ----------
+    func : callable
+        A module-level (picklable) point task.
+    *args
+        Its arguments.
+    """
     try:
         return func(*args), None, None
     except POINT_FAILURES as exc:
@@ -52,7 +70,15 @@ def guarded(func, *args) -> tuple:
 def require_feasible(reasons, what: str) -> None:
     """Raise :class:`~hybrid_opt.design.context.DesignError` if every entry of ``reasons``
     (``None`` for a point that succeeded) is a failure: ``no <what> (<first reason>)``, or
-    the reason alone for a sweep of one point."""
+    the reason alone for a sweep of one point.
+
+    Parameters
+    ----------
+    reasons : sequence of str or None
+        One per point: None where the point succeeded.
+    what : str
+        What the design makes (``"gain"``, ``"certificate"``), for the message.
+    """
     reasons = list(reasons)
     if reasons and all(r is not None for r in reasons):
         raise DesignError(reasons[0] if len(reasons) == 1 else

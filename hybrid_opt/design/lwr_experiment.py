@@ -40,7 +40,15 @@ DURATION_NOGRAV = {False: 6.0, True: 3.0}
 
 @lru_cache(maxsize=256)
 def design_gain(desired: str, n: float) -> tuple[tuple[float, ...], float]:
-    """``(K_h, rho(A_closed))`` of the linear flexible joint at preset 6.5, ``k_e = 0``."""
+    """``(K_h, rho(A_closed))`` of the linear flexible joint at preset 6.5, ``k_e = 0``.
+
+    Parameters
+    ----------
+    desired : {"passive", "combined"}
+        Desired behaviour of the gain.
+    n : float
+        Admittance fraction.
+    """
     g = _design(desired, n)
     return tuple(float(v) for v in g.K_h.ravel()), float(g.spectral_radius_closed)
 
@@ -48,7 +56,15 @@ def design_gain(desired: str, n: float) -> tuple[tuple[float, ...], float]:
 @lru_cache(maxsize=256)
 def switch_design_gain(desired: str, n: float) -> tuple[float, ...]:
     """``K_switch = K_h expm(-A_i (1 - n) delta)`` (3.94), (6.16) of :func:`design_gain`:
-    the simulator's ``k_h`` (it acts on ``X_i`` at the switch)."""
+    the simulator's ``k_h`` (it acts on ``X_i`` at the switch).
+
+    Parameters
+    ----------
+    desired : {"passive", "combined"}
+        Desired behaviour of the gain.
+    n : float
+        Admittance fraction.
+    """
     return tuple(float(v) for v in _design(desired, n).K_switch.ravel())
 
 
@@ -59,7 +75,15 @@ def _design(desired: str, n: float):
 
 
 def duration(gravity: bool, fast: bool) -> float:
-    """Run length (s): :data:`DURATION`, or :data:`DURATION_NOGRAV` ignoring gravity."""
+    """Run length (s): :data:`DURATION`, or :data:`DURATION_NOGRAV` ignoring gravity.
+
+    Parameters
+    ----------
+    gravity : bool
+        Whether the controller compensates gravity.
+    fast : bool
+        The shorter run of ``--fast``.
+    """
     return (DURATION if gravity else DURATION_NOGRAV)[fast]
 
 
@@ -72,6 +96,25 @@ def run(env: str, controller: str, *, n: float = 0.0, k_pa: float = 0.0,
     ``gravity=False`` ignores gravity in the controller only (the simulate option
     ``gravity_compensation``: no g(.) in (6.7)-(6.11), (6.14); the plant keeps (6.5)).
     ``length`` overrides the run length of :func:`duration`.
+
+    Parameters
+    ----------
+    env : {"free", "soft", "hard"}
+        The environment.
+    controller : str
+        ``"hybrid"``, ``"impedance"``, ``"admittance"`` or ``"ideal"``.
+    n : float
+        Admittance fraction of the hybrid.
+    k_pa : float
+        Measured-force reset gain ``K_pa`` (6.20).
+    desired : {"passive", "combined"}
+        Desired behaviour of the hybrid's gain.
+    fast : bool
+        Shorter run.
+    gravity : bool
+        Gravity compensation in the controller.
+    length : float, optional
+        Run length (s).
     """
     k_e = {"free": 0.0, "soft": K_SOFT, "hard": K_HARD}[env]
     where = {"environment": "free"} if env == "free" else {"environment": "surface",
@@ -97,6 +140,13 @@ def static_equilibria(params: dict, q_0: float = STEP) -> dict[str, float]:
     its ``g(q_d)`` term, ``q_d = q_0`` at rest (6.12): ``tau (1 + K_T / K_m) = -K_p (theta
     - q_0)``, so ``q - q_0 = g_0 sin q ((1 + K_T/K_m) / K_p + 1 / K_m)``.  With gravity
     compensation both rest at ``q = q_0``.
+
+    Parameters
+    ----------
+    params : dict
+        The joint's parameter values (preset 6.5).
+    q_0 : float
+        The commanded angle (rad).
     """
     from scipy.optimize import brentq
 

@@ -294,7 +294,15 @@ def _pieces(kern: ResetKernels, lo: float, hi: float) -> Iterator[tuple[_Term, f
 
 def u_p_continuous(kern: ResetKernels, force: Callable[[float], float]) -> float:
     """``u_p = int_0^delta F_p(s) F(s) ds + H_p F(T_i)`` (3.101), (5.151), by adaptive
-    quadrature on each smooth piece of the kernel (``force`` of ``s = tau - t_k``)."""
+    quadrature on each smooth piece of the kernel (``force`` of ``s = tau - t_k``).
+
+    Parameters
+    ----------
+    kern : ResetKernels
+        The kernels of the design point (:func:`reset_kernels`).
+    force : callable
+        The measured force ``F(s)`` over the period, ``s`` in ``[0, delta]``.
+    """
     total = kern.H_p * float(force(kern.T_i))
     for t, a, b in _pieces(kern, 0.0, kern.delta):
         val, _ = scipy.integrate.quad(lambda s, t=t: t.value(s) * float(force(s)), a, b,
@@ -401,6 +409,17 @@ def online_reset(K_h: np.ndarray, weights: np.ndarray, x_start: np.ndarray,
     """What a controller computes at the switch: ``(u_h, u_p) = (K_h X_i(t_k), w . F)``.
 
     The naive numpy form of the generated C function (:mod:`hybrid_opt.export.reset_c`).
+
+    Parameters
+    ----------
+    K_h : numpy.ndarray
+        The homogeneous gain.
+    weights : numpy.ndarray
+        Quadrature weights of the force samples.
+    x_start : numpy.ndarray
+        ``X_i(t_k)``.
+    forces : numpy.ndarray
+        The force samples of the period.
     """
     uh = float(np.dot(np.ravel(K_h), np.ravel(x_start)))
     up = float(np.dot(np.ravel(weights), np.ravel(forces)))
@@ -450,7 +469,17 @@ def period_response(kern: ResetKernels, x0, u: float, force_poly) -> np.ndarray:
 def desired_response(kern: ResetKernels, x0, force_poly) -> list[tuple[float, np.ndarray,
                                                                         np.ndarray]]:
     """Per desired part ``(weight, W, W X_des(t_k + delta))`` (3.86), (5.137), (5.102) for
-    the polynomial force of :func:`period_response` (augmented ``expm``)."""
+    the polynomial force of :func:`period_response` (augmented ``expm``).
+
+    Parameters
+    ----------
+    kern : ResetKernels
+        The kernels of the design point.
+    x0 : array_like
+        ``X_i(t_k)``.
+    force_poly : array_like
+        Coefficients of the polynomial force over the period.
+    """
     c = np.asarray(force_poly, dtype=float).ravel()
     out = []
     for _, weight, W, A_r, b_r in kern.parts:

@@ -82,7 +82,15 @@ class FlexibleGain:
 
 def period_maps(mats: dict[str, np.ndarray], *, delta: float, n: float) -> tuple[np.ndarray,
                                                                                   np.ndarray]:
-    """``(A_dis, B_dis)`` of (5.83)-(5.84) from a model's float matrices."""
+    """``(A_dis, B_dis)`` of (5.83)-(5.84) from a model's float matrices.
+
+    Parameters
+    ----------
+    mats : dict
+        The model's float matrices (``A_i``, ``A_a``, ``S_ai``, ``B_ai``, ``S_ia``).
+    delta, n : float
+        Period (s) and admittance fraction.
+    """
     Ea = scipy.linalg.expm(mats["A_a"] * (n * delta))
     Ei = scipy.linalg.expm(mats["A_i"] * ((1.0 - n) * delta))
     return mats["S_ia"] @ Ea @ mats["S_ai"] @ Ei, mats["S_ia"] @ Ea @ mats["B_ai"]

@@ -92,7 +92,16 @@ class RigidNdofGain:
 
 
 def free_reset(S_ai: np.ndarray, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
-    """``(S_ai', B_ai)``: the reset (4.23) with the ``edot_d`` rows handed to an input."""
+    """``(S_ai', B_ai)``: the reset (4.23) with the ``edot_d`` rows handed to an input.
+
+    Parameters
+    ----------
+    S_ai : numpy.ndarray
+        The reset map (4.23) of the rigid N-DOF model.
+    names : list of str
+        Names of the admittance states (rows of ``S_ai``); the ``edot_d`` rows become
+        the input ``B_ai``.
+    """
     N = sum(1 for s in names if s.startswith("edot_d_"))
     free = [names.index(f"edot_d_{j + 1}") for j in range(N)]
     S = np.array(S_ai, dtype=float)

@@ -29,7 +29,15 @@ __all__ = ["robust_minimax", "minimax_task"]
 
 
 def minimax_task(s: RobustSettings, n_start: float) -> RobustMinimax:
-    """One minimax NLP from ``n_start`` (a worker task of :func:`robust_minimax`)."""
+    """One minimax NLP from ``n_start`` (a worker task of :func:`robust_minimax`).
+
+    Parameters
+    ----------
+    s : RobustSettings
+        The design's validated settings.
+    n_start : float
+        Start value of ``n``.
+    """
     model, preset, params, desired, periods = s.model, s.preset, s.params, s.desired, s.periods
     delta, n_bounds, delta_bounds, ke_range = s.delta, s.n_bounds, s.delta_bounds, s.ke_range
     points, margin, ipopt = s.points, s.margin, s.ipopt

@@ -11,7 +11,19 @@ __all__ = ["run_starts"]
 
 def run_starts(func, tasks, executor, scheduler, workers, ns) -> tuple[list, list]:
     """Run the start tasks; a failed start is a row (``feasible`` false, the ``reason``, the
-    best ``rho`` reached; ``error`` repeats the reason), refused only if all fail."""
+    best ``rho`` reached; ``error`` repeats the reason), refused only if all fail.
+
+    Parameters
+    ----------
+    func : callable
+        The start task (``range_task``, ``minimax_task``).
+    tasks : list of tuple
+        Its arguments per start.
+    executor, scheduler, workers
+        As for :func:`hybrid_opt.runtime.executor.run_map` (serial for one start).
+    ns : sequence of float
+        The start ``n`` of each task (rows of the failed starts).
+    """
     if len(tasks) == 1 and scheduler is None:
         executor = "serial"
     out = run_map(guarded, [(func, *t) for t in tasks], executor=executor,
