@@ -148,6 +148,19 @@ def period_statespace(A_dis, B_dis=None, *, delta: float, states=None,
 
     ``u`` is the free reset input ``edot_d`` (3.47), (5.84) where ``B_dis`` is given.
 
+    Parameters
+    ----------
+    A_dis : array_like
+        The one-period map.
+    B_dis : array_like, optional
+        Its reset input (a vector: one input named ``edot_d``).
+    delta : float
+        Period (s), the system's ``dt``.
+    states : list of str, optional
+        State names.
+    name : str, optional
+        System name.
+
     Examples
     --------
     >>> sys = period_statespace([[0.5, 0.1], [0.0, 0.25]], [1.0, 0.0], delta=0.05)

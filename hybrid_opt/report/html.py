@@ -73,7 +73,15 @@ def caption_text(number: str, caption: str) -> str:
     """``caption`` without a leading label of the figure it belongs to (the report shows
     ``Figure <number>.`` before it): "Figure 5.6: Contact ..." -> "Contact ...". A label
     of another figure, or one followed by more than a separator ("Fig. 2.3 for the
-    digital loop - ..."), is kept."""
+    digital loop - ..."), is kept.
+
+    Parameters
+    ----------
+    number : str
+        The figure's id (``"5.6"``).
+    caption : str
+        Its caption.
+    """
     m = _LABEL.match(caption)
     if m and m.group("num") == str(number):
         return caption[m.end():]

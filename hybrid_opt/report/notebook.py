@@ -78,6 +78,13 @@ def plain_text(s: object) -> str:
 def markdown_table(header: Sequence[str], rows: Iterable[Sequence[object]]) -> str:
     """A Markdown table of ``rows`` under ``header`` (``|`` escaped, newlines as spaces).
 
+    Parameters
+    ----------
+    header : sequence of str
+        Column names.
+    rows : iterable of sequences
+        The cells (any objects, shown with ``str``).
+
     Examples
     --------
     >>> print(markdown_table(["n", "stable"], [(0.5, True), ("a|b", False)]))
@@ -95,7 +102,15 @@ def markdown_table(header: Sequence[str], rows: Iterable[Sequence[object]]) -> s
 
 
 def md_table(header: Sequence[str], rows: Iterable[Sequence[object]]) -> None:
-    """Display :func:`markdown_table` (the notebooks have no pandas)."""
+    """Display :func:`markdown_table` (the notebooks have no pandas).
+
+    Parameters
+    ----------
+    header : sequence of str
+        Column names.
+    rows : iterable of sequences
+        The cells.
+    """
     _display(_markdown(markdown_table(header, rows)))
 
 
@@ -262,6 +277,13 @@ def check_ledger(models: Iterable[str], rows: Sequence[LedgerRow]) -> dict[str, 
 
     The notebooks assert that ``"unexplained"`` is not a key of the result: every entry
     where printed and derived differ must carry a reason.
+
+    Parameters
+    ----------
+    models : iterable of str
+        The chapter's model ids (one count line each).
+    rows : sequence of LedgerRow
+        The ledger rows (:func:`symbolic.errata.ledger`).
     """
     for model in models:
         _text(f"{model:24s}", counts([r for r in rows if r.model == model]))
@@ -357,6 +379,15 @@ def show_figure(number: str, fig_dir: str, *, fast: bool = True) -> dict:
 
     The same function as ``hybrid-opt reproduce --figure NUMBER`` (``fast``: the coarse
     grids of ``--fast``). Returns the figure function's result (``"caption"``, ...).
+
+    Parameters
+    ----------
+    number : str
+        A figure id of the registries (``hybrid-opt reproduce`` ids).
+    fig_dir : str
+        Folder of the PNG (:func:`figure_dir`).
+    fast : bool
+        The coarse grids of ``--fast``.
     """
     from IPython.display import Image
 
@@ -401,6 +432,17 @@ def show_chapter_figures(chapter: str, shown: str, fig_dir: str, *,
     Figures registered as unavailable print the reason. Returns the figure ids. With
     ``HYBRID_OPT_NOTEBOOK_FIGURES=listed`` (the notebook tests, :func:`draws_other_figures`)
     the available figures are listed, not drawn.
+
+    Parameters
+    ----------
+    chapter : str
+        Chapter number (``"2"``).
+    shown : str
+        The figure the notebook already showed (skipped).
+    fig_dir : str
+        Folder of the PNGs (:func:`figure_dir`).
+    fast : bool
+        The coarse grids of ``--fast``.
     """
     from IPython.display import Image
 

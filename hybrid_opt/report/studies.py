@@ -280,7 +280,19 @@ STUDIES: tuple[Callable[[Path, bool], dict], ...] = (gamma_study, lyapunov_study
 
 def studies_section(out_dir: Path, fast: bool, progress=None,
                     studies: tuple[Callable[[Path, bool], dict], ...] = STUDIES) -> list[dict]:
-    """Run every study; a failing one becomes ``{"id", "title", "status": "failed", ...}``."""
+    """Run every study; a failing one becomes ``{"id", "title", "status": "failed", ...}``.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Report folder (the studies' figures go there).
+    fast : bool
+        The studies' fast mode.
+    progress : hybrid_opt.runtime.progress.Progress, optional
+        The report's bar, stepped once per study.
+    studies : tuple of callable
+        The studies to run (default :data:`STUDIES`).
+    """
     out = []
     for study in studies:
         name = study.__name__.removesuffix("_study")

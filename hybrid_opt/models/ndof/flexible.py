@@ -44,7 +44,15 @@ MODEL_IDS = ("flexible-ndof-linear", "flexible-ndof-nonlinear")
 
 
 def state_names(n: int, mode: str) -> list[str]:
-    """``e_1 .. e_N, edot_.., e_theta_.., edot_theta_..[, e_d_.., edot_d_..]``."""
+    """``e_1 .. e_N, edot_.., e_theta_.., edot_theta_..[, e_d_.., edot_d_..]``.
+
+    Parameters
+    ----------
+    n : int
+        Number of joints.
+    mode : {"impedance", "admittance"}
+        The mode (admittance adds the reference states).
+    """
     groups = ["e", "edot", "e_theta", "edot_theta"]
     if mode == "admittance":
         groups += ["e_d", "edot_d"]

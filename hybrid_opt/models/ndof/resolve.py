@@ -64,7 +64,15 @@ def _params_of(model_id: str, dof: int) -> tuple:
 
 
 def parameter_spec(model_id: str, dof: int) -> ModelSpec:
-    """A :class:`ModelSpec` holding only the parameters (for :func:`resolve`)."""
+    """A :class:`ModelSpec` holding only the parameters (for :func:`resolve`).
+
+    Parameters
+    ----------
+    model_id : str
+        An N-DOF model id.
+    dof : int
+        Number of joints.
+    """
     r = _route(model_id)
     return ModelSpec(id=model_id, section=r.section, title=r.title,
                      params=list(_params_of(model_id, dof)),
@@ -74,7 +82,15 @@ def parameter_spec(model_id: str, dof: int) -> ModelSpec:
 
 
 def ke_matrix(k_e, dof: int) -> np.ndarray:
-    """``k_e`` (number, N diagonal values or N x N) as an N x N matrix."""
+    """``k_e`` (number, N diagonal values or N x N) as an N x N matrix.
+
+    Parameters
+    ----------
+    k_e : float, sequence or array_like
+        A number (``k_e I``), ``N`` diagonal values or an ``N x N`` matrix (N/m).
+    dof : int
+        ``N``.
+    """
     a = np.asarray(k_e, dtype=float)
     if a.ndim == 0:
         return float(a) * np.eye(dof)
@@ -183,6 +199,19 @@ def ke_family(model_id: str, *, dof: int | None = None, preset: str | None = Non
 
     Derived at ``s = 0`` and ``s = 1e3``; the affine form is checked at ``s = 1e6``.
     A ``k_e`` entry of ``overrides`` is ignored (``s`` is the stiffness axis).
+
+    Parameters
+    ----------
+    model_id : str
+        An N-DOF model id.
+    dof : int, optional
+        Number of joints.
+    preset : str, optional
+        Parameter preset.
+    overrides : dict, optional
+        Parameter overrides (a ``k_e`` entry is ignored).
+    ke_shape : array_like, optional
+        ``E`` (default the identity).
 
     Raises
     ------

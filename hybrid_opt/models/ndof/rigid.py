@@ -42,7 +42,17 @@ def _zero_rate(s):
 
 
 def desired_spec(values: dict, n: int, origin: str = "q_0") -> MatrixSpec:
-    """The desired impedance (4.2) with the spring (4.10) as a plant with no control."""
+    """The desired impedance (4.2) with the spring (4.10) as a plant with no control.
+
+    Parameters
+    ----------
+    values : dict
+        Resolved parameter values (``M_theta``, ``D_theta``, ``K_theta``, ``k_e``).
+    n : int
+        Number of joints.
+    origin : str
+        The signal the spring and the error are measured from (``"q_0"``).
+    """
     Mt, Dt, Kt, ke = (np.asarray(values[k], dtype=float)
                       for k in ("M_theta", "D_theta", "K_theta", "k_e"))
     plant, _ = _blocks(n)
@@ -73,7 +83,18 @@ def _desired(values: dict, n: int):
 
 
 def declare_linear(values: dict, n: int, draw: int | None = None) -> MatrixSpec:
-    """``rigid-ndof-linear`` (4.1)-(4.30) at resolved parameter values."""
+    """``rigid-ndof-linear`` (4.1)-(4.30) at resolved parameter values.
+
+    Parameters
+    ----------
+    values : dict
+        Resolved parameter values.
+    n : int
+        Number of joints.
+    draw : int, optional
+        Not used: the linear model has no unknown functions (the argument keeps the
+        signature of :func:`declare_nonlinear`, which the route calls per draw).
+    """
     M, C, G, Mt, Dt, Kt, Kp, Kd, ke = (np.asarray(values[k], dtype=float) for k in (
         "M", "C", "G", "M_theta", "D_theta", "K_theta", "K_p", "K_d", "k_e"))
     MMt = M @ np.linalg.inv(Mt)
@@ -116,7 +137,17 @@ def _unknown_functions(n: int, draw: int):
 
 
 def declare_nonlinear(values: dict, n: int, draw: int | None = 0) -> MatrixSpec:
-    """``rigid-ndof-nonlinear`` (4.35)-(4.66) at resolved values; ``draw`` seeds M, C, G."""
+    """``rigid-ndof-nonlinear`` (4.35)-(4.66) at resolved values; ``draw`` seeds M, C, G.
+
+    Parameters
+    ----------
+    values : dict
+        Resolved parameter values.
+    n : int
+        Number of joints.
+    draw : int, optional
+        Seed of the random ``M``, ``C``, ``G`` standing in for the arm's functions (None: 0).
+    """
     Mt, Dt, Kt, Kp, Kd, Md, ke = (np.asarray(values[k], dtype=float) for k in (
         "M_theta", "D_theta", "K_theta", "K_p", "K_d", "M_d", "k_e"))
     M, C, G = _unknown_functions(n, 0 if draw is None else draw)

@@ -502,7 +502,15 @@ def _reset(eng: _Engine, lay_i, D_i, sol_i, lay_a, D_a, sol_a) -> dict[str, np.n
 def mode_matrices(spec: MatrixSpec, mode: str = "impedance") -> tuple[np.ndarray,
                                                                       np.ndarray | None]:
     """(A, B) of one mode of ``spec`` alone (a desired impedance written as a plant whose
-    "impedance" law is no control, for ``A_des`` / ``B_des``)."""
+    "impedance" law is no control, for ``A_des`` / ``B_des``).
+
+    Parameters
+    ----------
+    spec : MatrixSpec
+        The declared model.
+    mode : {"impedance", "admittance"}
+        Which mode.
+    """
     eng = _Engine(spec)
     if mode == "impedance":
         A, B, *_ = eng.mode(spec.impedance, spec.states_i, spec.carries_reference)
