@@ -272,7 +272,15 @@ def _log1p_space(lo: float, hi: float, num: int) -> np.ndarray:
 
 
 def cell_edges(ke_range, cells: int) -> np.ndarray:
-    """``cells + 1`` edges uniform in ``log(1 + k_e)`` over ``ke_range`` (validated)."""
+    """``cells + 1`` edges uniform in ``log(1 + k_e)`` over ``ke_range`` (validated).
+
+    Parameters
+    ----------
+    ke_range : (float, float)
+        ``(lo, hi)`` (N/m), ``0 <= lo < hi``.
+    cells : int
+        Number of cells, >= 1.
+    """
     lo, hi = _ke_range(ke_range)
     if isinstance(cells, bool) or not isinstance(cells, int | np.integer) or cells < 1:
         raise ScheduleError(f"cells must be an integer >= 1, got {cells!r}")
@@ -282,7 +290,15 @@ def cell_edges(ke_range, cells: int) -> np.ndarray:
 
 
 def cell_grid(lo: float, hi: float, points: int) -> np.ndarray:
-    """``points`` values across ``[lo, hi]`` uniform in ``log(1 + k)``, both ends."""
+    """``points`` values across ``[lo, hi]`` uniform in ``log(1 + k)``, both ends.
+
+    Parameters
+    ----------
+    lo, hi : float
+        The cell's stiffness range (N/m).
+    points : int
+        Number of values.
+    """
     g = _log1p_space(lo, hi, points)
     g[0], g[-1] = lo, hi
     return g
@@ -389,7 +405,19 @@ class _MapBuilder:
 def tracking(A: np.ndarray, A_d1: np.ndarray, x0: np.ndarray, periods: int) -> float:
     """``sum_x0 sum_k |C A^k x0 - A_d1^k C x0|^2 / sum_k |A_d1^k C x0|^2`` for numbers: the
     formula of :func:`hybrid_opt.design.gamma.tracking_error` (CasADi, for the NLPs) in
-    numpy (the tests check the two agree); ``inf`` where the response overflows."""
+    numpy (the tests check the two agree); ``inf`` where the response overflows.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        The closed one-period map.
+    A_d1 : numpy.ndarray
+        The desired map of ``(e, edot)`` (5.103).
+    x0 : numpy.ndarray
+        Initial states, one column each.
+    periods : int
+        ``K``.
+    """
     r = A_d1.shape[0]
     total = 0.0
     with np.errstate(over="ignore", invalid="ignore"):
@@ -480,7 +508,19 @@ def schedule_maps(s: GainSchedule, *, preset: str | None = None
 def applied_maps(s: GainSchedule, cell: int, kes, *, preset: str | None = None
                  ) -> list[np.ndarray]:
     """The maps ``Phi_j(k_e)`` (module doc) of cell ``cell``'s gains at each ``k_e`` of
-    ``kes`` (any stiffness, inside the cell or not)."""
+    ``kes`` (any stiffness, inside the cell or not).
+
+    Parameters
+    ----------
+    s : GainSchedule
+        The schedule.
+    cell : int
+        Index of the cell whose gains are applied.
+    kes : array_like
+        Stiffnesses (N/m).
+    preset : str, optional
+        Parameter preset of the model.
+    """
     if isinstance(cell, bool) or not isinstance(cell, int) or not 0 <= cell < len(s.cells):
         raise ScheduleError(f"cell must be an index in 0..{len(s.cells) - 1}, got {cell!r}")
     c = s.cells[cell]
@@ -767,7 +807,15 @@ def schedule_from_dict(d, *, model: str | None = None) -> GainSchedule:
 
 
 def save_schedule(s: GainSchedule, path) -> None:
-    """Write the JSON table atomically (a reader sees the old file or the whole new one)."""
+    """Write the JSON table atomically (a reader sees the old file or the whole new one).
+
+    Parameters
+    ----------
+    s : GainSchedule
+        The schedule.
+    path : str or path-like
+        Destination (JSON).
+    """
     atomic_write_text(Path(path), json.dumps(s.to_dict(), indent=1) + "\n")
 
 

@@ -91,7 +91,15 @@ def _cells(cells) -> list[list[np.ndarray]]:
 
 
 def induced_norm(A, P) -> float:
-    """``|A|_P = max_x sqrt(x^T A^T P A x / x^T P x)`` (generalised eigenvalue, ``P > 0``)."""
+    """``|A|_P = max_x sqrt(x^T A^T P A x / x^T P x)`` (generalised eigenvalue, ``P > 0``).
+
+    Parameters
+    ----------
+    A : array_like
+        Square matrix.
+    P : array_like
+        Symmetric positive definite weight.
+    """
     A, P = np.asarray(A, dtype=float), np.asarray(P, dtype=float)
     P = 0.5 * (P + P.T)
     Q = A.T @ P @ A
@@ -240,6 +248,15 @@ def rerated_dwell(cells, certificates: list[dict], *, tau_max: int = TAU_MAX) ->
     where a map between the grid points contracts less than the coarse rate, the bound with
     the re-measured rates still holds on every given map (``dwell_periods`` None when one of
     them does not contract in its cell's ``P_j``).
+
+    Parameters
+    ----------
+    cells : sequence of sequences of numpy.ndarray
+        Per cell the maps to re-rate on (the finer grid).
+    certificates : list of dict
+        Per cell its ``P`` (and rate) from the coarse grid.
+    tau_max : int
+        Largest dwell (periods) sought.
     """
     cl = _cells(cells)
     if len(certificates) != len(cl):

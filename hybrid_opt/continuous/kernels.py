@@ -151,6 +151,13 @@ def _wrap(buf: Buffered, rows: int) -> tuple[Buffered | RhoChecked, int]:
 def point_kernel(mf: ModelFunction, compile_c: bool = True) -> tuple[Buffered, int]:
     """Mapped ``(p, delta, n) -> rho or vec(A_dis)`` over :data:`CHUNK` points.
 
+    Parameters
+    ----------
+    mf : ModelFunction
+        The model's CasADi matrices (:mod:`hybrid_opt.models.bridge`).
+    compile_c : bool
+        Compile the mapped function to C (:func:`hybrid_opt.runtime.codegen.compiled`).
+
     Returns
     -------
     (Buffered, int)
@@ -184,6 +191,15 @@ def _lti(mf: ModelFunction) -> Buffered:
 @functools.lru_cache(maxsize=32)
 def grid_kernel(mf: ModelFunction, N: int, compile_c: bool = True) -> tuple[Buffered, int]:
     """Mapped ``(p, delta, n0, dn) -> rho_j or vec(A_dis_j)``, j < N, over GRID_KCHUNK columns.
+
+    Parameters
+    ----------
+    mf : ModelFunction
+        The model's CasADi matrices.
+    N : int
+        Number of uniformly spaced n values per column, ``n0 + j dn``.
+    compile_c : bool
+        Compile the mapped function to C.
 
     Returns
     -------
@@ -219,6 +235,15 @@ def rho_from_vec(vecs: np.ndarray, k: int, fast: bool = True) -> np.ndarray:
     For ``k = 4`` (and ``fast``) :func:`hybrid_opt.numerics.spectral.rho4_numpy` is used where its
     error estimate is below :data:`RHO4_TOL`, ``numpy.linalg.eigvals`` elsewhere.  A matrix
     with a non-finite entry (the period map overflowed) has ``rho = inf``.
+
+    Parameters
+    ----------
+    vecs : numpy.ndarray
+        ``k^2 x M``: one column-major ``vec(A)`` per column.
+    k : int
+        Matrix size.
+    fast : bool
+        Use the closed-form quartic path for ``k = 4``.
     """
     mats = vecs.T.reshape(-1, k, k).transpose(0, 2, 1)
     finite = np.isfinite(mats).all(axis=(1, 2))

@@ -113,7 +113,17 @@ def rho_reduced(M: np.ndarray) -> np.ndarray:
 
 def a_dis(fam: KeFamily, delta: float, n: float, s: float) -> tuple[np.ndarray,
                                                                    np.ndarray | None]:
-    """``(A_dis, B_dis)`` at one point (2.28), (3.47); ``B_dis`` None without ``B_ai``."""
+    """``(A_dis, B_dis)`` at one point (2.28), (3.47); ``B_dis`` None without ``B_ai``.
+
+    Parameters
+    ----------
+    fam : KeFamily
+        The model's matrices affine in the stiffness scale.
+    delta, n : float
+        Period (s) and admittance fraction.
+    s : float
+        Stiffness scale (``k_e = s E``).
+    """
     m = fam.at(s)
     Ea = _expm(m["A_a"] * (n * delta))
     Ei = _expm(m["A_i"] * ((1.0 - n) * delta))
@@ -123,7 +133,17 @@ def a_dis(fam: KeFamily, delta: float, n: float, s: float) -> tuple[np.ndarray,
 
 
 def rho_points(fam: KeFamily, delta: float, n: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """rho(A_dis) at points ``(n_m, s_m)`` (broadcast), by stacked exponentials."""
+    """rho(A_dis) at points ``(n_m, s_m)`` (broadcast), by stacked exponentials.
+
+    Parameters
+    ----------
+    fam : KeFamily
+        The model's matrices affine in the stiffness scale.
+    delta : float
+        Period (s).
+    n, s : numpy.ndarray
+        Admittance fractions and stiffness scales, broadcast against each other.
+    """
     n, s = np.broadcast_arrays(np.asarray(n, dtype=float).ravel(),
                                np.asarray(s, dtype=float).ravel())
     c = kept_columns(fam)
@@ -151,7 +171,17 @@ def uniform_step(n: np.ndarray) -> tuple[float, float] | None:
 
 
 def rho_grid(fam: KeFamily, delta: float, n: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """rho(A_dis) on the grid ``n x s``, shape ``(len n, len s)`` (uniform-n fast path)."""
+    """rho(A_dis) on the grid ``n x s``, shape ``(len n, len s)`` (uniform-n fast path).
+
+    Parameters
+    ----------
+    fam : KeFamily
+        The model's matrices affine in the stiffness scale.
+    delta : float
+        Period (s).
+    n, s : numpy.ndarray
+        The grid's admittance fractions and stiffness scales.
+    """
     n = np.asarray(n, dtype=float).ravel()
     s = np.asarray(s, dtype=float).ravel()
     uni = uniform_step(n)
