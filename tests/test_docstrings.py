@@ -33,11 +33,10 @@ _NEXT = re.compile(r"^[ \t]*(Returns|Yields|Receives|Raises|Warns|Other Paramete
 #: Parameters section (module doc); only ever lowered
 PARAMETERS_TODO: dict[str, int] = {
     "hybrid_opt.adaptive.compare": 2,
-    "hybrid_opt.adaptive.estimator": 7,
-    "hybrid_opt.adaptive.estimator_study": 3,
-    "hybrid_opt.adaptive.runner": 3,
+    "hybrid_opt.adaptive.estimator_study": 1,
+    "hybrid_opt.adaptive.runner": 1,
     "hybrid_opt.adaptive.schedule": 1,
-    "hybrid_opt.adaptive.step": 5,
+    "hybrid_opt.adaptive.step": 1,
     "hybrid_opt.cli.design.gamma": 1,
     "hybrid_opt.cli.robot": 2,
     "hybrid_opt.design.robust.minimax": 1,

@@ -150,7 +150,17 @@ class ContactDetector:
         object.__setattr__(self, "n_off", _count("n_off", self.n_off))
 
     def step(self, contact: bool, count: int, f_abs: float) -> tuple[bool, int, bool]:
-        """One sample: ``(contact, count, changed)`` after seeing ``|F| = f_abs``."""
+        """One sample: ``(contact, count, changed)`` after seeing ``|F| = f_abs``.
+
+        Parameters
+        ----------
+        contact : bool
+            The state before the sample.
+        count : int
+            Consecutive samples so far towards the other state.
+        f_abs : float
+            The sample's force magnitude (N).
+        """
         if not contact:
             count = count + 1 if f_abs > self.f_on else 0
             if count >= self.n_on:
@@ -269,6 +279,15 @@ class RLSEstimator:
 
         ``xdot`` is accepted for a uniform interface; both regressors use positions (their
         differences for ``"rate"``), consistent with the force samples.
+
+        Parameters
+        ----------
+        x : float
+            Measured position (m).
+        xdot : float
+            Measured velocity (m/s; not used, see above).
+        f : float
+            Measured contact force (N).
         """
         s = self.state
         d = self.detector
@@ -365,6 +384,13 @@ def rls_step_function(regressor: str = "affine", name: str = "ke_rls_step"):
     ``x_c = NaN`` in free space).  The same arithmetic as :meth:`RLSEstimator.update`, with
     ``if_else`` for the branches; it is what :func:`hybrid_opt.export.estimator
     .export_estimator_c` turns into C.
+
+    Parameters
+    ----------
+    regressor : {"affine", "rate"}
+        The RLS model (module doc).
+    name : str
+        Name of the CasADi function (and of the generated C).
     """
     import casadi as ca
 
@@ -480,7 +506,17 @@ class KalmanEstimator:
         self.P = np.zeros((2, 2))
 
     def update(self, x: float, xdot: float, f: float) -> StiffnessEstimate:
-        """Process one controller sample ``(x, xdot, F)``; the estimate after it."""
+        """Process one controller sample ``(x, xdot, F)``; the estimate after it.
+
+        Parameters
+        ----------
+        x : float
+            Measured position (m).
+        xdot : float
+            Measured velocity (m/s).
+        f : float
+            Measured contact force (N).
+        """
         d = self.detector
         self.contact, self.count, changed = d.step(self.contact, self.count, abs(f))
         prev_ok = abs(self.f_prev) >= d.f_off
@@ -509,7 +545,13 @@ class KalmanEstimator:
         return StiffnessEstimate(k, x_c, True)
 
     def run(self, x, xdot, f) -> EstimateTrace:
-        """Estimates over a recorded signal, from free space (the state is reset first)."""
+        """Estimates over a recorded signal, from free space (the state is reset first).
+
+        Parameters
+        ----------
+        x, xdot, f : array_like
+            The recorded position (m), velocity (m/s) and force (N), one entry per sample.
+        """
         x = _signal("x", x)
         xdot, f = _signal("xdot", xdot, x.size), _signal("f", f, x.size)
         self.reset()
@@ -528,6 +570,17 @@ def sensor_samples(x, xdot, f, *, delay_x: int = 0, delay_f: int = 0, noise_x: f
     velocity, force, in that order).  Position and velocity share ``delay_x``; a force delay
     ``delay_f`` different from it makes the two inconsistent (a bias, unlike an equal delay
     which only shifts the data).
+
+    Parameters
+    ----------
+    x, xdot, f : array_like
+        The true position, velocity and force per sample.
+    delay_x, delay_f : int
+        Delays (samples) of position/velocity and of force.
+    noise_x, noise_v, noise_f : float
+        Standard deviations of the white noise (m, m/s, N).
+    seed : int
+        Seed of the noise.
 
     Raises
     ------
@@ -557,6 +610,21 @@ def recorded_signal(samples: int = 400, *, k_e: float = 2000.0, x_c: float = 0.5
 
     Plant-free: ``x`` rises through the contact point ``x_c`` into the spring (2.35) about
     ``x_c``, settles, and withdraws; ``F = -k_e max(x - x_c, 0)`` plus seeded white noise.
+
+    Parameters
+    ----------
+    samples : int
+        Length of the signal.
+    k_e : float
+        Contact stiffness (N/m).
+    x_c : float
+        Contact point (m).
+    dt : float
+        Sample time (s).
+    noise_f : float
+        Standard deviation of the force noise (N).
+    seed : int
+        Seed of the noise.
     """
     n = int(samples)
     t = np.arange(n) * dt

@@ -84,6 +84,20 @@ def contact_signal(k_e: float, *, source: str = "simulate", duration: float = 0.
                    dt: float = 1e-3, surface: float = 0.5) -> ContactSignal:
     """True contact signal at stiffness ``k_e`` (module doc).
 
+    Parameters
+    ----------
+    k_e : float
+        Contact stiffness (N/m), > 0.
+    source : {"simulate", "synthetic"}
+        A simulated impact of the plant or the plant-free signal of
+        :func:`hybrid_opt.adaptive.estimator.recorded_signal` (module doc).
+    duration : float
+        Length (s).
+    dt : float
+        Sample time (s).
+    surface : float
+        Contact point (m).
+
     Raises
     ------
     EstimatorError
@@ -114,6 +128,17 @@ def make_estimator(method: str, noise_f: float, noise_x: float, *, forgetting: f
     ``f_on = max(1 N, 5 sigma_F)``, ``f_off = f_on / 2``, two samples to declare contact and
     three to release; the Kalman filter is told the noise levels
     (``sigma_f = max(sigma_F, 0.05 N)``, ``sigma_x = sigma_x``).
+
+    Parameters
+    ----------
+    method : str
+        ``"rls-affine"``, ``"rls-rate"`` or ``"kalman"``.
+    noise_f : float
+        Force noise (N).
+    noise_x : float
+        Position noise (m).
+    forgetting : float
+        RLS forgetting factor in (0, 1].
     """
     f_on = max(1.0, 5.0 * float(noise_f))
     det = ContactDetector(f_on=f_on, f_off=0.5 * f_on, n_on=2, n_off=3)

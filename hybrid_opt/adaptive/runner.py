@@ -124,7 +124,24 @@ class ScenarioRun:
 def scenario_params(model: str, preset: str | None = None, overrides: dict | None = None,
                     *, m_hat: float | None = None, x0: float = 1.0,
                     gravity_compensation: bool = True) -> np.ndarray:
-    """The parameter vector ``p`` of the model's laws (:mod:`hybrid_opt.digital.laws`)."""
+    """The parameter vector ``p`` of the model's laws (:mod:`hybrid_opt.digital.laws`).
+
+    Parameters
+    ----------
+    model : str
+        A model with digital laws.
+    preset : str, optional
+        Parameter preset.
+    overrides : dict, optional
+        Parameter overrides (names the laws do not have are dropped).
+    m_hat : float, optional
+        The controller's mass estimate.
+    x0 : float
+        The commanded position, where the laws have one and neither preset nor overrides
+        set it.
+    gravity_compensation : bool
+        Whether the controller's gravity term equals the plant's (else zero).
+    """
     laws = model_laws(model)
     names = {p.name for p in laws.spec.params}
     over = {k: v for k, v in dict(overrides or {}).items() if k in names}
@@ -330,7 +347,17 @@ def _converge(run: ScenarioRun) -> float:
 
 
 def scenario_metrics(run: ScenarioRun, *, x_init: float, x0: float) -> dict:
-    """The metrics of the module doc."""
+    """The metrics of the module doc.
+
+    Parameters
+    ----------
+    run : ScenarioRun
+        The run.
+    x_init : float
+        Start position (m).
+    x0 : float
+        Commanded position (m); the travel ``|x0 - x_init|`` scales the bounds.
+    """
     t, x, xi, f = run.t, run.x, run.x_ideal, run.force
     dt = float(t[1] - t[0])
     out: dict[str, float | bool] = {}

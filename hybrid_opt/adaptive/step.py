@@ -49,7 +49,15 @@ OPEN_END = 1e9
 
 
 def n_control(ni: int, nz: int) -> int:
-    """Entries of ``c`` per step: mode, reset, update, K_pa, K_h (ni), scale, noise (nz+1)."""
+    """Entries of ``c`` per step: mode, reset, update, K_pa, K_h (ni), scale, noise (nz+1).
+
+    Parameters
+    ----------
+    ni : int
+        Impedance states (entries of ``K_h``).
+    nz : int
+        Plant coordinates (the noise covers them and the force).
+    """
     return 4 + ni + 1 + nz + 1
 
 
@@ -92,7 +100,15 @@ def env_table(profile: Profile, surface: float = 0.5, *, friction=(0.0, 0.0),
 
 
 def profile_force_scale(profile: Profile, t: np.ndarray) -> np.ndarray:
-    """The per-step ``scale`` of the table: ``k_e(t)`` of a ``t`` profile, else ones."""
+    """The per-step ``scale`` of the table: ``k_e(t)`` of a ``t`` profile, else ones.
+
+    Parameters
+    ----------
+    profile : Profile
+        The stiffness profile.
+    t : numpy.ndarray
+        The step times (s).
+    """
     if profile.kind == "t":
         return np.asarray(profile.stiffness(t), dtype=float)
     return np.ones(np.size(t))
@@ -101,7 +117,21 @@ def profile_force_scale(profile: Profile, t: np.ndarray) -> np.ndarray:
 @cache
 def scenario_step(model_id: str, dt: float, substeps: int, method: str,
                   delay: int) -> ca.Function:
-    """One output step of the digital loop with a profile and per-step gains (module doc)."""
+    """One output step of the digital loop with a profile and per-step gains (module doc).
+
+    Parameters
+    ----------
+    model_id : str
+        A model with digital laws.
+    dt : float
+        Sample time (s).
+    substeps : int
+        Runge-Kutta steps per sample.
+    method : str
+        Integrator.
+    delay : int
+        Sensor delay in samples.
+    """
     laws = model_laws(model_id)
     nz, nw, ni = laws.nz, laws.nw, laws.ni
     nm = nz + 1
@@ -153,7 +183,19 @@ def scenario_step(model_id: str, dt: float, substeps: int, method: str,
 @cache
 def scenario_ideal_step(model_id: str, dt: float, substeps: int, method: str) -> ca.Function:
     """The desired impedance on the link states with the profile's force, ``(X, c, p, s)``
-    with ``c = [scale]`` per step; output the force."""
+    with ``c = [scale]`` per step; output the force.
+
+    Parameters
+    ----------
+    model_id : str
+        A model with digital laws.
+    dt : float
+        Output step (s).
+    substeps : int
+        Integrator steps per output step.
+    method : str
+        Integrator.
+    """
     laws = model_laws(model_id)
     X = ca.SX.sym("X", 2)
     c = ca.SX.sym("c", 1)
