@@ -51,6 +51,15 @@ def is_zero(expr: sp.Expr, *, trials: int = 3, seed: int = 20261213) -> bool:
     in exact arithmetic; a nonzero value proves ``expr != 0`` as a rational function
     of those generators, and ``trials`` zeros make a nonzero one vanishingly unlikely
     (Schwartz-Zippel). Identities that need trigonometry count as nonzero here.
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+        The expression to test.
+    trials : int
+        Number of random evaluation points.
+    seed : int
+        Seed of the random rationals (the test is deterministic).
     """
     import random
 
@@ -100,12 +109,28 @@ def _environment(spec: ModelSpec) -> dict[sp.Symbol, sp.Expr]:
 
 
 def signal_expr(spec: ModelSpec, expr: sp.Expr) -> sp.Expr:
-    """An expression with the auxiliary signals and the environment substituted."""
+    """An expression with the auxiliary signals and the environment substituted.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model (its auxiliary signals and environment).
+    expr : sympy.Expr
+        An expression in the model's signals.
+    """
     return sp.sympify(expr).xreplace(spec.aux).xreplace(_environment(spec))
 
 
 def accelerations(spec: ModelSpec, law: Law) -> dict[sp.Symbol, sp.Expr]:
-    """Plant accelerations under ``law``: the EOM with the law substituted, solved."""
+    """Plant accelerations under ``law``: the EOM with the law substituted, solved.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model (its equations of motion).
+    law : Law
+        The control law substituted for the input.
+    """
     ctrl = {u: signal_expr(spec, e) for u, e in zip(spec.control, law.expr, strict=True)}
     eqs = [signal_expr(spec, eq).xreplace(ctrl) for eq in spec.eom]
     eqs = [signal_expr(spec, eq) for eq in eqs]
@@ -124,7 +149,17 @@ def driven_coords(spec: ModelSpec) -> list:
 
 
 def rates(spec: ModelSpec, law: Law, *, with_reference: bool) -> dict[sp.Symbol, sp.Expr]:
-    """Time derivative of every signal along the flow of ``law``."""
+    """Time derivative of every signal along the flow of ``law``.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model.
+    law : Law
+        The control law of the mode.
+    with_reference : bool
+        Also the reference's rates (admittance: the reference ODE (2.10)).
+    """
     acc = accelerations(spec, law)
     out: dict[sp.Symbol, sp.Expr] = {}
     for c in spec.coords:
@@ -173,12 +208,28 @@ def _name_derivatives(expr):
 
 
 def jacobian(f: sp.Matrix, xs: list) -> sp.Matrix:
-    """Jacobian with partials of undefined functions named (see :func:`_name_derivatives`)."""
+    """Jacobian with partials of undefined functions named (see :func:`_name_derivatives`).
+
+    Parameters
+    ----------
+    f : sympy.Matrix
+        Column of expressions.
+    xs : list
+        The variables.
+    """
     return _name_derivatives(f.jacobian(xs))
 
 
 def time_derivative(expr: sp.Expr, rate: dict[sp.Symbol, sp.Expr]) -> sp.Expr:
-    """d/dt of a signal expression along a flow (chain rule over the signals)."""
+    """d/dt of a signal expression along a flow (chain rule over the signals).
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+        A signal expression.
+    rate : dict
+        Signal -> its time derivative (:func:`rates`).
+    """
     total = sp.Integer(0)
     for s, r in rate.items():
         d = sp.diff(expr, s)
@@ -190,7 +241,15 @@ def time_derivative(expr: sp.Expr, rate: dict[sp.Symbol, sp.Expr]) -> sp.Expr:
 def inverse_state_map(
     spec: ModelSpec, states: list[tuple[sp.Symbol, sp.Expr]]
 ) -> dict[sp.Symbol, sp.Expr]:
-    """Signals in terms of a mode's states (solving the state definitions)."""
+    """Signals in terms of a mode's states (solving the state definitions).
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model.
+    states : list of (sympy.Symbol, sympy.Expr)
+        A mode's states and their definitions in the signals.
+    """
     defs = [sp.expand(d) for _, d in states]
     unknowns = [s for s in _signals(spec) if s not in spec.exogenous]
     unknowns = [s for s in unknowns if any(d.has(s) for d in defs)]
@@ -200,7 +259,19 @@ def inverse_state_map(
 def mode_matrices(
     spec: ModelSpec, law: Law, states: list[tuple[sp.Symbol, sp.Expr]], *, admittance: bool
 ) -> tuple[sp.Matrix, sp.Matrix | None, bool]:
-    """(A, B, exact) of one mode: ``Xdot = A X + B F_ext``."""
+    """(A, B, exact) of one mode: ``Xdot = A X + B F_ext``.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model.
+    law : Law
+        The mode's control law.
+    states : list of (sympy.Symbol, sympy.Expr)
+        The mode's states and their definitions.
+    admittance : bool
+        Whether the reference ODE belongs to the mode.
+    """
     rate = rates(spec, law, with_reference=admittance or law.carries_reference)
     inv = inverse_state_map(spec, states)
     xs = [x for x, _ in states]
@@ -363,7 +434,17 @@ def _derive_convex(spec: ModelSpec) -> DerivedModel:
 def ideal_matrices(
     spec: ModelSpec, eom: sp.Expr, states: list[tuple[sp.Symbol, sp.Expr]]
 ) -> tuple[sp.Matrix, sp.Matrix | None]:
-    """A_des (and B_des) of a desired impedance written as an uncontrolled 1-coordinate EOM."""
+    """A_des (and B_des) of a desired impedance written as an uncontrolled 1-coordinate EOM.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model.
+    eom : sympy.Expr
+        The desired impedance, ``expr = 0`` in one coordinate.
+    states : list of (sympy.Symbol, sympy.Expr)
+        Its states and their definitions.
+    """
     coord = spec.coords[0]
     ideal = replace(
         spec,

@@ -139,7 +139,17 @@ def _derived_at(model_id: str, n: int, seed: int):
 
 
 def eval_block(expr: sp.Expr, mats: dict[str, sp.Matrix], n: int) -> sp.Matrix:
-    """Evaluate a printed block formula (noncommuting symbols) on explicit matrices."""
+    """Evaluate a printed block formula (noncommuting symbols) on explicit matrices.
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+        The printed formula, in noncommuting matrix symbols (``I`` the identity).
+    mats : dict
+        Symbol name -> explicit ``n x n`` matrix.
+    n : int
+        Matrix size.
+    """
     if expr.is_Number:
         return sp.eye(n) * expr
     if expr.is_Symbol:

@@ -33,10 +33,7 @@ _NEXT = re.compile(r"^[ \t]*(Returns|Yields|Receives|Raises|Warns|Other Paramete
 #: Parameters section (module doc); only ever lowered
 PARAMETERS_TODO: dict[str, int] = {
     "hybrid_opt.adaptive.compare": 2,
-    "hybrid_opt.adaptive.estimator_study": 1,
-    "hybrid_opt.adaptive.runner": 1,
     "hybrid_opt.adaptive.schedule": 1,
-    "hybrid_opt.adaptive.step": 1,
     "hybrid_opt.cli.design.gamma": 1,
     "hybrid_opt.cli.robot": 2,
     "hybrid_opt.design.robust.minimax": 1,
@@ -58,9 +55,6 @@ PARAMETERS_TODO: dict[str, int] = {
     "hybrid_opt.simulate.output": 1,
     "hybrid_opt.simulate.run": 3,
     "hybrid_opt.simulate.schedule": 5,
-    "symbolic.engine": 9,
-    "symbolic.errata": 1,
-    "symbolic.models": 2,
     "symbolic.models.flexible_ndof": 3,
     "symbolic.models.ndof": 8,
     "symbolic.numeric": 5,

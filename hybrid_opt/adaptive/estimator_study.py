@@ -9,7 +9,7 @@
   (2.35) about ``x_c``, steady contact.  The simulator's own noise/delay options act on the
   controller's measurements but are not returned, so the signal is taken noise-free and the
   controller-side samples are made by :func:`hybrid_opt.adaptive.estimator.sensor_samples`.
-* ``source="synthetic"``: plant-free (:func:`hybrid_opt.export.estimator.recorded_signal`
+* ``source="synthetic"``: plant-free (:func:`hybrid_opt.adaptive.estimator.recorded_signal`
   without noise): approach, contact ``sin^2`` in and out, release.
 
 :func:`convergence_table` runs each estimator on seeded sensor samples of that signal for
@@ -208,6 +208,8 @@ def convergence_table(*, k_e=(1000.0, 5000.0), source: str = "simulate",
         Relative band of the convergence time.
     forgetting : float
         Forgetting factor of the RLS rows.
+    duration : float
+        Length (s) of each contact signal (:func:`contact_signal`).
 
     Returns
     -------

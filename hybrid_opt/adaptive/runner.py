@@ -203,6 +203,8 @@ def scenario_run(model: str, profile: Profile, policy, estimator, *, controller:
         :func:`hybrid_opt.adaptive.estimator.rls_step_function`, folded over each period; the
         Kalman filter sample by sample).
     controller : {"impedance", "admittance", "hybrid"}
+    label : str, optional
+        The run's name in tables and figures (default ``controller``).
     delta, duration, dt : float
         Period, run length and the control sample (= output step) (s); ``delta`` and
         ``duration`` whole numbers of ``dt``, ``duration`` a whole number of periods.

@@ -81,6 +81,10 @@ def env_table(profile: Profile, surface: float = 0.5, *, friction=(0.0, 0.0),
         surface at ``surface``, stiffness through :func:`profile_force_scale`).
     surface : float
         The surface position ``x_s`` of a ``t`` profile.
+    friction : (float, float)
+        Viscous (N s/m) and Coulomb (N) friction on the link.
+    saturation : float
+        Limit of the command's magnitude (``inf``: none).
     """
     if profile.kind == "x" and profile.lo.size > N_SEG:
         raise ValueError(f"at most {N_SEG} segments")

@@ -54,7 +54,15 @@ def check_model_id(model_id: str) -> str:
 
 
 def get_spec(model_id: str, dof: int | None = None) -> ModelSpec:
-    """The declaration of a model (``dof`` joints for the N-DOF models, default 2)."""
+    """The declaration of a model (``dof`` joints for the N-DOF models, default 2).
+
+    Parameters
+    ----------
+    model_id : str
+        A model id (:data:`MODELS`).
+    dof : int, optional
+        Joints of an N-DOF model (default 2; the symbolic derivation is limited to small N).
+    """
     check_model_id(model_id)
     if model_id in NDOF:
         dof = 2 if dof is None else dof
@@ -75,5 +83,13 @@ def get_spec(model_id: str, dof: int | None = None) -> ModelSpec:
 
 @cache
 def get_derived(model_id: str, dof: int | None = None) -> DerivedModel:
-    """The symbolic derivation of a model, memoised for the process."""
+    """The symbolic derivation of a model, memoised for the process.
+
+    Parameters
+    ----------
+    model_id : str
+        A model id.
+    dof : int, optional
+        Joints of an N-DOF model.
+    """
     return derive(get_spec(model_id, dof))
