@@ -80,6 +80,17 @@ class Accumulator:
         ``static`` are the inputs after ``X`` (and ``c``) as vectors; ``c`` is ``(n, nc)``,
         a row per step, for a mapped step, else give the number of steps ``n``. Row ``k``
         of the states is ``X_{k+1}``.
+
+        Parameters
+        ----------
+        X0 : numpy.ndarray
+            Initial state.
+        static : tuple of numpy.ndarray
+            The step's other inputs, the same every step.
+        c : numpy.ndarray, optional
+            Per-step inputs, ``(n, nc)``.
+        n : int, optional
+            Number of steps when there is no ``c``.
         """
         if self.mapped:
             if c is None or c.ndim != 2 or c.shape[1] != self.nc:
@@ -137,6 +148,13 @@ def accumulator(kind: str, *args) -> Accumulator:
 
     The key holds whether compilation is disabled, so a kernel built on the VM (for
     instance under ``HYBRID_OPT_NO_COMPILE=1``) is not reused once compiling is allowed.
+
+    Parameters
+    ----------
+    kind : str
+        A key of :data:`BUILDERS`.
+    *args
+        The builder's (hashable) arguments.
     """
     return _accumulator(kind, tuple(args), compile_disabled())
 

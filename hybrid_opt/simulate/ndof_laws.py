@@ -38,6 +38,13 @@ def two_link_arm(q: list, qd: list, arm: dict[str, sp.Expr]) -> tuple[sp.Matrix,
     ``q_1`` is measured from the horizontal, ``q_2`` relative to link 1; gravity along
     ``-y``. ``C`` is the Christoffel form (``Mdot - 2 C`` skew), so (4.35) holds with
     ``C(q, qdot) qdot`` the Coriolis and centrifugal torques.
+
+    Parameters
+    ----------
+    q, qd : list
+        Joint angle and velocity symbols.
+    arm : dict
+        The arm's parameters (masses, lengths, ``g``) as symbols.
     """
     m1, m2, l1, l2, g = (arm[k] for k in ("m_1", "m_2", "l_1", "l_2", "g"))
     c1, c2, s2, c12 = sp.cos(q[0]), sp.cos(q[1]), sp.sin(q[1]), sp.cos(q[0] + q[1])
@@ -57,6 +64,13 @@ def solve(a: ca.SX, b: ca.SX) -> ca.SX:
     Jacobian, block-triangular with ``K_p``-like SPD diagonal blocks (4.21)-(4.22), whose
     leading minors are nonzero. Exact arithmetic of the entries, no symbolic QR
     (``ca.solve`` on ``SX`` loses digits, docs/architecture.rst, Numerics).
+
+    Parameters
+    ----------
+    a : casadi.SX
+        Square matrix (nonzero leading minors).
+    b : casadi.SX
+        Right-hand side(s).
     """
     n = a.size1()
     rows = [[a[i, j] for j in range(n)] + [b[i, k] for k in range(b.size2())]
@@ -148,6 +162,15 @@ def ndof_laws(model_id: str, dof: int, arm=None) -> NdofLaws:
     ``arm`` (``rigid-ndof-nonlinear`` only): an :class:`hybrid_opt.models.robots.ArmPlant`, whose
     ``M(q)``, ``C(q, qdot)``, ``g(q)`` replace the planar two-link arm (parameters ``g``
     only; the controller's mass matrix is ``m_hat M(q)``, its gravity ``g_controller``).
+
+    Parameters
+    ----------
+    model_id : str
+        An N-DOF model id.
+    dof : int
+        Number of joints.
+    arm : ArmPlant, optional
+        A URDF arm (``rigid-ndof-nonlinear`` only).
     """
     if model_id not in NDOF:
         raise NdofInputError(f"{model_id} is not an N-DOF model ({', '.join(sorted(NDOF))})")

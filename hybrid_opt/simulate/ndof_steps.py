@@ -53,6 +53,21 @@ def continuous_step(model_id: str, dof: int, dt: float, substeps: int,
     """``(X = [z; w], c = [mode, reset], p, s) -> (X1, y)``: laws inside the integrator.
 
     ``y = [tau, tau_i, tau_a, tau_a before the reset, tau_ext]`` at the step's start.
+
+    Parameters
+    ----------
+    model_id : str
+        An N-DOF model id.
+    dof : int
+        Number of joints.
+    dt : float
+        Output step (s).
+    substeps : int
+        Integrator steps per output step.
+    method : str
+        Integrator.
+    arm : ArmPlant, optional
+        A URDF arm replacing the two-link arm (``rigid-ndof-nonlinear``).
     """
     laws = ndof_laws(model_id, dof, arm)
     n = dof
@@ -88,6 +103,25 @@ def sampled_step(model_id: str, dof: int, dt: float, substeps: int, method: str,
     the reference if asked and holds its command and force reading (ZOH); the plant is
     advanced under the held command by ``e = [Phi, Gamma]`` (``exact``, a linear plant) or
     by Runge-Kutta substeps (``e`` unused). ``y = [tau, tau_ext]``.
+
+    Parameters
+    ----------
+    model_id : str
+        An N-DOF model id.
+    dof : int
+        Number of joints.
+    dt : float
+        Sample time (s).
+    substeps : int
+        Runge-Kutta steps per sample.
+    method : str
+        Integrator.
+    delay : int
+        Sensor delay in samples.
+    exact : bool
+        Advance the plant by the exact ZOH map ``e`` (a linear plant).
+    arm : ArmPlant, optional
+        A URDF arm replacing the two-link arm.
     """
     laws = ndof_laws(model_id, dof, arm)
     n = dof
@@ -121,7 +155,15 @@ def sampled_step(model_id: str, dof: int, dt: float, substeps: int, method: str,
 @cache
 def plant_linearisation(model_id: str, dof: int) -> ca.Function:
     """``(z, p, s) -> (A, B, c)``: ``zdot = A z + B tau + c`` of the plant with the spring
-    environment and viscous friction (no Coulomb), at ``z`` (exact for the linear model)."""
+    environment and viscous friction (no Coulomb), at ``z`` (exact for the linear model).
+
+    Parameters
+    ----------
+    model_id : str
+        An N-DOF model id.
+    dof : int
+        Number of joints.
+    """
     laws = ndof_laws(model_id, dof)
     n = dof
     z, _, p, s = _symbols(laws, 2 * n, None)
@@ -136,7 +178,23 @@ def plant_linearisation(model_id: str, dof: int) -> ca.Function:
 @cache
 def ideal_step(model_id: str, dof: int, dt: float, substeps: int, method: str,
                arm=None) -> ca.Function:
-    """The desired impedance (4.2) / (4.36) with the environment, on ``(q, qdot)``."""
+    """The desired impedance (4.2) / (4.36) with the environment, on ``(q, qdot)``.
+
+    Parameters
+    ----------
+    model_id : str
+        An N-DOF model id.
+    dof : int
+        Number of joints.
+    dt : float
+        Output step (s).
+    substeps : int
+        Integrator steps per output step.
+    method : str
+        Integrator.
+    arm : ArmPlant, optional
+        A URDF arm replacing the two-link arm.
+    """
     laws = ndof_laws(model_id, dof, arm)
     n = dof
     X, _, p, s = _symbols(laws, 2 * n, None)
@@ -148,7 +206,17 @@ def ideal_step(model_id: str, dof: int, dt: float, substeps: int, method: str,
 @cache
 def jacobians(model_id: str, dof: int, arm=None) -> ca.Function:
     """``(X = [z; w], p, s) ->`` Jacobians of the impedance and admittance closed loops, of
-    the plant alone (``u`` fixed) and of the ideal dynamics, for the substep choice."""
+    the plant alone (``u`` fixed) and of the ideal dynamics, for the substep choice.
+
+    Parameters
+    ----------
+    model_id : str
+        An N-DOF model id.
+    dof : int
+        Number of joints.
+    arm : ArmPlant, optional
+        A URDF arm replacing the two-link arm.
+    """
     laws = ndof_laws(model_id, dof, arm)
     n = dof
     X, _, p, s = _symbols(laws, 4 * n, None)
@@ -181,7 +249,15 @@ def _kernel(kind: str, args: tuple, no_compile: bool) -> Accumulator:
 
 def kernel(kind: str, *args) -> Accumulator:
     """The memoised, compiled accumulated step ``kind`` (``continuous``, ``sampled``,
-    ``ideal``) of :mod:`hybrid_opt.simulate.kernels`, built from this module's steps."""
+    ``ideal``) of :mod:`hybrid_opt.simulate.kernels`, built from this module's steps.
+
+    Parameters
+    ----------
+    kind : {"continuous", "sampled", "ideal"}
+        Which step.
+    *args
+        The step builder's arguments.
+    """
     return _kernel(kind, tuple(args), compile_disabled())
 
 

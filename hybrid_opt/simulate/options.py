@@ -22,7 +22,17 @@ class SimulationDivergedError(HybridOptError):
 
 
 def whole(value: float, step: float, what: str, step_name: str) -> int:
-    """``value / step`` as an integer, or an error naming both quantities."""
+    """``value / step`` as an integer, or an error naming both quantities.
+
+    Parameters
+    ----------
+    value : float
+        The quantity (s).
+    step : float
+        The step it must be a whole number of (s).
+    what, step_name : str
+        Their option names, for the message.
+    """
     r = value / step
     k = round(r)
     if abs(r - k) > 1e-9 * max(1.0, abs(r)):

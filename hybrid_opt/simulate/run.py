@@ -129,6 +129,13 @@ def substeps_for(o: Options, rho: float) -> int:
     The substeps are unrolled into the compiled step, so a loop too stiff for ``dt`` (more
     than :data:`MAX_SUBSTEPS`) is a one-line error instead of a kernel that takes minutes
     to build.
+
+    Parameters
+    ----------
+    o : Options
+        The run's options.
+    rho : float
+        Largest eigenvalue modulus of the run's modes (1/s).
     """
     if o.substeps is not None:
         return int(o.substeps)
@@ -298,5 +305,13 @@ def simulate_1dof(model: str, *, controller: str = "hybrid", n: float = 0.5,
 
 
 def replace_options(result: SimulationResult, **kw) -> SimulationResult:
-    """A copy of ``result`` with fields replaced (convenience for callers)."""
+    """A copy of ``result`` with fields replaced (convenience for callers).
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The result to copy.
+    **kw
+        Fields and their new values.
+    """
     return replace(result, **kw)

@@ -26,7 +26,15 @@ MAX_OUTPUT_BYTES = 2 * 1024**3
 
 def output_bytes(steps: int, nz: int) -> int:
     """Estimated bytes of a run's arrays: ``8 (24 + 6 nz)`` per step (float64 schedules,
-    states, controls and outputs; measured 275 B/step for ``rigid-1dof-pd``, nz = 2)."""
+    states, controls and outputs; measured 275 B/step for ``rigid-1dof-pd``, nz = 2).
+
+    Parameters
+    ----------
+    steps : int
+        Output steps of the run.
+    nz : int
+        Plant coordinates.
+    """
     return 8 * (24 + 6 * int(nz)) * (int(steps) + 1)
 
 
@@ -40,7 +48,15 @@ def _size(b: float) -> str:
 
 def step_grid(o: Options, laws: ModelLaws) -> dict:
     """Step counts and schedules; every inconsistency is a one-line error (a run whose
-    arrays would exceed :data:`MAX_OUTPUT_BYTES` too, before anything is allocated)."""
+    arrays would exceed :data:`MAX_OUTPUT_BYTES` too, before anything is allocated).
+
+    Parameters
+    ----------
+    o : Options
+        The run's options.
+    laws : ModelLaws
+        The model's digital laws.
+    """
     steps = whole(o.duration, o.dt, "duration", "dt")
     need = output_bytes(steps, 8 if laws is None else laws.nz)
     if need > MAX_OUTPUT_BYTES:
@@ -74,7 +90,17 @@ def step_grid(o: Options, laws: ModelLaws) -> dict:
 
 def check_divergence(t: np.ndarray, states: np.ndarray, scale: float) -> int | None:
     """Index of the first output sample with a state not finite or beyond
-    :data:`DIVERGENCE_FACTOR` ``* scale`` (None if none)."""
+    :data:`DIVERGENCE_FACTOR` ``* scale`` (None if none).
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Output times.
+    states : numpy.ndarray
+        States per output time (rows).
+    scale : float
+        The problem's length scale (m or rad).
+    """
     bad = ~np.isfinite(states) | (np.abs(states) > DIVERGENCE_FACTOR * scale)
     rows = np.nonzero(bad.any(axis=0))[0]
     return int(rows[0]) if rows.size else None
@@ -83,7 +109,15 @@ def check_divergence(t: np.ndarray, states: np.ndarray, scale: float) -> int | N
 def switch_schedule(grid: dict, steps: int):
     """``(mode, prev, switch, res_mode)`` of a run's schedule (:func:`step_grid`): the mode per
     step, the mode before it, where a switch (or a reset at n = 1) happens, and the mode
-    per output time (the last one repeated)."""
+    per output time (the last one repeated).
+
+    Parameters
+    ----------
+    grid : dict
+        The run's step grid (:func:`step_grid`).
+    steps : int
+        Number of steps.
+    """
     mode = grid["mode"]
     prev = np.concatenate([[mode[0]], mode[:-1]])
     switch = ((mode != prev) | (grid["reset"] > 0)) & (np.arange(steps) > 0)
@@ -93,7 +127,21 @@ def switch_schedule(grid: dict, steps: int):
 def divergence_time(o: Options, label: str, t: np.ndarray, div: int | None,
                     scale: float) -> float | None:
     """Time of the first divergent sample ``div`` (None if none); raises the plain-message
-    :class:`SimulationDivergedError` unless ``o.on_diverge == "truncate"``."""
+    :class:`SimulationDivergedError` unless ``o.on_diverge == "truncate"``.
+
+    Parameters
+    ----------
+    o : Options
+        The run's options (``on_diverge``).
+    label : str
+        The run's name, for the message.
+    t : numpy.ndarray
+        Output times.
+    div : int or None
+        Index of the first divergent sample (:func:`check_divergence`).
+    scale : float
+        The problem's length scale, for the message.
+    """
     if div is None:
         return None
     when = float(t[div])
