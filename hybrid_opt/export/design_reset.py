@@ -176,7 +176,15 @@ def reset_of(result) -> tuple[np.ndarray, np.ndarray, dict]:
 
 def gamma_gains(r, *, preset: str | None = None) -> list:
     """The combined Moore-Penrose gains (5.111) at the optimal ``gamma(n)`` of a gamma sweep,
-    one per ``(n, k_e)`` point, ``n``-major (feasible ``n`` only)."""
+    one per ``(n, k_e)`` point, ``n``-major (feasible ``n`` only).
+
+    Parameters
+    ----------
+    r : hybrid_opt.design.gamma.OptimalGamma
+        The gamma sweep.
+    preset : str, optional
+        The preset it was designed at.
+    """
     from hybrid_opt.design.moore_penrose import moore_penrose_gain
 
     out = []
@@ -227,7 +235,17 @@ def point_folder(result) -> str:
 
 def export_points_c(results, out_dir, *, method: str | None = None) -> list[Path]:
     """:func:`export_design_c` of each point: ``out_dir`` itself for one point, else one
-    subfolder :func:`point_folder` per point (``out_dir`` created; its parent must exist)."""
+    subfolder :func:`point_folder` per point (``out_dir`` created; its parent must exist).
+
+    Parameters
+    ----------
+    results : sequence
+        Design points (:func:`reset_of` of each).
+    out_dir : path-like
+        Folder (created; its parent must exist).
+    method : str, optional
+        Design method recorded in the metadata.
+    """
     results = list(results)
     if not results:
         raise ExportError("--export-c: no design point to export")

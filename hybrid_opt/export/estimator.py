@@ -52,7 +52,15 @@ EXE = "estimator_bench"
 
 def estimator_functions(estimator: RLSEstimator,
                         name: str = "ke_estimator") -> tuple[ca.Function, ca.Function]:
-    """The parametrised and the baked CasADi step of ``estimator`` (module doc)."""
+    """The parametrised and the baked CasADi step of ``estimator`` (module doc).
+
+    Parameters
+    ----------
+    estimator : RLSEstimator
+        The estimator whose settings are baked in.
+    name : str
+        Name of the C function.
+    """
     if not isinstance(estimator, RLSEstimator):
         raise ExportError("the C export takes an RLSEstimator")
     if not name.isidentifier():

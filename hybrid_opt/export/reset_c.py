@@ -56,7 +56,17 @@ def _vec(a, what: str) -> np.ndarray:
 
 
 def reset_functions(K_h, weights, name: str = "hybrid_reset") -> tuple[ca.Function, ca.Function]:
-    """The parametrised and the baked CasADi functions of the online reset (module doc)."""
+    """The parametrised and the baked CasADi functions of the online reset (module doc).
+
+    Parameters
+    ----------
+    K_h : array_like
+        The homogeneous gain (on ``X_i(t_k)``).
+    weights : array_like
+        The force weights ``w``.
+    name : str
+        Name of the C function.
+    """
     kh, w = _vec(K_h, "K_h"), _vec(weights, "weights")
     if not name.isidentifier():
         raise ExportError(f"name must be a C identifier, got {name!r}")
@@ -72,7 +82,15 @@ def reset_functions(K_h, weights, name: str = "hybrid_reset") -> tuple[ca.Functi
 
 
 def c_array(name: str, v) -> str:
-    """A ``static const casadi_real name[N] = {...};`` line (17 digits; NaN, +-inf)."""
+    """A ``static const casadi_real name[N] = {...};`` line (17 digits; NaN, +-inf).
+
+    Parameters
+    ----------
+    name : str
+        C identifier.
+    v : array_like
+        The values.
+    """
     def c(x: float) -> str:
         if np.isnan(x):
             return "NAN"
@@ -130,7 +148,15 @@ HARNESS_PIECES = {"@CLOCK@\n": _C_CLOCK, "@REALTIME@": _C_REALTIME, "@OVERHEAD@"
 
 
 def fill_harness(template: str, name: str) -> str:
-    """A harness template with :data:`HARNESS_PIECES` and ``@NAME@`` filled in."""
+    """A harness template with :data:`HARNESS_PIECES` and ``@NAME@`` filled in.
+
+    Parameters
+    ----------
+    template : str
+        The harness source with its placeholders.
+    name : str
+        The generated function's name.
+    """
     for key, text in HARNESS_PIECES.items():
         template = template.replace(key, text)
     return template.replace("@NAME@", name)
@@ -185,7 +211,17 @@ int main(int argc, char** argv) {
 """
 
 def harness_makefile(name: str, exe: str, what: str) -> str:
-    """The ``Makefile`` of a timing harness: ``exe`` from ``main.c`` and ``<name>.c``."""
+    """The ``Makefile`` of a timing harness: ``exe`` from ``main.c`` and ``<name>.c``.
+
+    Parameters
+    ----------
+    name : str
+        The generated file's stem.
+    exe : str
+        Executable name.
+    what : str
+        What it times, for the comment line.
+    """
     return (f"# hybrid-opt: build the timing harness of {what}\nCC ?= cc\nCFLAGS ?= -O2\n"
             f"{exe}: main.c {name}.c {name}.h {name}_params.h\n"
             f"\t$(CC) $(CFLAGS) -o $@ main.c {name}.c -lm\nclean:\n\trm -f {exe}\n")
@@ -254,6 +290,17 @@ def write_export_folder(out_dir, name: str, functions, files: dict[str, str]) ->
     when complete (one rename of the folder when ``out_dir`` is new), so an error leaves
     nothing half-written.  Returns the files written.
 
+    Parameters
+    ----------
+    out_dir : path-like
+        Destination folder.
+    name : str
+        Stem of the generated ``.c``/``.h``.
+    functions : sequence of casadi.Function
+        The functions to generate.
+    files : dict
+        File name -> text of the other files (harness, Makefile, JSON).
+
     Raises
     ------
     ExportError
@@ -292,6 +339,17 @@ def build_harness(folder, *, cc: str | None = None, flags: tuple[str, ...] = ("-
     """Compile ``main.c`` + the generated C in ``folder`` into ``exe`` (its one ``*.json``
     names the generated file).
 
+    Parameters
+    ----------
+    folder : path-like
+        An export folder.
+    cc : str, optional
+        C compiler (default :func:`hybrid_opt.runtime.codegen.find_compiler`).
+    flags : tuple of str
+        Compiler flags.
+    exe : str
+        Executable name.
+
     Raises
     ------
     ExportError
@@ -312,7 +370,15 @@ def build_harness(folder, *, cc: str | None = None, flags: tuple[str, ...] = ("-
 
 
 def run_harness(exe, calls: int = 100_000) -> dict:
-    """Run the harness; its JSON line (times in ns, results of the test input)."""
+    """Run the harness; its JSON line (times in ns, results of the test input).
+
+    Parameters
+    ----------
+    exe : path-like
+        The built harness.
+    calls : int
+        Timed calls.
+    """
     proc = subprocess.run([str(exe), str(int(calls))], capture_output=True, text=True,
                           timeout=300, check=False)
     if proc.returncode != 0:

@@ -65,7 +65,19 @@ def _table(s: GainSchedule):
 
 def scheduled_functions(s: GainSchedule, estimator: RLSEstimator | None = None, *,
                         dwell: int | None = None, name: str = "scheduled_reset") -> ca.Function:
-    """The per-sample step of the module doc as a CasADi function (table baked in)."""
+    """The per-sample step of the module doc as a CasADi function (table baked in).
+
+    Parameters
+    ----------
+    s : GainSchedule
+        The schedule (its table baked in).
+    estimator : RLSEstimator, optional
+        The online ``k_e`` estimator folded into the step.
+    dwell : int, optional
+        Periods a cell change must wait (default the schedule's dwell, at least 1).
+    name : str
+        Name of the C function.
+    """
     if not name.isidentifier():
         raise ExportError(f"name must be a C identifier, got {name!r}")
     est = RLSEstimator() if estimator is None else estimator
@@ -100,7 +112,15 @@ def scheduled_functions(s: GainSchedule, estimator: RLSEstimator | None = None, 
 
 def sample_inputs(sig: np.ndarray, ni: int) -> np.ndarray:
     """A deterministic impedance-state test input per sample (position and velocity, then
-    their scaled copies)."""
+    their scaled copies).
+
+    Parameters
+    ----------
+    sig : numpy.ndarray
+        The ``(samples, 3)`` test signal ``[x, xdot, F]``.
+    ni : int
+        Impedance states per sample.
+    """
     base = np.column_stack([sig[:, 0], sig[:, 1]])
     return np.tile(base, (1, -(-ni // 2)))[:, :ni] * (1 + np.arange(ni) / 10)
 
@@ -109,7 +129,21 @@ def reference_outputs(s: GainSchedule, sig: np.ndarray, period: int, *,
                       estimator: RLSEstimator | None = None,
                       dwell: int | None = None) -> np.ndarray:
     """The numpy reference of every call over ``sig`` (``latch`` every ``period`` samples):
-    :meth:`RLSEstimator.update` and :class:`GainSelector` (rows :data:`OUTPUTS`)."""
+    :meth:`RLSEstimator.update` and :class:`GainSelector` (rows :data:`OUTPUTS`).
+
+    Parameters
+    ----------
+    s : GainSchedule
+        The schedule.
+    sig : numpy.ndarray
+        The ``(samples, 3)`` test signal.
+    period : int
+        Samples per switching period (a latch each).
+    estimator : RLSEstimator, optional
+        The online estimator.
+    dwell : int, optional
+        Dwell periods of the selector.
+    """
     est = RLSEstimator() if estimator is None else estimator
     est.reset()
     sel = GainSelector(s, dwell)
