@@ -47,8 +47,6 @@ PARAMETERS_TODO: dict[str, int] = {
     "hybrid_opt.simulate.options": 1,
     "hybrid_opt.simulate.output": 1,
     "hybrid_opt.simulate.run": 1,
-    "symbolic.models.flexible_ndof": 3,
-    "symbolic.models.ndof": 8,
     "symbolic.numeric": 5,
 }
 

@@ -236,16 +236,40 @@ def flexible_ndof_params(dof: int, *, gravity: bool = False) -> list[Param]:
 
     Cheap at any ``dof``: the laws (symbolic inverses) are not built; the matrix route
     (:mod:`hybrid_opt.models.ndof.flexible`) resolves these.
+
+    Parameters
+    ----------
+    dof : int
+        Number of joints.
+    gravity : bool
+        The parameters of ``flexible-ndof-nonlinear`` (with gravity).
     """
     names = list(MATRIX_DOC) if gravity else [k for k in MATRIX_DOC if k != "G"]
     return _params(names, dof)[0]
 
 
 def flexible_ndof_linear(dof: int = 2, admittance: str = "pd") -> ModelSpec:
-    """Linear N-DOF flexible joints: passive impedance (5.5), admittance (5.60) or (5.24)."""
+    """Linear N-DOF flexible joints: passive impedance (5.5), admittance (5.60) or (5.24).
+
+    Parameters
+    ----------
+    dof : int
+        Number of joints.
+    admittance : {"pd", "p"}
+        The admittance's motor law: damping on the motor velocity error (5.60, ``"pd"``) or
+        on the motor velocity (5.24, ``"p"``).
+    """
     return _spec("flexible-ndof-linear", dof, admittance, gravity=False)
 
 
 def flexible_ndof_nonlinear(dof: int = 2, admittance: str = "pd") -> ModelSpec:
-    """N-DOF flexible joints with gravity (6.7), (6.11), linearised at a configuration."""
+    """N-DOF flexible joints with gravity (6.7), (6.11), linearised at a configuration.
+
+    Parameters
+    ----------
+    dof : int
+        Number of joints.
+    admittance : {"pd", "p"}
+        The admittance's motor law, as for :func:`flexible_ndof_linear`.
+    """
     return _spec("flexible-ndof-nonlinear", dof, admittance, gravity=True)

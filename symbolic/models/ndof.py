@@ -27,6 +27,11 @@ def geometric_mean(a, b):
 
     For multiples of I it is sqrt(a b) I: the 1-DOF rule K_d = 1.4 sqrt(K_p m) of
     (2.33) generalises to K_d = 1.4 (M # K_p), symmetric positive definite.
+
+    Parameters
+    ----------
+    a, b : numpy.ndarray
+        Symmetric positive definite matrices of one size.
     """
     import numpy as np
 
@@ -55,7 +60,17 @@ MATRIX_DOC = {
 
 
 def sym_matrix(name: str, n: int, *, symmetric: bool = True) -> sp.Matrix:
-    """An N x N matrix of real entry symbols ``name_ij`` (``name_ij = name_ji`` if symmetric)."""
+    """An N x N matrix of real entry symbols ``name_ij`` (``name_ij = name_ji`` if symmetric).
+
+    Parameters
+    ----------
+    name : str
+        Stem of the entry symbols.
+    n : int
+        Size.
+    symmetric : bool
+        One symbol per pair ``ij``/``ji``.
+    """
 
     def entry(i: int, j: int) -> sp.Symbol:
         a, b = (min(i, j), max(i, j)) if symmetric else (i, j)
@@ -65,7 +80,15 @@ def sym_matrix(name: str, n: int, *, symmetric: bool = True) -> sp.Matrix:
 
 
 def vec(name: str, n: int) -> sp.Matrix:
-    """The column of real symbols ``name_1 .. name_n``."""
+    """The column of real symbols ``name_1 .. name_n``.
+
+    Parameters
+    ----------
+    name : str
+        Stem of the symbols.
+    n : int
+        Length.
+    """
     return sp.Matrix([sp.Symbol(f"{name}_{i + 1}", real=True) for i in range(n)])
 
 
@@ -81,6 +104,17 @@ def matrix_params(names: list[str], n: int, table: dict, derived: dict
 
     ``table[name] = (unit, rule, description, default)``; ``derived[name]`` computes a
     default from the other values. Returns the :class:`Param` list and the matrices.
+
+    Parameters
+    ----------
+    names : list of str
+        Parameter names.
+    n : int
+        Matrix size.
+    table : dict
+        Name -> ``(unit, rule, description, default)``.
+    derived : dict
+        Name -> the rule computing its default from the other values.
     """
     mats, params = {}, []
     for name in names:
@@ -107,6 +141,13 @@ def ndof_params(model_id: str, dof: int) -> list[Param]:
 
     Cheap at any ``dof`` (the matrix route of :mod:`hybrid_opt.models.ndof.route` resolves them);
     the laws of :func:`rigid_ndof_linear` need symbolic inverses and are not built.
+
+    Parameters
+    ----------
+    model_id : str
+        ``rigid-ndof-linear`` or ``rigid-ndof-nonlinear``.
+    dof : int
+        Number of joints.
     """
     return _params(PARAM_NAMES[model_id], dof)[0]
 
@@ -129,7 +170,15 @@ def _states(n: int, plant: list[Coord], ref: list[Coord], origin: sp.Matrix,
 
 
 def inverse_of(m: sp.Matrix, name: str) -> sp.Matrix:
-    """``m^-1`` by SymPy (the default of the builders' ``inverse``)."""
+    """``m^-1`` by SymPy (the default of the builders' ``inverse``).
+
+    Parameters
+    ----------
+    m : sympy.Matrix
+        Square matrix.
+    name : str
+        Its name (unused here; a replacement uses it to name its symbols).
+    """
     return m.inv()
 
 
@@ -139,6 +188,13 @@ def rigid_ndof_linear(dof: int = 2, inverse=inverse_of) -> ModelSpec:
     ``inverse(matrix, name)`` gives ``M_theta^-1``: by default SymPy's inverse; the
     simulator passes a matrix of new symbols that it binds to a numeric inverse (no
     symbolic inverse of N x N symbols, which is slow beyond N = 4).
+
+    Parameters
+    ----------
+    dof : int
+        Number of joints.
+    inverse : callable
+        ``inverse(matrix, name) -> matrix``.
     """
     n = dof
     params, P = _params(PARAM_NAMES["rigid-ndof-linear"], n)
@@ -182,7 +238,15 @@ def rigid_ndof_linear(dof: int = 2, inverse=inverse_of) -> ModelSpec:
 
 def rigid_ndof_nonlinear(dof: int = 2, inverse=inverse_of) -> ModelSpec:
     """Nonlinear N-DOF rigid joints with computed-torque laws (4.35)-(4.66); ``inverse`` as
-    for :func:`rigid_ndof_linear`."""
+    for :func:`rigid_ndof_linear`.
+
+    Parameters
+    ----------
+    dof : int
+        Number of joints.
+    inverse : callable
+        ``inverse(matrix, name) -> matrix``, as for :func:`rigid_ndof_linear`.
+    """
     n = dof
     params, P = _params(PARAM_NAMES["rigid-ndof-nonlinear"], n)
     plant, ref = _coords("q", n), _coords("q", n, "_d")
