@@ -36,7 +36,6 @@ PARAMETERS_TODO: dict[str, int] = {
     "hybrid_opt.adaptive.schedule": 1,
     "hybrid_opt.cli.design.gamma": 1,
     "hybrid_opt.cli.robot": 2,
-    "hybrid_opt.design.robust.minimax": 1,
     "hybrid_opt.models.inputs": 1,
     "hybrid_opt.models.robots": 5,
     "hybrid_opt.report.adaptive": 1,

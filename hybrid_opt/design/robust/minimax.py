@@ -136,10 +136,39 @@ def robust_minimax(model="rigid-1dof-pd", *, delta: float = 0.05, n=0.5,
     """Fixed ``K`` (and ``n``, ``delta``) minimising the worst tracking objective over
     ``k_e in [k_lo, k_hi]`` (epigraph form, module doc), verified on a 10x finer grid.
 
-    Parameters are those of :func:`robust_range`; ``ke_range = (k_lo, k_hi)`` is the
-    stiffness interval (grid uniform in ``log(1 + k_e)``).  The baseline is the thesis's
-    Moore-Penrose gain (3.58) at the (first) ``n``, recomputed at every ``k_e``, and the best
-    of those gains used fixed.
+    The baseline is the thesis's Moore-Penrose gain (3.58) at the (first) ``n``, recomputed
+    at every ``k_e``, and the best of those gains used fixed.
+
+    Parameters
+    ----------
+    model : str or hybrid_opt.models.loop.Loop
+        ``rigid-1dof-pd`` or ``flexible-1dof-pd``.
+    delta : float
+        Period in s (the start value if ``delta_bounds`` is given).
+    n : float or sequence
+        Admittance fraction(s) > 0; several values are a sweep of starts (one NLP each,
+        run by ``executor``), the best verified design is returned.
+    ke_range : (float, float)
+        The stiffness interval ``(k_lo, k_hi)`` (N/m), its grid uniform in
+        ``log(1 + k_e)``.
+    preset : str, optional
+        Parameter preset.
+    n_bounds, delta_bounds : (float, float), optional
+        Make ``n`` / ``delta`` decision variables within these bounds.
+    points : int
+        Design-grid size; the verification grid is 10x finer.
+    margin : float
+        ``rho <= 1 - margin`` on the design grid.
+    desired : {None, "rigid", "passive"}
+        Target of the tracking objective (default: the model's).
+    periods : int
+        Periods of the tracking objective.
+    ipopt : dict, optional
+        IPOPT options.
+    executor, scheduler, workers
+        :func:`hybrid_opt.runtime.executor.run_map` (default: process pool).
+    **params
+        Model parameter overrides.
 
     Raises
     ------
