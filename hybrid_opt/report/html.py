@@ -93,9 +93,9 @@ def _omitted(data: dict) -> str:
              "boundaries": "stability boundaries", "design": "Moore-Penrose design tables",
              "studies": "design studies", "digital": "the controller as it runs"}
     left = [names.get(k, k) for k in data.get("omitted", ())]
-    return ("Sections not built in this run (a --figure run builds the figures, the ledger "
-            "and the mode checks; run without --figure for the whole report): "
-            + ", ".join(left) + ".") if left else ""
+    return ("Sections not built in this run (reproduce --figure builds the figures, the "
+            "ledger and the mode checks; --sections names more, and a run without --figure "
+            "builds them all): " + ", ".join(left) + ".") if left else ""
 
 
 def _figure_status(f: dict) -> str:
