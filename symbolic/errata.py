@@ -38,6 +38,10 @@ NAMES = ["m", "M", "M_theta", "M_d", "D_theta", "K_theta", "K_p", "K_d", "k_e", 
 
 @dataclass(frozen=True)
 class LedgerRow:
+    """One entry of the errata ledger: a printed matrix entry against the derivation,
+    with the verdict (``agrees``, ``thesis-typo``, ``ocr-artefact``, ``unexplained``) and
+    the reason.
+    """
     model: str
     equation: str
     entry: str
@@ -47,6 +51,7 @@ class LedgerRow:
     reason: str
 
     def as_dict(self) -> dict:
+        """The row as a plain dict (the ``check --json`` entry)."""
         return asdict(self)
 
 
@@ -134,7 +139,17 @@ def _derived_at(model_id: str, n: int, seed: int):
 
 
 def eval_block(expr: sp.Expr, mats: dict[str, sp.Matrix], n: int) -> sp.Matrix:
-    """Evaluate a printed block formula (noncommuting symbols) on explicit matrices."""
+    """Evaluate a printed block formula (noncommuting symbols) on explicit matrices.
+
+    Parameters
+    ----------
+    expr : sympy.Expr
+        The printed formula, in noncommuting matrix symbols (``I`` the identity).
+    mats : dict
+        Symbol name -> explicit ``n x n`` matrix.
+    n : int
+        Matrix size.
+    """
     if expr.is_Number:
         return sp.eye(n) * expr
     if expr.is_Symbol:
@@ -213,6 +228,7 @@ def ledger(models: tuple[str, ...] | None = None) -> tuple[LedgerRow, ...]:
 
 
 def counts(rows) -> dict[str, int]:
+    """Number of ledger rows per verdict."""
     out: dict[str, int] = {}
     for r in rows:
         out[r.verdict] = out.get(r.verdict, 0) + 1

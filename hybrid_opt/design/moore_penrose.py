@@ -142,6 +142,15 @@ def to_switch_gain(K_h, A_i, *, delta: float, n: float) -> np.ndarray:
     """``K_h expm(-A_i (1 - n) delta)`` (3.94): ``K_h`` of ``X_i(t_k)`` as the gain on
     ``X_i(t_k + (1 - n) delta)``, for given matrices (``K_h`` ``m x nx``, ``A_i`` ``nx x nx``).
 
+    Parameters
+    ----------
+    K_h : array_like
+        ``m x nx`` gain on ``X_i(t_k)``.
+    A_i : array_like
+        ``nx x nx`` impedance matrix of the design point.
+    delta, n : float
+        Period (s) and admittance fraction: the impedance phase lasts ``(1 - n) delta``.
+
     Returns
     -------
     numpy.ndarray
@@ -189,6 +198,13 @@ def switch_gain(model, K_h, *, delta: float, n: float, k_e: float, preset: str |
 def combined_weight(n: float, gamma=None) -> float:
     """The weight ``gamma`` of the passive gain in ``K_h = gamma K_h1 + (1 - gamma) K_h2``
     (5.111): ``gamma`` itself (checked to lie in [0, 1]) or the default ``(1 - n)^2`` (6.21).
+
+    Parameters
+    ----------
+    n : float
+        Admittance fraction (for the default).
+    gamma : float, optional
+        The weight; default ``(1 - n)^2``.
     """
     g = (1.0 - float(n)) ** 2 if gamma is None else gamma
     try:
@@ -255,7 +271,19 @@ def gain_at_point(m: dict, desired: str, ctx, n: float, k_e: float,
             delta: float) -> tuple[np.ndarray, bool]:
     """``(K_h, limit)`` for a non-combined desired behaviour at one point (3.58), (5.96),
     (5.109), with the ``n = 0`` limit rule; ``m`` holds ``A_dis, B_dis, A_d, W`` of
-    :func:`hybrid_opt.design.context.point_matrices` and ``ctx`` is the resolved loop."""
+    :func:`hybrid_opt.design.context.point_matrices` and ``ctx`` is the resolved loop.
+
+    Parameters
+    ----------
+    m : dict
+        ``A_dis``, ``B_dis``, ``A_d``, ``W`` at the point.
+    desired : {"passive", "rigid"}
+        Desired behaviour (its ``W`` and ``A_d`` are in ``m``).
+    ctx : hybrid_opt.models.loop.Loop
+        The resolved loop (for the Taylor coefficients at ``n = 0``).
+    n, k_e, delta : float
+        The design point.
+    """
     W = m["W"]
     B = W @ m["B_dis"]
     D = W @ m["A_d"] - W @ m["A_dis"]

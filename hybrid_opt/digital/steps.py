@@ -36,11 +36,22 @@ N_ENV = 8  # entries of s before K_h
 
 
 def n_sim(laws: ModelLaws) -> int:
+    """Length of the simulation-parameter vector ``s`` of ``laws`` (module doc): the
+    :data:`N_ENV` environment entries and one ``K_h`` entry per impedance state.
+    """
     return N_ENV + laws.ni
 
 
 def env_force(x: ca.SX, s: ca.SX) -> tuple[ca.SX, ca.SX]:
-    """(F_ext, local stiffness) at link position ``x``: spring (2.35) or unilateral surface."""
+    """(F_ext, local stiffness) at link position ``x``: spring (2.35) or unilateral surface.
+
+    Parameters
+    ----------
+    x : casadi.SX
+        Link position.
+    s : casadi.SX
+        Simulation vector (module doc: stiffness, rest, unilateral flag, side, ...).
+    """
     k_e, rest, uni, side = s[0], s[1], s[2], s[3]
     pen = side * (x - rest)
     spring = -k_e * (x - rest)
@@ -72,6 +83,19 @@ def delayed(now: ca.SX, buf: ca.SX, update: ca.SX, nm: int,
 
     ``buf`` holds the last ``delay`` measurement vectors of length ``nm``, oldest first;
     it shifts only at a controller update.
+
+    Parameters
+    ----------
+    now : casadi.SX
+        This sample's measurement (length ``nm``).
+    buf : casadi.SX
+        The buffer (``delay * nm``).
+    update : casadi.SX
+        1 at a controller update, else 0.
+    nm : int
+        Length of one measurement.
+    delay : int
+        Delay in samples (0: ``now`` is used, the buffer is empty).
     """
     if not delay:
         return now, buf
@@ -81,7 +105,17 @@ def delayed(now: ca.SX, buf: ca.SX, update: ca.SX, nm: int,
 def zoh_apply(e: ca.SX, z: ca.SX, u: ca.SX) -> ca.SX:
     """``Phi z + Gamma [u; 1]``: the exact step of a linear plant under the held ``u``, with
     ``e = [Phi, Gamma]`` column-major
-    (:func:`hybrid_opt.digital.discretise.zoh_discretisation`)."""
+    (:func:`hybrid_opt.digital.discretise.zoh_discretisation`).
+
+    Parameters
+    ----------
+    e : casadi.SX
+        ``[Phi, Gamma]`` column-major.
+    z : casadi.SX
+        Plant state.
+    u : casadi.SX
+        The held input.
+    """
     nz, nu = z.numel(), u.numel()
     phi = ca.reshape(e[:nz * nz], nz, nz)
     gam = ca.reshape(e[nz * nz:], nz, nu + 1)
@@ -95,6 +129,24 @@ def _link(laws: ModelLaws, z: ca.SX) -> tuple[ca.SX, ca.SX]:
 
 @cache
 def continuous_step(model_id: str, dt: float, substeps: int, method: str) -> ca.Function:
+    """One output step of the continuous-time loop (module doc), memoised.
+
+    Parameters
+    ----------
+    model_id : str
+        Model with digital laws (:func:`hybrid_opt.digital.laws.model_laws`).
+    dt : float
+        Output step (s).
+    substeps : int
+        Integrator steps per output step.
+    method : str
+        Integrator (:func:`hybrid_opt.digital.integrators.integrate`).
+
+    Returns
+    -------
+    casadi.Function
+        ``(X, c, p, s) -> (X1, y)``, ``y = [u, u_i, u_a, u_a before the reset, F_ext]``.
+    """
     laws = model_laws(model_id)
     nz, nw = laws.nz, laws.nw
     X = ca.SX.sym("X", nz + nw)
@@ -133,7 +185,23 @@ def n_sampled_e(laws: ModelLaws) -> int:
 def sampled_step(model_id: str, dt: float, substeps: int, method: str, delay: int,
                  exact: bool) -> ca.Function:
     """One output step of the digital loop (module doc); ``dt``, ``substeps`` and
-    ``method`` only matter for a Runge-Kutta plant (``exact=False``)."""
+    ``method`` only matter for a Runge-Kutta plant (``exact=False``).
+
+    Parameters
+    ----------
+    model_id : str
+        Model with digital laws.
+    dt : float
+        Sample time (s).
+    substeps : int
+        Runge-Kutta steps per sample.
+    method : str
+        Integrator.
+    delay : int
+        Sensor delay in samples.
+    exact : bool
+        Advance the plant by the exact ZOH map from ``e`` (a linear plant).
+    """
     laws = model_laws(model_id)
     nz, nw = laws.nz, laws.nw
     nm = nz + 1
@@ -174,6 +242,25 @@ def sampled_step(model_id: str, dt: float, substeps: int, method: str, delay: in
 
 @cache
 def ideal_step(model_id: str, dt: float, substeps: int, method: str) -> ca.Function:
+    """One output step of the desired impedance (2.2), (5.4), (6.12) on the link states.
+
+    Parameters
+    ----------
+    model_id : str
+        Model with digital laws.
+    dt : float
+        Output step (s).
+    substeps : int
+        Integrator steps per output step.
+    method : str
+        Integrator (:func:`hybrid_opt.digital.integrators.integrate`).
+
+    Returns
+    -------
+    casadi.Function
+        ``(X, p, s) -> (X1, y)`` with ``X`` the link position and velocity, ``y`` the contact
+        force at the step's start.
+    """
     laws = model_laws(model_id)
     X = ca.SX.sym("X", 2)
     p = ca.SX.sym("p", len(laws.param_names))
@@ -202,7 +289,15 @@ def ideal_jacobian(model_id: str) -> ca.Function:
 @cache
 def rest_newton(model_id: str, iterations: int = 30) -> ca.Function:
     """The positions after the link at rest with ``F_ext = u = 0``, ``(x_init, p) -> zs``:
-    ``iterations`` Newton steps ``zs - acc / (d acc / d zs)`` from ``zs = x_init``."""
+    ``iterations`` Newton steps ``zs - acc / (d acc / d zs)`` from ``zs = x_init``.
+
+    Parameters
+    ----------
+    model_id : str
+        Model with digital laws.
+    iterations : int
+        Newton steps.
+    """
     laws = model_laws(model_id)
     half = laws.nz // 2
     zs = ca.SX.sym("zs", half - 1)

@@ -113,10 +113,12 @@ class LwrSetting:
 
     @property
     def k_e(self) -> float:
+        """Joint stiffness of the setting's environment (Nm/rad; 0 in free space)."""
         return {"free": 0.0, "soft": K_SOFT, "hard": K_HARD}[self.env]
 
     @property
     def title(self) -> str:
+        """The thesis's figure title for this setting."""
         what = _PASSIVE if self.desired == "passive" else _COMBINED
         if self.env == "free":
             tail = "" if self.gravity else (" ignoring gravity" if self.desired == "passive"
@@ -429,6 +431,14 @@ CAPTIONS = {k: f"Figure {k}: {s.title}. Thesis: {s.thesis}" for k, s in SETTINGS
 
 
 def make_all(out_dir, *, fast: bool = False) -> dict[str, dict]:
-    """All figures as ``fig_<number>.png`` in ``out_dir``."""
+    """All figures as ``fig_<number>.png`` in ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Folder of the PNGs.
+    fast : bool
+        The figures' fast mode.
+    """
     out = Path(out_dir)
     return {k: f(out / f"fig_{k.replace('.', '_')}.png", fast=fast) for k, f in FIGURES.items()}

@@ -87,6 +87,7 @@ class FigureSetting:
 
     @property
     def contact(self) -> str:
+        """The thesis's name of the contact (soft for ``k_e <= 100`` N/m, else stiff)."""
         return _SOFT if self.k_e <= 100 else _STIFF
 
 
@@ -250,8 +251,11 @@ def _figure(number: str, out_path, *, fast: bool = False, overrides: dict | None
 
     fig, axes = subplots(1, 2 if diverged else 1, figsize=(12, 4.6) if diverged
                              else (7, 4.6), squeeze=False)
+    # with overrides the runs are not the thesis's setting: the panel names what changed
+    setting = ("thesis setting" if not overrides else "thesis setting but " + ", ".join(
+        f"{k} = {v:.3g}" for k, v in overrides.items()))
     _draw(axes[0, 0], [(label, r, styles[label]) for label, r in main.items()],
-          "(a) thesis setting (2 ms delay)" if diverged else "thesis setting", ylabel)
+          f"(a) {setting} ({DELAY * 1e3:g} ms delay)" if diverged else setting, ylabel)
     if diverged:
         curves = [(label, r, styles[label]) for label, r in nodelay.items()]
         curves += [(f"{label}, continuous, no noise", r, styles[label] | {"linestyle": "-."})
@@ -323,13 +327,33 @@ CAPTIONS = {
 
 def redraw(number: str, out_path, *, fast: bool = False, overrides: dict) -> dict:
     """Figure ``number`` of :data:`SETTINGS` drawn with parameter ``overrides`` (e.g. the
-    largest ``K_p`` the digital loop survives); returns what the figure functions return."""
+    largest ``K_p`` the digital loop survives); returns what the figure functions return.
+
+    Parameters
+    ----------
+    number : str
+        A figure of :data:`SETTINGS`.
+    out_path : str or Path
+        PNG to write.
+    fast : bool
+        Shorter runs.
+    overrides : dict
+        Parameter values replacing the setting's (``{"K_p": 3e5}``).
+    """
     if number not in SETTINGS:
         raise KeyError(number)
     return _figure(number, out_path, fast=fast, overrides=overrides)
 
 
 def make_all(out_dir, *, fast: bool = False) -> dict[str, dict]:
-    """All figures as ``fig_<number>.png`` in ``out_dir``."""
+    """All figures as ``fig_<number>.png`` in ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Folder of the PNGs.
+    fast : bool
+        The figures' fast mode.
+    """
     out = Path(out_dir)
     return {k: f(out / f"fig_{k.replace('.', '_')}.png", fast=fast) for k, f in FIGURES.items()}
