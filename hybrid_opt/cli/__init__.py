@@ -20,11 +20,20 @@ import importlib
 import sys
 from collections.abc import Sequence
 
-from hybrid_opt.cli._args import Parser, SpecError, UsageError, parse_range, parse_set, parse_spec
+from hybrid_opt.cli._parser import Parser, SpecError, UsageError
 from symbolic.errors import HybridOptError
 
 __all__ = ["build_parser", "main", "UsageError", "SpecError", "parse_set", "parse_spec",
            "parse_range"]
+
+
+def __getattr__(name: str):
+    """The SPEC parsers, re-exported on first use (they need numpy)."""
+    if name in ("parse_set", "parse_spec", "parse_range"):
+        from hybrid_opt.cli import _args
+
+        return getattr(_args, name)
+    raise AttributeError(f"module 'hybrid_opt.cli' has no attribute {name!r}")
 
 #: command -> (the module that registers its parser, its line in ``hybrid-opt --help``)
 COMMAND_TABLE = {
