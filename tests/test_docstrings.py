@@ -17,6 +17,7 @@ a gap, on a listed module with more gaps than listed, and on a listed module wit
 from __future__ import annotations
 
 import ast
+import functools
 import re
 from pathlib import Path
 
@@ -131,15 +132,18 @@ def _modules() -> dict[str, Path]:
 MODULES = _modules()
 
 
+@functools.cache
 def _all_gaps() -> dict[str, list[tuple[str, str]]]:
     return {m: g for m, f in MODULES.items() if (g := gaps(f.read_text(), m))}
 
 
+@pytest.mark.slow  # parses every module once (about 1-3 s), shared with the next test
 def test_public_names_have_docstrings() -> None:
     missing = [q for g in _all_gaps().values() for q, why in g if why == "no docstring"]
     assert not missing, "no docstring: " + ", ".join(missing)
 
 
+@pytest.mark.slow
 def test_multi_parameter_functions_document_their_parameters() -> None:
     found = {m: [(q, why) for q, why in g if why != "no docstring"]
              for m, g in _all_gaps().items()}

@@ -320,6 +320,7 @@ def _probe_registry(seen: list):
                            kinds={"2.5": "simulation"})
 
 
+@pytest.mark.slow
 def test_quiet_draws_no_bar_on_a_terminal(tmp_path, monkeypatch, capsys):
     """``reproduce --quiet`` with stderr a terminal: no bar at all, neither the run's nor
     one inside a figure or study (issue 21); without it, one bar, never a nested one."""
@@ -327,17 +328,20 @@ def test_quiet_draws_no_bar_on_a_terminal(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(report, "registries", lambda: _probe_registry(seen))
     term = _Terminal()
     monkeypatch.setattr(sys, "stderr", term)
+    # the cached ledger only (the mode checks' derivation is not what this test is about)
     assert main(["reproduce", "--quiet", "--fast", "--out", str(tmp_path / "q"),
-                 "--figure", "2.5"]) == 0
+                 "--figure", "2.5", "--sections", "ledger"]) == 0
     assert term.getvalue() == "" and seen == [False]
     term = _Terminal()
     monkeypatch.setattr(sys, "stderr", term)
-    assert main(["reproduce", "--fast", "--out", str(tmp_path / "b"), "--figure", "2.5"]) == 0
+    assert main(["reproduce", "--fast", "--out", str(tmp_path / "b"), "--figure", "2.5",
+                 "--sections", "ledger"]) == 0
     assert "reproduce" in term.getvalue() and "inner" not in term.getvalue()
     assert seen == [False, False]
     assert "probe." in (tmp_path / "b" / "report.md").read_text()
 
 
+@pytest.mark.slow
 def test_figure_run_builds_only_what_the_figure_needs(tmp_path, monkeypatch):
     """``--figure``: the figure, the ledger and the mode checks; no boundary table, design
     table, design study or digital section is computed, and the report says so."""
