@@ -179,7 +179,9 @@ def design_subsection(fast: bool) -> dict:
     if not fast:
         text += (" Robust: the widest [0, k_max] (N/m, cap "
                  f"{ROBUST_CASE['ke_cap']:g}) of one gain, rho = the largest rho(Phi) on [0, "
-                 "k_max of the digital design], tracking at k_e = 0."
+                 "k_max of the digital design], tracking at k_e = 0; the continuous gain in "
+                 "the switch form it is applied in (3.94), both columns on Phi (its range on "
+                 "A_dis in the same form is the point's k_max_continuous_switch_loop)."
                  f" gamma(n): {GAMMA_CASE['model']} preset {GAMMA_CASE['preset']}, delta "
                  f"{GAMMA_CASE['delta']:g} s, n {GAMMA_CASE['n']:g}, rho the largest over k_e "
                  "= 0, 100, 1000 N/m, J the design's objective on Phi (tracking + gain penalty), "
