@@ -86,10 +86,12 @@ class ArmPieces:
 
     @property
     def nz(self) -> int:
+        """Number of plant signals ``z`` (positions then velocities): rows of ``A``."""
         return self.A.shape[0]
 
     @property
     def nw(self) -> int:
+        """Number of reference signals ``w`` (``2 dof``): rows of ``A_r``."""
         return self.A_r.shape[0]
 
     def plant(self, s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -97,6 +99,9 @@ class ArmPieces:
         return self.A + float(s) * (self.B_f @ self.F_z), self.B_u
 
     def reset(self, s: float) -> np.ndarray:
+        """``R_0 + s R_1`` (``nw x nz``): the reset ``w = R z`` at the stiffness ``k_e = s E``,
+        the solution of the continuity conditions (4.21)-(4.22), (4.61)-(4.64),
+        (5.49)-(5.50), (5.77) (module doc)."""
         return self.R_0 + float(s) * self.R_1
 
 
@@ -209,7 +214,25 @@ def declare_rigid_linearised(values: dict, n: int, draw: int | None = None) -> M
     ``tau = G_hat q + M_hat qddot_d - tau_ext + M_hat M_d^-1 (-K_p (q - q_d) - K_d (qdot -
     qdot_d))``; reset of tau and its rate on the controller's model ``M_hat qddot + G_hat q
     = tau + tau_ext`` (the terms of ``dM/dq``, ``C`` and the constant ``g(q*)`` vanish at
-    the equilibrium)."""
+    the equilibrium).
+
+    Parameters
+    ----------
+    values : dict
+        Resolved parameters (:func:`arm_values`): ``M``, ``G``, ``M_hat``, ``G_hat``,
+        ``M_theta``, ``D_theta``, ``K_theta``, ``K_p``, ``K_d``, ``M_d`` and ``k_e``, each an
+        ``n x n`` array.
+    n : int
+        Number of joints.
+    draw : None
+        Unused (the linearised model has no unknown functions); kept for the signature of
+        the route's declarations.
+
+    Returns
+    -------
+    MatrixSpec
+        The declaration, for :func:`hybrid_opt.models.ndof.route.derive_matrices`.
+    """
     M, G, Mh, Gh, Mt, Dt, Kt, Kp, Kd, Md, ke = (np.asarray(values[k], dtype=float) for k in (
         "M", "G", "M_hat", "G_hat", "M_theta", "D_theta", "K_theta", "K_p", "K_d", "M_d", "k_e"))
     Mt_inv, Md_inv = np.linalg.inv(Mt), np.linalg.inv(Md)
@@ -273,7 +296,34 @@ def arm_values(model: str, dof: int, preset: str | None, params: dict,
                m_hat: float | None = None) -> dict:
     """Resolved parameters (``k_e`` as the shape ``E`` is set by the caller). For
     ``rigid-ndof-nonlinear`` also ``M`` (default I), ``G`` (0), ``M_hat`` (``m_hat M``,
-    ``m_hat`` default 1) and ``G_hat`` (``G``: gravity compensated)."""
+    ``m_hat`` default 1) and ``G_hat`` (``G``: gravity compensated).
+
+    Parameters
+    ----------
+    model : str
+        One of :data:`ARM_MODELS`.
+    dof : int
+        Number of joints.
+    preset : str or None
+        The parameter preset of ``model`` to start from, None for its defaults.
+    params : dict
+        Overrides by name (numbers, ``dof`` values or ``dof x dof`` matrices); for
+        ``rigid-ndof-nonlinear`` also the :data:`LINEARISED_PARAMS`.
+    m_hat : float, optional
+        ``rigid-ndof-nonlinear`` only: ``M_hat = m_hat M``, the controller's mass-matrix
+        error as a scale (> 0); exclusive with an explicit ``M_hat``.
+
+    Returns
+    -------
+    dict
+        Name to value (``dof x dof`` arrays for the matrices).
+
+    Raises
+    ------
+    ArmInputError
+        ``m_hat`` on another model or with ``M_hat``, a matrix of the wrong shape, a mass
+        matrix not symmetric positive definite.
+    """
     over = dict(params)
     extra = {}
     if model == "rigid-ndof-nonlinear":
@@ -308,7 +358,32 @@ def _declare(model: str, values: dict, dof: int) -> MatrixSpec:
 def arm_pieces(model: str, dof: int, values: dict, E: np.ndarray,
                k_h: np.ndarray | None = None) -> ArmPieces:
     """The per-sample ingredients of ``model`` at resolved ``values`` and stiffness shape
-    ``E`` (module doc)."""
+    ``E`` (module doc).
+
+    Parameters
+    ----------
+    model : str
+        One of :data:`ARM_MODELS`.
+    dof : int
+        Number of joints.
+    values : dict
+        Resolved parameters (:func:`arm_values`); their ``k_e`` is replaced by ``s E``.
+    E : numpy.ndarray
+        ``dof x dof`` stiffness shape: the environment is ``k_e = s E``.
+    k_h : numpy.ndarray, optional
+        Gain of a free reset input (``w = (S_ai + B_ai k_h) z``), only for models whose reset
+        has one; None for none.
+
+    Returns
+    -------
+    ArmPieces
+        Plant, laws, reference filter and reset as matrices in deviation coordinates.
+
+    Raises
+    ------
+    ArmInputError
+        ``k_h`` on a model without a free reset input, or a reset not affine in ``k_e``.
+    """
     spec0 = _declare(model, values | {"k_e": 0.0 * E}, dof)
     spec1 = _declare(model, values | {"k_e": E}, dof)
     A, B_u, B_f, F_z = _plant(spec1)

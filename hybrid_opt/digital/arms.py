@@ -70,15 +70,19 @@ class ArmLoop:
 
     @property
     def dof(self) -> int:
+        """Number of joints."""
         return self.pieces.dof
 
     # the 1-DOF SampledLoop's interface used by the facade and the CLI
     @property
     def ke_index(self) -> int:
+        """Index of ``k_e`` among the swept parameters: 0 (it is the only one, as the stiffness
+        scale ``s`` of ``k_e = s E``)."""
         return 0
 
     @property
     def laws(self) -> ArmLoop:
+        """The loop itself (the 1-DOF ``SampledLoop`` keeps its laws apart)."""
         return self
 
 
@@ -196,7 +200,20 @@ def arm_loop(model: str, preset: str | None = None, *, dof=None, ke_shape=None, 
 
 
 def arm_state_names(lp: ArmLoop, delay: int) -> tuple[str, ...]:
-    """Names of the loop state ``X`` (module doc)."""
+    """Names of the loop state ``X`` (module doc).
+
+    Parameters
+    ----------
+    lp : ArmLoop
+        The arm's digital loop.
+    delay : int
+        Measurement delay ``d`` in samples (the buffer holds ``d`` measurements).
+
+    Returns
+    -------
+    tuple of str
+        ``z``, ``w``, ``u_held``, ``F_held``, then the buffer ``y[k-d] ... y[k-1]``.
+    """
     pc = lp.pieces
     n = pc.dof
     meas = list(pc.coord_names) + [f"tau_ext_{i + 1}" for i in range(n)]
@@ -207,12 +224,37 @@ def arm_state_names(lp: ArmLoop, delay: int) -> tuple[str, ...]:
 
 
 def arm_state_size(lp: ArmLoop, delay: int) -> int:
+    """Length of the loop state ``X`` (module doc): ``nz + nw + 2 dof + d (nz + dof)``.
+
+    Parameters
+    ----------
+    lp : ArmLoop
+        The arm's digital loop.
+    delay : int
+        Measurement delay ``d`` in samples.
+    """
     pc = lp.pieces
     return pc.nz + pc.nw + 2 * pc.dof + delay * (pc.nz + pc.dof)
 
 
 def zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """``(Phi, Gamma)`` of ``xdot = a x + b u`` with ``u`` held over ``dt`` (Van Loan)."""
+    """``(Phi, Gamma)`` of ``xdot = a x + b u`` with ``u`` held over ``dt`` (Van Loan).
+
+    Parameters
+    ----------
+    a : numpy.ndarray
+        ``nx x nx`` state matrix.
+    b : numpy.ndarray
+        ``nx x nu`` input matrix.
+    dt : float
+        Hold time in seconds (the sample time).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``Phi = e^(a dt)`` (``nx x nx``) and ``Gamma = int_0^dt e^(a t) dt b`` (``nx x nu``),
+        read off the exponential of the augmented matrix ``[[a, b], [0, 0]] dt``.
+    """
     nx, nu = b.shape
     aug = np.zeros((nx + nu, nx + nu))
     aug[:nx, :nx] = a
@@ -233,7 +275,26 @@ def _zoh_stack(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.
 def arm_step_matrices(lp: ArmLoop, s: float, sample_time: float, delay: int
                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The per-sample maps ``(A_imp, R, A_adm)`` on the full state ``X`` (module doc) at
-    ``k_e = s E``."""
+    ``k_e = s E``.
+
+    Parameters
+    ----------
+    lp : ArmLoop
+        The arm's digital loop.
+    s : float
+        Stiffness scale: the environment is ``k_e = s E``.
+    sample_time : float
+        Sample time ``T_s`` in seconds.
+    delay : int
+        Measurement delay ``d`` in samples.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``A_imp`` (an impedance sample), ``R`` (the reset then the first admittance sample)
+        and ``A_adm`` (an admittance sample), each ``N x N`` with ``N``
+        :func:`arm_state_size`.
+    """
     pc = lp.pieces
     n, nz, nw = pc.dof, pc.nz, pc.nw
     nm = nz + n
@@ -285,14 +346,41 @@ def _power(a: np.ndarray, k: int) -> np.ndarray:
 
 
 def arm_period_map(A_imp, R, A_adm, sch) -> np.ndarray:
-    """``Phi`` of one period (module doc), by repeated squaring."""
+    """``Phi`` of one period (module doc), by repeated squaring.
+
+    Parameters
+    ----------
+    A_imp, R, A_adm : numpy.ndarray
+        The per-sample maps of :func:`arm_step_matrices`.
+    sch : Schedule
+        The period's :class:`~hybrid_opt.digital.lifted.Schedule`: ``samples`` ``P``,
+        ``impedance`` ``P_i`` and ``admittance`` ``P_a``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``A_adm^(P_a - 1) R A_imp^(P_i)``, or ``A_imp^P`` when ``P_a = 0``.
+    """
     if sch.admittance == 0:
         return _power(A_imp, sch.samples)
     return _power(A_adm, sch.admittance - 1) @ R @ _power(A_imp, sch.impedance)
 
 
 def arm_active(lp: ArmLoop, delay: int) -> np.ndarray:
-    """Indices of ``z`` and the buffer (the states the spectral radius is taken over)."""
+    """Indices of ``z`` and the buffer (the states the spectral radius is taken over).
+
+    Parameters
+    ----------
+    lp : ArmLoop
+        The arm's digital loop.
+    delay : int
+        Measurement delay ``d`` in samples.
+
+    Returns
+    -------
+    numpy.ndarray
+        Integer indices into the loop state ``X``.
+    """
     pc = lp.pieces
     b0 = pc.nz + pc.nw + 2 * pc.dof
     return np.concatenate([np.arange(pc.nz), np.arange(b0, arm_state_size(lp, delay))])
@@ -371,7 +459,27 @@ def _rho(stack: np.ndarray) -> np.ndarray:
 def arm_rho_grid(lp: ArmLoop, schs: list, ss: np.ndarray, sample_time: float, delay: int
                  ) -> np.ndarray:
     """``rho(Phi)`` at every schedule of ``schs`` (one per n, the same ``P``) and stiffness
-    scale of ``ss``: ``(len(schs), len(ss))`` (module doc)."""
+    scale of ``ss``: ``(len(schs), len(ss))`` (module doc).
+
+    Parameters
+    ----------
+    lp : ArmLoop
+        The arm's digital loop.
+    schs : list of Schedule
+        The schedules, all of the same period ``P`` samples (one per switching index n).
+    ss : numpy.ndarray
+        1-D stiffness scales ``s`` (``k_e = s E``).
+    sample_time : float
+        Sample time ``T_s`` in seconds.
+    delay : int
+        Measurement delay ``d`` in samples.
+
+    Returns
+    -------
+    numpy.ndarray
+        Spectral radii of the reduced period map ``Phi_Y`` (module doc), computed in chunks
+        of at most :data:`GRID_BYTES`.
+    """
     pc = lp.pieces
     P = schs[0].samples
     m = (delay + 1) * pc.nz

@@ -771,6 +771,22 @@ def write_library(ce: ControllerExport, out_dir, *, force: bool = False,
     The folder must not exist or be empty (``force``: replace those files).  Everything
     is written to a temporary sibling first and moved into place when complete.
 
+    Parameters
+    ----------
+    ce : ControllerExport
+        The controller at its design point (:func:`controller_export`).
+    out_dir : str or pathlib.Path
+        Folder to write into (created).
+    force : bool
+        Write into a non-empty folder, replacing the three files.
+    name : str
+        Base name of the files and prefix of nothing else (the C symbols stay ``hc_``).
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written.
+
     Raises
     ------
     ExportError
@@ -816,7 +832,25 @@ def write_library(ce: ControllerExport, out_dir, *, force: bool = False,
 
 def controller_c(model: str, out_dir, *, force: bool = False, **kw) -> list[Path]:
     """Write the controller library of ``model`` (:func:`controller_export` options) into
-    ``out_dir`` (:func:`write_library`); returns the files written."""
+    ``out_dir`` (:func:`write_library`); returns the files written.
+
+    Parameters
+    ----------
+    model : str
+        One of :data:`EXPORT_MODELS`.
+    out_dir : str or pathlib.Path
+        Folder to write into; checked before the design is computed.
+    force : bool
+        Write into a non-empty folder, replacing the files.
+    **kw
+        The keyword arguments of :func:`controller_export` (``sample_time``, ``delta``,
+        ``n`` ...).
+
+    Raises
+    ------
+    ExportError, LiftedInputError
+        As :func:`controller_export` and :func:`write_library`.
+    """
     out = Path(out_dir)
     if out.is_dir() and any(out.iterdir()) and not force:  # before any computation
         raise ExportError(f"--out: {str(out)!r} exists and is not empty (use --force to "

@@ -112,7 +112,15 @@ class ControllerLibrary:
         self.init(saturation, force_offset)
 
     def init(self, saturation: float = math.inf, force_offset=0.0) -> None:
-        """``hc_init`` with these parameters (:class:`ExportError` if refused)."""
+        """``hc_init`` with these parameters (:class:`ExportError` if refused).
+
+        Parameters
+        ----------
+        saturation : float
+            Bound on the magnitude of each command (N or N m; > 0, ``inf`` for none).
+        force_offset : float or array_like
+            Sensor bias subtracted from each force reading (N or N m; one value or ``nf``).
+        """
         lay = self.ce.layout
         par = self._P()
         par.saturation = float(saturation)
@@ -130,13 +138,20 @@ class ControllerLibrary:
         return float(par.saturation), np.array(par.force_offset[:])
 
     def set_reference(self, w) -> None:
+        """``hc_set_reference``: the admittance reference ``w`` (``nw`` values, the
+        header's ``out->reference`` order) instead of the one taken from the next
+        measurement."""
         arr = (ctypes.c_double * self.ce.layout.nw)(*np.ravel(np.asarray(w, float)))
         self.lib.hc_set_reference(ctypes.byref(self.state), arr)
 
     def reset(self) -> None:
+        """``hc_reset``: back to the start of a period (impedance); the reference is taken
+        from the next measurement unless set by :meth:`set_reference`."""
         self.lib.hc_reset(ctypes.byref(self.state))
 
     def skip(self, samples: int) -> None:
+        """``hc_skip``: ``samples`` missed samples pass (clock and reference filter advance
+        under the held force reading), as when the real-time loop ran late."""
         self.lib.hc_skip(ctypes.byref(self.state), int(samples))
 
     def step(self, y) -> tuple[int, np.ndarray, np.ndarray, int, int]:
@@ -168,6 +183,22 @@ class ControllerLibrary:
 def load_library(ce: ControllerExport, *, saturation: float = math.inf, force_offset=0.0,
                  cc: str | None = None) -> ControllerLibrary:
     """Compile (once per source, cached) and load the library of ``ce`` (module doc).
+
+    Parameters
+    ----------
+    ce : ControllerExport
+        The controller to render and compile.
+    saturation : float
+        Command bound passed to ``hc_init`` (N or N m; ``inf`` for none).
+    force_offset : float or array_like
+        Force sensor bias passed to ``hc_init`` (N or N m).
+    cc : str, optional
+        The C compiler; default :func:`find_compiler` (``CC``, then cc/gcc).
+
+    Returns
+    -------
+    ControllerLibrary
+        The loaded library, initialised.
 
     Raises
     ------
@@ -261,7 +292,20 @@ class SilKernel:
     def run(self, X0: np.ndarray, static: tuple, c: np.ndarray | None = None,
             n: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The :meth:`hybrid_opt.simulate.kernels.Accumulator.run` of a SIL run: rows
-        ``X_{k+1} = [z, w, u_held, F_held, buffer]`` and ``y_k = [u, F_ext]``."""
+        ``X_{k+1} = [z, w, u_held, F_held, buffer]`` and ``y_k = [u, F_ext]``.
+
+        Parameters
+        ----------
+        X0 : numpy.ndarray
+            Initial loop state ``[z, w, u_held, F_held, buffer]``.
+        static : tuple of numpy.ndarray
+            The step's parameter, setting and environment vectors ``(p, s, e)``.
+        c : numpy.ndarray
+            Per-step inputs ``(steps, nc)``; required (only the sampled step runs), with
+            one controller sample per step (column 2 set).
+        n : int, optional
+            Ignored (the number of steps is ``len(c)``).
+        """
         del n
         if c is None:
             raise ExportError("the SIL kernel runs the sampled (mapped) step only")
@@ -344,6 +388,27 @@ def simulate_c(model: str, *, controller: str = "hybrid", n: float = 0.5,
                **kw):
     """:func:`hybrid_opt.simulate.simulate` with the exported C controller in the loop
     (module doc); the same arguments.
+
+    Parameters
+    ----------
+    model : str
+        One of :data:`hybrid_opt.export.controller.EXPORT_MODELS`.
+    controller : {"hybrid", "impedance"}
+        The switched controller, or impedance alone (``n = 0``).
+    n, delta : float
+        Admittance fraction and switching period (s).
+    sample_time : float
+        Controller period ``T_s`` (s, > 0; equal to ``dt``).
+    delay : float
+        Sensor delay (s, whole samples).
+    **kw
+        The other arguments of :func:`hybrid_opt.simulate.simulate` (``k_e``,
+        ``duration``, ``dt``, ``preset``, ``overrides`` ...).
+
+    Returns
+    -------
+    SimulationResult
+        As :func:`hybrid_opt.simulate.simulate`, the controller's commands from the C.
 
     Raises
     ------

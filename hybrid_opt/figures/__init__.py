@@ -34,7 +34,20 @@ def plot_formats() -> list[str]:
 
 
 def check_plot_path(path: str | os.PathLike[str], flag: str = "--plot") -> None:
-    """Check a plot destination before any computation: folder exists, format known."""
+    """Check a plot destination before any computation: folder exists, format known.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The image file to be written; its extension is the format.
+    flag : str
+        The option named in the error message (``--plot``, ``--out`` ...).
+
+    Raises
+    ------
+    PlotPathError
+        The folder does not exist, or the extension is not one of :func:`plot_formats`.
+    """
     p = Path(path)
     if not p.resolve().parent.is_dir():
         raise PlotPathError(f"{flag}: folder of {str(path)!r} does not exist")
@@ -52,6 +65,14 @@ def subplots(nrows: int = 1, ncols: int = 1, **kw):
     :func:`save_figure` writes it in any format of :func:`plot_formats`.  ``figsize``,
     ``dpi``, ``layout`` and ``constrained_layout`` go to the figure, the rest to
     :meth:`matplotlib.figure.Figure.subplots`.
+
+    Parameters
+    ----------
+    nrows, ncols : int
+        Grid of axes.
+    **kw
+        Figure options (above) and :meth:`~matplotlib.figure.Figure.subplots` options
+        (``sharex``, ``squeeze`` ...).
     """
     from matplotlib.figure import Figure
 
@@ -66,6 +87,17 @@ def save_figure(fig, path: str | os.PathLike[str], *, dpi: int = 110, **savefig)
 
     The format follows the extension (checked by :func:`check_plot_path`).  Returns the
     path as a string.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure (closed afterwards if pyplot made it).
+    path : str or os.PathLike
+        Destination; the extension is the format.
+    dpi : int
+        Resolution of raster formats (dots per inch).
+    **savefig
+        Further options of :meth:`matplotlib.figure.Figure.savefig`.
     """
     from hybrid_opt.runtime.outputs import write_output
 
@@ -86,6 +118,13 @@ def figure_function(figure, number: str):
 
     ``figure(number, out_path, fast=fast)`` draws from a per-figure settings table and
     returns ``{"path", "caption", "facts"}``.
+
+    Parameters
+    ----------
+    figure : callable
+        The generic drawer, ``figure(number, out_path, fast=...) -> dict``.
+    number : str
+        Thesis figure number, ``"5.12"``; names the function ``fig_5_12``.
     """
 
     def make(out_path, *, fast: bool = False) -> dict:

@@ -109,7 +109,15 @@ def _alive(pid: int) -> bool:
 
 def remove_stale_temporaries(folder: str | os.PathLike[str], name: str) -> int:
     """Remove the temporaries ``.NAME.PID.*`` in ``folder`` whose writer is no longer
-    running (a killed run's); return how many were removed."""
+    running (a killed run's); return how many were removed.
+
+    Parameters
+    ----------
+    folder : str or os.PathLike
+        The folder of the output file (an unreadable folder removes nothing).
+    name : str
+        The output file's name ``NAME``; temporaries of this process are kept.
+    """
     pattern = re.compile(rf"^\.{re.escape(name)}\.(\d+)\.")
     removed = 0
     try:
