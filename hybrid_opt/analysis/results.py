@@ -49,6 +49,9 @@ class PointDetail:
     max_real_part: float | None
 
     def fields(self) -> dict:
+        """The row's entries: ``eig_A_dis``, ``eig_A_eq`` (None without a DES) and
+        ``des_note`` (why the DES exists or not), or ``max_real_part`` of the convex model;
+        eigenvalues as ``[re, im]`` pairs (None for a non-finite ``A_dis``)."""
         if self.des is not None:
             return {"eig_A_dis": _pairs(self.des.eig_A_dis),
                     "eig_A_eq": _pairs(self.des.eig_A_eq), "des_note": self.des.reason}

@@ -89,7 +89,16 @@ class FlexibleRun:
 
 def arm_overrides(arm, q_star) -> dict[str, np.ndarray]:
     """``M = M(q*)`` and ``G = dg/dq (q*)`` (symmetrised) of an arm: the linearisation's
-    parameters of ``flexible-ndof-nonlinear``, with ``M_hat = M(q*)``."""
+    parameters of ``flexible-ndof-nonlinear``, with ``M_hat = M(q*)``.
+
+    Parameters
+    ----------
+    arm : ArmPlant
+        The link dynamics (:class:`hybrid_opt.models.robots.ArmPlant`: ``mass``,
+        ``gravity_jacobian``).
+    q_star : array_like
+        The configuration ``q*`` (rad), one value per joint.
+    """
     q = np.asarray(q_star, dtype=float)
     M, G = arm.mass(q), arm.gravity_jacobian(q)
     return {"M": (M + M.T) / 2, "M_hat": (M + M.T) / 2, "G": (G + G.T) / 2}

@@ -67,7 +67,31 @@ def simulate_flexible_result(model: str, *, controller: str, n: float, delta: fl
                              k_e, duration: float, dt: float, preset: str | None,
                              overrides: dict | None, metrics: bool = True,
                              **options) -> SimulationResult:
-    """One run of the flexible arm as a :class:`SimulationResult` (module docstring)."""
+    """One run of the flexible arm as a :class:`SimulationResult` (module docstring).
+
+    Parameters
+    ----------
+    model : str
+        ``flexible-ndof-linear`` or ``flexible-ndof-nonlinear``.
+    controller : {"hybrid", "impedance", "admittance", "ideal"}
+        The switched controller, either law, or the desired impedance.
+    n, delta : float
+        Admittance fraction and switching period (s).
+    k_e : float or array_like
+        Environment stiffness (N m / rad; ignored with ``environment="free"``).
+    duration, dt : float
+        Length of the run and the output / integration step (s).
+    preset : str or None
+        Parameter preset.
+    overrides : dict or None
+        Parameter values (``--set``).
+    metrics : bool
+        Compute the metrics.
+    **options
+        The options of the module docstring (``dof``, ``x0``, ``x_init``, ``env_rest``,
+        ``environment``, ``k_h``, ``arm``, ``sample_time``, ``substeps``, ``on_diverge``,
+        ``seed``); the unmodelled ones only at their neutral values.
+    """
     for name, neutral in NEUTRAL.items():
         value = options.pop(name, neutral)
         if value is not None and value != neutral and not (

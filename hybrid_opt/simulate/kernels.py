@@ -167,7 +167,21 @@ def substituted(factory: Callable) -> Iterator[None]:
 
 
 def substitute(kind: str, args: tuple):
-    """The replacement kernel of :func:`substituted` for ``kind``, or None."""
+    """The replacement kernel of :func:`substituted` for ``kind``, or None.
+
+    Parameters
+    ----------
+    kind : str
+        ``"sampled"``, ``"continuous"``, ``"ideal"`` or ``"ndof-<kind>"``.
+    args : tuple
+        The step builder's arguments, passed on to the factory.
+
+    Returns
+    -------
+    object or None
+        The factory's kernel (:meth:`Accumulator.run`'s signature), None outside a
+        :func:`substituted` block or when the factory keeps the built one.
+    """
     factory = _SUBSTITUTE.get()
     return None if factory is None else factory(kind, tuple(args))
 

@@ -19,7 +19,20 @@ NOT_SETTLED_NOTE = "not settled within the run (outside the 2 % band until its l
 def settling_time(t: np.ndarray, x: np.ndarray, final: float, start: float,
                   band: float = SETTLING_BAND) -> float | None:
     """First time after which ``|x - final| <= band |final - start|`` for good (s); None
-    if only the last sample is inside the band (not settled within the run)."""
+    if only the last sample is inside the band (not settled within the run).
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Sample times (s), increasing.
+    x : numpy.ndarray
+        The response at ``t``.
+    final, start : float
+        The value it settles to and the one it starts from (the band is relative to the
+        step between them; no step: 0).
+    band : float
+        Settling band as a fraction of the step (:data:`SETTLING_BAND`, 2 %).
+    """
     span = abs(final - start)
     if span == 0:
         return 0.0
@@ -33,7 +46,15 @@ def settling_time(t: np.ndarray, x: np.ndarray, final: float, start: float,
 
 
 def overshoot(x: np.ndarray, final: float, start: float) -> float:
-    """Largest excursion beyond the final value, in % of ``|final - start|``."""
+    """Largest excursion beyond the final value, in % of ``|final - start|``.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The response.
+    final, start : float
+        The final and initial values of the step (no step: 0 %).
+    """
     span = final - start
     if span == 0:
         return 0.0
@@ -46,7 +67,21 @@ def step_metrics(t: np.ndarray, x: np.ndarray, final: float, *, x0: float,
     """``overshoot_percent`` and ``settling_time`` of a step from ``x_init`` towards
     ``x0``, and the notes of those that are None: no commanded step (``x0 = x_init``, a
     joint that is only carried along), a run that ends where it started, a run that does
-    not settle before its end."""
+    not settle before its end.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Sample times (s).
+    x : numpy.ndarray
+        The response (a link or joint position) at ``t``.
+    final : float
+        The run's own final value, which the metrics are measured against.
+    x0 : float
+        The commanded equilibrium / virtual position ``x_0``.
+    x_init : float
+        The initial position.
+    """
     step = abs(x0 - x_init)
     if step <= NO_STEP * max(1.0, abs(x0), abs(x_init)):
         return ({"overshoot_percent": None, "settling_time": None},
@@ -60,7 +95,14 @@ def step_metrics(t: np.ndarray, x: np.ndarray, final: float, *, x0: float,
 
 
 def switch_jumps(jumps_ai: np.ndarray, jumps_ia: np.ndarray) -> dict[str, float]:
-    """Largest ``|command jump|`` at impedance->admittance and admittance->impedance switches."""
+    """Largest ``|command jump|`` at impedance->admittance and admittance->impedance switches.
+
+    Parameters
+    ----------
+    jumps_ai, jumps_ia : numpy.ndarray
+        Command jumps (N or N m) at the impedance->admittance and the
+        admittance->impedance switches of the run (empty: 0).
+    """
     ai = float(np.max(np.abs(jumps_ai))) if jumps_ai.size else 0.0
     ia = float(np.max(np.abs(jumps_ia))) if jumps_ia.size else 0.0
     return {"max_switch_jump": max(ai, ia), "switch_jump_impedance_to_admittance": ai,
@@ -79,6 +121,19 @@ def run_metrics(t: np.ndarray, x: np.ndarray, x_ideal: np.ndarray, force: np.nda
     ``x - x_ideal`` over the run; ``peak_force`` the largest ``|F_ext|``. Overshoot and
     settling time are None where undefined (:func:`step_metrics`), with the reason under
     ``metric_notes`` (a dict of metric name to note, present only then).
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Output times (s).
+    x, x_ideal : numpy.ndarray
+        Link position of the run and of the ideal impedance (2.2) at ``t``.
+    force : numpy.ndarray
+        Contact force ``F_ext`` at ``t`` (N).
+    x0, x_init : float
+        The commanded position ``x_0`` and the initial position.
+    jumps_ai, jumps_ia : numpy.ndarray
+        Command jumps at the switches (:func:`switch_jumps`).
     """
     final = float(x[-1])
     step, notes = step_metrics(t, x, final, x0=x0, x_init=x_init)

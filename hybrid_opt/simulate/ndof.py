@@ -100,7 +100,24 @@ _UNSUPPORTED = {"k_h": (), "k_pa": 0.0, "surface": 0.5}
 
 
 def per_joint(name: str, value, dof: int, default: float) -> np.ndarray:
-    """A number (the same for every joint) or ``dof`` numbers, as a float vector."""
+    """A number (the same for every joint) or ``dof`` numbers, as a float vector.
+
+    Parameters
+    ----------
+    name : str
+        The option's name, for the error message.
+    value : float, sequence of float or None
+        The option's value; None takes ``default``.
+    dof : int
+        Number of joints.
+    default : float
+        The value of every joint when ``value`` is None.
+
+    Raises
+    ------
+    NdofInputError
+        Not numbers, not one or ``dof`` of them, or not finite.
+    """
     if value is None:
         value = default
     try:
@@ -181,6 +198,19 @@ def ndof_metrics(t: np.ndarray, q: np.ndarray, q_ideal: np.ndarray, force: np.nd
     ``peak_force = max_t |tau_ext|`` (Euclidean norms over the joints), overshoot and
     settling time of the worst joint, switch jumps as the largest ``|Delta tau|``
     (``jumps_*`` are ``(N, switches)``).
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Output times (s), ``steps + 1``.
+    q, q_ideal : numpy.ndarray
+        Joint positions (rad or m) of the run and of the ideal impedance, ``(N, steps + 1)``.
+    force : numpy.ndarray
+        Joint-space contact force ``tau_ext`` (N m or N), ``(N, steps + 1)``.
+    q0, q_init : numpy.ndarray
+        The commanded position ``q_0`` and the initial position, ``N`` each.
+    jumps_ai, jumps_ia : numpy.ndarray
+        Command jumps at the impedance->admittance and admittance->impedance switches.
     """
     out: dict = {}
     per = []
@@ -231,6 +261,29 @@ def simulate_ndof(model: str, *, controller: str, n: float, delta: float, k_e: f
     ``m_1, m_2, l_1, l_2, g`` of the nonlinear model go in ``overrides``. ``plant``:
     "auto" integrates a sampled run's plant exactly where it is linear (module doc),
     "exact" insists on it (:class:`NdofInputError` otherwise), "rk" uses Runge-Kutta.
+
+    Parameters
+    ----------
+    model : str
+        ``rigid-ndof-linear`` or ``rigid-ndof-nonlinear``.
+    controller : {"hybrid", "impedance", "admittance", "ideal"}
+        As :func:`hybrid_opt.simulate.simulate`.
+    n, delta : float
+        Admittance fraction and switching period (s).
+    k_e : float
+        Environment stiffness (N m / rad), times ``ke_shape`` if given.
+    duration, dt : float
+        Length of the run and the output / integration step (s).
+    preset : str or None
+        Parameter preset of the model.
+    overrides : dict or None
+        Parameter values (``--set``).
+    metrics : bool
+        Compute the metrics (:func:`ndof_metrics`, needs the ideal run).
+    **options
+        ``dof``, ``m_hat``, ``x0``, ``x_init``, ``env_rest``, ``plant``, ``arm`` (a URDF
+        :class:`~hybrid_opt.models.robots.ArmPlant`), ``ke_shape`` (a ``dof x dof``
+        stiffness shape) and the :class:`hybrid_opt.simulate.options.Options`.
     """
     dof = _dof(options.pop("dof", None))
     arm = options.pop("arm", None)

@@ -182,7 +182,24 @@ def plant_linearisation(model_id: str, dof: int) -> ca.Function:
 @cache
 def reference_linearisation(model_id: str, dof: int, arm=None) -> ca.Function:
     """``p -> (A_r, B_r, c_r)``: the admittance filter ``wdot = A_r w + B_r tau_ext + c_r``
-    (4.6), (4.41) with ``q_0`` constant (affine in ``(w, tau_ext)``)."""
+    (4.6), (4.41) with ``q_0`` constant (affine in ``(w, tau_ext)``).
+
+    Parameters
+    ----------
+    model_id : str
+        An N-DOF model id.
+    dof : int
+        Number of joints ``n``.
+    arm : ArmPlant, optional
+        A URDF arm (``rigid-ndof-nonlinear`` only, :func:`ndof_laws`).
+
+    Returns
+    -------
+    casadi.Function
+        ``ndof_ref_lin``: parameter vector ``p`` to ``A_r`` (``2n x 2n``), ``B_r``
+        (``2n x n``) and ``c_r`` (``2n``), the Jacobians and the value at
+        ``w = 0, tau_ext = 0``.
+    """
     laws = ndof_laws(model_id, dof, arm)
     n = dof
     w, f = ca.SX.sym("w", 2 * n), ca.SX.sym("f", n)

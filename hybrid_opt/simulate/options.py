@@ -193,7 +193,21 @@ def coerce_options(controller: str, n: float, delta: float, k_e: float, duration
                    opts: dict) -> Options:
     """:class:`Options` of a run from :func:`hybrid_opt.simulate.simulate`'s arguments:
     unknown names refused, vectors and numbers coerced, then validated (one-line
-    :class:`SimulationInputError`)."""
+    :class:`SimulationInputError`).
+
+    Parameters
+    ----------
+    controller : str
+        ``hybrid``, ``impedance``, ``admittance`` or ``ideal``.
+    n, delta : float
+        Admittance fraction and switching period (s).
+    k_e : float
+        Environment stiffness.
+    duration, dt : float
+        Length of the run and the output step (s).
+    opts : dict
+        The other options by name (the fields of :class:`Options`).
+    """
     known = {f.name for f in fields(Options)}
     bad = sorted(set(opts) - known)
     if bad:

@@ -11,7 +11,15 @@ from hybrid_opt.simulate.result import SimulationResult
 
 
 def to_json(results: list[SimulationResult], *, single: bool) -> str:
-    """The CLI's JSON: one document, or a list of them for ``--controller all``."""
+    """The CLI's JSON: one document, or a list of them for ``--controller all``.
+
+    Parameters
+    ----------
+    results : list of SimulationResult
+        The runs, each written by :meth:`SimulationResult.as_dict`.
+    single : bool
+        Write the first run's document alone instead of a list.
+    """
     docs = [r.as_dict() for r in results]
     return json.dumps(docs[0] if single else docs)
 

@@ -200,7 +200,30 @@ def simulate_1dof(model: str, *, controller: str = "hybrid", n: float = 0.5,
                   delta: float = 0.05, k_e: float = 100.0, duration: float = 1.0,
                   dt: float = 0.001, preset: str | None = None, overrides: dict | None = None,
                   metrics: bool = True, **options) -> SimulationResult:
-    """:func:`hybrid_opt.simulate.simulate` for the 1-DOF models (its docstring)."""
+    """:func:`hybrid_opt.simulate.simulate` for the 1-DOF models (its docstring).
+
+    Parameters
+    ----------
+    model : str
+        A 1-DOF model id (rigid-1dof, flexible-1dof, lwr-joint and their variants).
+    controller : {"hybrid", "impedance", "admittance", "ideal"}
+        The switched controller (2.13), either law alone, or the desired impedance (2.2).
+    n, delta : float
+        Admittance fraction and switching period (s).
+    k_e : float
+        Environment stiffness (2.35).
+    duration, dt : float
+        Length of the run and the output / integration step (s).
+    preset : str, optional
+        Parameter preset.
+    overrides : dict, optional
+        Parameter values (``--set``).
+    metrics : bool
+        Compute the metrics (needs the ideal run).
+    **options
+        :class:`hybrid_opt.simulate.options.Options` fields, and ``m_hat`` (moved into the
+        parameters).
+    """
     overrides = dict(overrides or {})
     if "m_hat" in options:
         m_hat = options.pop("m_hat")

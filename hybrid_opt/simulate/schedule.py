@@ -121,7 +121,16 @@ def growth_divergence(states: np.ndarray, period: int) -> int | None:
     :data:`GROWTH_FACTOR` times that of the first period: a loop with ``rho > 1`` (the
     lifted map of :mod:`hybrid_opt.digital.arms`) gets there after ``log(100) / log(rho)``
     periods, one whose state stays below the absolute bound of :func:`check_divergence`
-    included. ``states`` is ``(signals, samples)``."""
+    included. ``states`` is ``(signals, samples)``.
+
+    Parameters
+    ----------
+    states : numpy.ndarray
+        The run's outputs, ``(signals, samples)``.
+    period : int
+        The switching period ``delta`` in output steps (>= 1; fewer than
+        ``GROWTH_PERIODS + 2`` periods of samples: None).
+    """
     X = np.asarray(states, dtype=float)
     if period < 1 or X.shape[1] < (GROWTH_PERIODS + 2) * period:
         return None
