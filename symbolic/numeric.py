@@ -97,6 +97,27 @@ def resolve(spec: ModelSpec, preset: str | None = None,
 
     A derived default (``K_d = 1.4 sqrt(K_p m)`` ...) is computed from the final values
     unless it was given explicitly.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model's declaration (its ``params``).
+    preset : str, optional
+        A preset (``"2.33"`` ...); its values for parameters ``spec`` lacks are ignored
+        (N-DOF aliases mapped first).
+    overrides : dict, optional
+        Parameter name to value (number, or an N x N matrix / N values for N-DOF ones).
+
+    Returns
+    -------
+    dict
+        Every parameter name to its float (or N x N array) value.
+
+    Raises
+    ------
+    ParameterError
+        An unknown parameter name, a value breaking its rule (``> 0`` ...), or a parameter
+        without a value.
     """
     names = [p.name for p in spec.params]
     given: dict[str, object] = {}
@@ -148,7 +169,15 @@ def _exact(v: float) -> sp.Rational:
 
 
 def substitution(spec: ModelSpec, values: dict[str, Value]) -> dict[sp.Symbol, sp.Rational]:
-    """Parameter symbols -> exact rationals of their float values."""
+    """Parameter symbols -> exact rationals of their float values.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model's declaration (its parameter symbols; matrices entry by entry).
+    values : dict
+        Parameter name to value, as from :func:`resolve`.
+    """
     out: dict[sp.Symbol, sp.Rational] = {}
     for p in spec.params:
         v = values[p.name]
@@ -163,7 +192,16 @@ def substitution(spec: ModelSpec, values: dict[str, Value]) -> dict[sp.Symbol, s
 
 
 def specialise(spec: ModelSpec, subs: dict) -> ModelSpec:
-    """The spec with parameter values substituted in every expression."""
+    """The spec with parameter values substituted in every expression.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model's declaration.
+    subs : dict
+        Symbol to value (:func:`substitution`), applied with ``xreplace`` to the equations
+        of motion, laws, reference, environment, states and estimates.
+    """
 
     def s(e):
         return sp.sympify(e).xreplace(subs)
@@ -197,6 +235,18 @@ def derive_numeric(spec: ModelSpec, subs: dict) -> tuple[DerivedModel, dict[str,
     from the plant (``estimates``, e.g. ``M -> M_hat``), the estimated parameters stay
     symbols through the derivation (the engine replaces them by their estimates in the
     reset computation) and are substituted at the end.
+
+    Parameters
+    ----------
+    spec : ModelSpec
+        The model's declaration.
+    subs : dict
+        Symbol to exact value (:func:`substitution`).
+
+    Returns
+    -------
+    tuple
+        The derivation (:class:`DerivedModel`) and its matrices as float arrays.
     """
     late = set(spec.estimates) if "force_rate" in spec.reset.conditions else set()
     derived = derive(specialise(spec, {k: v for k, v in subs.items() if k not in late}))
@@ -209,6 +259,17 @@ def numeric_model(model_id: str, *, preset: str | None = None,
                   dof: int | None = None) -> tuple[dict[str, Value], DerivedModel,
                                                    dict[str, np.ndarray]]:
     """(parameter values, derivation, float matrices) of a model at given parameters.
+
+    Parameters
+    ----------
+    model_id : str
+        A registered model id (``"rigid-1dof"`` ...).
+    preset : str, optional
+        Parameter preset.
+    overrides : dict, optional
+        Parameter values by name.
+    dof : int, optional
+        Number of joints of an N-DOF model (derived at the values, :func:`derive_numeric`).
 
     Examples
     --------

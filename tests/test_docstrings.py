@@ -35,19 +35,7 @@ _NEXT = re.compile(r"^[ \t]*(Returns|Yields|Receives|Raises|Warns|Other Paramete
 PARAMETERS_TODO: dict[str, int] = {
     "hybrid_opt.adaptive.compare": 2,
     "hybrid_opt.adaptive.schedule": 1,
-    "hybrid_opt.cli.design.gamma": 1,
-    "hybrid_opt.cli.robot": 2,
-    "hybrid_opt.models.inputs": 1,
-    "hybrid_opt.models.robots": 5,
     "hybrid_opt.report.adaptive": 1,
-    "hybrid_opt.simulate.flexible_ndof": 1,
-    "hybrid_opt.simulate.flexible_ndof_result": 1,
-    "hybrid_opt.simulate.metrics": 4,
-    "hybrid_opt.simulate.ndof": 3,
-    "hybrid_opt.simulate.options": 1,
-    "hybrid_opt.simulate.output": 1,
-    "hybrid_opt.simulate.run": 1,
-    "symbolic.numeric": 5,
 }
 
 

@@ -61,7 +61,22 @@ def cartesian_ke_default(args) -> None:
 
 
 def robot_setup(args, model_id: str) -> ArmParameters | None:
-    """The arm's parameters of the options in ``args`` (None without ``--urdf``/``--robot``)."""
+    """The arm's parameters of the options in ``args`` (None without ``--urdf``/``--robot``).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The command's options: ``urdf``, ``robot``, ``ee``, ``q`` (the configuration
+        ``q*``), ``ke_cartesian``, ``dof``, ``symbolic``.
+    model_id : str
+        The command's model; must be one of the arm models.
+
+    Raises
+    ------
+    RobotInputError
+        Arm options without an arm, ``--symbolic``, a model that takes no arm, or a
+        ``--dof`` other than the arm's.
+    """
     urdf, robot = getattr(args, "urdf", None), getattr(args, "robot", None)
     if urdf is None and robot is None:
         for flag in ("q", "ee", "ke_cartesian"):
@@ -88,6 +103,15 @@ def merge(setup: ArmParameters | None, params: dict, *, ke: str) -> dict:
 
     ``ke="value"``: ``k_e = J^T K J`` itself (derive); ``ke="shape"``: ``ke_shape`` that
     the command's ``--ke`` multiplies (stability, boundary, design, simulate).
+
+    Parameters
+    ----------
+    setup : ArmParameters or None
+        The arm's parameters (:func:`robot_setup`); None returns ``params`` unchanged.
+    params : dict
+        The ``--set`` values; naming one the arm gives is an error.
+    ke : {"value", "shape"}
+        Where the Cartesian stiffness goes: ``k_e`` or ``ke_shape``.
     """
     if setup is None:
         return params

@@ -17,6 +17,15 @@ class StabilityInputError(HybridOptError):
 def validate_inputs(*, delta=None, n=None, k_e=None) -> None:
     """Check ``n in [0, 1]``, ``delta > 0`` and ``k_e >= 0`` (scalars or arrays).
 
+    Parameters
+    ----------
+    delta : float or array_like, optional
+        Switching period (s); None: not checked.
+    n : float or array_like, optional
+        Admittance fraction; None: not checked.
+    k_e : float or array_like, optional
+        Environment stiffness (N/m); None: not checked.
+
     Raises
     ------
     StabilityInputError

@@ -171,6 +171,19 @@ def load_urdf(path: str, ee: str | None = None) -> Arm:
 
     ``ee`` is the end-effector frame (a link or joint name of the URDF); default: the
     last link of the tree.
+
+    Parameters
+    ----------
+    path : str
+        The URDF file.
+    ee : str, optional
+        End-effector frame name.
+
+    Raises
+    ------
+    RobotInputError
+        A missing or unreadable file, a joint that is not one revolute or prismatic DOF, an
+        unknown ``ee``.
     """
     return Arm.build(_read_model(Path(path), "--urdf"), str(path), ee)
 
@@ -303,7 +316,20 @@ class Arm:
         return np.triu(m) + np.triu(m, 1).T
 
     def coriolis(self, q, qd) -> np.ndarray:
-        """``C(q, qdot)`` by pinocchio's ``computeCoriolisMatrix``."""
+        """``C(q, qdot)`` by pinocchio's ``computeCoriolisMatrix``.
+
+        Parameters
+        ----------
+        q : array_like
+            Joint positions (rad or m), ``dof``.
+        qd : array_like
+            Joint velocities, ``dof``.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``dof x dof`` Coriolis matrix (``C qdot`` the Coriolis and centrifugal torques).
+        """
         pin = _pin()
         return np.array(pin.computeCoriolisMatrix(self.model, self._data, self._q(q),
                                                   np.asarray(qd, dtype=float)))
@@ -335,7 +361,21 @@ class Arm:
         return np.array(self._data.oMf[self.model.getFrameId(self.ee)].translation)
 
     def stiffness(self, q, k) -> np.ndarray:
-        """Joint-space ``k_e = J^T K J`` (4.10) of the Cartesian stiffness ``k`` at ``q``."""
+        """Joint-space ``k_e = J^T K J`` (4.10) of the Cartesian stiffness ``k`` at ``q``.
+
+        Parameters
+        ----------
+        q : array_like
+            Joint positions, ``dof``.
+        k : array_like
+            3 translational (N/m) or 6 (N/m, N m/rad) diagonal stiffnesses of the
+            end-effector frame (:func:`stiffness_matrix`).
+
+        Returns
+        -------
+        numpy.ndarray
+            ``dof x dof`` joint-space stiffness, ``J`` the 6 x dof end-effector Jacobian.
+        """
         J = self.jacobian(q)
         K = stiffness_matrix(k)
         return J.T @ K @ J
@@ -366,7 +406,17 @@ class ArmPlant:
         return self.arm.dof
 
     def functions(self, q_offset, qd, g):
-        """``M, C, G`` (CasADi) at ``q* + q_offset``, ``qd``, gravity ``g`` (module doc)."""
+        """``M, C, G`` (CasADi) at ``q* + q_offset``, ``qd``, gravity ``g`` (module doc).
+
+        Parameters
+        ----------
+        q_offset : casadi.SX or casadi.DM
+            Joint offsets from ``q*`` (the simulator's coordinates), ``dof``.
+        qd : casadi.SX or casadi.DM
+            Joint velocities, ``dof``.
+        g : casadi.SX or float
+            Magnitude of gravity (m/s^2) along the model's gravity direction.
+        """
         return self.arm.dynamics(ca.DM(self.q_star) + q_offset, qd, g)
 
 
@@ -434,7 +484,20 @@ def _dynamics(arm: Arm) -> ca.Function:
 
 
 def parse_numbers(text: str | None, flag: str) -> tuple[float, ...] | None:
-    """Comma-separated numbers of a command-line option (None if not given)."""
+    """Comma-separated numbers of a command-line option (None if not given).
+
+    Parameters
+    ----------
+    text : str or None
+        The option's value, e.g. ``"0.1,-0.5,0"``.
+    flag : str
+        The option's name, for the error message.
+
+    Raises
+    ------
+    RobotInputError
+        A value that is not a number, or not finite.
+    """
     if text is None:
         return None
     try:

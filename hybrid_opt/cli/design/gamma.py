@@ -14,7 +14,18 @@ __all__ = ["cmd_gamma"]
 
 def cmd_gamma(args, ns, kes, params) -> None:
     """The table or ``--json`` of :func:`hybrid_opt.design.optimal_gamma` on the checked grid
-    ``ns`` x ``kes`` (:func:`hybrid_opt.cli.design.gains.cmd_gains`)."""
+    ``ns`` x ``kes`` (:func:`hybrid_opt.cli.design.gains.cmd_gains`).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The ``design --method gamma`` options (``model``, ``delta``, ``preset``, ``json``,
+        ``plot``, ``export_c`` ...).
+    ns, kes : numpy.ndarray
+        The checked grid of admittance fractions and stiffnesses (N/m).
+    params : dict
+        Model parameter values (``--set``).
+    """
     if args.gamma is not None or args.desired not in (None, "combined"):
         raise DesignError("--method gamma optimises gamma of --desired combined (5.111); "
                           "drop --gamma/--desired")
