@@ -19,7 +19,8 @@ PACKAGES = ("symbolic", "hybrid_opt")
 WITH_EXAMPLES = {"hybrid_opt.models.interop": 4, "hybrid_opt.report.notebook": 5,
                  "hybrid_opt.analysis.stability": 2, "hybrid_opt.design.moore_penrose": 1,
                  "hybrid_opt.continuous.period_map": 1,
-                 "hybrid_opt.numerics.expm": 1, "symbolic.numeric": 2, "hybrid_opt.models.loop": 2}
+                 "hybrid_opt.numerics.expm": 1, "symbolic.numeric": 2, "hybrid_opt.models.loop": 2,
+                 "hybrid_opt.digital.lifted": 2}
 
 
 def _modules() -> list[str]:
