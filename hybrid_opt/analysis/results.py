@@ -134,8 +134,8 @@ class StabilityMap(np.lib.mixins.NDArrayOperatorsMixin):
 
     def rounding_note(self) -> str | None:
         """Where the digital loop used another ``n`` than asked for, the note of
-        :func:`hybrid_opt.digital.lifted.whole_sample_n` (one per moved ``n``, ``; ``
-        between them); None where it did not."""
+        :func:`hybrid_opt.digital.lifted.whole_sample_n` (one per moved ``n``, joined by
+        semicolons); None where it did not."""
         if self.n_requested is None or self.sample_time is None:
             return None
         from hybrid_opt.digital.lifted import whole_sample_n
