@@ -83,6 +83,12 @@ def test_margins_json(capsys, tmp_path):
      "--sample-time"),
     (("margins", "lwr-joint", "--delta", "0.05", "--n", "0.5", "--ke", "1",
       "--sample-time", "0.001"), "omit --ke"),
+    (("margins", "rigid-1dof", *BASE, "--n", "0.5", "--ke", "1", "--sample-time", "0.001",
+      "--dof", "2"), "--dof applies to the N-DOF models only"),
+    (("margins", "rigid-ndof-linear", "--delta", "0.05", "--n", "0.5", "--ke", "1",
+      "--sample-time", "0.001", "--q", "0,0"), "--q needs --urdf FILE or --robot"),
+    (("margins", "rigid-1dof", *BASE, "--n", "0.5", "--ke", "1", "--sample-time", "0.001",
+      "--robot", "panda"), "--urdf/--robot apply to"),
 ])
 def test_bad_input_one_line_exit_2(capsys, tmp_path, argv, msg):
     out_file = tmp_path / "out.json"
@@ -90,3 +96,26 @@ def test_bad_input_one_line_exit_2(capsys, tmp_path, argv, msg):
     assert code == 2 and err.count("\n") == 1 and "Traceback" not in err
     assert re.search(msg, err), err
     assert not out_file.exists()
+
+
+@pytest.mark.slow
+def test_margins_of_an_arm_json_is_the_api_point(capsys):
+    from hybrid_opt.analysis.margins import margins
+
+    code, out, err = run(capsys, "margins", "rigid-ndof-linear", "--dof", "2", "--set",
+                         "K_p=3e4", "--delta", "0.05", "--n", "0.2", "--ke", "1e4",
+                         "--sample-time", "0.001", "--delay", "0.001", "--kp-range",
+                         "10:100", "--json")
+    assert code == 0, err
+    doc = json.loads(out)
+    (p,) = doc["points"]
+    assert p["gain_variable"] == "K_p scale" and p["dof"] == 2
+    assert doc["params"]["K_p"] == [[3e4, 0.0], [0.0, 3e4]]
+    want = margins("rigid-ndof-linear", dof=2, K_p=3e4, delta=0.05, n=0.2, k_e=1e4,
+                   sample_time=1e-3, delay=1e-3, kp_range=(10, 100)).as_dict()
+    assert p == want
+    code, out, err = run(capsys, "margins", "rigid-ndof-linear", "--dof", "2", "--set",
+                         "K_p=3e4", "--delta", "0.05", "--n", "0.2", "--ke", "1e4",
+                         "--sample-time", "0.001", "--delay", "0.001", "--kp-range",
+                         "10:100")
+    assert code == 0 and f"critical K_p scale={want['critical_gain']:.6g}" in out

@@ -26,6 +26,15 @@ delay (:mod:`hybrid_opt.digital.lifted`, stable iff ``rho(Phi) < 1``):
   sample, whose command equals the impedance command).
 * ``continuous_spectral_radius`` (``rho(A_dis)`` (2.28) of the idealised loop, at the
   whole-sample n used) beside ``sampled_spectral_radius``.
+
+The arm models (``rigid-ndof-*``, ``flexible-ndof-*``; :mod:`hybrid_opt.digital.arms`)
+take the same margins at ``k_e = s E``; their ``K_p`` is a matrix, so the gain search is
+over a **scale** ``c`` of it (``K_p -> c K_p``, ``gain_variable = "K_p scale"``,
+``kp_range`` and every gain field a range or value of ``c``, the point itself at
+``c = 1``). The derived matrices (``K_d``, ``D_theta``, ``M_hat``) follow their rule at each
+``c`` unless given; the loop is rebuilt per ``c`` (about 0.1 s), so the default scan is
+:data:`ARM_KP_SCALE_RANGE` at :data:`ARM_POINTS_PER_DECADE` per decade. At N = 1 the arm's
+margins equal its 1-DOF model's (the critical gain ``c K_p``).
 """
 
 from __future__ import annotations
@@ -37,6 +46,8 @@ import numpy as np
 import scipy.optimize
 
 from hybrid_opt.analysis.stability import spectral_radius, stable_intervals
+from hybrid_opt.digital.arm_laws import LINEARISED_PARAMS
+from hybrid_opt.digital.arms import ArmLoop, arm_loop, arm_rho_grid
 from hybrid_opt.digital.lifted import (
     LiftedInputError,
     SampledLoop,
@@ -49,14 +60,20 @@ from hybrid_opt.digital.lifted import (
     step_stack_columns,
     stiffness_arg,
 )
+from hybrid_opt.models.ndof.resolve import parameter_spec
 from symbolic.presets import get_preset
 
-__all__ = ["margins", "Margins", "DELAY_CAP", "KP_RANGE"]
+__all__ = ["margins", "Margins", "DELAY_CAP", "KP_RANGE", "ARM_KP_SCALE_RANGE",
+           "ARM_POINTS_PER_DECADE"]
 
 #: default cap of the critical-delay search, in samples
 DELAY_CAP = 20
 #: default K_p range of the critical-gain search (N/m)
 KP_RANGE = (1.0, 1e8)
+#: default range of the arms' K_p scale c (K_p -> c K_p)
+ARM_KP_SCALE_RANGE = (1e-2, 1e2)
+#: default density of the arms' K_p-scale scan (points per decade)
+ARM_POINTS_PER_DECADE = 10
 
 
 @dataclass
@@ -83,6 +100,8 @@ class Margins:
     max_sample_time: float | None = None
     largest_stable_sample_time: float | None = None
     sample_time_candidates: int = 0
+    gain_variable: str = "K_p"
+    dof: int | None = None
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -100,8 +119,21 @@ def _rho_cols(lp: SampledLoop, P: np.ndarray, k_e: float | None, sch) -> np.ndar
     return loop_rho(period_map(*mats, sch), lp.laws, sch.delay, sch)
 
 
-def _rho(lp: SampledLoop, k_e: float | None, sch) -> float:
+def _rho(lp: SampledLoop | ArmLoop, k_e: float | None, sch) -> float:
+    if isinstance(lp, ArmLoop):
+        return float(arm_rho_grid(lp, [sch], np.array([float(k_e)]), sch.sample_time,
+                                  sch.delay)[0, 0])
     return float(_rho_cols(lp, lp.p[:, None], k_e, sch)[0])
+
+
+def arm_scaled(lp: ArmLoop, fixed: set[str], c: float, k_h=None) -> ArmLoop:
+    """The arm loop ``lp`` with ``K_p -> c K_p``, its derived matrices not in ``fixed``
+    (``K_d``, ``D_theta``, ``M_hat``) recomputed by their rule."""
+    derived = {p.name for p in parameter_spec(lp.model, lp.dof).params
+               if p.derived is not None} - set(fixed)
+    vals = {k: v for k, v in lp.values.items() if k not in derived and k != "k_e"}
+    vals["K_p"] = float(c) * np.asarray(lp.values["K_p"], dtype=float)
+    return arm_loop(lp.model, dof=lp.dof, ke_shape=lp.pieces.E, k_h=k_h, **vals)
 
 
 def _critical_delay(lp: SampledLoop, delta, n, k_e, ts, cap: int) -> tuple[int | None, int | None]:
@@ -133,13 +165,22 @@ def gain_columns(lp: SampledLoop, fixed: set[str], kps) -> np.ndarray:
     return P
 
 
-def _gain_crossings(lp: SampledLoop, fixed: set[str], k_e, sch, kp_range, per_decade: int):
+def _gain_rho(lp, fixed: set[str], k_e, sch, k_h):
+    """``kps -> rho(Phi)`` at each gain: ``K_p`` (1-DOF, batched) or the arms' scale."""
+    if isinstance(lp, ArmLoop):
+        return lambda cs: np.array([_rho(arm_scaled(lp, fixed, c, k_h), k_e, sch)
+                                    for c in np.atleast_1d(cs)])
+    return lambda kps: _rho_cols(lp, gain_columns(lp, fixed, kps), k_e, sch)
+
+
+def _gain_crossings(lp, fixed: set[str], k_e, sch, kp_range, per_decade: int, k_h=None):
     lo, hi = kp_range
     grid = np.geomspace(lo, hi, max(16, int(math.ceil(per_decade * math.log10(hi / lo)))))
-    g = _rho_cols(lp, gain_columns(lp, fixed, grid), k_e, sch) - 1.0
+    rho_at = _gain_rho(lp, fixed, k_e, sch, k_h)
+    g = rho_at(grid) - 1.0
 
     def f(k: float) -> float:
-        return float(_rho_cols(lp, gain_columns(lp, fixed, [k]), k_e, sch)[0]) - 1.0
+        return float(rho_at([k])[0]) - 1.0
 
     roots = []
     for j in range(grid.size - 1):
@@ -194,24 +235,45 @@ def _max_sample_time(lp: SampledLoop, delta, n, k_e, ts, delay: float, stable_he
     return margin, anywhere, len(rho)
 
 
+def _continuous_rho(lp, model, delta, n, k_e, preset, params) -> float:
+    """``rho(A_dis)`` of the idealised loop; an arm's from its resolved matrices (the
+    linearisation's ``M``, ``G``, ``M_hat``, ``G_hat`` of ``rigid-ndof-nonlinear`` are
+    not the continuous model's: its computed torque cancels them)."""
+    if not isinstance(lp, ArmLoop):
+        return float(spectral_radius(model, delta=delta, n=n, k_e=k_e, preset=preset,
+                                     **params))
+    vals = {k: v for k, v in lp.values.items() if k != "k_e"}
+    if lp.model == "rigid-ndof-nonlinear":
+        vals = {k: v for k, v in vals.items() if k not in LINEARISED_PARAMS}
+    return float(spectral_radius(lp.model, delta=delta, n=n, k_e=k_e, dof=lp.dof,
+                                 ke_shape=lp.pieces.E, **vals))
+
+
 def margins(model, *, delta: float, n: float, k_e: float | None, sample_time: float,
             delay: float = 0.0, preset: str | None = None, max_delay: float | None = None,
-            kp_range: tuple[float, float] = KP_RANGE, kp_points_per_decade: int = 100,
-            k_h=None, k_pa: float = 0.0, **params) -> Margins:
+            kp_range: tuple[float, float] | None = None,
+            kp_points_per_decade: int | None = None, k_h=None, k_pa: float = 0.0,
+            **params) -> Margins:
     """Critical delay, critical gain and largest sample time of the digital loop at one
     point, with the continuous and sampled spectral radii (module doc).
 
     Parameters
     ----------
     model, delta, n, k_e, sample_time, delay, preset, k_h, k_pa, **params
-        As for :func:`hybrid_opt.digital.lifted.lifted_map`.
+        As for :func:`hybrid_opt.digital.lifted.lifted_map`; the arm models take the
+        keywords of :func:`hybrid_opt.digital.arms.arm_loop` (``dof``, ``ke_shape``,
+        ``robot``, ``urdf``, ``q``, ``ee``, ``ke_cartesian``, ``arm``, ``m_hat``) and
+        ``k_e`` is the scale ``s`` of ``k_e = s E``.
     max_delay : float, optional
         Cap of the critical-delay search (s, whole samples); default
         :data:`DELAY_CAP` samples.
-    kp_range : (float, float)
-        ``K_p`` range of the critical-gain search, ``0 < lo < hi``.
-    kp_points_per_decade : int
-        Density of its log-spaced scan (>= 10).
+    kp_range : (float, float), optional
+        ``K_p`` range of the critical-gain search, ``0 < lo < hi`` (default
+        :data:`KP_RANGE`); for the arms a range of the scale ``c`` of ``K_p`` (default
+        :data:`ARM_KP_SCALE_RANGE`).
+    kp_points_per_decade : int, optional
+        Density of its log-spaced scan (>= 10; default 100, the arms
+        :data:`ARM_POINTS_PER_DECADE`).
 
     Returns
     -------
@@ -219,29 +281,34 @@ def margins(model, *, delta: float, n: float, k_e: float | None, sample_time: fl
     """
     sch = schedule(delta, n, sample_time, delay)
     lp = sampled_loop(model, preset, k_h=k_h, k_pa=k_pa, **params)
+    arm = isinstance(lp, ArmLoop)
     ke = stiffness_arg(lp, k_e)
     check_size(lp.laws, sch.delay)
     cap = DELAY_CAP if max_delay is None else delay_samples(max_delay, sch.sample_time)
+    if kp_range is None:
+        kp_range = ARM_KP_SCALE_RANGE if arm else KP_RANGE
+    if kp_points_per_decade is None:
+        kp_points_per_decade = ARM_POINTS_PER_DECADE if arm else 100
     lo, hi = (float(v) for v in kp_range)
     if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
         raise LiftedInputError(f"kp_range must be 0 < lo < hi, got {lo:g}:{hi:g}")
     if kp_points_per_decade < 10:
         raise LiftedInputError("kp_points_per_decade must be >= 10")
-    if "K_p" not in [p.name for p in lp.laws.spec.params]:
+    if not arm and "K_p" not in [p.name for p in lp.laws.spec.params]:
         raise LiftedInputError(f"{lp.model} has no K_p")
     rho_s = _rho(lp, ke, sch)
-    rho_c = spectral_radius(model, delta=delta, n=sch.n, k_e=ke, preset=preset, **params)
+    rho_c = _continuous_rho(lp, model, delta, sch.n, ke, preset, params)
     d_crit, d_bad = _critical_delay(lp, delta, sch.n, ke, sch.sample_time, cap)
     fixed = set(params) | (set(get_preset(preset).values) if preset is not None else set())
     roots, intervals, critical, largest = _gain_crossings(
-        lp, fixed, ke, sch, (lo, hi), int(kp_points_per_decade))
-    kp0 = float(lp.values["K_p"])
+        lp, fixed, ke, sch, (lo, hi), int(kp_points_per_decade), k_h)
+    kp0 = 1.0 if arm else float(lp.values["K_p"])
     ts_max, ts_any, checked = _max_sample_time(lp, delta, n, ke, sch.sample_time, delay,
                                                rho_s < 1)
     ts = sch.sample_time
     return Margins(
         n=sch.n, k_e=ke, n_requested=float(n), sampled_spectral_radius=rho_s,
-        continuous_spectral_radius=float(rho_c),
+        continuous_spectral_radius=rho_c,
         critical_delay=None if d_crit is None else d_crit * ts,
         first_unstable_delay=None if d_bad is None else d_bad * ts,
         delay_cap=cap * ts, delay_capped=d_bad is None,
@@ -250,5 +317,5 @@ def margins(model, *, delta: float, n: float, k_e: float | None, sample_time: fl
         k_d_rule="fixed" if "K_d" in fixed else "derived", k_p=kp0,
         gain_interval=next((iv for iv in intervals if iv[0] <= kp0 <= iv[1]), None),
         max_sample_time=ts_max, largest_stable_sample_time=ts_any,
-        sample_time_candidates=checked)
-
+        sample_time_candidates=checked, gain_variable="K_p scale" if arm else "K_p",
+        dof=lp.dof if arm else None)

@@ -1,5 +1,7 @@
 """The ``margins`` sub-command: critical delay, critical gain and largest sample time of the
-digital loop per (n, k_e) (:mod:`hybrid_opt.analysis.margins`).
+digital loop per (n, k_e) (:mod:`hybrid_opt.analysis.margins`), for the 1-DOF models and
+the arms (``--dof``, ``--urdf``/``--robot``, ``--q``, ``--ee``, ``--ke-cartesian``; there
+``--ke`` multiplies the stiffness shape and the gain search is over a scale of ``K_p``).
 
 Everything is validated before any computation; the JSON is written once, at the end.
 """
@@ -11,13 +13,22 @@ import math
 
 import numpy as np
 
-from hybrid_opt.analysis.margins import DELAY_CAP, KP_RANGE, margins
-from hybrid_opt.cli._args import SpecError, check_outputs, parse_range, parse_set, parse_spec
+from hybrid_opt.analysis.margins import (
+    ARM_KP_SCALE_RANGE,
+    ARM_POINTS_PER_DECADE,
+    DELAY_CAP,
+    KP_RANGE,
+    margins,
+)
+from hybrid_opt.analysis.results import echo_params
+from hybrid_opt.cli._args import SpecError, check_outputs, parse_range, parse_spec
 from hybrid_opt.cli._io import emit_text
+from hybrid_opt.cli.robot import add_robot_arguments, arm_params
+from hybrid_opt.digital.arms import ARM_MODELS
 from hybrid_opt.digital.lifted import check_size, delay_samples, sampled_loop, schedule
 from symbolic.errors import HybridOptError
 
-#: most (n, k_e) points of one run (about a second each)
+#: most (n, k_e) points of one run (about a second each; an arm's about ten)
 MAX_POINTS = 2000
 
 
@@ -40,7 +51,7 @@ def cmd_margins(args) -> None:
     if ns.size * len(kes) > MAX_POINTS:
         raise SpecError(f"{ns.size} x {len(kes)} points; margins takes about a second per "
                         f"point: at most {MAX_POINTS} per run")
-    params = parse_set(args.set)
+    params = arm_params(args)
     try:
         sch = schedule(args.delta, float(ns[0]), args.sample_time, args.delay)
         if np.any((ns < 0) | (ns > 1)):
@@ -49,7 +60,7 @@ def cmd_margins(args) -> None:
                                                                 sch.sample_time)
     except HybridOptError as exc:
         raise SpecError(f"--sample-time/--delay: {exc}") from None
-    kp = KP_RANGE if args.kp_range is None else parse_range(args.kp_range)
+    kp = None if args.kp_range is None else parse_range(args.kp_range)
     check_outputs(args)
     lp = sampled_loop(args.model, args.preset, **params)
     if args.ke is None and lp.ke_index is not None:
@@ -67,18 +78,19 @@ def cmd_margins(args) -> None:
                         kp_range=kp, **params)
             points.append({k: _json_value(v) for k, v in m.as_dict().items()})
     doc = {"model": args.model,
-           "params": {k: float(v) for k, v in lp.values.items()},
+           "params": echo_params({k: v for k, v in lp.values.items() if k != "k_e"}),
            "delta": float(args.delta), "sample_time": float(sch.sample_time),
            "delay": sch.delay * sch.sample_time, "points": points}
     if args.json is not None:
         emit_text(json.dumps(doc, indent=1, allow_nan=False), args.json)
         return
+    gain = "K_p scale" if args.model in ARM_MODELS else "K_p"
     for p in points:
         ke = "-" if p["k_e"] is None else f"{p['k_e']:.6g}"
         print(f"n={p['n']:<6.4g} k_e={ke:<10} rho sampled={_g(p['sampled_spectral_radius'])} "
               f"continuous={_g(p['continuous_spectral_radius'])}  critical delay="
               f"{_g(p['critical_delay'])} s{' (cap)' if p['delay_capped'] else ''}  "
-              f"critical K_p={_g(p['critical_gain'])}  max T_s={_g(p['max_sample_time'])} s")
+              f"critical {gain}={_g(p['critical_gain'])}  max T_s={_g(p['max_sample_time'])} s")
 
 
 def _g(v) -> str:
@@ -92,6 +104,8 @@ def add_parser(sub) -> None:
     m.add_argument("model")
     m.add_argument("--preset")
     m.add_argument("--set", action="append", metavar="NAME=VALUE")
+    m.add_argument("--dof", type=int, help="number of joints of the N-DOF models, 1..12 "
+                                           "(default 2)")
     m.add_argument("--delta", type=float, required=True, help="period in s (> 0)")
     m.add_argument("--n", required=True, help="SPEC of n values")
     m.add_argument("--ke", help="SPEC of k_e values (N/m); omit for lwr-joint")
@@ -103,6 +117,9 @@ def add_parser(sub) -> None:
                    help=f"cap of the critical-delay search (s; default {DELAY_CAP} samples)")
     m.add_argument("--kp-range", metavar="LO:HI",
                    help=f"K_p range of the critical-gain search (default "
-                        f"{KP_RANGE[0]:g}:{KP_RANGE[1]:g})")
+                        f"{KP_RANGE[0]:g}:{KP_RANGE[1]:g}); for the arms a range of the "
+                        f"scale c of K_p -> c K_p (default {ARM_KP_SCALE_RANGE[0]:g}:"
+                        f"{ARM_KP_SCALE_RANGE[1]:g}, {ARM_POINTS_PER_DECADE} per decade)")
     m.add_argument("--json", nargs="?", const="-", default=None, metavar="F")
+    add_robot_arguments(m)
     m.set_defaults(func=cmd_margins)
