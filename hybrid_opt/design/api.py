@@ -13,6 +13,7 @@ from __future__ import annotations
 from hybrid_opt.design import gamma as continuous_gamma
 from hybrid_opt.design import kpa as continuous_kpa
 from hybrid_opt.design import moore_penrose as continuous_mp
+from hybrid_opt.design.digital import arm_gain as digital_arm
 from hybrid_opt.design.digital import gamma as digital_gamma
 from hybrid_opt.design.digital import kpa as digital_kpa
 from hybrid_opt.design.digital import moore_penrose as digital_mp
@@ -46,8 +47,10 @@ def moore_penrose_gain(model, *, sample_time: float | None = None, delay: float 
         Model id (``rigid-1dof-pd``, ``flexible-1dof-pd``, ``rigid-ndof-linear``, ...).
     sample_time, delay : float, optional
         The digital loop (s; the delay a whole number of samples): the gain on ``Phi``
-        (:func:`hybrid_opt.design.digital.moore_penrose.digital_moore_penrose_gain`).
-        Default: the continuous design
+        (:func:`hybrid_opt.design.digital.moore_penrose.digital_moore_penrose_gain`; for
+        ``rigid-ndof-linear`` and ``flexible-ndof-linear``
+        :func:`hybrid_opt.design.digital.arm_gain.arm_digital_gain`, with the arm's
+        keywords ``dof``, ``ke_shape``, ``robot`` ...). Default: the continuous design
         (:func:`hybrid_opt.design.moore_penrose.moore_penrose_gain`).
     **kwargs
         ``delta``, ``n``, ``k_e``, ``desired``, ``gamma``, ``preset`` and parameter
@@ -55,9 +58,11 @@ def moore_penrose_gain(model, *, sample_time: float | None = None, delay: float 
 
     Returns
     -------
-    MoorePenroseGain or DigitalGain
-        Both give their JSON by ``to_dict()``.
+    MoorePenroseGain, DigitalGain or ArmDigitalGain
+        Each gives its JSON by ``to_dict()``.
     """
+    if _digital(sample_time, delay) and model in digital_arm.ARM_DIGITAL_MODELS:
+        return digital_arm.arm_digital_gain(model, **_loop(sample_time, delay), **kwargs)
     if _digital(sample_time, delay):
         return digital_mp.digital_moore_penrose_gain(model, **_loop(sample_time, delay),
                                                      **kwargs)

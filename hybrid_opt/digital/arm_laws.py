@@ -43,7 +43,7 @@ from symbolic.model import Reset
 from symbolic.numeric import resolve
 
 __all__ = ["ARM_MODELS", "ArmPieces", "ArmInputError", "arm_pieces", "declare_rigid_linearised",
-           "arm_values", "LINEARISED_PARAMS"]
+           "arm_values", "LINEARISED_PARAMS", "free_reset", "reset_input", "ResetInput"]
 
 #: the models whose digital loop :mod:`hybrid_opt.digital.arms` builds
 ARM_MODELS = ("rigid-ndof-linear", "rigid-ndof-nonlinear", "flexible-ndof-linear",
@@ -199,6 +199,67 @@ def _reset(spec: MatrixSpec, k_h: np.ndarray | None) -> np.ndarray:
                             "flexible models (qdot_d = K_h X_i)")
     full = np.linalg.solve(D_a, S @ D_i[:, :nz])  # [z; w] after the reset, from z
     return full[nz:]
+
+
+def free_reset(S_ai: np.ndarray, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """``(S_ai', B_ai)``: the reset (4.23) of ``rigid-ndof-linear`` with the ``edot_d`` rows
+    handed to an input (its torque continuity (4.21) kept, the rate (4.22) dropped;
+    :mod:`hybrid_opt.design.arms.rigid`)."""
+    N = sum(1 for s in names if s.startswith("edot_d_"))
+    free = [names.index(f"edot_d_{j + 1}") for j in range(N)]
+    S = np.array(S_ai, dtype=float)
+    S[free] = 0.0  # e_d keeps the torque continuity (4.21)
+    B = np.zeros((S.shape[0], N))
+    B[free, np.arange(N)] = 1.0
+    return S, B
+
+
+@dataclass(frozen=True)
+class ResetInput:
+    """The reset with a free input ``v = edot_d`` (module doc): ``w = (R_0 + s R_1) z_m +
+    B_w v`` at ``k_e = s E``, and the impedance state ``X_i = T_z z + T_w w`` the gain
+    ``v = K_h X_i`` reads (the rigid models' ``X_i`` holds the reference)."""
+
+    R_0: np.ndarray
+    R_1: np.ndarray
+    B_w: np.ndarray
+    T_z: np.ndarray
+    T_w: np.ndarray
+
+
+def _reset_parts(spec: MatrixSpec):
+    pos, vel, _, ref = _blocks(spec)
+    inputs = pos + vel + ref
+    nz = 2 * sum(s for _, s in pos)
+    D_i = _jacobian(spec, lambda s: np.concatenate([f(s) for _, f in spec.states_i]), inputs,
+                    "the impedance states")
+    D_a = _jacobian(spec, lambda s: np.concatenate([f(s) for _, f in spec.states_a]), inputs,
+                    "the admittance states")
+    mats = derive_matrices(spec)
+    if "B_ai" in mats:
+        S, B = mats["S_ai"], mats["B_ai"]
+    elif spec.model_id == "rigid-ndof-linear":
+        S, B = free_reset(mats["S_ai"], list(spec.state_names["admittance"]))
+    else:
+        raise ArmInputError(f"{spec.model_id} has no free reset input")
+    R = np.linalg.solve(D_a, S @ D_i[:, :nz])[nz:]
+    return R, np.linalg.solve(D_a, B)[nz:], D_i[:, :nz], D_i[:, nz:]
+
+
+def reset_input(model: str, dof: int, values: dict, E: np.ndarray) -> ResetInput:
+    """The reset of ``model`` with its free input (``rigid-ndof-linear``: ``edot_d`` freed
+    as in (3.56)-(3.60); the flexible models' ``B_ai`` (5.82)), affine in ``s`` (checked
+    at a third value; ``B_w``, ``T`` independent of it)."""
+    parts = [_reset_parts(_declare(model, values | {"k_e": c * E}, dof)) for c in (0, 1, 2)]
+    R_0, R_1 = parts[0][0], parts[1][0] - parts[0][0]
+    if np.abs(R_0 + 2 * R_1 - parts[2][0]).max(initial=0.0) > \
+            1e-8 * (1 + np.abs(parts[2][0]).max()):
+        raise ArmInputError(f"{model}: the free reset is not affine in k_e")
+    for k in (1, 2, 3):
+        if np.abs(parts[1][k] - parts[0][k]).max(initial=0.0) > \
+                1e-10 * (1 + np.abs(parts[0][k]).max(initial=0.0)):
+            raise ArmInputError(f"{model}: the free reset input depends on k_e")
+    return ResetInput(R_0, R_1, *parts[0][1:])
 
 
 def declare_rigid_linearised(values: dict, n: int, draw: int | None = None) -> MatrixSpec:

@@ -3,7 +3,9 @@
 (:mod:`hybrid_opt.design.digital.moore_penrose`, ``digital_gamma``, ``digital_kpa``,
 ``digital_robust``), beside the continuous design applied to it (JSON: ``points``, each
 with ``digital`` and ``continuous_applied``, both with ``spectral_radius`` and
-``tracking``)."""
+``tracking``). ``rigid-ndof-linear`` and ``flexible-ndof-linear`` take ``--method
+moore-penrose`` with the arm options (:func:`cmd_arm_digital`,
+:mod:`hybrid_opt.design.digital.arm_gain`)."""
 
 from __future__ import annotations
 
@@ -15,7 +17,7 @@ from hybrid_opt.cli._io import emit_text
 from hybrid_opt.design import DesignError
 from hybrid_opt.models.inputs import validate_inputs
 
-__all__ = ["cmd_digital", "MAX_POINTS", "DIGITAL_METHODS"]
+__all__ = ["cmd_digital", "cmd_arm_digital", "MAX_POINTS", "DIGITAL_METHODS"]
 
 #: largest number of digital design points per run
 MAX_POINTS = 2000
@@ -212,6 +214,49 @@ def _cmd_moore_penrose(args) -> None:
         print(f"n={r['n']:<8.4g} k_e={r['k_e']:<10.6g} K_h(Phi)=[{k}] rho {r['rho_digital']:.6g}"
               f" tracking {r['tracking_digital']:.3g} | continuous K_switch=[{kc}] rho "
               f"{r['rho_continuous_design']:.6g} tracking "
+              f"{r['tracking_continuous_design']:.3g} | open rho {r['rho_open']:.6g}")
+    if len(rows) > 50:
+        print(f"... {len(rows)} points (use --json for all)")
+
+
+def cmd_arm_digital(args) -> None:
+    """``design rigid-ndof-linear|flexible-ndof-linear --method moore-penrose --sample-time
+    T_S [--delay T_D]``: the N x 4N gain on the arm's Phi beside the continuous gain applied
+    to it, per (n, k_e) (``--ke`` multiplies ``--ke-cartesian``'s shape)."""
+    from hybrid_opt.cli.robot import arm_params
+    from hybrid_opt.design.digital.arm_gain import ARM_DIGITAL_MODELS, arm_digital_gain
+
+    if args.model not in ARM_DIGITAL_MODELS:
+        raise DesignError(f"--sample-time/--delay (the digital loop) of the arms are for "
+                          f"{', '.join(ARM_DIGITAL_MODELS)} --method moore-penrose, not "
+                          f"{args.model}")
+    if args.sample_time is None:
+        raise SpecError("--delay needs --sample-time: the delay is a whole number of "
+                        "controller samples")
+    if not args.sample_time > 0:
+        raise SpecError(f"--sample-time must be > 0 (s), got {args.sample_time:g}")
+    delta = 0.05 if args.delta is None else args.delta
+    check_delta(delta)
+    ns = parse_spec("0.5" if args.n is None else args.n, "--n")
+    kes = parse_spec("100" if args.ke is None else args.ke, "--ke")
+    validate_inputs(delta=delta, n=ns, k_e=kes)
+    if ns.size * kes.size > MAX_POINTS:
+        raise SpecError(f"grid of {ns.size} x {kes.size} points; at most {MAX_POINTS} per run")
+    params = arm_params(args)
+    rows = [arm_digital_gain(args.model, delta=delta, n=float(nv), k_e=float(kv),
+                             sample_time=args.sample_time, delay=_delay(args),
+                             desired=args.desired, gamma=args.gamma, preset=args.preset,
+                             **params).to_dict()
+            for nv in ns for kv in kes]
+    head = {"method": "moore-penrose", "analysis": "sampled"}
+    doc = {**head, **rows[0]} if len(rows) == 1 else [{**head, **r} for r in rows]
+    if args.json is not None:
+        emit_text(json.dumps(doc, indent=1, allow_nan=False), args.json)
+        return
+    for r in rows[:50]:
+        print(f"n={r['n']:<8.4g} k_e={r['k_e']:<10.6g} K_h(Phi) {r['dof']}x{4 * r['dof']} rho "
+              f"{r['rho_digital']:.6g} tracking {r['tracking_digital']:.3g} | continuous "
+              f"K_switch rho {r['rho_continuous_design']:.6g} tracking "
               f"{r['tracking_continuous_design']:.3g} | open rho {r['rho_open']:.6g}")
     if len(rows) > 50:
         print(f"... {len(rows)} points (use --json for all)")

@@ -57,8 +57,9 @@ def cmd_flexible_design(args) -> None:
                           "moore-penrose")
     if getattr(args, "sample_time", None) is not None or getattr(args, "delay", None) \
             is not None:
-        raise DesignError(f"--sample-time/--delay (the digital loop) are for the 1-DOF "
-                          f"models, not {args.model}")
+        from hybrid_opt.cli.design.digital import cmd_arm_digital
+
+        return cmd_arm_digital(args)  # the gain on the arm's Phi
     for flag in ("export_c", "plot"):
         if getattr(args, flag, None) is not None:
             raise DesignError(f"--{flag.replace('_', '-')} is not available for the N-DOF "

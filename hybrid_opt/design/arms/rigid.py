@@ -35,6 +35,7 @@ import scipy.linalg
 from hybrid_opt.continuous.period_map import spectral_radius_of
 from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.moore_penrose import least_squares_gain, to_switch_gain
+from hybrid_opt.digital.arm_laws import free_reset
 from hybrid_opt.models.inputs import validate_inputs
 from hybrid_opt.models.ndof.resolve import matrix_model
 
@@ -89,17 +90,6 @@ class RigidNdofGain:
     spectral_radius_closed: float
     spectral_radius_desired: float
     values: dict
-
-
-def free_reset(S_ai: np.ndarray, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
-    """``(S_ai', B_ai)``: the reset (4.23) with the ``edot_d`` rows handed to an input."""
-    N = sum(1 for s in names if s.startswith("edot_d_"))
-    free = [names.index(f"edot_d_{j + 1}") for j in range(N)]
-    S = np.array(S_ai, dtype=float)
-    S[free] = 0.0  # e_d keeps the torque continuity (4.21)
-    B = np.zeros((S.shape[0], N))
-    B[free, np.arange(N)] = 1.0
-    return S, B
 
 
 def rigid_ndof_gain(model: str = MODEL, *, delta: float, n: float, k_e=None,
