@@ -225,4 +225,46 @@ a2.set_ylabel("tool z [mm]")
 a2.legend()
 fig.suptitle("Panda pressing on a surface, k_e = 5000 N/m along z")
 plt.show()
+
+# %% [markdown]
+# ## The Panda as it runs: the digital loop at 1 kHz
+#
+# The maps above idealise the controller. A real one samples at `T_s = 1 ms`, holds its
+# torque over the sample and sees position, velocity and force a few samples late. The
+# lifted one-period map `Phi` of that loop (`hybrid_opt.digital.arms`: zero-order hold,
+# delay of `d` whole samples, reset from the delayed measurement) decides stability by
+# `rho(Phi) < 1`. Side by side on the same `(n, k_e)` grid: the continuous `rho(A_dis)`,
+# `rho(Phi)` at 0, 1 and 2 ms of delay, and the critical delay (the largest `D` with every
+# delay `0 .. D` samples stable). `hybrid-opt reproduce` draws the same on a 21 x 21 grid.
+
+# %%
+from hybrid_opt.figures.arms_digital import arm_digital_figure  # noqa: E402
+from hybrid_opt.report.arms_digital import (  # noqa: E402
+    DELAYS,
+    panda_digital_maps,
+    panda_parameters,
+)
+
+t0 = time.perf_counter()
+ns_d, kes_d, cap = np.linspace(0.0, 1.0, 11), np.geomspace(1e2, 1e7, 11), 4
+pp = panda_parameters()
+maps = panda_digital_maps(ns_d, kes_d, cap, pp)
+print(f"continuous + {cap + 1} digital maps of {ns_d.size} x {kes_d.size} in "
+      f"{time.perf_counter() - t0:.1f} s")
+stable_c = maps["continuous"] < 1
+for d in DELAYS:
+    opt = stable_c & ~(maps["digital"][d] < 1)
+    print(f"delay {d} ms: digital stable at {int((maps['digital'][d] < 1).sum())} of "
+          f"{stable_c.size} points; the continuous map is optimistic at {int(opt.sum())}")
+pt = stability_map("rigid-ndof-linear", delta=DELTA, n=0.7, k_e=1e6, sample_time=1e-3, **pp)
+pc = stability_map("rigid-ndof-linear", delta=DELTA, n=0.7, k_e=1e6, **pp)
+print(f"n = 0.7, k_e = 1e6 along z: rho(A_dis) = {float(pc.rho[0, 0]):.4f}, "
+      f"rho(Phi) at 1 kHz = {float(pt.rho[0, 0]):.4f}")
+fig = arm_digital_figure(ns_d, kes_d, maps["continuous"],
+                         {d: maps["digital"][d] for d in DELAYS}, maps["critical"],
+                         title="Panda, K_p = 1e4 I, contact along z, delta = 50 ms, "
+                               "T_s = 1 ms", delay_cap=cap)
+fig  # noqa: B018 - the notebook shows the figure
+
+# %%
 print(f"notebook total {time.perf_counter() - t_start:.1f} s")

@@ -347,6 +347,7 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
     """
     from hybrid_opt.report import digital_loop as report_digital
     from hybrid_opt.report import studies as report_studies
+    from hybrid_opt.report.arms_digital import arms_digital_study
     from hybrid_opt.report.html import render_html, render_markdown
     from hybrid_opt.runtime.cache import atomic_write_text
 
@@ -357,14 +358,15 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
     _check_out(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     todo = sum(k not in reg.unavailable for k in ids)
+    study_list = (*report_studies.STUDIES, arms_digital_study)  # + the Panda as it runs
     bar = Progress(todo + len(BOUNDARY_DELTAS) + len(DESIGN_CASES)
-                   + len(report_studies.STUDIES) + 2, "reproduce", enabled=progress)
+                   + len(study_list) + 2, "reproduce", enabled=progress)
     figs = figures_section(reg, ids, out_dir, fast, bar)
     bar.step("errata ledger")
     led = ledger_section()
     bounds = boundary_section(fast, bar)
     design = design_section(bar)
-    studies = report_studies.studies_section(out_dir, fast, bar, report_studies.STUDIES)
+    studies = report_studies.studies_section(out_dir, fast, bar, study_list)
     bar.step("the controller as it runs")
     try:
         digital = report_digital.digital_section(out_dir, fast, figs)
