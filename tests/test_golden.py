@@ -326,6 +326,16 @@ def test_golden(name, capsys, monkeypatch, tmp_path):
     session's test cache, conftest, and shared with every other test that needs them; with
     no compiler the CasADi VM, same numbers to far below RTOL)."""
     monkeypatch.chdir(tmp_path)  # relative outputs (never written on error) land here
+    if name == "reproduce_fast":  # the Panda study needs example-robot-data, an optional
+        # extra that CI does not install: the golden report has it skipped everywhere (its
+        # content is tested by tests/test_arms_digital_report.py where the robot is there)
+        from hybrid_opt.models.robots import RobotInputError
+        from hybrid_opt.report import arms_digital
+
+        def no_robot():
+            raise RobotInputError("example-robot-data: not used by the golden report")
+
+        monkeypatch.setattr(arms_digital, "panda_parameters", no_robot)
     got = _run(capsys, CASES[name], tmp_path)
     path = GOLDEN / f"{name}.json"
     if UPDATE:

@@ -120,7 +120,7 @@ def arms_digital_study(out_dir: Path, fast: bool) -> dict:
     for i, nv in enumerate(ns):
         rows.append([f"{nv:.3g}", _edge(cont[i], kes)]
                     + [_edge(dig[d][i], kes) for d in DELAYS]
-                    + [str(int(maps["critical"][i].min()))])
+                    + [str(int(maps["critical"][i, 0]))])
     text = (f"The 7-DOF Franka Panda (example-robot-data, default pose, tool frame "
             f"panda_hand_tcp) as {MODEL} with K_p = {K_P:g} I and a contact of stiffness "
             f"k_e along world z (k_e J_z^T J_z), delta = {DELTA * 1e3:g} ms, on a "
@@ -130,10 +130,10 @@ def arms_digital_study(out_dir: Path, fast: bool) -> dict:
             "delayed by 0, 1, 2 samples, reset from the delayed measurement); right: the "
             "critical delay. " + " ".join(findings) + " Table: per n, the largest k_e of "
             "the grid up to which the loop is stable from the softest contact, and the "
-            "smallest critical delay over k_e (samples).")
+            f"critical delay at the softest, k_e = {kes[0]:.3g} N/m (samples).")
     return {"id": "arms-digital", "title": title, "text": text, "figure": name,
             "columns": ["n", "continuous", *[f"digital {d} ms" for d in DELAYS],
-                        "min critical delay"],
+                        "critical delay (softest k_e)"],
             "rows": rows, "findings": findings,
             "point": {"n": pn, "k_e": pk, "continuous": pt_c,
                       "digital": dict(zip(DELAYS, pt_d, strict=True))}}
