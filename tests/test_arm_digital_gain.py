@@ -25,6 +25,7 @@ TS, DELTA = 1e-3, 0.05
 FLEX = {"K_p": 2e3, "K_T": 10.0, "K_S": 1.0, "K_d": 30.0}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("d, desired", [(0, "passive"), (2, "combined"), (1, "rigid")])
 def test_n1_flexible_equals_the_1dof_digital_gain(d, desired):
     kw = dict(delta=DELTA, n=0.4, k_e=1e3, sample_time=TS, delay=d * TS, desired=desired)
@@ -42,6 +43,7 @@ def _spd(rng, N, scale):
     return scale * (a @ a.T / N + np.eye(N))
 
 
+@pytest.mark.slow
 def test_n2_flexible_gain_on_lifted_map_and_minimal():
     rng = np.random.default_rng(11)
     over = FLEX | {"M": _spd(rng, 2, 2.0)}
