@@ -374,6 +374,7 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
     """
     from hybrid_opt.report import digital_loop as report_digital
     from hybrid_opt.report import studies as report_studies
+    from hybrid_opt.report.arms_digital import arms_digital_study
     from hybrid_opt.report.html import render_html, render_markdown
     from hybrid_opt.runtime.outputs import write_output
     from hybrid_opt.runtime.progress import quiet
@@ -390,11 +391,12 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
         raise ReproduceError(f"--out: cannot make folder {str(out_dir)!r} "
                              f"({exc.strerror or exc})") from None
     todo = sum(k not in reg.unavailable for k in ids)
+    study_list = (*report_studies.STUDIES, arms_digital_study)  # + the Panda as it runs
     has = todo_sections.__contains__
     bar = Progress(todo + has("ledger") + has("digital")
                    + has("boundaries") * len(BOUNDARY_DELTAS)
                    + has("design") * len(DESIGN_CASES)
-                   + has("studies") * len(report_studies.STUDIES), "reproduce",
+                   + has("studies") * len(study_list), "reproduce",
                    enabled=progress)
     with quiet():  # one bar: the figures, studies and executors inside draw none
         figs = figures_section(reg, ids, out_dir, fast, bar)
@@ -404,7 +406,7 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
             led = ledger_section()
         bounds = boundary_section(fast, bar) if has("boundaries") else None
         design = design_section(bar) if has("design") else []
-        studies = (report_studies.studies_section(out_dir, fast, bar, report_studies.STUDIES)
+        studies = (report_studies.studies_section(out_dir, fast, bar, study_list)
                    if has("studies") else [])
         digital = None
         if has("digital"):
