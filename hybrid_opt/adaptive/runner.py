@@ -5,7 +5,9 @@ ZOH, sensor delay, seeded noise) on an environment whose stiffness changes along
 in time (:mod:`hybrid_opt.adaptive.profile`), with an online estimator
 (:mod:`hybrid_opt.adaptive.estimator`) fed, at every control sample, the measurements the
 controller used (delayed, noisy).  The run proceeds period by period (``delta``): at the
-start of each period a *policy* gets the estimate ``k_hat`` after the last sample and
+start of each period a *policy* gets the largest estimate ``k_hat`` of the last period
+(a period with any contact counts as a contact period: on a stiff wall the link bounces
+for less than a period, and the estimate at the period's last sample is then 0) and
 returns the gains of the period, ``(n, K_switch, K_pa)``, held for the whole period (the
 hybrid law (2.13): impedance for ``(1 - n) delta``, the reset (3.94) ``xdot_d = K_switch
 X_i(t_s) + K_pa F(t_s)`` at the switch, admittance for ``n delta``).  A fixed policy is
@@ -178,10 +180,11 @@ def scenario_run(model: str, profile: Profile, policy, estimator, *, controller:
     policy : object
         ``update(k_hat) -> PeriodGains``-like, called at the start of every period
         (``"hybrid"`` only).
-    estimator : RLSEstimator or KalmanEstimator
+    estimator : RLSEstimator or KalmanEstimator or None
         Reset, then fed every control sample (an RLS by its CasADi step,
         :func:`hybrid_opt.adaptive.estimator.rls_step_function`, folded over each period; the
-        Kalman filter sample by sample).
+        Kalman filter sample by sample); None: no estimate (``k_hat`` 0, no contact flag;
+        for fixed policies, e.g. the sampled-loop scores of :mod:`hybrid_opt.adaptive.tune`).
     controller : {"impedance", "admittance", "hybrid"}
     delta, duration, dt : float
         Period, run length and the control sample (= output step) (s); ``delta`` and
@@ -232,7 +235,8 @@ def scenario_run(model: str, profile: Profile, policy, estimator, *, controller:
     kh, cf = np.zeros(steps + 1), np.zeros(steps + 1)
     ns, cells = np.full(steps + 1, np.nan), np.full(steps + 1, -1.0)
     xs[0], fs[0] = x_init, 0.0
-    estimator.reset()
+    if estimator is not None:
+        estimator.reset()
     k_now = 0.0
     half = nz // 2
     bound = DIVERGENCE_FACTOR * max(1.0, abs(x_init), abs(surface), 1.0)
@@ -271,7 +275,9 @@ def scenario_run(model: str, profile: Profile, policy, estimator, *, controller:
         ns[lo:lo + P] = n_j
         cells[lo:lo + P] = -1 if cell is None else cell
         samples = Ys[[2, 2 + half, 2 + nz]]
-        if isinstance(estimator, RLSEstimator):  # the CasADi step folded over the period
+        if estimator is None:
+            pass
+        elif isinstance(estimator, RLSEstimator):  # the CasADi step folded over the period
             S, out = _rls_fold(estimator.regressor, P)(estimator.state, samples,
                                                         estimator.params)
             estimator.state = np.asarray(S)[:, -1].copy()
@@ -281,7 +287,10 @@ def scenario_run(model: str, profile: Profile, policy, estimator, *, controller:
             for i in range(P):
                 est = estimator.update(*(float(v) for v in samples[:, i]))
                 kh[lo + i + 1], cf[lo + i + 1] = est.k_e, float(est.contact)
-        k_now = float(kh[lo + P])
+        # the lookup of the next period: the largest estimate of this one (a period with
+        # any contact is a contact period: bounces shorter than a period keep the contact
+        # cell instead of the free-space one found between them)
+        k_now = float(np.max(kh[lo + 1:lo + P + 1]))
         X = Xs[:, -1]
         bad = ~np.isfinite(Xs[:nz + nw]) | (np.abs(Xs[:nz + nw]) > bound)
         if bad.any():

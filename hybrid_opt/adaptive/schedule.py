@@ -129,6 +129,8 @@ PERIODS = 20
 FINE = 4
 #: file format tag
 FORMAT = "hybrid-opt-schedule/1"
+#: how a cell's gains are chosen (:func:`design_schedule`)
+CHOOSE = ("sampled", "map")
 #: largest ``|Phi[active, inactive]|`` accepted as "the inactive states are not read"
 LEAK_TOL = 1e-12
 
@@ -152,6 +154,7 @@ class ScheduleCell:
     rho_max: float | None = None
     rho_max_error: float | None = None
     tracking: float | None = None
+    origin: str | None = None
 
 
 class Gains(tuple):
@@ -223,7 +226,8 @@ class GainSchedule:
             cells.append({"ke_lo": c.ke_lo, "ke_hi": c.ke_hi, "ke_design": c.ke_design,
                           "n": c.n, "k_h": list(c.k_h), "k_switch": list(c.k_switch),
                           "k_pa": c.k_pa, "gamma": c.gamma, "rho_max": c.rho_max,
-                          "rho_max_error": c.rho_max_error, "tracking": c.tracking})
+                          "rho_max_error": c.rho_max_error, "tracking": c.tracking,
+                          "origin": c.origin})
         out = {"format": FORMAT, "model": self.model, "params": dict(self.params),
                "desired": self.desired, "delta": self.delta, "sample_time": self.sample_time,
                "delay": self.delay, "ke_range": list(self.ke_range), "ke_error": self.ke_error,
@@ -572,12 +576,33 @@ def certify_schedule(s: GainSchedule, *, seed: int = 0, tau_max: int = 10_000,
     return GainSchedule(**fields)
 
 
+def _candidates(mb: _MapBuilder, k_c: float, ns, gamma) -> list:
+    """The Moore-Penrose designs (3.58), (3.94) at ``k_c`` for every ``n`` of ``ns``."""
+    from hybrid_opt.adaptive.tune import Candidate
+
+    out = []
+    for n_req in ns:
+        n = mb.n_used(n_req)
+        if n <= 0:
+            continue
+        try:
+            g = moore_penrose_gain(mb.model, delta=mb.delta, n=n, k_e=k_c, desired=mb.desired,
+                                   gamma=gamma, preset=mb.preset, **mb.params)
+        except UnboundedGainError:
+            continue
+        out.append(Candidate(float(n), tuple(float(v) for v in g.K_h.ravel()),
+                             tuple(float(v) for v in g.K_switch.ravel()), g.gamma,
+                             f"n={n:g} at k_e={k_c:.4g}"))
+    return out
+
+
 def design_schedule(model, *, ke_range, cells: int, delta: float, n_grid=DEFAULT_N_GRID,
                     desired: str | None = None, gamma: float | None = None,
                     ke_error: float = KE_ERROR, cell_points: int = CELL_POINTS,
                     sample_time: float | None = None, delay: float = 0.0,
                     certify: bool = True, seed: int = 0, preset: str | None = None,
-                    **params) -> GainSchedule:
+                    choose: str = "sampled", noise: float | None = None,
+                    mass_error: float | None = None, **params) -> GainSchedule:
     """Tabulate the switching design over ``k_e`` cells and certify the scheduled loop.
 
     Parameters
@@ -604,9 +629,18 @@ def design_schedule(model, *, ke_range, cells: int, delta: float, n_grid=DEFAULT
     certify : bool
         Run :func:`certify_schedule` (else ``certified`` and ``dwell_periods`` are None).
     seed : int
-        Seed of the dwell-time check.
+        Seed of the dwell-time check and of the scoring runs' noise.
     preset : str, optional
         Parameter preset.
+    choose : {"sampled", "map"}
+        How a cell's gains are chosen: ``"sampled"`` (default) by sampled runs onto the
+        cell's stiffnesses (:func:`hybrid_opt.adaptive.tune.select_gains`: the Moore-Penrose
+        designs of the cell and of free space, the previous cell's gains and impedance);
+        ``"map"``: the cell's own design with the least continuous tracking ``J`` among
+        the ones whose maps are stable (module doc; issue 13's rule).
+    noise, mass_error : float, optional
+        Force noise (N) and ``m_hat`` error of the scoring runs (``"sampled"``; defaults
+        :data:`hybrid_opt.adaptive.tune.NOISE`, :data:`~hybrid_opt.adaptive.tune.MASS_ERROR`).
     **params
         Model parameter overrides.
 
@@ -614,11 +648,15 @@ def design_schedule(model, *, ke_range, cells: int, delta: float, n_grid=DEFAULT
     -------
     GainSchedule
     """
+    from hybrid_opt.adaptive import tune
+
     model_id = model.id if hasattr(model, "spec") else str(model)
     if model_id not in SCHEDULE_MODELS:
         raise ScheduleError(f"the gain schedule is implemented for {', '.join(SCHEDULE_MODELS)}"
                             f" (a Moore-Penrose design with a free reset input); not "
                             f"{model_id}")
+    if choose not in CHOOSE:
+        raise ScheduleError(f"choose must be one of {', '.join(CHOOSE)}, got {choose!r}")
     if desired is None and model_id == "flexible-1dof-pd":
         desired = "combined"
     desired = resolve_desired(model_id, desired)
@@ -642,14 +680,52 @@ def design_schedule(model, *, ke_range, cells: int, delta: float, n_grid=DEFAULT
     if not (isinstance(delta, int | float) and math.isfinite(delta) and delta > 0):
         raise ScheduleError(f"delta must be a finite number > 0 (the period in s), got "
                             f"{delta!r}")
+    noise = tune.NOISE if noise is None else noise
+    mass_error = tune.MASS_ERROR if mass_error is None else mass_error
+    for name, v, hi in (("noise", noise, math.inf), ("mass_error", mass_error, 1.0)):
+        if isinstance(v, bool) or not isinstance(v, int | float) or not 0 <= v < hi:
+            raise ScheduleError(f"{name} must be a number in [0, {hi:g}), got {v!r}")
     mb = _MapBuilder(model_id, desired, delta, sample_time, delay, preset, params)
-    out = tuple(_design_cell(mb, float(edges[j]), float(edges[j + 1]), ns, gamma,
-                             cell_points, err) for j in range(len(edges) - 1))
+    extra: dict = {}
+    if choose == "map":
+        out = tuple(_design_cell(mb, float(edges[j]), float(edges[j + 1]), ns, gamma,
+                                 cell_points, err) for j in range(len(edges) - 1))
+    else:
+        centres = [float(np.expm1(0.5 * (math.log1p(edges[j]) + math.log1p(edges[j + 1]))))
+                   for j in range(len(edges) - 1)]
+        own = [_candidates(mb, k_c, ns, gamma) for k_c in centres]
+        if not all(own):
+            j = next(i for i, o in enumerate(own) if not o)
+            raise ScheduleError(f"no n of n_grid {list(ns)} gives a bounded Moore-Penrose "
+                                f"gain in the cell [{edges[j]:g}, {edges[j + 1]:g}]; use n > 0")
+        dt = 0.001 if sample_time is None else float(sample_time)
+        chosen, rep = tune.select_gains(model_id, dict(mb.ctx.values), edges, own,
+                                        delta=float(delta), dt=dt, delay=float(delay),
+                                        noise=float(noise), seed=seed,
+                                        mass_error=float(mass_error))
+        cells_out = []
+        for j, c in enumerate(chosen):
+            grid = cell_grid(float(edges[j]), float(edges[j + 1]), cell_points)
+            errs = _error_points(grid, err)
+            K = np.array([c.k_switch])
+            cells_out.append(ScheduleCell(
+                ke_lo=float(edges[j]), ke_hi=float(edges[j + 1]), ke_design=centres[j],
+                n=c.n, k_h=c.k_h, k_switch=c.k_switch, k_pa=None, gamma=c.gamma,
+                rho_max=_rho(mb.maps(grid, c.n, K)),
+                rho_max_error=_rho(mb.maps(errs, c.n, K)) if errs.size else None,
+                tracking=max(rep[j]["rms"]),
+                origin=c.origin))
+        out = tuple(cells_out)
+        extra["selection"] = {"rule": "sampled", "dt": dt, "delay": float(delay),
+                              "noise": float(noise), "mass_error": float(mass_error),
+                              "duration": tune.DURATION, "surface": tune.SURFACE,
+                              "ratio": [r["ratio"] for r in rep]}
     s = GainSchedule(model=mb.model, params=dict(mb.ctx.values), desired=desired,
                      delta=float(delta),
                      sample_time=None if sample_time is None else float(sample_time),
                      delay=float(delay), ke_range=(float(edges[0]), float(edges[-1])),
-                     ke_error=err, cells=out, n_grid=ns, cell_points=int(cell_points))
+                     ke_error=err, cells=out, n_grid=ns, cell_points=int(cell_points),
+                     extra=extra)
     return certify_schedule(s, seed=seed) if certify else s
 
 
@@ -731,8 +807,12 @@ def schedule_from_dict(d, *, model: str | None = None) -> GainSchedule:
         for key in ("ke_design", "k_pa", "gamma", "rho_max", "rho_max_error", "tracking"):
             v = c.get(key)
             opt[key] = None if v is None else _num(v, f"cells[{j}].{key}")
+        origin = c.get("origin")
+        if origin is not None and not isinstance(origin, str):
+            raise ScheduleError(f"schedule: cells[{j}].origin must be a string or null")
         cells.append(ScheduleCell(ke_lo=a, ke_hi=b, n=n, **gains,
-                                  ke_design=opt.pop("ke_design") or 0.5 * (a + b), **opt))
+                                  ke_design=opt.pop("ke_design") or 0.5 * (a + b), **opt,
+                                  origin=origin))
     tol = 1e-9 * max(1.0, hi)
     if abs(cells[0].ke_lo - lo) > tol or abs(cells[-1].ke_hi - hi) > tol:
         raise ScheduleError(f"schedule: missing cells: the cells cover [{cells[0].ke_lo:g}, "

@@ -1,141 +1,197 @@
-"""Choose each cell's ``n`` of a gain schedule on the sampled loop it will run in.
+"""Each cell's gains of a schedule, chosen on the sampled loop they will run in.
 
-:func:`hybrid_opt.adaptive.schedule.design_schedule` picks ``n`` per cell by the worst
-tracking ``J`` of the *continuous* one-period maps (the lifted map, with ``sample_time``,
-only filters by stability).  On the 1 kHz loop with a sensor delay that ranking is wrong:
-``rigid-1dof-pd`` at its defaults, delay 1 ms, picks ``n = 0.4`` in free space (lifted
-``rho`` 0.46, ``J`` 3e-10) whose sampled run tracks the desired impedance with an RMS error
-of 0.093 against 0.0014 at ``n = 0.2`` (both :func:`hybrid_opt.simulate.simulate` and
-:mod:`hybrid_opt.adaptive.runner` give these numbers).  :func:`tune_schedule` re-ranks
-``n`` per cell by what the controller sees: a sampled scenario run
-(:func:`hybrid_opt.adaptive.runner.scenario_run`) from free space onto a surface of the
-cell's stiffness at both cell ends (free space for ``k_e = 0``), with the schedule's delay,
-the given noise and the controller's mass estimate exact and off by ``mass_error`` either
-way (worst of the three), the gain ``K_switch`` (3.94) the Moore-Penrose design at the
-cell's centre (:func:`~hybrid_opt.design.moore_penrose.moore_penrose_gain`, as the schedule).  The
-candidates of a cell are its own ``(n, K_switch)`` for every ``n`` of the grid, then every
-other cell's (a gain designed at another ``k_e`` may be the one the sampled loop keeps
-stable here: with a 1 ms delay only the free-space design survives at 1e4 N/m); the one
-with the least worst RMS against the desired impedance wins (an unstable run scores
-``inf``; where every candidate has an unstable run, the one with the fewest, then the least
-worst RMS of its stable runs).  Impedance control (``n = 0``, no reset) is always a
-candidate: on a stiff surface with a delay and a mass error it is often the only stable
-law (the thesis's motivation for the hybrid: impedance is robust on stiff contact).
-Cost: cells x candidates x 2 runs of :data:`TUNE_DURATION` s (x 3 with a mass error; 4
-cells, 5 n: about 30 s without).  The result is not certified (``certified`` and
-``dwell_periods`` None): run :func:`hybrid_opt.adaptive.schedule.certify_schedule` on it.
+Why not the continuous map
+    The Moore-Penrose gain ``K_h(k_e, n)`` (3.58), (3.94) makes the *continuous* one-period
+    map match the desired map at the design stiffness.  On the 1 kHz loop with a sensor delay
+    that ranking is wrong, and more so in a scenario: the thesis's environment has its rest
+    point at ``x_0`` (2.14), a surface elsewhere gives an equilibrium ``e* != 0`` at which the
+    reset ``edot_d = K_switch X_i`` kicks the reference once per period.  Measured
+    (``rigid-1dof-pd`` at preset 3.26, ``delta`` = 50 ms, 2 ms delay, 0.05 N noise, a surface
+    at 0.9 m approached from rest at 0): the gain designed at ``k_e = 3000`` tracks the
+    desired impedance with an RMS error of 0.04-0.1 m on surfaces of 1e3-5e4 N/m, the one
+    designed in free space with 0.003 m; gains designed at 1e4 N/m and n >= 0.6 diverge in
+    free space.  A schedule whose cells take their own centre's design loses to a fixed gain
+    by 10x (issue 20).
+
+What is done instead (:func:`select_gains`, the default of
+:func:`hybrid_opt.adaptive.schedule.design_schedule`)
+    Per cell, candidates are scored by what the controller does: a sampled run
+    (:func:`hybrid_opt.adaptive.runner.scenario_run`, fixed gains, no estimator) from rest at
+    0 onto a surface at :data:`SURFACE` of the cell's stiffness at both of its ends (free
+    space for ``k_e = 0``), :data:`DURATION` s, with the schedule's sample time (1 ms for a
+    continuous-map schedule), delay, the force noise ``noise`` (seeded) and the controller's
+    mass estimate exact (and ``m (1 -+ mass_error)`` when given: worst of the runs).  The
+    score of a run is its RMS of ``x - x_ideal`` against the desired impedance (2.2) on the
+    same surface (``inf`` when unstable).  The candidates of cell ``j`` are the Moore-Penrose
+    gains of every ``n`` of the grid at the cell's centre, those at the first cell's centre
+    (the free-space designs), the gains chosen for cell ``j - 1`` and impedance control
+    (``n = 0``, no reset).  The candidate with the fewest unstable runs, then the least worst
+    *ratio* of its RMS to the best candidate's at each end point, wins: so each end of the
+    cell counts equally, however small its errors.  Runs are cached by (gains, stiffness), so
+    the free-space designs and impedance are run once per end point.
+
+Cost: about (cells x (2 n-grid + 2) + n-grid) x 2 runs of :data:`DURATION` s (8 cells, five
+``n``: ~150 runs, 5-10 s on one core).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass
 
 import numpy as np
 
-from hybrid_opt.adaptive.estimator import RLSEstimator
 from hybrid_opt.adaptive.profile import parse_profile
 from hybrid_opt.adaptive.runner import FixedGains, scenario_params, scenario_run
-from hybrid_opt.adaptive.schedule import GainSchedule, ScheduleError
-from hybrid_opt.design.moore_penrose import UnboundedGainError, moore_penrose_gain
 from hybrid_opt.digital.laws import model_laws
 
-__all__ = ["tune_schedule", "TUNE_DURATION", "SURFACE", "MASS_ERROR"]
+__all__ = ["Candidate", "select_gains", "score_run", "DURATION", "SURFACE", "NOISE",
+           "MASS_ERROR", "impedance_candidate"]
 
-#: length of each tuning run (s): free flight, impact at ~0.1 s, settling
-TUNE_DURATION = 0.6
-#: surface position of the tuning runs (the link starts at 0 and moves to x_0 = 1)
-SURFACE = 0.5
-#: default relative error of m_hat the tuning runs cover (the thesis's simulations use an
-#: 80 % mass estimate, 2.8)
-MASS_ERROR = 0.2
+#: length of each scoring run (s): free flight, impact at ~0.25 s, settling
+DURATION = 0.6
+#: surface position of the scoring runs (the link starts at 0 and moves to x_0 = 1)
+SURFACE = 0.9
+#: default force noise of the scoring runs (N)
+NOISE = 0.05
+#: default relative error of m_hat covered (0: exact only)
+MASS_ERROR = 0.0
+#: a candidate within this relative RMS of the best at a cell's ends is acceptable there
+MARGIN = 0.05
 
 
-def _score(model: str, k: float, n: float, k_switch, p: np.ndarray, *, delta: float,
-           dt: float, delay: float, noise: float, seed: int) -> float:
-    seg = [{"x_from": SURFACE, "x_to": 100.0, "k_e": float(k)}]
-    run = scenario_run(model, parse_profile(seg), FixedGains(n, tuple(k_switch)),
-                       RLSEstimator(), controller="hybrid", delta=delta,
-                       duration=TUNE_DURATION, dt=dt, delay=delay, noise=noise, seed=seed, p=p)
+@dataclass(frozen=True)
+class Candidate:
+    """One gain set a cell may take: ``n``, ``K_h``, ``K_switch`` (3.94), ``gamma``, and where
+    it was designed (``origin``)."""
+
+    n: float
+    k_h: tuple[float, ...]
+    k_switch: tuple[float, ...]
+    gamma: float | None = None
+    origin: str = ""
+
+    @property
+    def key(self) -> tuple:
+        return (round(self.n, 12),) + tuple(round(v, 12) for v in self.k_switch)
+
+
+def impedance_candidate(ni: int) -> Candidate:
+    """Impedance control (2.7) as a cell: ``n = 0``, no reset."""
+    return Candidate(0.0, (0.0,) * ni, (0.0,) * ni, None, "impedance")
+
+
+def score_run(model: str, k: float, cand: Candidate, p: np.ndarray, *, delta: float,
+              dt: float, delay: float, noise: float, seed: int) -> float:
+    """RMS of ``x - x_ideal`` of one scoring run (module doc); ``inf`` when unstable."""
+    prof = parse_profile([{"t_from": 0.0, "t_to": 1e3, "k_e": float(k)}])
+    run = scenario_run(model, prof, FixedGains(cand.n, tuple(cand.k_switch)), None,
+                       controller="hybrid", delta=delta, duration=DURATION, dt=dt,
+                       delay=delay, noise=noise, seed=seed, surface=SURFACE, p=p)
     m = run.metrics
-    return m["rms"] if m["stable"] else math.inf
+    return float(m["rms"]) if m["stable"] else math.inf
 
 
-def tune_schedule(s: GainSchedule, *, dt: float = 0.001, delay: float | None = None,
-                  noise: float = 0.0, n_grid=None, seed: int = 0,
-                  mass_error: float = MASS_ERROR) -> tuple[GainSchedule, list]:
-    """Re-choose each cell's ``n`` (and its gains) on the sampled loop (module doc).
+def select_gains(model: str, params: dict, edges, own: list[list[Candidate]], *,
+                 delta: float, dt: float, delay: float, noise: float = NOISE, seed: int = 0,
+                 mass_error: float = MASS_ERROR, margin: float = MARGIN
+                 ) -> tuple[list[Candidate], list[dict]]:
+    """Choose each cell's gains on the sampled loop (module doc).
 
     Parameters
     ----------
-    s : GainSchedule
-        The schedule (its model, parameters, ``delta``, cells).
-    dt, delay, noise, seed
-        The sampled loop of the tuning runs (``delay`` default: the schedule's).
+    model : str
+        ``rigid-1dof-pd`` or ``flexible-1dof-pd``.
+    params : dict
+        The schedule's resolved parameters.
+    edges : array_like
+        Cell edges (``cells + 1``).
+    own : list of list of Candidate
+        Per cell, its centre's Moore-Penrose designs (one per ``n``).
+    delta, dt, delay, noise, seed
+        Period, sample time, sensor delay (s), force noise (N) and seed of the runs.
     mass_error : float
-        Relative error of the controller's mass estimate ``m_hat`` in ``[0, 1)``: each
-        candidate is scored by its worst run over ``m_hat = m (1 - e), m, m (1 + e)`` (0:
-        the exact ``m_hat`` only).
-    n_grid : sequence of float, optional
-        Admittance fractions tried (default: the schedule's ``n_grid``).
+        Relative ``m_hat`` error covered, in ``[0, 1)``.
+    margin : float
+        Relative RMS above the best at which a candidate is still acceptable in a cell.
 
     Returns
     -------
-    GainSchedule, list of dict
-        The tuned schedule (uncertified) and, per cell, the worst RMS of every ``n`` tried.
+    list of Candidate, list of dict
+        The chosen gains per cell and, per cell, the scores (``points``, ``best`` RMS at each
+        point, and per candidate its RMS at each point).
     """
-    ns = tuple(s.n_grid if n_grid is None else n_grid)
-    if not ns or not all(isinstance(v, int | float) and 0 < v <= 1 for v in ns):
-        raise ScheduleError(f"n_grid must be numbers in (0, 1], got {list(ns)}")
-    d = s.delay if delay is None else float(delay)
-    if isinstance(mass_error, bool) or not isinstance(mass_error, int | float) \
-            or not 0 <= mass_error < 1:
-        raise ScheduleError(f"mass_error must be a number in [0, 1), got {mass_error!r}")
-    p = scenario_params(s.model, None, dict(s.params))
-    m = float(p[model_laws(s.model).param_names.index("m")])
-    ps = [p] + ([scenario_params(s.model, None, dict(s.params), m_hat=m * (1 + f))
-                 for f in (-mass_error, mass_error)] if mass_error else [])
-    P = round(s.delta / dt)
-    candidates = []  # (n, K_h, K_switch, gamma) per cell: Moore-Penrose at its centre
-    for c in s.cells:
-        row = []
-        for n_req in ns:
-            n = round(n_req * P) / P
-            try:
-                g = moore_penrose_gain(s.model, delta=s.delta, n=n, k_e=c.ke_design,
-                                       desired=s.desired, **s.params)
-            except UnboundedGainError:
-                continue
-            row.append((float(n), tuple(float(v) for v in np.ravel(g.K_h)),
-                        tuple(float(v) for v in np.ravel(g.K_switch)), g.gamma))
-        candidates.append(row)
-    cells, report = [], []
-    for j, c in enumerate(s.cells):
-        # this cell's designs first, then every other cell's (a gain designed elsewhere may
-        # be the one the sampled loop keeps stable here)
-        if not candidates[j]:
-            raise ScheduleError(f"no n of {list(ns)} gives a bounded gain in the cell "
-                                f"[{c.ke_lo:g}, {c.ke_hi:g}]")
-        first = candidates[j][0]
-        impedance = (0.0, (0.0,) * len(first[1]), (0.0,) * len(first[2]), None)
-        pool = candidates[j] + [g for i, row in enumerate(candidates) if i != j for g in row]
-        best, scores = None, []
-        for n, k_h, K, gamma in [*pool, impedance]:
-            runs = [_score(s.model, k, n, K, pm, delta=s.delta, dt=dt, delay=d, noise=noise,
-                           seed=seed) for k in (c.ke_lo, c.ke_hi) for pm in ps]
-            worst = max(runs)
-            # fewest unstable runs first, then the least worst RMS of the stable ones
-            rank = (sum(not math.isfinite(r) for r in runs),
-                    max((r for r in runs if math.isfinite(r)), default=math.inf))
-            scores.append({"n": n, "k_switch": list(K), "rms": worst})
-            if best is None or rank < best[0]:
-                best = (rank, worst, replace(c, n=n, k_h=k_h, k_switch=K, gamma=gamma,
-                                             rho_max=None, rho_max_error=None, tracking=None))
-        cells.append(best[2])
-        report.append({"ke_lo": c.ke_lo, "ke_hi": c.ke_hi, "n": best[2].n,
-                       "rms": best[1], "tried": scores})
-    out = replace(s, cells=tuple(cells), certified=None, dwell_periods=None, certificate=None,
-                  extra=dict(s.extra) | {"tuned": {"dt": dt, "delay": d, "noise": noise,
-                                                   "mass_error": float(mass_error),
-                                                   "duration": TUNE_DURATION}})
-    return out, report
+    ni = model_laws(model).ni
+    p = scenario_params(model, None, dict(params))
+    ps = [p]
+    if mass_error:
+        m = float(p[model_laws(model).param_names.index("m")])
+        ps += [scenario_params(model, None, dict(params), m_hat=m * (1 + f))
+               for f in (-mass_error, mass_error)]
+    cache: dict[tuple, float] = {}
+
+    def rms(c: Candidate, k: float) -> float:
+        key = (c.key, float(k))
+        if key not in cache:
+            cache[key] = max(score_run(model, k, c, pm, delta=delta, dt=dt, delay=delay,
+                                       noise=noise, seed=seed) for pm in ps)
+        return cache[key]
+
+    imp = impedance_candidate(ni)
+    edges = [float(e) for e in edges]
+    m = len(edges) - 1
+    points = [(edges[j], edges[j + 1]) for j in range(m)]
+
+    def dedupe(cands) -> list[Candidate]:
+        out: list[Candidate] = []
+        for c in cands:
+            if c.key not in {q.key for q in out}:
+                out.append(c)
+        return out
+
+    def rank(c: Candidate, j: int, best) -> tuple[int, float]:
+        row = [rms(c, k) for k in points[j]]
+        bad = sum(not math.isfinite(v) for v in row)
+        ratios = [v / b for v, b in zip(row, best, strict=True) if math.isfinite(v) and b > 0]
+        return (bad, max(ratios, default=math.inf))
+
+    # stage A: each cell's best own design
+    own_best = []
+    for j in range(m):
+        best = [min(rms(c, k) for c in own[j]) for k in points[j]]
+        own_best.append(min(own[j], key=lambda c, j=j, best=best: rank(c, j, best)))
+    # stage B: one pool scored at every cell's ends
+    pool = dedupe([*own[0], *own_best, imp])
+    best_at = [[min(rms(c, k) for c in dedupe([*pool, *own[j]])) for k in points[j]]
+               for j in range(m)]
+    ranks = [[rank(c, j, best_at[j]) for c in pool] for j in range(m)]
+    ok = [[r[0] == 0 and r[1] <= 1 + margin for r in ranks[j]] for j in range(m)]
+    # stage C: fewest gain changes along the cells (greedy on the longest run of cells a
+    # candidate is acceptable in; optimal for a chain), else the least-ranked candidate
+    chosen: list[Candidate] = [imp] * m
+    j = 0
+    while j < m:
+        runs = []
+        for q in range(len(pool)):
+            r = j
+            while r < m and ok[r][q]:
+                r += 1
+            if r > j:
+                runs.append((-(r - j), max(ranks[i][q][1] for i in range(j, r)), q, r))
+        if runs:
+            _, _, q, r = min(runs)
+            for i in range(j, r):
+                chosen[i] = pool[q]
+            j = r
+        else:
+            q = min(range(len(pool)), key=lambda q: ranks[j][q])
+            chosen[j] = pool[q]
+            j += 1
+    report = []
+    for j, c in enumerate(chosen):
+        report.append({"points": list(points[j]), "best": best_at[j], "chosen": c.origin,
+                       "ratio": rank(c, j, best_at[j])[1],
+                       "rms": [rms(c, k) for k in points[j]],
+                       "tried": [{"origin": q.origin, "n": q.n,
+                                  "rms": [rms(q, k) for k in points[j]]} for q in pool]})
+    return chosen, report
