@@ -81,11 +81,43 @@ def impedance_candidate(ni: int) -> Candidate:
     return Candidate(0.0, (0.0,) * ni, (0.0,) * ni, None, "impedance")
 
 
+#: first sample inside the surface of a free-gain approach, by its settings
+_APPROACH: dict[tuple, int] = {}
+
+
+class _AfterImpact:
+    """Policy: ``first`` until the period after ``periods`` periods, then ``then``."""
+
+    def __init__(self, first: Candidate, then: Candidate, periods: int) -> None:
+        self.gains = [FixedGains(c.n, tuple(c.k_switch)) for c in (first, then)]
+        self.periods, self.count = periods, 0
+
+    def update(self, k_hat: float):
+        self.count += 1
+        return self.gains[self.count > self.periods].update(k_hat)
+
+
 def score_run(model: str, k: float, cand: Candidate, p: np.ndarray, *, delta: float,
-              dt: float, delay: float, noise: float, seed: int) -> float:
-    """RMS of ``x - x_ideal`` of one scoring run (module doc); ``inf`` when unstable."""
+              dt: float, delay: float, noise: float, seed: int,
+              free: Candidate | None = None) -> float:
+    """RMS of ``x - x_ideal`` of one scoring run (module doc); ``inf`` when unstable.  With
+    ``free``, that gain runs until the first period that starts in contact (the impact
+    happens under the free-space cell's gains, as in a scheduled run)."""
     prof = parse_profile([{"t_from": 0.0, "t_to": 1e3, "k_e": float(k)}])
-    run = scenario_run(model, prof, FixedGains(cand.n, tuple(cand.k_switch)), None,
+    policy = FixedGains(cand.n, tuple(cand.k_switch))
+    if free is not None and k > 0:
+        key = (model, free.key, tuple(np.round(p, 12)), delta, dt, delay, noise, seed)
+        if key not in _APPROACH:
+            approach = scenario_run(model, parse_profile([{"t_from": 0.0, "t_to": 1e3,
+                                                            "k_e": 0.0}]),
+                                    FixedGains(free.n, tuple(free.k_switch)), None,
+                                    controller="hybrid", delta=delta, duration=DURATION,
+                                    dt=dt, delay=delay, noise=noise, seed=seed,
+                                    surface=SURFACE, p=p)
+            inside = np.flatnonzero(np.nan_to_num(approach.x, nan=np.inf) > SURFACE)
+            _APPROACH[key] = int(inside[0]) if inside.size else approach.x.size
+        policy = _AfterImpact(free, cand, _APPROACH[key] // round(delta / dt) + 1)
+    run = scenario_run(model, prof, policy, None,
                        controller="hybrid", delta=delta, duration=DURATION, dt=dt,
                        delay=delay, noise=noise, seed=seed, surface=SURFACE, p=p)
     m = run.metrics
@@ -130,11 +162,14 @@ def select_gains(model: str, params: dict, edges, own: list[list[Candidate]], *,
                for f in (-mass_error, mass_error)]
     cache: dict[tuple, float] = {}
 
+    free: list[Candidate | None] = [None]
+
     def rms(c: Candidate, k: float) -> float:
-        key = (c.key, float(k))
+        f = free[0]
+        key = (c.key, float(k), None if f is None else f.key)
         if key not in cache:
             cache[key] = max(score_run(model, k, c, pm, delta=delta, dt=dt, delay=delay,
-                                       noise=noise, seed=seed) for pm in ps)
+                                       noise=noise, seed=seed, free=f) for pm in ps)
         return cache[key]
 
     imp = impedance_candidate(ni)
@@ -160,16 +195,32 @@ def select_gains(model: str, params: dict, edges, own: list[list[Candidate]], *,
     for j in range(m):
         best = [min(rms(c, k) for c in own[j]) for k in points[j]]
         own_best.append(min(own[j], key=lambda c, j=j, best=best: rank(c, j, best)))
-    # stage B: one pool scored at every cell's ends
+    # stage B: the free-space cell's gains are the ones every impact happens under: scored
+    # by impacts onto every cell's ends
     pool = dedupe([*own[0], *own_best, imp])
+    allk = sorted({k for pt in points for k in pt})
+    best_all = [min(rms(c, k) for c in pool) for k in allk]
+
+    def rank_all(c: Candidate) -> tuple[int, float]:
+        row = [rms(c, k) for k in allk]
+        bad = sum(not math.isfinite(v) for v in row)
+        ratios = [v / b for v, b in zip(row, best_all, strict=True)
+                  if math.isfinite(v) and b > 0]
+        return (bad, max(ratios, default=math.inf))
+
+    chosen: list[Candidate] = [min(pool, key=rank_all)]
+    free_report = {"points": allk, "best": best_all, "ratio": rank_all(chosen[0])[1]}
+    # stage C: the contact cells, scored with the free gains through the impact period;
+    # fewest gain changes along the cells (greedy on the longest run of cells a candidate
+    # is acceptable in, optimal for a chain), else the least-ranked candidate
+    free[0] = chosen[0]
+    pool = dedupe([chosen[0], *pool])
     best_at = [[min(rms(c, k) for c in dedupe([*pool, *own[j]])) for k in points[j]]
                for j in range(m)]
     ranks = [[rank(c, j, best_at[j]) for c in pool] for j in range(m)]
     ok = [[r[0] == 0 and r[1] <= 1 + margin for r in ranks[j]] for j in range(m)]
-    # stage C: fewest gain changes along the cells (greedy on the longest run of cells a
-    # candidate is acceptable in; optimal for a chain), else the least-ranked candidate
-    chosen: list[Candidate] = [imp] * m
-    j = 0
+    chosen += [imp] * (m - 1)
+    j = 1
     while j < m:
         runs = []
         for q in range(len(pool)):
@@ -194,4 +245,5 @@ def select_gains(model: str, params: dict, edges, own: list[list[Candidate]], *,
                        "rms": [rms(c, k) for k in points[j]],
                        "tried": [{"origin": q.origin, "n": q.n,
                                   "rms": [rms(q, k) for k in points[j]]} for q in pool]})
+    report[0]["free_space"] = free_report
     return chosen, report
