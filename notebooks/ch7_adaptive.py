@@ -26,7 +26,7 @@
 #   the switch (3.94), tabulated over $k_e$ cells with one $n$ per cell
 #   (`hybrid_opt.adaptive.schedule`), its certificate (common quadratic Lyapunov function
 #   or dwell time), and each cell's $n$ re-chosen on the sampled loop
-#   (`hybrid_opt.adaptive.tune`);
+#   (`hybrid_opt.adaptive.tune`, the default design);
 # * **scenarios** — free space, a soft then a hard surface, release: the scheduled
 #   hybrid with the estimator against impedance (2.7), admittance (2.9) and the hybrid
 #   (2.13) at every fixed $n$ of the table (`hybrid_opt.adaptive.compare`).
@@ -38,7 +38,6 @@ from hybrid_opt.adaptive.compare import compare_scenario, default_profiles
 from hybrid_opt.adaptive.estimator_study import convergence_table
 from hybrid_opt.adaptive.profile import parse_profile
 from hybrid_opt.adaptive.schedule import design_schedule
-from hybrid_opt.adaptive.tune import tune_schedule
 from hybrid_opt.figures.scenarios import scenario_figure
 from hybrid_opt.report.notebook import figure_dir, md_table
 
@@ -66,20 +65,22 @@ md_table(["method", "noise F (N)", "delay x/F", "detect (ms)", "converge (ms)", 
 
 # %%
 sched = design_schedule("rigid-1dof-pd", ke_range=(0.0, 1e4), cells=2, delta=0.05,
-                        n_grid=(0.2, 1.0), cell_points=3, certify=True)
+                        n_grid=(0.2, 1.0), cell_points=3, certify=True, choose="map")
 cert = sched.certificate
 print(f"certificate: {cert['kind']}; certified {sched.certified}, dwell periods "
       f"{sched.dwell_periods}; nominal {cert['nominal']}")
 
 # %% [markdown]
-# Each cell's $n$ re-chosen on the sampled loop: simulated impacts on a surface of the
-# cell's end stiffnesses with the controller's mass exact and 20 % off either way; every
-# $n$ with the cell's gain, the other cells' gains and impedance control ($n = 0$) are
-# tried, the fewest unstable runs and then the least worst RMS against the desired
-# impedance win.
+# The default design chooses each cell's gains on the sampled loop: simulated impacts on a
+# surface of the cell's end stiffnesses; the Moore-Penrose designs of the cell and of free
+# space, the previous cell's gains and impedance control ($n = 0$) are tried, the fewest
+# unstable runs and then the least worst RMS ratio to the best against the desired
+# impedance win (`hybrid_opt.adaptive.tune`).
 
 # %%
-tuned, report = tune_schedule(sched, noise=0.1)
+tuned = design_schedule("rigid-1dof-pd", ke_range=(0.0, 1e4), cells=2, delta=0.05,
+                        n_grid=(0.2, 1.0), cell_points=3, certify=False, sample_time=0.001,
+                        noise=0.1)
 md_table(["cell", "k_e from", "to", "n (continuous J)", "n (sampled loop)", "K_switch"],
          [(j, f"{c.ke_lo:.4g}", f"{c.ke_hi:.4g}", c.n, t.n,
            ", ".join(f"{v:.4g}" for v in t.k_switch))

@@ -33,15 +33,15 @@ MODEL, PRESET, DELTA = "rigid-1dof-pd", "3.26", 0.05
 @pytest.fixture(scope="module")
 def sched():
     """Three cells on [0, 300]: a common certificate, with the estimator's error."""
-    return design_schedule(MODEL, ke_range=(0, 300), cells=3, delta=DELTA, preset=PRESET,
-                           cell_points=3, ke_error=0.1, n_grid=(0.2, 0.6, 1.0))
+    return design_schedule(MODEL, choose="map", ke_range=(0, 300), cells=3, delta=DELTA,
+                           preset=PRESET, cell_points=3, ke_error=0.1, n_grid=(0.2, 0.6, 1.0))
 
 
 @pytest.fixture(scope="module")
 def dwell_sched():
     """Five cells on [0, 1000]: no common certificate, a dwell time."""
-    return design_schedule(MODEL, ke_range=(0, 1000), cells=5, delta=DELTA, preset=PRESET,
-                           cell_points=2, ke_error=0.0, n_grid=(0.2,))
+    return design_schedule(MODEL, choose="map", ke_range=(0, 1000), cells=5, delta=DELTA,
+                           preset=PRESET, cell_points=2, ke_error=0.0, n_grid=(0.2,))
 
 
 def rho(A) -> float:
@@ -252,7 +252,8 @@ def test_selector_holds_cells_for_the_dwell_time(sched):
 
 
 def test_sampled_schedule_uses_the_lifted_map():
-    s = design_schedule(MODEL, ke_range=(0, 200), cells=1, delta=DELTA, preset=PRESET,
+    s = design_schedule(MODEL, choose="map", ke_range=(0, 200), cells=1, delta=DELTA,
+                        preset=PRESET,
                         cell_points=2, ke_error=0.0, n_grid=(0.5,), sample_time=0.005,
                         delay=0.005)
     c = s.cells[0]
@@ -263,3 +264,60 @@ def test_sampled_schedule_uses_the_lifted_map():
     assert A.shape == (lm.active.size,) * 2
     assert rho(A) == pytest.approx(lm.spectral_radius, rel=1e-9)
     assert s.certified is True and s.dwell_periods is None
+
+
+def _numpy_only_check(d: dict) -> str:
+    """Verify a schedule's certificate from its JSON alone, with numpy (issue 20 item 4): the
+    maps, ``P`` / ``P_j``, rates and ``mu`` are all in the file."""
+    cert = d["certificate"]
+    maps = [[np.array(A) for A in cell] for cell in cert["cell_maps"]]
+    if cert["kind"] == "common":
+        P = np.array(cert["P"])
+        assert np.linalg.eigvalsh(P).min() > 0
+        for A in (A for cell in maps for A in cell):
+            assert np.linalg.eigvalsh(A.T @ P @ A - P).max() < 0
+        return "common"
+    assert cert["kind"] == "dwell"
+    dw = cert["dwell"]
+    Ps = [np.array(P) for P in dw["P"]]
+    for P, rate, cell in zip(Ps, dw["rates"], maps, strict=True):
+        L = np.linalg.cholesky(P)  # |A|_P = |L^T A L^-T|_2
+        worst = max(np.linalg.norm(L.T @ A @ np.linalg.inv(L.T), 2) for A in cell)
+        assert worst <= rate * (1 + 1e-9) and rate < 1
+    m = len(Ps)
+    mu_ij = np.ones((m, m))
+    for i in range(m):
+        for j in range(m):
+            if i != j:  # V_i <= mu_ij V_j
+                mu_ij[i, j] = np.linalg.eigvals(np.linalg.solve(Ps[j], Ps[i])).real.max()
+    np.testing.assert_allclose(mu_ij, np.array(dw["mu_ij"]), rtol=1e-6)
+    mu = float(mu_ij.max())
+    tau = d["dwell_periods"]
+    # a stay of >= tau periods in cell j then a switch: V shrinks by mu_ij rate_j^(2 tau) < 1
+    for j in range(m):
+        assert mu_ij[:, j].max() * dw["rates"][j] ** (2 * tau) < 1
+    lam = max(dw["rates"])
+    assert dw["closed_form"] == (1 if mu <= 1 else int(np.floor(np.log(mu) / (-2 * np.log(lam))))
+                                 + 1)
+    return "dwell"
+
+
+@pytest.mark.parametrize("name", ["sched", "dwell_sched"])
+def test_certificate_checks_with_numpy_from_the_json_alone(name, request, tmp_path):
+    f = tmp_path / "s.json"
+    save_schedule(request.getfixturevalue(name), f)
+    kind = _numpy_only_check(json.loads(f.read_text()))
+    assert kind == ("common" if name == "sched" else "dwell")
+
+
+def test_no_common_certificate_confirmed_by_eigenvalues():
+    """Two Schur maps whose product is not: no common P can exist, and none is solved for."""
+    from hybrid_opt.adaptive.switching import common_certificate, no_common_certificate
+
+    A = np.array([[0.0, 2.0], [0.0, 0.0]]) + 0.5 * np.eye(2)
+    B = np.array([[0.0, 0.0], [2.0, 0.0]]) + 0.5 * np.eye(2)
+    assert rho(A) < 1 and rho(B) < 1 and rho(A @ B) > 1
+    assert "product of maps" in no_common_certificate([A, B])
+    out = common_certificate([A, B])
+    assert out["solver"] == "eigenvalues" and not out["certified"]
+    assert no_common_certificate([0.5 * np.eye(2), 0.4 * np.eye(2)]) is None

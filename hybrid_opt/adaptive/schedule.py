@@ -244,7 +244,10 @@ class GainSelector:
 
     :meth:`update` is called once per period with the current estimate; the cell changes
     only if the last change is at least ``dwell_periods`` periods ago (``dwell_periods``
-    of the schedule, or 1 - every period - where none is needed).
+    of the schedule, or 1 - every period - where none is needed).  The first lookup is not
+    a change: the first change (the first contact) is allowed at once, not ``dwell``
+    periods after the start (issue 20: counted from ``t = 0`` it held the free-space gains
+    into the first contact).
     """
 
     def __init__(self, schedule: GainSchedule, dwell_periods: int | None = None) -> None:
@@ -258,10 +261,10 @@ class GainSelector:
         """Gains for this period (held for the whole period)."""
         want = self.schedule.cell_index(k_hat)
         self.since += 1
-        if self.cell is None or (want != self.cell and self.since >= self.dwell):
-            if want != self.cell:
-                self.since = 0
-            self.cell = want
+        if self.cell is None:  # the first lookup is no change: the dwell starts full
+            self.cell, self.since = want, self.dwell
+        elif want != self.cell and self.since >= self.dwell:
+            self.cell, self.since = want, 0
         c = self.schedule.cells[self.cell]
         return Gains(c.n, np.array([c.k_switch]), k_h=np.array([c.k_h]), k_pa=c.k_pa,
                      gamma=c.gamma, cell=self.cell)
@@ -525,6 +528,7 @@ def _fine_check(s: GainSchedule, final: dict, preset: str | None, *, tau_max: in
                 final = {**final, "dwell_periods": tau, "dwell": rerated,
                          "verification": verify_dwell(fine, tau, seed=seed)}
                 out["verified"], out["rerated"] = True, True
+    out["_maps"] = fine
     return out, final
 
 
@@ -550,6 +554,9 @@ def certify_schedule(s: GainSchedule, *, seed: int = 0, tau_max: int = 10_000,
                             tau_max=tau_max, lmi_tau_max=16)
     final = res["with_error"] if with_err else res
     fine, final = _fine_check(s, final, preset, tau_max=tau_max, seed=seed)
+    fine_maps = fine.pop("_maps")
+    used = fine_maps if fine.get("rerated") else [c + n for c, n in zip(cells, nbs,
+                                                                          strict=True)]
     proven = fine["verified"] is not False
     certified = bool(final["certified"]) and proven
     dwell = final["dwell_periods"] if proven else None
@@ -569,8 +576,14 @@ def certify_schedule(s: GainSchedule, *, seed: int = 0, tau_max: int = 10_000,
                                  "sequences", "length", "seed")}}
     if final["dwell"] is not None:
         d = final["dwell"]
+        certs = d["certificates"]
         cert["dwell"] = {"rates": d["rates"], "mu": d["mu"], "closed_form": d["closed_form"],
-                         "per_cell": d["per_cell"]}
+                         "per_cell": d["per_cell"], "mu_ij": d["mu_ij"],
+                         "P": [None if c["P"] is None else np.asarray(c["P"]).tolist()
+                               for c in certs]}
+    # the maps the certificate is about (per cell; the finer grid's where the rates were
+    # re-measured there): with P / P_j, rates and mu a reader checks it with numpy alone
+    cert["cell_maps"] = [[np.asarray(A).tolist() for A in maps] for maps in used]
     fields = {k: getattr(s, k) for k in s.__dataclass_fields__}
     fields.update(certified=certified, dwell_periods=dwell, certificate=cert)
     return GainSchedule(**fields)

@@ -59,11 +59,15 @@ from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.lyapunov import MARGIN_TOL, certify_maps, verify_certificate
 
 __all__ = ["common_certificate", "cell_certificates", "dwell_time", "dwell_time_lmi",
-           "verify_dwell", "rerated_dwell",
+           "verify_dwell", "rerated_dwell", "no_common_certificate",
            "certify_switching", "induced_norm", "TAU_MAX"]
 
 #: largest dwell time (periods) searched
 TAU_MAX = 100_000
+#: solvers of the common-certificate SDP: Clarabel only (its "infeasible_inaccurate" is
+#: taken as "none found"; the SCS fallback took 400-550 s on the 8-cell lifted maps,
+#: issue 20)
+COMMON_SOLVERS = ("CLARABEL",)
 
 
 def _cells(cells) -> list[list[np.ndarray]]:
@@ -99,6 +103,28 @@ def induced_norm(A, P) -> float:
     return float(np.sqrt(max(float(ev.max()), 0.0)))
 
 
+def no_common_certificate(maps) -> str | None:
+    """Why no common quadratic certificate can exist, from eigenvalues alone, or None.
+
+    ``A^T P A < P`` for every map implies ``(A_i A_j)^T P (A_i A_j) < P`` for every product,
+    so a map or a product of two maps with spectral radius >= 1 rules a common ``P`` out
+    (a solver's "infeasible" is then confirmed, and none need be run).
+    """
+    rho = [float(np.abs(np.linalg.eigvals(A)).max()) for A in maps]
+    worst = int(np.argmax(rho))
+    if rho[worst] >= 1:
+        return f"map {worst} has spectral radius {rho[worst]:.6g} >= 1"
+    M = np.asarray(maps, dtype=float)
+    prod = np.einsum("iab,jbc->ijac", M, M)
+    r2 = np.abs(np.linalg.eigvals(prod.reshape(-1, *M.shape[1:]))).max(axis=-1)
+    r2 = r2.reshape(len(maps), len(maps))
+    i, j = np.unravel_index(int(np.argmax(r2)), r2.shape)
+    if r2[i, j] >= 1:
+        return (f"the product of maps {i} and {j} has spectral radius {r2[i, j]:.6g} >= 1 "
+                "(switching between them diverges)")
+    return None
+
+
 def common_certificate(cells, *, min_margin: float = MARGIN_TOL) -> dict:
     """(a) One ``P`` for every map of every cell (module doc).
 
@@ -119,7 +145,11 @@ def common_certificate(cells, *, min_margin: float = MARGIN_TOL) -> dict:
             and min_margin > 0):
         raise DesignError(f"min_margin must be a finite number > 0, got {min_margin!r}")
     maps = [A for c in _cells(cells) for A in c]
-    res = certify_maps(maps)
+    why = no_common_certificate(maps)
+    if why is not None:  # infeasible, confirmed by eigenvalues: no SDP solved
+        return {"certified": False, "P": None, "margin": None, "contraction": None,
+                "solver": "eigenvalues", "status": f"infeasible: {why}", "maps": len(maps)}
+    res = certify_maps(maps, solvers=COMMON_SOLVERS)
     P = res["P"]
     out = {"certified": False, "P": None, "margin": None, "contraction": None,
            "solver": res["solver"], "status": res["status"], "maps": len(maps)}

@@ -130,7 +130,7 @@ def _balance(A_list) -> np.ndarray:
     return np.asarray(t, dtype=float)
 
 
-def _solve_sdp(A_list) -> tuple[np.ndarray | None, float | None, str, str]:
+def _solve_sdp(A_list, solvers=None) -> tuple[np.ndarray | None, float | None, str, str]:
     """The SDP of the module docstring; returns ``P, t, solver, status``."""
     import cvxpy as cp
 
@@ -143,18 +143,18 @@ def _solve_sdp(A_list) -> tuple[np.ndarray | None, float | None, str, str]:
         Q = A.T @ P @ A - P
         cons.append(0.5 * (Q + Q.T) << -eye)
     prob = cp.Problem(cp.Minimize(t), cons)
-    solver, status = solve_first(prob)
+    solver, status = solve_first(prob) if solvers is None else solve_first(prob, solvers)
     if P.value is None or prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
         return None, None, solver, status
     return np.asarray(P.value, dtype=float), float(t.value), solver, status
 
 
-def _certify(A_list, fine_list=None) -> dict:
+def _certify(A_list, fine_list=None, solvers=None) -> dict:
     """Scale, solve, verify (balanced and original coordinates, grid and fine grid)."""
     T = _balance(A_list)
     Tinv = 1.0 / T
     bal = [Tinv[:, None] * A * T[None, :] for A in A_list]  # exact: T is powers of two
-    Pb, t, solver, status = _solve_sdp(bal)
+    Pb, t, solver, status = _solve_sdp(bal, solvers)
     out = {"solver": solver, "status": status, "scaling": T.tolist(), "t": t}
     if Pb is None:
         out.update(P=None, certified=False, margin=None, p_margin=None, margin_original=None,
@@ -182,7 +182,7 @@ def _certify(A_list, fine_list=None) -> dict:
     return out
 
 
-def certify_maps(A_list, fine_list=None) -> dict:
+def certify_maps(A_list, fine_list=None, *, solvers=None) -> dict:
     """Common ``P`` for any list of one-period maps: scale, SDP, verify (module doc).
 
     Parameters
@@ -191,6 +191,9 @@ def certify_maps(A_list, fine_list=None) -> dict:
         The maps ``A_j`` (same square size) of the SDP.
     fine_list : sequence of array_like, optional
         Further maps the certificate is only checked on.
+    solvers : sequence of str, optional
+        cvxpy solvers tried in turn (default: those of
+        :func:`hybrid_opt.design.conic.solve_first`).
 
     Returns
     -------
@@ -204,7 +207,7 @@ def certify_maps(A_list, fine_list=None) -> dict:
                          or not np.all(np.isfinite(A)) for A in A_list):
         raise DesignError("maps must be a non-empty list of finite square matrices of one size")
     fine = None if fine_list is None else [np.asarray(A, dtype=float) for A in fine_list]
-    return _certify(A_list, fine)
+    return _certify(A_list, fine, solvers)
 
 
 def ke_grids(k_e, points: int = KE_POINTS) -> tuple[np.ndarray, np.ndarray]:

@@ -86,7 +86,9 @@ def scheduled_functions(s: GainSchedule, estimator: RLSEstimator | None = None, 
     since1 = since + 1
     change = ca.logic_or(cell < -0.5, ca.logic_and(want != cell, since1 >= dw))
     new_cell = ca.if_else(latch > 0.5, ca.if_else(change, want, cell), cell)
-    new_since = ca.if_else(latch > 0.5, ca.if_else(change, 0, since1), since)
+    first = cell < -0.5  # the first lookup is no change (GainSelector): the dwell starts full
+    new_since = ca.if_else(latch > 0.5, ca.if_else(first, dw, ca.if_else(change, 0, since1)),
+                           since)
     n_out, v = 0, 0
     for j in range(ncell):
         on = ca.if_else(ca.fabs(new_cell - j) < 0.5, 1, 0)

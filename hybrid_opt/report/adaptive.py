@@ -9,8 +9,8 @@ the package's API and nothing typed in:
 2. the gain schedule of ``rigid-1dof-pd`` over ``k_e`` in [0, 1e4] N/m
    (:func:`hybrid_opt.adaptive.schedule.design_schedule`, continuous map, with
    :func:`~hybrid_opt.adaptive.schedule.certify_schedule`: common certificate, dwell time or
-   none) and the same table with each cell's ``n`` re-chosen on the 1 kHz sampled loop
-   (:func:`hybrid_opt.adaptive.tune.tune_schedule`);
+   none) by the continuous-map rule (``choose="map"``) and the default table, each cell's
+   gains chosen on the 1 kHz sampled loop (:func:`hybrid_opt.adaptive.tune.select_gains`);
 3. the scenarios (:func:`hybrid_opt.adaptive.compare.compare_scenario` on
    :func:`~hybrid_opt.adaptive.compare.default_profiles`: a layered surface and a surface
    whose stiffness steps in time, free -> soft -> hard -> release), force noise 0.1 N and
@@ -79,15 +79,18 @@ def adaptive_study(out_dir: Path, fast: bool) -> dict:
     from hybrid_opt.adaptive.estimator_study import convergence_table
     from hybrid_opt.adaptive.profile import parse_profile
     from hybrid_opt.adaptive.schedule import design_schedule
-    from hybrid_opt.adaptive.tune import MASS_ERROR, tune_schedule
     from hybrid_opt.figures.scenarios import scenario_figure
 
     st = SETTINGS[fast]
     conv = convergence_table(k_e=st["k_e"], source="synthetic", methods=st["methods"],
                              noise=st["noise"], delays=st["delays"], seeds=st["seeds"])
     sched = design_schedule(MODEL, ke_range=KE_RANGE, cells=st["cells"], delta=DELTA,
-                            n_grid=st["n_grid"], cell_points=st["cell_points"], certify=True)
-    tuned, tune_report = tune_schedule(sched, noise=NOISE)
+                            n_grid=st["n_grid"], cell_points=st["cell_points"], certify=True,
+                            choose="map")
+    tuned = design_schedule(MODEL, ke_range=KE_RANGE, cells=st["cells"], delta=DELTA,
+                            n_grid=st["n_grid"], cell_points=st["cell_points"], certify=False,
+                            sample_time=0.001, noise=NOISE)
+    tune_report = [{"rms": c.tracking} for c in tuned.cells]
     cmps = {name: compare_scenario(MODEL, parse_profile(prof), tuned, duration=st["duration"],
                                    noise=NOISE, m_hat=M_HAT)
             for name, prof in default_profiles().items()}
@@ -133,7 +136,7 @@ def adaptive_study(out_dir: Path, fast: bool) -> dict:
             "The schedule's n chosen by the continuous-map tracking J is not the best on the "
             "1 kHz sampled loop: " + "; ".join(f"cell {j} n {a:g} -> {b:g}" for j, a, b
                                                 in moved)
-            + " (re-chosen by simulated impacts, hybrid_opt.adaptive.tune).")
+            + " (chosen by sampled impacts, hybrid_opt.adaptive.tune, the default).")
     findings.append(f"Certificate of the {len(sched.cells)}-cell schedule: "
                     f"{_certificate_text(sched)}.")
     fig = scenario_figure(list(cmps.values()),
@@ -145,14 +148,14 @@ def adaptive_study(out_dir: Path, fast: bool) -> dict:
             "'estimator': RLS / Kalman on plant-free contact signals (hybrid_opt.design."
             "estimator_study, seeded). Rows 'schedule': the table over k_e in "
             f"[{KE_RANGE[0]:g}, {KE_RANGE[1]:g}] N/m ({len(sched.cells)} cells; "
-            f"{_certificate_text(sched)}) and n re-chosen on the sampled loop (simulated "
-            f"impacts at both cell ends with m_hat exact and {MASS_ERROR:.0%} off either way, "
-            "impedance control a candidate: the gains that survive the mass error). Rows "
+            f"{_certificate_text(sched)}) by the continuous-map J, and the default design "
+            "choosing each cell's gains by sampled impacts at both cell ends (the free-space "
+            "designs, the previous cell's gains and impedance control candidates). Rows "
             "'scenario': the layered surface and the time-stepped one (free, soft 300 N/m, "
             f"hard 8000 N/m, release), noise {NOISE:g} N, m_hat {M_HAT:g}; rms of x - "
             "x_ideal (m), peak force in the first 0.1 s of contact. Rerun: hybrid-opt design "
-            f"{MODEL} --method schedule --ke-range 0:10000 --cells {len(sched.cells)} --tune "
-            f"{NOISE:g} --certify --json s.json; hybrid-opt simulate {MODEL} --controller "
+            f"{MODEL} --method schedule --ke-range 0:10000 --cells {len(sched.cells)} "
+            f"--sample-time 0.001 --json s.json; hybrid-opt simulate {MODEL} --controller "
             "scheduled --schedule s.json --profile PROFILE --noise 0.1 --m-hat 1.1 --compare.")
     return {"id": "adaptive", "title": "Adaptive hybrid control: estimation, schedule, "
             "scenarios", "text": text, "figure": name,

@@ -1,6 +1,7 @@
 """``hybrid-opt design MODEL
 --method schedule --ke-range LO:HI --cells K [--n GRID] [--ke-error E] [--cell-points P]
-[--sample-time S] [--delay S] [--certify] [--json FILE]``: the gain schedule of
+[--sample-time S] [--delay S] [--choose sampled|map] [--score-noise SIGMA] [--certify]
+[--json FILE]``: the gain schedule of
 :mod:`hybrid_opt.adaptive.schedule` (:func:`cmd_schedule`), as JSON and a summary."""
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from hybrid_opt.adaptive.schedule import (
     GainSchedule,
     design_schedule,
 )
-from hybrid_opt.adaptive.tune import MASS_ERROR
+from hybrid_opt.adaptive.tune import NOISE
 from hybrid_opt.cli._args import (
     SpecError,
     check_delta,
@@ -28,8 +29,8 @@ from hybrid_opt.cli._io import emit_text
 __all__ = ["add_arguments", "refuse_schedule_options", "cmd_schedule", "summary", "OPTIONS"]
 
 #: the options only --method schedule uses (argparse dest names)
-OPTIONS = ("cells", "ke_error", "cell_points", "sample_time", "delay", "certify", "tune",
-           "tune_mass_error")
+OPTIONS = ("cells", "ke_error", "cell_points", "sample_time", "delay", "certify", "choose",
+           "score_noise")
 
 
 def add_arguments(d) -> None:
@@ -47,13 +48,12 @@ def add_arguments(d) -> None:
                    help="schedule: sensor delay (s, whole samples; needs --sample-time)")
     d.add_argument("--certify", action="store_true", default=None,
                    help="schedule: common quadratic certificate or dwell time")
-    d.add_argument("--tune", nargs="?", type=float, const=0.0, default=None, metavar="SIGMA",
-                   help="schedule: re-choose each cell's n on the sampled loop (1 ms, --delay)"
-                        " by simulated impacts, force noise SIGMA N (default 0); "
-                        "hybrid_opt.adaptive.tune")
-    d.add_argument("--tune-mass-error", type=float, default=None, metavar="E",
-                   help=f"schedule --tune: relative m_hat error the tuning runs cover, in "
-                        f"[0, 1) (default {MASS_ERROR:g}: m_hat = m (1 -+ E) and m)")
+    d.add_argument("--choose", choices=["sampled", "map"], default=None,
+                   help="schedule: each cell's gains chosen by sampled impact runs (default; "
+                        "hybrid_opt.adaptive.tune) or by the continuous-map tracking J")
+    d.add_argument("--score-noise", type=float, default=None, metavar="SIGMA",
+                   help=f"schedule: force noise of the sampled scoring runs (N, default "
+                        f"{NOISE:g})")
 
 
 def refuse_schedule_options(args) -> None:
@@ -82,27 +82,21 @@ def cmd_schedule(args) -> None:
         kw["cell_points"] = args.cell_points
     if args.gamma is not None:
         kw["gamma"] = args.gamma
-    tune = args.tune is not None
-    if tune and not (args.tune >= 0):
-        raise SpecError(f"--tune SIGMA must be a force noise >= 0 (N), got {args.tune:g}")
-    if args.tune_mass_error is not None and not tune:
-        raise SpecError("--tune-mass-error needs --tune")
-    if tune and args.tune_mass_error is not None and not 0 <= args.tune_mass_error < 1:
-        raise SpecError(f"--tune-mass-error must lie in [0, 1), got {args.tune_mass_error:g}")
+    if args.choose is not None:
+        kw["choose"] = args.choose
+    if args.score_noise is not None:
+        if args.choose == "map":
+            raise SpecError("--score-noise is for --choose sampled (the scoring runs)")
+        if not args.score_noise >= 0:
+            raise SpecError(f"--score-noise must be a force noise >= 0 (N), got "
+                            f"{args.score_noise:g}")
+        kw["noise"] = args.score_noise
     seed = 0 if args.seed is None else args.seed
     s = design_schedule(args.model, ke_range=ke_range, cells=args.cells, delta=delta,
                         n_grid=ns, desired=args.desired, sample_time=args.sample_time,
                         delay=0.0 if args.delay is None else args.delay,
-                        certify=bool(args.certify) and not tune, seed=seed,
+                        certify=bool(args.certify), seed=seed,
                         preset=args.preset, **kw, **params)
-    if tune:
-        from hybrid_opt.adaptive.schedule import certify_schedule
-        from hybrid_opt.adaptive.tune import tune_schedule
-
-        err = MASS_ERROR if args.tune_mass_error is None else args.tune_mass_error
-        s, _ = tune_schedule(s, noise=args.tune, seed=seed, mass_error=err)
-        if args.certify:
-            s = certify_schedule(s, seed=seed)
     text = json.dumps(s.to_dict(), indent=1, allow_nan=False)  # fails before writing
     if args.json == "-":
         emit_text(text, "-")
