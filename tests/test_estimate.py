@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 
 from hybrid_opt.adaptive.estimator import (
+    RLS_PARAMS,
+    RLS_STATE,
     ContactDetector,
     EstimatorError,
     KalmanEstimator,
@@ -53,7 +55,8 @@ def used_samples(est: RLSEstimator, x, f):
 @pytest.mark.parametrize("lam", [1.0, 0.95])
 def test_rls_equals_batch_weighted_least_squares(lam):
     x, v, f = signal(noise=0.3)
-    est = RLSEstimator(forgetting=lam, trace_max=np.inf, k_std=3e3, f_std=2.0)
+    est = RLSEstimator(forgetting=lam, trace_max=np.inf, k_std=3e3, f_std=2.0, dx_min=0.0,
+                       r_max=np.inf)
     onset, used = used_samples(est, x, f)
     last = used[-1]
     for k in range(last + 1):
@@ -100,7 +103,8 @@ def test_casadi_step_matches_numpy_update(regressor):
 def test_step_function_shapes_and_names():
     fun = rls_step_function("affine")
     assert fun.name_in() == ["state", "sample", "params"]
-    assert fun.size1_in(0) == 10 and fun.size1_in(2) == 9 and fun.size1_out(1) == 3
+    assert fun.size1_in(0) == len(RLS_STATE) == 11 and fun.size1_in(2) == len(RLS_PARAMS) == 12
+    assert fun.size1_out(1) == 3
 
 
 @pytest.mark.parametrize("make", [
@@ -126,7 +130,7 @@ def test_kalman_without_process_noise_is_rls_without_forgetting():
     x, v, f = signal(noise=0.5, seed=1)
     s = 0.5
     kf = KalmanEstimator(q_k=0.0, q_c=0.0, sigma_f=s, k_std=s * 4e3, f_std=s * 1.5)
-    rls = RLSEstimator(forgetting=1.0, trace_max=np.inf, k_std=4e3, f_std=1.5)
+    rls = RLSEstimator(forgetting=1.0, trace_max=np.inf, k_std=4e3, f_std=1.5, r_max=np.inf)
     a, b = kf.run(x, v, f), rls.run(x, v, f, engine="numpy")
     np.testing.assert_array_equal(a.contact, b.contact)
     np.testing.assert_allclose(a.k_e, b.k_e, rtol=1e-9, atol=1e-6)

@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from hybrid_opt.adaptive.estimator import ContactDetector, RLSEstimator
+from hybrid_opt.adaptive.estimator import RLS_PARAMS, RLS_STATE, ContactDetector, RLSEstimator
 from hybrid_opt.export.estimator import (
     EXE,
     estimator_functions,
@@ -26,7 +26,7 @@ def test_baked_and_parametrised_match_numpy(regressor):
     par, baked = estimator_functions(est)
     sig = recorded_signal(300, noise_f=0.3, seed=2)
     ref = est.run(sig[:, 0], sig[:, 1], sig[:, 2], engine="numpy")
-    s_p = s_b = np.zeros(10)
+    s_p = s_b = np.zeros(len(RLS_STATE))
     for k in range(sig.shape[0]):
         s_p, y_p = par(s_p, sig[k], est.params)
         s_b, y_b = baked(s_b, sig[k])
@@ -49,7 +49,8 @@ def test_export_writes_a_complete_folder(tmp_path):
     # trace_max = inf (bounded trace off) is written as C's INFINITY and JSON null
     export_estimator_c(tmp_path / "d", RLSEstimator(trace_max=np.inf))
     assert "INFINITY" in (tmp_path / "d" / "ke_estimator_params.h").read_text()
-    assert json.loads((tmp_path / "d" / "ke_estimator.json").read_text())["params"][-1] is None
+    params = json.loads((tmp_path / "d" / "ke_estimator.json").read_text())["params"]
+    assert params[RLS_PARAMS.index("trace_max")] is None
 
 
 @pytest.mark.skipif(find_compiler() is None, reason="no C compiler")

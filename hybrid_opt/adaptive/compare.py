@@ -47,6 +47,10 @@ SCENARIO_MODELS = {"rigid-1dof-pd": "rigid-1dof-pd", "flexible-1dof-pd": "flexib
 SURFACE = 0.9
 #: online estimators
 ESTIMATORS = ("rls", "kalman")
+#: smallest default contact threshold (N)
+F_ON_MIN = 0.25
+#: default RLS forgetting factor
+FORGETTING = 0.98
 #: metrics of a row, in table order
 METRICS = ("rms", "peak_force", "steady_error", "detect_time", "converge_periods", "stable")
 
@@ -55,12 +59,14 @@ class ScenarioError(DesignError):
     """A scenario request that does not fit (model, schedule, estimator)."""
 
 
-def make_estimator(kind: str = "rls", *, forgetting: float = 0.98, noise: float = 0.0,
+def make_estimator(kind: str = "rls", *, forgetting: float | None = None, noise: float = 0.0,
                    f_on: float | None = None, f_off: float | None = None):
     """The online estimator of a scenario (``"rls"`` or ``"kalman"``).
 
-    Contact thresholds default to ``f_on = max(1, 6 sigma)``, ``f_off = f_on / 2`` with
-    ``sigma`` the force noise (a noise sample rarely exceeds them in free space).
+    Contact thresholds default to ``f_on = max(0.25, 6 sigma)``, ``f_off = f_on / 2`` with
+    ``sigma`` the force noise (a noise sample exceeds ``6 sigma`` with probability 2e-9, and
+    ``n_on = 2`` in a row are needed; a 1 N contact at 0.05 N noise is detected).
+    ``forgetting`` is the RLS's (None: 0.98); the Kalman filter has none and refuses it.
 
     Raises
     ------
@@ -69,12 +75,15 @@ def make_estimator(kind: str = "rls", *, forgetting: float = 0.98, noise: float 
     """
     if kind not in ESTIMATORS:
         raise EstimatorError(f"estimator must be one of {', '.join(ESTIMATORS)}, got {kind!r}")
-    on = max(1.0, 6.0 * float(noise)) if f_on is None else f_on
+    on = max(F_ON_MIN, 6.0 * float(noise)) if f_on is None else f_on
     det = ContactDetector(f_on=on, f_off=0.5 * on if f_off is None else f_off)
     if kind == "rls":
-        return RLSEstimator(forgetting=forgetting, detector=det,
-                            f_std=max(float(noise), 0.1))
-    RLSEstimator(forgetting=forgetting)  # the forgetting option is validated for both
+        return RLSEstimator(forgetting=FORGETTING if forgetting is None else forgetting,
+                            detector=det, f_std=max(float(noise), 0.1))
+    if forgetting is not None:
+        raise EstimatorError("a forgetting factor is an option of the RLS estimator; the "
+                             "Kalman filter has none (its random walks q_k, q_c play that "
+                             "role): omit it or use the rls estimator")
     return KalmanEstimator(sigma_f=max(float(noise), 1e-3), detector=det)
 
 
@@ -121,7 +130,7 @@ class ScenarioComparison:
 
 def compare_scenario(model: str, profile: Profile, schedule: GainSchedule, *,
                      controllers=("impedance", "admittance", "fixed", "scheduled"),
-                     estimator: str = "rls", forgetting: float = 0.98,
+                     estimator: str = "rls", forgetting: float | None = None,
                      duration: float = 1.0, dt: float = 0.001, delay: float = 0.0,
                      noise: float = 0.0, noise_states: float = 0.0, m_hat: float | None = None,
                      seed: int = 0, x_init: float = 0.0, surface: float = SURFACE,
@@ -139,7 +148,8 @@ def compare_scenario(model: str, profile: Profile, schedule: GainSchedule, *,
     controllers : sequence of str
         Among ``impedance``, ``admittance``, ``fixed`` (one run per cell), ``scheduled``.
     estimator, forgetting : str, float
-        ``"rls"`` (forgetting factor in (0, 1]) or ``"kalman"``.
+        ``"rls"`` (forgetting factor in (0, 1], default 0.98) or ``"kalman"`` (no
+        forgetting factor: given one, it is refused).
     duration, dt, delay, noise, noise_states, seed, x_init, surface
         As :func:`hybrid_opt.adaptive.runner.scenario_run`.
     m_hat : float, optional

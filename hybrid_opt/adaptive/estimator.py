@@ -78,10 +78,10 @@ __all__ = ["EstimatorError", "ContactDetector", "StiffnessEstimate", "EstimateTr
 
 #: names of the entries of the RLS state vector (:func:`rls_step_function`)
 RLS_STATE = ("contact", "count", "x_ref", "x_prev", "f_prev", "theta_k", "theta_b", "P_kk",
-             "P_kb", "P_bb")
+             "P_kb", "P_bb", "res_count")
 #: names of the entries of the RLS parameter vector (:func:`rls_step_function`)
 RLS_PARAMS = ("forgetting", "f_on", "f_off", "n_on", "n_off", "k_prior", "p_k", "p_b",
-              "trace_max")
+              "trace_max", "dx_min", "r_max", "n_res")
 #: regressors of the RLS
 REGRESSORS = ("affine", "rate")
 #: longest fold of the offline run (longer signals are run in chunks, the state carried)
@@ -223,6 +223,18 @@ class RLSEstimator:
         lets the first samples' force change go into the offset instead of ``k_e``.
     trace_max : float or None
         Bounded-trace anti-windup (None: ``trace(P_0)``; ``inf``: off).
+    dx_min : float
+        Persistence-of-excitation guard (m per sample, >= 0): the step forgets (``lambda <
+        1``) only while ``|x - x_prev| >= dx_min``; in steady contact it is ordinary least
+        squares, which does not drift (0: forget at every sample).
+    r_max : float or None
+        Change detector (N, > 0): ``n_res`` consecutive residuals ``|F - phi^T theta| >
+        r_max`` reset the covariance to ``P_0`` (``theta`` kept): after a stiffness step
+        under a steady contact the new force goes into ``k_e`` (``P_0`` is loose in ``k_e``
+        and tight in the force at ``x_r``), not into the offset.  None: ``6 f_std``;
+        ``inf``: off.
+    n_res : int
+        Consecutive large residuals that count as a change (>= 1).
     """
 
     forgetting: float = 0.98
@@ -232,9 +244,14 @@ class RLSEstimator:
     k_std: float = 1e4
     f_std: float = 1.0
     trace_max: float | None = None
+    dx_min: float = 5e-5
+    r_max: float | None = None
+    n_res: int = 3
 
     def __post_init__(self) -> None:
         self.forgetting = _forgetting(self.forgetting)
+        self.dx_min = _finite("dx_min", self.dx_min, lo=0.0)
+        self.n_res = _count("n_res", self.n_res)
         if self.regressor not in REGRESSORS:
             raise EstimatorError(f"regressor must be one of {', '.join(REGRESSORS)}, got "
                                  f"{self.regressor!r}")
@@ -251,6 +268,13 @@ class RLSEstimator:
             if not tm > 0 or math.isnan(tm):
                 raise EstimatorError(f"trace_max must be > 0 (inf: off), got {self.trace_max!r}")
             self.trace_max = tm
+        if self.r_max is None:
+            self.r_max = 6.0 * self.f_std
+        else:
+            rm = float(self.r_max)
+            if not rm > 0 or math.isnan(rm):
+                raise EstimatorError(f"r_max must be > 0 (N; inf: off), got {self.r_max!r}")
+            self.r_max = rm
         self.reset()
 
     @property
@@ -258,7 +282,8 @@ class RLSEstimator:
         """The parameter vector of :func:`rls_step_function` (order :data:`RLS_PARAMS`)."""
         d = self.detector
         return np.array([self.forgetting, d.f_on, d.f_off, d.n_on, d.n_off, self.k_prior,
-                         self.k_std ** 2, self.f_std ** 2, self.trace_max])
+                         self.k_std ** 2, self.f_std ** 2, self.trace_max, self.dx_min,
+                         self.r_max, self.n_res])
 
     def reset(self) -> None:
         """Back to free space (state vector of :data:`RLS_STATE`, all zero)."""
@@ -284,17 +309,29 @@ class RLSEstimator:
             s[6] = (s[4] if prev_ok else f) if self.regressor == "affine" else 0.0
             s[7], s[8] = self.k_std ** 2, 0.0
             s[9] = self.f_std ** 2 if self.regressor == "affine" else 0.0
+        if onset:
+            s[10] = 0.0
         use = contact and abs(f) >= d.f_off
         if self.regressor == "rate":
             use = use and (was or onset) and prev_ok
         if use:
+            phi_r = np.array([-(x - s[2]), 1.0]) if self.regressor == "affine" else \
+                np.array([-(x - s[3]), 0.0])
+            y_r = f if self.regressor == "affine" else f - s[4]
+            big = abs(y_r - phi_r @ s[5:7]) > self.r_max
+            s[10] = s[10] + 1.0 if big else 0.0
+            if s[10] >= self.n_res:  # a change: covariance reset (theta kept)
+                s[7], s[8] = self.k_std ** 2, 0.0
+                s[9] = self.f_std ** 2 if self.regressor == "affine" else 0.0
+                s[10] = 0.0
             P = np.array([[s[7], s[8]], [s[8], s[9]]])
             th = s[5:7].copy()
             if self.regressor == "affine":
                 phi, y = np.array([-(x - s[2]), 1.0]), f
             else:
                 phi, y = np.array([-(x - s[3]), 0.0]), f - s[4]
-            lam_k = lam if np.trace(P) <= self.trace_max else 1.0
+            excited = abs(x - s[3]) >= self.dx_min
+            lam_k = lam if (np.trace(P) <= self.trace_max and excited) else 1.0
             Pphi = P @ phi
             g = Pphi / (lam_k + phi @ Pphi)
             th = th + g * (y - phi @ th)
@@ -359,7 +396,7 @@ def _fold(regressor: str, n: int):
 def rls_step_function(regressor: str = "affine", name: str = "ke_rls_step"):
     """One RLS sample (detector, restart at onset, update, output) as a CasADi function.
 
-    ``name(state[10], sample[3], params[9]) -> (state_next[10], out[3])`` with the state
+    ``name(state[11], sample[3], params[12]) -> (state_next[11], out[3])`` with the state
     :data:`RLS_STATE`, the sample ``[x, xdot, F]``, the parameters :data:`RLS_PARAMS`
     (:attr:`RLSEstimator.params`) and ``out = [k_e, x_c, contact]`` (``k_e = 0``,
     ``x_c = NaN`` in free space).  The same arithmetic as :meth:`RLSEstimator.update`, with
@@ -375,7 +412,8 @@ def rls_step_function(regressor: str = "affine", name: str = "ke_rls_step"):
     u = ca.SX.sym("sample", 3)
     p = ca.SX.sym("params", len(RLS_PARAMS))
     x, f = u[0], u[2]
-    lam, f_on, f_off, n_on, n_off, k_prior, p_k, p_b, trace_max = (p[i] for i in range(9))
+    (lam, f_on, f_off, n_on, n_off, k_prior, p_k, p_b, trace_max, dx_min, r_max,
+     n_res) = (p[i] for i in range(len(RLS_PARAMS)))
     affine = regressor == "affine"
     a = ca.fabs(f)
     was = s[0] > 0.5
@@ -394,13 +432,27 @@ def rls_step_function(regressor: str = "affine", name: str = "ke_rls_step"):
     P_kk = ca.if_else(onset, p_k, s[7])
     P_kb = ca.if_else(onset, 0, s[8])
     P_bb = ca.if_else(onset, p_b if affine else 0, s[9])
+    res = ca.if_else(onset, 0, s[10])
     use = ca.logic_and(contact > 0.5, a >= f_off)
+    if not affine:
+        use = ca.logic_and(use, ca.logic_and(ca.logic_or(was, onset), prev_ok))
+    # change detector: n_res large residuals restart about x_c (RLSEstimator.update)
+    if affine:
+        e_r = f - (-(x - x_ref) * th_k + th_b)
+    else:
+        e_r = (f - s[4]) - (-(x - s[3]) * th_k)
+    res = ca.if_else(use, ca.if_else(ca.fabs(e_r) > r_max, res + 1, 0), res)
+    restart = ca.logic_and(use, res >= n_res)
+    P_kk = ca.if_else(restart, p_k, P_kk)
+    P_kb = ca.if_else(restart, 0, P_kb)
+    P_bb = ca.if_else(restart, p_b if affine else 0, P_bb)
+    res = ca.if_else(restart, 0, res)
     if affine:
         phi0, phi1, y = -(x - x_ref), 1.0, f
     else:
-        use = ca.logic_and(use, ca.logic_and(ca.logic_or(was, onset), prev_ok))
         phi0, phi1, y = -(x - s[3]), 0.0, f - s[4]
-    lam_k = ca.if_else(P_kk + P_bb <= trace_max, lam, 1)
+    excited = ca.fabs(x - s[3]) >= dx_min
+    lam_k = ca.if_else(ca.logic_and(P_kk + P_bb <= trace_max, excited), lam, 1)
     q0 = P_kk * phi0 + P_kb * phi1
     q1 = P_kb * phi0 + P_bb * phi1
     den = lam_k + phi0 * q0 + phi1 * q1
@@ -413,7 +465,7 @@ def rls_step_function(regressor: str = "affine", name: str = "ke_rls_step"):
     th_b = ca.if_else(use, th_b + g1 * e, th_b)
     P_kk, P_kb, P_bb = (ca.if_else(use, new, old) for new, old in
                         ((n_kk, P_kk), (n_kb, P_kb), (n_bb, P_bb)))
-    s_next = ca.vertcat(contact, count, x_ref, x, f, th_k, th_b, P_kk, P_kb, P_bb)
+    s_next = ca.vertcat(contact, count, x_ref, x, f, th_k, th_b, P_kk, P_kb, P_bb, res)
     k_out = ca.fmax(th_k, 0)
     xc_in = (x_ref + th_b / ca.fmax(k_out, K_MIN)) if affine else (x + f / ca.fmax(k_out, K_MIN))
     xc_in = ca.if_else(k_out <= K_MIN, x_ref, xc_in)
@@ -449,6 +501,15 @@ class KalmanEstimator:
     f_std : float or None
         Prior standard deviation (N, > 0) of ``f_r`` about the force measured at ``x_r``
         (None: ``sigma_f``, the noise of that sample).
+    r_max : float or None
+        Change detector (N, > 0), as :class:`RLSEstimator`: ``n_res`` consecutive
+        innovations ``|F - H theta| > r_max`` reset the covariance to the prior (``theta``
+        kept).  Without it a stiffness step
+        under a steady contact goes partly into ``f_r`` and stays there (a 3000 -> 9000 N/m
+        step left ``k_e`` 8 % low for good).  None: ``6 sigma_f``; ``inf``: off.
+    n_res : int
+        Consecutive large innovations that count as a change (>= 1; default 1: the
+        filter's first update after a step already explains most of it, wrongly split).
     """
 
     q_k: float = 1e2
@@ -459,8 +520,16 @@ class KalmanEstimator:
     k_prior: float = 0.0
     k_std: float = 1e4
     f_std: float | None = None
+    r_max: float | None = None
+    n_res: int = 1
 
     def __post_init__(self) -> None:
+        self.n_res = _count("n_res", self.n_res)
+        if self.r_max is None:
+            self.r_max = 6.0 * _finite("sigma_f", self.sigma_f, lo=0.0, strict=True)
+        elif not float(self.r_max) > 0 or math.isnan(float(self.r_max)):
+            raise EstimatorError(f"r_max must be > 0 (N; inf: off), got {self.r_max!r}")
+        self.r_max = float(self.r_max)
         for name in ("q_k", "q_c", "sigma_x"):
             setattr(self, name, _finite(name, getattr(self, name), lo=0.0))
         if self.f_std is None:
@@ -478,6 +547,7 @@ class KalmanEstimator:
         self.x_ref, self.x_prev, self.f_prev = 0.0, 0.0, 0.0
         self.theta = np.zeros(2)
         self.P = np.zeros((2, 2))
+        self.res_count = 0
 
     def update(self, x: float, xdot: float, f: float) -> StiffnessEstimate:
         """Process one controller sample ``(x, xdot, F)``; the estimate after it."""
@@ -488,6 +558,7 @@ class KalmanEstimator:
             self.x_ref = self.x_prev if prev_ok else x
             self.theta = np.array([self.k_prior, self.f_prev if prev_ok else f])
             self.P = np.diag([self.k_std ** 2, self.f_std ** 2])
+            self.res_count = 0
         self.x_prev, self.f_prev = x, f
         if not self.contact:
             return StiffnessEstimate(0.0, float("nan"), False)
@@ -497,6 +568,11 @@ class KalmanEstimator:
         self.P = self.P + J @ np.diag([self.q_k, self.q_c]) @ J.T  # random walk (prediction)
         if abs(f) >= d.f_off:
             H = np.array([-(x - self.x_ref), 1.0])
+            big = abs(f - H @ self.theta) > self.r_max
+            self.res_count = self.res_count + 1 if big else 0
+            if self.res_count >= self.n_res:  # a change: covariance reset (theta kept)
+                self.P = np.diag([self.k_std ** 2, self.f_std ** 2])
+                self.res_count = 0
             R = self.sigma_f ** 2 + (k * self.sigma_x) ** 2
             PH = self.P @ H
             G = PH / (H @ PH + R)

@@ -732,7 +732,9 @@ def design_schedule(model, *, ke_range, cells: int, delta: float, n_grid=DEFAULT
         extra["selection"] = {"rule": "sampled", "dt": dt, "delay": float(delay),
                               "noise": float(noise), "mass_error": float(mass_error),
                               "duration": tune.DURATION, "surface": tune.SURFACE,
-                              "ratio": [r["ratio"] for r in rep]}
+                              "ratio": [r["ratio"] for r in rep],
+                              "free_ratio": [r["free_ratio"] for r in rep],
+                              "free_space_ratio": rep[0]["free_space"]["ratio"]}
     s = GainSchedule(model=mb.model, params=dict(mb.ctx.values), desired=desired,
                      delta=float(delta),
                      sample_time=None if sample_time is None else float(sample_time),

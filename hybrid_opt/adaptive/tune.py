@@ -52,12 +52,22 @@ __all__ = ["Candidate", "select_gains", "score_run", "DURATION", "SURFACE", "NOI
 DURATION = 0.6
 #: surface position of the scoring runs (the link starts at 0 and moves to x_0 = 1)
 SURFACE = 0.9
+#: stiffnesses (cell edges) the free-space gains are scored at, besides free space
+FREE_POINTS = 4
+#: candidates (the best free-space ones) the contact cells choose from, with impedance and
+#: their own best design
+CONTACT_POOL = 4
+#: time at which the surface of a "kick" scoring run appears (s; the link is then at ~0.97 m)
+KICK = 0.3
 #: default force noise of the scoring runs (N)
 NOISE = 0.05
 #: default relative error of m_hat covered (0: exact only)
 MASS_ERROR = 0.0
 #: a candidate within this relative RMS of the best at a cell's ends is acceptable there
 MARGIN = 0.05
+#: a contact cell leaves the free-space gains only for a candidate whose worst RMS ratio is
+#: better by more than this
+SWITCH = 0.25
 
 
 @dataclass(frozen=True)
@@ -97,37 +107,50 @@ class _AfterImpact:
         return self.gains[self.count > self.periods].update(k_hat)
 
 
-def score_run(model: str, k: float, cand: Candidate, p: np.ndarray, *, delta: float,
+def _profile(k: float, kind: str):
+    t0 = KICK if kind == "kick" else 0.0
+    return parse_profile([{"t_from": t0, "t_to": 1e3, "k_e": float(k)}])
+
+
+def score_run(model: str, k: float, cand: Candidate | None, p: np.ndarray, *, delta: float,
               dt: float, delay: float, noise: float, seed: int,
-              free: Candidate | None = None) -> float:
-    """RMS of ``x - x_ideal`` of one scoring run (module doc); ``inf`` when unstable.  With
-    ``free``, that gain runs until the first period that starts in contact (the impact
-    happens under the free-space cell's gains, as in a scheduled run)."""
-    prof = parse_profile([{"t_from": 0.0, "t_to": 1e3, "k_e": float(k)}])
+              free: Candidate | None = None, kind: str = "impact") -> float:
+    """RMS of ``x - x_ideal`` of one scoring run (module doc); ``inf`` when unstable.
+
+    ``kind`` ``"impact"``: the surface of stiffness ``k`` is there from the start (an
+    approach and an impact); ``"kick"``: it appears at :data:`KICK` s, the link already
+    beyond it (a sudden force).  ``cand`` None: admittance control alone.  With ``free``,
+    that gain runs until the first period that starts in contact (the impact happens under
+    the free-space cell's gains, as in a scheduled run)."""
+    prof = _profile(k, kind)
+    common = dict(delta=delta, duration=DURATION, dt=dt, delay=delay, noise=noise,
+                  seed=seed, surface=SURFACE, p=p)
+    if cand is None:  # admittance control alone
+        run = scenario_run(model, prof, None, None, controller="admittance", **common)
+        return float(run.metrics["rms"]) if run.metrics["stable"] else math.inf
     policy = FixedGains(cand.n, tuple(cand.k_switch))
     if free is not None and k > 0:
-        key = (model, free.key, tuple(np.round(p, 12)), delta, dt, delay, noise, seed)
-        if key not in _APPROACH:
-            approach = scenario_run(model, parse_profile([{"t_from": 0.0, "t_to": 1e3,
-                                                            "k_e": 0.0}]),
-                                    FixedGains(free.n, tuple(free.k_switch)), None,
-                                    controller="hybrid", delta=delta, duration=DURATION,
-                                    dt=dt, delay=delay, noise=noise, seed=seed,
-                                    surface=SURFACE, p=p)
-            inside = np.flatnonzero(np.nan_to_num(approach.x, nan=np.inf) > SURFACE)
-            _APPROACH[key] = int(inside[0]) if inside.size else approach.x.size
-        policy = _AfterImpact(free, cand, _APPROACH[key] // round(delta / dt) + 1)
-    run = scenario_run(model, prof, policy, None,
-                       controller="hybrid", delta=delta, duration=DURATION, dt=dt,
-                       delay=delay, noise=noise, seed=seed, surface=SURFACE, p=p)
+        if kind == "kick":
+            first = round(KICK / dt)
+        else:
+            key = (model, free.key, tuple(np.round(p, 12)), delta, dt, delay, noise, seed)
+            if key not in _APPROACH:
+                approach = scenario_run(model, _profile(0.0, kind),
+                                        FixedGains(free.n, tuple(free.k_switch)), None,
+                                        controller="hybrid", **common)
+                inside = np.flatnonzero(np.nan_to_num(approach.x, nan=np.inf) > SURFACE)
+                _APPROACH[key] = int(inside[0]) if inside.size else approach.x.size
+            first = _APPROACH[key]
+        policy = _AfterImpact(free, cand, first // round(delta / dt) + 1)
+    run = scenario_run(model, prof, policy, None, controller="hybrid", **common)
     m = run.metrics
     return float(m["rms"]) if m["stable"] else math.inf
 
 
 def select_gains(model: str, params: dict, edges, own: list[list[Candidate]], *,
                  delta: float, dt: float, delay: float, noise: float = NOISE, seed: int = 0,
-                 mass_error: float = MASS_ERROR, margin: float = MARGIN
-                 ) -> tuple[list[Candidate], list[dict]]:
+                 mass_error: float = MASS_ERROR, margin: float = MARGIN,
+                 switch: float = SWITCH) -> tuple[list[Candidate], list[dict]]:
     """Choose each cell's gains on the sampled loop (module doc).
 
     Parameters
@@ -146,6 +169,9 @@ def select_gains(model: str, params: dict, edges, own: list[list[Candidate]], *,
         Relative ``m_hat`` error covered, in ``[0, 1)``.
     margin : float
         Relative RMS above the best at which a candidate is still acceptable in a cell.
+    switch : float
+        Relative improvement of the worst ratio for which a contact cell leaves the
+        free-space gains.
 
     Returns
     -------
@@ -164,18 +190,38 @@ def select_gains(model: str, params: dict, edges, own: list[list[Candidate]], *,
 
     free: list[Candidate | None] = [None]
 
-    def rms(c: Candidate, k: float) -> float:
+    def rms(c: Candidate, pt: tuple[float, str]) -> float:
         f = free[0]
-        key = (c.key, float(k), None if f is None else f.key)
+        key = (c.key, pt, None if f is None else f.key)
         if key not in cache:
-            cache[key] = max(score_run(model, k, c, pm, delta=delta, dt=dt, delay=delay,
-                                       noise=noise, seed=seed, free=f) for pm in ps)
+            cache[key] = max(score_run(model, pt[0], c, pm, delta=delta, dt=dt, delay=delay,
+                                       noise=noise, seed=seed, free=f, kind=pt[1])
+                             for pm in ps)
         return cache[key]
+
+    adm_cache: dict[tuple[float, str], float] = {}
+
+    def adm(pt: tuple[float, str]) -> float:
+        """Admittance control (2.9) on the same run: a reference of the ratios (it is a row
+        of the ``--compare`` table), not a candidate (it has no reset to hold per cell)."""
+        if pt not in adm_cache:
+            adm_cache[pt] = max(score_run(model, pt[0], None, pm, delta=delta, dt=dt,
+                                          delay=delay, noise=noise, seed=seed, kind=pt[1])
+                                for pm in ps)
+        return adm_cache[pt]
 
     imp = impedance_candidate(ni)
     edges = [float(e) for e in edges]
     m = len(edges) - 1
-    points = [(edges[j], edges[j + 1]) for j in range(m)]
+    centres = [float(np.expm1(0.5 * (math.log1p(edges[j]) + math.log1p(edges[j + 1]))))
+               for j in range(m)]
+    # contact cells: scored at their centre, an impact and a kick; the free-space gains at
+    # free space and at FREE_POINTS stiffnesses across the range (edges, log(1 + k) spaced)
+    points = [[(centres[j], "impact"), (centres[j], "kick")] for j in range(m)]
+    pick = np.unique(np.round(np.linspace(1, m, min(FREE_POINTS, m))).astype(int))
+    allk = [(0.0, "impact")] + [(edges[i], kind) for i in pick for kind in ("impact", "kick")]
+    if edges[0] > 0:
+        allk = [(edges[0], "impact")] + allk[1:]
 
     def dedupe(cands) -> list[Candidate]:
         out: list[Candidate] = []
@@ -184,66 +230,68 @@ def select_gains(model: str, params: dict, edges, own: list[list[Candidate]], *,
                 out.append(c)
         return out
 
-    def rank(c: Candidate, j: int, best) -> tuple[int, float]:
-        row = [rms(c, k) for k in points[j]]
+    def worst(c: Candidate, ks, best) -> tuple[int, float]:
+        """(unstable runs, worst RMS ratio to ``best``) of ``c`` at the stiffnesses ``ks``."""
+        row = [rms(c, k) for k in ks]
         bad = sum(not math.isfinite(v) for v in row)
-        ratios = [v / b for v, b in zip(row, best, strict=True) if math.isfinite(v) and b > 0]
+        ratios = [v / best[k] for v, k in zip(row, ks, strict=True)
+                  if math.isfinite(v) and best[k] > 0]
         return (bad, max(ratios, default=math.inf))
 
-    # stage A: each cell's best own design
-    own_best = []
-    for j in range(m):
-        best = [min(rms(c, k) for c in own[j]) for k in points[j]]
-        own_best.append(min(own[j], key=lambda c, j=j, best=best: rank(c, j, best)))
-    # stage B: the free-space cell's gains are the ones every impact happens under: scored
-    # by impacts onto every cell's ends
+    # stage A: each cell's best own design (an impact at its centre)
+    own_best = [min(own[j], key=lambda c, j=j: rms(c, (centres[j], "impact")))
+                for j in range(m)]
     pool = dedupe([*own[0], *own_best, imp])
-    allk = sorted({k for pt in points for k in pt})
-    best_all = [min(rms(c, k) for c in pool) for k in allk]
-
-    def rank_all(c: Candidate) -> tuple[int, float]:
-        row = [rms(c, k) for k in allk]
-        bad = sum(not math.isfinite(v) for v in row)
-        ratios = [v / b for v, b in zip(row, best_all, strict=True)
-                  if math.isfinite(v) and b > 0]
-        return (bad, max(ratios, default=math.inf))
-
-    chosen: list[Candidate] = [min(pool, key=rank_all)]
-    free_report = {"points": allk, "best": best_all, "ratio": rank_all(chosen[0])[1]}
-    # stage C: the contact cells, scored with the free gains through the impact period;
-    # fewest gain changes along the cells (greedy on the longest run of cells a candidate
-    # is acceptable in, optimal for a chain), else the least-ranked candidate
-    free[0] = chosen[0]
-    pool = dedupe([chosen[0], *pool])
-    best_at = [[min(rms(c, k) for c in dedupe([*pool, *own[j]])) for k in points[j]]
-               for j in range(m)]
-    ranks = [[rank(c, j, best_at[j]) for c in pool] for j in range(m)]
-    ok = [[r[0] == 0 and r[1] <= 1 + margin for r in ranks[j]] for j in range(m)]
-    chosen += [imp] * (m - 1)
+    # stage B: the free-space gains are the ones every impact happens under: scored by
+    # impacts onto every cell's ends, against the best of the pool and of admittance
+    best_all = {k: min([rms(c, k) for c in pool] + [adm(k)]) for k in allk}
+    free_gain = min(pool, key=lambda c: worst(c, allk, best_all))
+    free_report = {"points": allk, "best": [best_all[k] for k in allk],
+                   "ratio": worst(free_gain, allk, best_all)[1]}
+    # stage C: a contact cell keeps the free-space gains unless another candidate's worst
+    # ratio at the cell's ends (runs with the free gains through the impact period) is
+    # better by more than ``switch`` (or the free gains are unstable there); the switching
+    # cells take the candidate acceptable along the longest run of cells
+    free[0] = free_gain
+    top = sorted(pool, key=lambda c: worst(c, allk, best_all))[:CONTACT_POOL]
+    pool = dedupe([free_gain, *top, imp])
+    best_at = [{k: min([rms(c, k) for c in dedupe([*pool, own_best[j]])] + [adm(k)])
+                for k in points[j]} for j in range(m)]
+    pools = [dedupe([*pool, own_best[j]]) for j in range(m)]
+    pool = dedupe([q for pl in pools for q in pl])
+    ranks = [[worst(c, points[j], best_at[j]) if c in pools[j] else (math.inf, math.inf)
+              for c in pool] for j in range(m)]
+    accept: list[set[int]] = []
+    for j in range(m):
+        rf = ranks[j][0]
+        better = [q for q, r in enumerate(ranks[j]) if r[0] < rf[0]
+                  or (r[0] == rf[0] == 0 and r[1] * (1 + switch) < rf[1])]
+        if j == 0 or not better:
+            accept.append({0})
+            continue
+        top = min(ranks[j][q] for q in better)
+        accept.append({q for q in better if ranks[j][q][0] == top[0]
+                       and ranks[j][q][1] <= top[1] * (1 + margin)})
+    chosen: list[Candidate] = [free_gain] * m
     j = 1
     while j < m:
         runs = []
-        for q in range(len(pool)):
+        for q in accept[j]:
             r = j
-            while r < m and ok[r][q]:
+            while r < m and q in accept[r]:
                 r += 1
-            if r > j:
-                runs.append((-(r - j), max(ranks[i][q][1] for i in range(j, r)), q, r))
-        if runs:
-            _, _, q, r = min(runs)
-            for i in range(j, r):
-                chosen[i] = pool[q]
-            j = r
-        else:
-            q = min(range(len(pool)), key=lambda q: ranks[j][q])
-            chosen[j] = pool[q]
-            j += 1
+            runs.append((-(r - j), max(ranks[i][q] for i in range(j, r)), q, r))
+        _, _, q, r = min(runs)
+        for i in range(j, r):
+            chosen[i] = pool[q]
+        j = r
     report = []
     for j, c in enumerate(chosen):
-        report.append({"points": list(points[j]), "best": best_at[j], "chosen": c.origin,
-                       "ratio": rank(c, j, best_at[j])[1],
+        report.append({"points": list(points[j]), "best": [best_at[j][k] for k in points[j]],
+                       "chosen": c.origin, "ratio": worst(c, points[j], best_at[j])[1],
+                       "free_ratio": ranks[j][0][1],
                        "rms": [rms(c, k) for k in points[j]],
                        "tried": [{"origin": q.origin, "n": q.n,
-                                  "rms": [rms(q, k) for k in points[j]]} for q in pool]})
+                                  "rms": [rms(q, k) for k in points[j]]} for q in pools[j]]})
     report[0]["free_space"] = free_report
     return chosen, report

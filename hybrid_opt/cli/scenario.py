@@ -24,8 +24,9 @@ def add_arguments(s) -> None:
                    help='JSON file or inline JSON list of {"x_from","x_to","k_e"} or '
                         '{"t_from","t_to","k_e"} segments')
     g.add_argument("--estimator", choices=["rls", "kalman"], default="rls")
-    g.add_argument("--forgetting", type=float, default=0.98,
-                   help="RLS forgetting factor in (0, 1]")
+    g.add_argument("--forgetting", type=float, default=None,
+                   help="RLS forgetting factor in (0, 1] (default 0.98; not an option of "
+                        "--estimator kalman)")
     g.add_argument("--dwell", type=int, help="periods between gain changes (default: the "
                                              "schedule's dwell_periods, else 1)")
     g.add_argument("--compare", action="store_true",
@@ -82,7 +83,11 @@ def cmd_scenario(args) -> None:
     profile = read_profile(args.profile)
     from hybrid_opt.adaptive.estimator import RLSEstimator
 
-    RLSEstimator(forgetting=args.forgetting)  # the forgetting factor, before any run
+    if args.forgetting is not None and args.estimator != "rls":
+        raise UsageError("--forgetting is an option of --estimator rls; the Kalman filter "
+                         "has none")
+    if args.forgetting is not None:
+        RLSEstimator(forgetting=args.forgetting)  # the forgetting factor, before any run
     schedule = load_schedule(args.schedule, model=None)
     controllers = (("impedance", "admittance", "fixed", "scheduled") if args.compare
                    else ("scheduled",))

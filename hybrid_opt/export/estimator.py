@@ -5,7 +5,7 @@
 at the
 onset, recursive least squares with forgetting and bounded trace) in two variants in one file:
 
-* ``<name>(state[10], sample[3], params[9]) -> (state_next[10], out[3])``: the options as
+* ``<name>(state[11], sample[3], params[12]) -> (state_next[11], out[3])``: the options as
   parameters (:data:`hybrid_opt.adaptive.estimator.RLS_PARAMS`);
 * ``<name>_baked(state, sample) -> (state_next, out)``: the options baked in as constants.
 
