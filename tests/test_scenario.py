@@ -4,8 +4,7 @@ estimation against fixed gains (:mod:`hybrid_opt.adaptive.compare`), and the CLI
 
 The schedules are literal tables (the cells of ``design rigid-1dof-pd --method schedule
 --ke-range 0:10000 --cells 4 --delta 0.05`` without / with ``--sample-time 0.001 --delay
-0.001``, then :func:`hybrid_opt.adaptive.tune.tune_schedule` with noise 0.1 N), so no
-test designs one."""
+0.001``, then issue 13's sampled-loop tuning with noise 0.1 N), so no test designs one."""
 
 from __future__ import annotations
 
@@ -239,25 +238,22 @@ def test_lwr_joint_runs_a_flexible_schedule():
                          schedule(TUNED), duration=0.1)
 
 
-def test_tuner_keeps_impedance_where_every_hybrid_fails_with_a_mass_error():
+def test_sampled_choice_keeps_impedance_where_the_hybrid_fails_with_a_mass_error():
     """One stiff cell [3343, 5e4] N/m, 2 ms delay, m_hat 20 % off: the cell's hybrid gain
-    (n = 0.2) is unstable at 5e4 N/m with m_hat = 0.8 m, impedance control (n = 0, always a
-    candidate of the tuner) is stable at both cell ends and all three masses, so it wins."""
-    from hybrid_opt.adaptive.tune import tune_schedule
+    (n = 0.2) is unstable at 5e4 N/m with m_hat = 0.8 m; impedance control (always a
+    candidate of the sampled choice) is stable at the cell's points and all three masses,
+    so it wins."""
+    from hybrid_opt.adaptive.tune import Candidate, select_gains
 
-    d = table([(0.2, [0.056046, 1.0022])], delay=0.002, sample_time=0.001)
-    d["cells"][0].update(ke_lo=3343.0, ke_hi=5e4)
-    d["ke_range"] = [3343.0, 5e4]
-    s = schedule_from_dict(d)
     p_low = scenario_params(MODEL, None, PARAMS, m_hat=0.8)
     hybrid = scenario_run(MODEL, parse_profile([{"x_from": 0.5, "x_to": 100.0, "k_e": 5e4}]),
                           FixedGains(0.2, (0.056046, 1.0022)), make_estimator(),
                           controller="hybrid", duration=0.6, delay=0.002, noise=0.2, p=p_low)
     assert not hybrid.metrics["stable"]
-    tuned, report = tune_schedule(s, noise=0.2, n_grid=(0.2,), mass_error=0.2)
-    assert tuned.cells[0].n == 0.0 and list(tuned.cells[0].k_switch) == [0.0, 0.0]
-    assert np.isfinite(report[0]["rms"]) and tuned.extra["tuned"]["mass_error"] == 0.2
-    tried = {t["n"]: t["rms"] for t in report[0]["tried"]}
-    assert set(tried) == {0.0, 0.2} and tried[0.2] == np.inf and np.isfinite(tried[0.0])
-    with pytest.raises(Exception, match=r"mass_error must be a number in \[0, 1\)"):
-        tune_schedule(s, mass_error=1.5)
+    own = [[Candidate(0.2, (0.056046, 1.0022), (0.056046, 1.0022), None, "n=0.2")]]
+    chosen, report = select_gains(MODEL, PARAMS, [3343.0, 5e4], own, delta=0.05, dt=0.001,
+                                  delay=0.002, noise=0.2, mass_error=0.2)
+    assert chosen[0].n == 0.0 and chosen[0].k_switch == (0.0, 0.0)
+    assert report[0]["chosen"] == "impedance"
+    free = report[0]["free_space"]
+    assert all(np.isfinite(b) for b in free["best"]) and np.isfinite(free["ratio"])

@@ -18,7 +18,8 @@ def run(capsys, *argv):
 
 
 BASE = ("design", "rigid-1dof-pd", "--method", "schedule", "--preset", "3.26",
-        "--ke-range", "0:300", "--cells", "3", "--n", "0.2", "--cell-points", "3")
+        "--ke-range", "0:300", "--cells", "3", "--n", "0.2", "--cell-points", "3",
+        "--choose", "map")
 
 
 def test_schedule_json_and_certificate_line(capsys, tmp_path):

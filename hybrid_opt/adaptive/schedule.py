@@ -712,10 +712,23 @@ def design_schedule(model, *, ke_range, cells: int, delta: float, n_grid=DEFAULT
             raise ScheduleError(f"no n of n_grid {list(ns)} gives a bounded Moore-Penrose "
                                 f"gain in the cell [{edges[j]:g}, {edges[j + 1]:g}]; use n > 0")
         dt = 0.001 if sample_time is None else float(sample_time)
+        grids = [cell_grid(float(edges[j]), float(edges[j + 1]), cell_points)
+                 for j in range(len(edges) - 1)]
+        rho_memo: dict[tuple, bool] = {}
+
+        def stable_in(c, j: int) -> bool:
+            """The candidate's lifted maps on cell ``j``'s grid all have rho < 1 (only with
+            ``sample_time``: the continuous map is not the loop the runs score)."""
+            key = (c.key, j)
+            if key not in rho_memo:
+                rho_memo[key] = _rho(mb.maps(grids[j], c.n, np.array([c.k_switch]))) < 1
+            return rho_memo[key]
+
         chosen, rep = tune.select_gains(model_id, dict(mb.ctx.values), edges, own,
                                         delta=float(delta), dt=dt, delay=float(delay),
                                         noise=float(noise), seed=seed,
-                                        mass_error=float(mass_error))
+                                        mass_error=float(mass_error),
+                                        stable_in=None if sample_time is None else stable_in)
         cells_out = []
         for j, c in enumerate(chosen):
             grid = cell_grid(float(edges[j]), float(edges[j + 1]), cell_points)

@@ -150,7 +150,7 @@ def score_run(model: str, k: float, cand: Candidate | None, p: np.ndarray, *, de
 def select_gains(model: str, params: dict, edges, own: list[list[Candidate]], *,
                  delta: float, dt: float, delay: float, noise: float = NOISE, seed: int = 0,
                  mass_error: float = MASS_ERROR, margin: float = MARGIN,
-                 switch: float = SWITCH) -> tuple[list[Candidate], list[dict]]:
+                 switch: float = SWITCH, stable_in=None) -> tuple[list[Candidate], list[dict]]:
     """Choose each cell's gains on the sampled loop (module doc).
 
     Parameters
@@ -172,6 +172,10 @@ def select_gains(model: str, params: dict, edges, own: list[list[Candidate]], *,
     switch : float
         Relative improvement of the worst ratio for which a contact cell leaves the
         free-space gains.
+    stable_in : callable, optional
+        ``stable_in(candidate, cell) -> bool``: whether the candidate's one-period maps are
+        stable on the cell's ``k_e`` grid (the schedule's lifted maps); a candidate that is
+        not counts as one unstable run there.
 
     Returns
     -------
@@ -244,10 +248,30 @@ def select_gains(model: str, params: dict, edges, own: list[list[Candidate]], *,
     pool = dedupe([*own[0], *own_best, imp])
     # stage B: the free-space gains are the ones every impact happens under: scored by
     # impacts onto every cell's ends, against the best of the pool and of admittance
-    best_all = {k: min([rms(c, k) for c in pool] + [adm(k)]) for k in allk}
-    free_gain = min(pool, key=lambda c: worst(c, allk, best_all))
+    free_cache: dict[tuple, float] = {}
+
+    def rms_free(c: Candidate, pt: tuple[float, str]) -> float:
+        """``c`` as the free-space gains: free flight, the approach and the impact period,
+        then impedance (2.7) (a contact cell's gains take over in a scheduled run)."""
+        key = (c.key, pt)
+        if key not in free_cache:
+            free_cache[key] = max(score_run(model, pt[0], imp if pt[0] > 0 else c, pm,
+                                            delta=delta, dt=dt, delay=delay, noise=noise,
+                                            seed=seed, free=c if pt[0] > 0 else None,
+                                            kind=pt[1]) for pm in ps)
+        return free_cache[key]
+
+    def worst_free(c: Candidate) -> tuple[int, float]:
+        row = [rms_free(c, k) for k in allk]
+        bad = sum(not math.isfinite(v) for v in row)
+        ratios = [v / best_all[k] for v, k in zip(row, allk, strict=True)
+                  if math.isfinite(v) and best_all[k] > 0]
+        return (bad, max(ratios, default=math.inf))
+
+    best_all = {k: min([rms_free(c, k) for c in pool] + [adm(k)]) for k in allk}
+    free_gain = min(pool, key=worst_free)
     free_report = {"points": allk, "best": [best_all[k] for k in allk],
-                   "ratio": worst(free_gain, allk, best_all)[1]}
+                   "ratio": worst_free(free_gain)[1]}
     # stage C: a contact cell keeps the free-space gains unless another candidate's worst
     # ratio at the cell's ends (runs with the free gains through the impact period) is
     # better by more than ``switch`` (or the free gains are unstable there); the switching
@@ -259,8 +283,15 @@ def select_gains(model: str, params: dict, edges, own: list[list[Candidate]], *,
                 for k in points[j]} for j in range(m)]
     pools = [dedupe([*pool, own_best[j]]) for j in range(m)]
     pool = dedupe([q for pl in pools for q in pl])
-    ranks = [[worst(c, points[j], best_at[j]) if c in pools[j] else (math.inf, math.inf)
-              for c in pool] for j in range(m)]
+    def ranked(c: Candidate, j: int) -> tuple[int, float]:
+        if c not in pools[j]:
+            return (math.inf, math.inf)
+        bad, r = worst(c, points[j], best_at[j])
+        if stable_in is not None and not stable_in(c, j):  # unstable between the points
+            bad += 1
+        return (bad, r)
+
+    ranks = [[ranked(c, j) for c in pool] for j in range(m)]
     accept: list[set[int]] = []
     for j in range(m):
         rf = ranks[j][0]

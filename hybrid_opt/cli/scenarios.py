@@ -4,7 +4,9 @@ run with one gain schedule - scheduled RMS, the best fixed controller of the sam
 
 The schedule is ``--schedule FILE`` or designed here with the defaults of ``design --method
 schedule`` (``--ke-range``, default 0:50000 for the stiff wall; ``--cells``, default 8;
-``--sample-time`` / ``--delay``, default 1 ms / 0).  Everything is validated before any run.
+``--sample-time``, default 1 ms; ``--delay``: the delay the schedule is designed for,
+default each scenario's own - one schedule per delay of the library, since the delay is a
+design input).  Everything is validated before any run.
 """
 
 from __future__ import annotations
@@ -43,33 +45,49 @@ def cmd_scenarios(args) -> None:
                                                         args.only.split(",") if v.strip()]
     for name in names:
         get_scenario(name)  # one-line error naming the valid ones
+    schedules = {}
     if args.schedule is not None:
         given = [f for f in ("ke_range", "cells", "sample_time", "delay", "set")
                  if getattr(args, f) is not None]
         if given:
             raise SpecError(f"--{given[0].replace('_', '-')} designs a schedule; it does not "
                             "apply with --schedule FILE")
-        schedule = load_schedule(args.schedule, model=None)
+        one = load_schedule(args.schedule, model=None)
     else:
         ke = KE_RANGE if args.ke_range is None else parse_range(args.ke_range, "--ke-range")
         cells = 8 if args.cells is None else args.cells
         if cells < 1:
             raise SpecError(f"--cells must be an integer >= 1, got {cells}")
         ts = 0.001 if args.sample_time is None else args.sample_time
-        schedule = design_schedule(args.model, ke_range=ke, cells=cells, delta=args.delta,
-                                   sample_time=ts,
-                                   delay=0.0 if args.delay is None else args.delay,
-                                   certify=False, preset=args.preset,
-                                   **parse_set(args.set))
-    rows = run_library(args.model, schedule, names, estimator=args.estimator, seed=args.seed)
-    table = [r for r, _ in rows]
+        params = parse_set(args.set)
+        # the sensor delay is a design input: one schedule per delay (each scenario's own,
+        # or --delay for all)
+        delays = sorted({get_scenario(n).delay if args.delay is None else args.delay
+                         for n in names})
+        for d in delays:
+            schedules[d] = design_schedule(args.model, ke_range=ke, cells=cells,
+                                           delta=args.delta, sample_time=ts, delay=d,
+                                           certify=False, preset=args.preset, **params)
+    table = []
+    for name in names:
+        sch = one if args.schedule is not None else schedules[
+            get_scenario(name).delay if args.delay is None else args.delay]
+        (row, _), = run_library(args.model, sch, [name], estimator=args.estimator,
+                                seed=args.seed)
+        row["designed_delay"] = sch.delay
+        table.append(row)
     if args.json is not None:
-        doc = {"model": args.model, "schedule": schedule.to_dict(), "rows": table}
+        doc = {"model": args.model, "rows": table,
+               "schedules": ([one.to_dict()] if args.schedule is not None else
+                             [s.to_dict() for s in schedules.values()])}
         emit_text(json.dumps(_finite(jsonable(doc))), args.json)
         return
-    print(f"{args.model} scenarios, {len(schedule.cells)}-cell schedule over "
-          f"[{schedule.ke_range[0]:g}, {schedule.ke_range[1]:g}] N/m, delta "
-          f"{schedule.delta:g} s, {args.estimator} estimator")
+    sch = one if args.schedule is not None else next(iter(schedules.values()))
+    how = ("the given schedule" if args.schedule is not None else
+           "a schedule designed for each scenario's delay")
+    print(f"{args.model} scenarios, {len(sch.cells)}-cell schedule over "
+          f"[{sch.ke_range[0]:g}, {sch.ke_range[1]:g}] N/m, delta {sch.delta:g} s ({how}), "
+          f"{args.estimator} estimator")
     print(f"{'scenario':<10} {'scheduled':>10} {'best fixed':>10} {'ratio':>7} "
           f"{'impedance':>10}  best fixed controller")
     for r in table:
@@ -93,7 +111,8 @@ def add_parser(sub) -> None:
     s.add_argument("--sample-time", type=float, metavar="S",
                    help="designed schedule: sample time (default 0.001)")
     s.add_argument("--delay", type=float, metavar="S",
-                   help="designed schedule: sensor delay it is designed for (default 0)")
+                   help="designed schedule: sensor delay it is designed for (default: each "
+                        "scenario's own)")
     s.add_argument("--delta", type=float, default=0.05, help="period (s; default 0.05)")
     s.add_argument("--only", metavar="NAMES", help="comma-separated scenario names")
     s.add_argument("--list", action="store_true", help="list the scenarios and exit")
