@@ -13,7 +13,7 @@ import numpy as np
 
 from hybrid_opt.figures import subplots
 
-__all__ = ["scenario_figure"]
+__all__ = ["scenario_figure", "library_figure"]
 
 
 def _label(r) -> str:
@@ -22,11 +22,14 @@ def _label(r) -> str:
     return f"{r.label} ({rms}{'' if m['stable'] else ', unstable'})"
 
 
-def scenario_figure(comparisons, titles=None):
-    """One column per comparison (module doc); returns the matplotlib figure."""
+def scenario_figure(comparisons, titles=None, library=None, library_title=None):
+    """One column per comparison (module doc), and with ``library`` (rows of
+    :func:`hybrid_opt.adaptive.scenarios.run_library`) a bottom row with the library's bars
+    (:func:`library_figure`); returns the matplotlib figure."""
     comparisons = list(comparisons)
-    fig, axes = subplots(2, len(comparisons), figsize=(5.2 * len(comparisons), 6.4),
-                         squeeze=False, sharex="col")
+    extra = library is not None
+    fig, axes = subplots(2 + extra, len(comparisons),
+                         figsize=(5.2 * len(comparisons), 6.4 + 3.6 * extra), squeeze=False)
     for j, cmp in enumerate(comparisons):
         top, bot = axes[0, j], axes[1, j]
         sch = cmp.run("scheduled")
@@ -55,5 +58,46 @@ def scenario_figure(comparisons, titles=None):
         h1, l1 = bot.get_legend_handles_labels()
         h2, l2 = ax2.get_legend_handles_labels()
         bot.legend(h1 + h2, l1 + l2, fontsize=7, loc="upper right")
+    if extra:
+        for ax in axes[2]:
+            ax.remove()
+        _library_axes(fig.add_subplot(3, 1, 3), list(library), library_title)
+    fig.tight_layout()
+    return fig
+
+
+
+
+def _library_axes(ax, rows, title: str | None = None) -> None:
+    x = np.arange(len(rows))
+    w = 0.27
+
+    def val(v):
+        return v if np.isfinite(v) else np.nan
+
+    ax.bar(x - w, [val(r["scheduled"]) for r in rows], w, label="scheduled")
+    ax.bar(x, [val(r["best_fixed"]) for r in rows], w, label="best fixed of the table")
+    ax.bar(x + w, [val(r["impedance"]) for r in rows], w, label="impedance")
+    ax.set_yscale("log")
+    ax.set_xticks(x, [r["scenario"] for r in rows], rotation=30, ha="right")
+    ax.set_ylabel("RMS of x - x_ideal (m)")
+    ax2 = ax.twinx()
+    ax2.plot(x, [val(r["ratio"]) for r in rows], "kD", label="ratio scheduled / best")
+    ax2.axhline(1.05, color="k", lw=0.8, ls=":")
+    ax2.set_ylabel("ratio")
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, fontsize=7, loc="upper left")
+    if title:
+        ax.set_title(title)
+
+
+def library_figure(rows, title: str | None = None):
+    """The scenario library (:func:`hybrid_opt.adaptive.scenarios.run_library` rows): per
+    scenario the RMS of the scheduled controller, of the best fixed controller of the same
+    table and of impedance (log scale), and their ratio on a second axis."""
+    rows = list(rows)
+    fig, ax = subplots(1, 1, figsize=(max(6.0, 0.9 * len(rows) + 2), 4.2))
+    _library_axes(ax, rows, title)
     fig.tight_layout()
     return fig

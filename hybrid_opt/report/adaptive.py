@@ -16,10 +16,14 @@ the package's API and nothing typed in:
    whose stiffness steps in time, free -> soft -> hard -> release), force noise 0.1 N and
    ``m_hat`` 10 % high: impedance, admittance, every fixed-n hybrid of the table and the
    scheduled hybrid with the RLS estimator, and the scenario figure
-   (:func:`hybrid_opt.figures.scenarios.scenario_figure`).
+   (:func:`hybrid_opt.figures.scenarios.scenario_figure`);
+4. the scenario library (:mod:`hybrid_opt.adaptive.scenarios`) at preset 3.26 with a
+   schedule designed for a 1 ms delay: scheduled RMS, the best fixed controller of the same
+   table, their ratio and impedance's, as rows and a figure
+   (:func:`hybrid_opt.figures.scenarios.library_figure`).
 
-``--fast`` uses a 2-cell table with ``n`` in {0.2, 1}, fewer estimator rows, and 1.2 s
-scenarios (a few seconds in all).
+``--fast`` uses a 2-cell table with ``n`` in {0.2, 1}, fewer estimator rows, 1.2 s
+scenarios and three library scenarios with a 2-cell schedule.
 """
 
 from __future__ import annotations
@@ -35,13 +39,18 @@ __all__ = ["adaptive_study", "SETTINGS"]
 SETTINGS = {
     True: {"cells": 2, "n_grid": (0.2, 1.0), "cell_points": 3, "duration": 1.2,
            "k_e": (1000.0,), "noise": ((0.1, 1e-5), (0.5, 1e-4)), "delays": ((0, 0), (2, 2)),
-           "methods": ("rls-affine", "kalman"), "seeds": 1},
+           "methods": ("rls-affine", "kalman"), "seeds": 1, "lib_cells": 2,
+           "library": ("steps", "wall", "sponge")},
     False: {"cells": 4, "n_grid": (0.2, 0.4, 0.6, 0.8, 1.0), "cell_points": 5,
             "duration": 1.5, "k_e": (1000.0, 5000.0), "noise": ((0.1, 1e-5), (0.5, 1e-4)),
             "delays": ((0, 0), (2, 2)), "methods": ("rls-affine", "rls-rate", "kalman"),
-            "seeds": 3},
+            "seeds": 3, "lib_cells": 8, "library": None},
 }
 MODEL = "rigid-1dof-pd"
+#: the scenario library's schedule: preset, k_e range, the delay it is designed for
+LIB_PRESET = "3.26"
+LIB_KE_RANGE = (0.0, 5e4)
+LIB_DELAY = 0.001
 KE_RANGE = (0.0, 1e4)
 DELTA = 0.05
 NOISE = 0.1
@@ -78,6 +87,7 @@ def adaptive_study(out_dir: Path, fast: bool) -> dict:
     from hybrid_opt.adaptive.compare import compare_scenario, default_profiles
     from hybrid_opt.adaptive.estimator_study import convergence_table
     from hybrid_opt.adaptive.profile import parse_profile
+    from hybrid_opt.adaptive.scenarios import run_library
     from hybrid_opt.adaptive.schedule import design_schedule
     from hybrid_opt.figures.scenarios import scenario_figure
 
@@ -129,6 +139,25 @@ def adaptive_study(out_dir: Path, fast: bool) -> dict:
                 f"{verdict} the best fixed-n hybrid of its table ({best.label}): RMS "
                 f"{a:.3g} against {b:.3g}; contact detected after "
                 f"{sch.metrics['detect_time'] * 1e3:.3g} ms.")
+    # the scenario library (issue 20): preset 3.26 (K_p = 1e4, stable with a delay), one
+    # schedule designed for the library's middle delay, every scenario with --compare
+    lib_sched = design_schedule(MODEL, ke_range=LIB_KE_RANGE, cells=st["lib_cells"],
+                                delta=DELTA, n_grid=st["n_grid"], certify=False,
+                                sample_time=0.001, delay=LIB_DELAY, preset=LIB_PRESET)
+    lib = [r for r, _ in run_library(MODEL, lib_sched, st["library"])]
+    for r in lib:
+        rows.append(["library", r["scenario"], f"scheduled {_g(r['scheduled'])}",
+                     f"best fixed {_g(r['best_fixed'])} ({r['best_label']})",
+                     f"ratio {_g(r['ratio'])}", f"impedance {_g(r['impedance'])}",
+                     f"stable {_g(r['stable'])}"])
+    wins = sum(r["ratio"] <= 1.05 and r["scheduled"] <= r["impedance"] for r in lib)
+    facts["library"] = {"rows": lib, "wins": wins, "schedule_cells": [
+        {"n": c.n, "origin": c.origin} for c in lib_sched.cells]}
+    findings.append(
+        f"Scenario library ({LIB_PRESET}, a {len(lib_sched.cells)}-cell schedule designed "
+        f"for a {LIB_DELAY * 1e3:g} ms delay): the scheduled controller is within 5 % of the "
+        f"best fixed controller of its --compare table and not worse than impedance in "
+        f"{wins} of {len(lib)} scenarios.")
     moved = [(j, c.n, t.n) for j, (c, t) in enumerate(zip(sched.cells, tuned.cells,
                                                            strict=True)) if c.n != t.n]
     if moved:
@@ -141,7 +170,9 @@ def adaptive_study(out_dir: Path, fast: bool) -> dict:
                     f"{_certificate_text(sched)}.")
     fig = scenario_figure(list(cmps.values()),
                           titles=[f"{name} profile, noise {NOISE:g} N, m_hat {M_HAT:g}"
-                                  for name in cmps])
+                                  for name in cmps], library=lib,
+                          library_title=f"scenario library, {MODEL} at {LIB_PRESET}: "
+                                        "scheduled vs the best fixed controller")
     name = "study-adaptive.png"
     save_figure(fig, out_dir / name)
     text = (f"{MODEL} at its defaults, delta = {DELTA * 1e3:g} ms, 1 kHz sampling. Rows "

@@ -1,7 +1,7 @@
 """``hybrid-opt design MODEL
 --method schedule --ke-range LO:HI --cells K [--n GRID] [--ke-error E] [--cell-points P]
-[--sample-time S] [--delay S] [--choose sampled|map] [--score-noise SIGMA] [--certify]
-[--json FILE]``: the gain schedule of
+[--sample-time S] [--delay S] [--choose sampled|map] [--score-noise SIGMA]
+[--mass-error E] [--certify] [--json FILE]``: the gain schedule of
 :mod:`hybrid_opt.adaptive.schedule` (:func:`cmd_schedule`), as JSON and a summary."""
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ __all__ = ["add_arguments", "refuse_schedule_options", "cmd_schedule", "summary"
 
 #: the options only --method schedule uses (argparse dest names)
 OPTIONS = ("cells", "ke_error", "cell_points", "sample_time", "delay", "certify", "choose",
-           "score_noise")
+           "score_noise", "mass_error")
 
 
 def add_arguments(d) -> None:
@@ -54,6 +54,9 @@ def add_arguments(d) -> None:
     d.add_argument("--score-noise", type=float, default=None, metavar="SIGMA",
                    help=f"schedule: force noise of the sampled scoring runs (N, default "
                         f"{NOISE:g})")
+    d.add_argument("--mass-error", type=float, default=None, metavar="E",
+                   help="schedule: score each candidate by its worst run over m_hat = m, "
+                        "m (1 - E), m (1 + E) (default 0: exact m_hat; 3x the runs)")
 
 
 def refuse_schedule_options(args) -> None:
@@ -91,6 +94,12 @@ def cmd_schedule(args) -> None:
             raise SpecError(f"--score-noise must be a force noise >= 0 (N), got "
                             f"{args.score_noise:g}")
         kw["noise"] = args.score_noise
+    if args.mass_error is not None:
+        if args.choose == "map":
+            raise SpecError("--mass-error is for --choose sampled (the scoring runs)")
+        if not 0 <= args.mass_error < 1:
+            raise SpecError(f"--mass-error must lie in [0, 1), got {args.mass_error:g}")
+        kw["mass_error"] = args.mass_error
     seed = 0 if args.seed is None else args.seed
     s = design_schedule(args.model, ke_range=ke_range, cells=args.cells, delta=delta,
                         n_grid=ns, desired=args.desired, sample_time=args.sample_time,
