@@ -87,7 +87,7 @@ def adaptive_study(out_dir: Path, fast: bool) -> dict:
     from hybrid_opt.adaptive.compare import compare_scenario, default_profiles
     from hybrid_opt.adaptive.estimator_study import convergence_table
     from hybrid_opt.adaptive.profile import parse_profile
-    from hybrid_opt.adaptive.scenarios import run_library
+    from hybrid_opt.adaptive.scenarios import ratio_row, run_library
     from hybrid_opt.adaptive.schedule import design_schedule
     from hybrid_opt.figures.scenarios import scenario_figure
 
@@ -130,15 +130,15 @@ def adaptive_study(out_dir: Path, fast: bool) -> dict:
         sch, best = cmp.run("scheduled"), cmp.best_fixed()
         facts["scenarios"][name] = {"rows": cmp.rows(), "best_fixed": None if best is None
                                     else best.label}
-        if best is not None:
-            a, b = sch.metrics["rms"], best.metrics["rms"]
-            verdict = "at least as well as" if a <= b else "worse than"
+        rr = ratio_row(name, cmp)
+        if math.isfinite(rr["best_fixed"]):
+            verdict = "within 5 % of" if rr["ratio"] <= 1.05 else "worse than"
             findings.append(
                 f"Scenario {name} ({MODEL}, noise {NOISE:g} N, m_hat {M_HAT:g} m): the "
                 f"scheduled hybrid with the RLS estimator tracks the desired impedance "
-                f"{verdict} the best fixed-n hybrid of its table ({best.label}): RMS "
-                f"{a:.3g} against {b:.3g}; contact detected after "
-                f"{sch.metrics['detect_time'] * 1e3:.3g} ms.")
+                f"{verdict} the best controller of its table ({rr['best_label']}): RMS "
+                f"{rr['scheduled']:.3g} against {rr['best_fixed']:.3g}; contact detected "
+                f"after {sch.metrics['detect_time'] * 1e3:.3g} ms.")
     # the scenario library (issue 20): preset 3.26 (K_p = 1e4, stable with a delay), one
     # schedule designed for the library's middle delay, every scenario with --compare
     lib_sched = design_schedule(MODEL, ke_range=LIB_KE_RANGE, cells=st["lib_cells"],
