@@ -34,7 +34,13 @@ Recursive least squares with forgetting (:class:`RLSEstimator`)
     batch weighted least squares in the tests).  Bounded-trace
     anti-windup: while ``trace(P) > trace_max`` the step uses ``lambda = 1`` (in steady
     contact ``x`` is constant, one direction of ``theta`` is not excited and ``P`` would grow
-    as ``lambda^-k``).  Samples with ``|F| < f_off`` inside a contact are not used (the spring
+    as ``lambda^-k``).  Persistence-of-excitation guard: the step forgets only while
+    ``|x - x_prev| >= dx_min``; in steady contact it is ordinary least squares, which does
+    not drift (with forgetting the unexcited direction was forgotten and ``k_e`` drifted from
+    500 to 949 N/m in 1 s of steady contact, issue 20).  Change detector: ``n_res``
+    consecutive residuals above ``r_max`` reset ``P`` to ``P_0`` (``theta`` kept), so a
+    stiffness step under a steady contact goes into ``k_e`` (loose in ``P_0``) rather than the
+    offset (tight).  Samples with ``|F| < f_off`` inside a contact are not used (the spring
     is one-sided: near release the data leave the model).
 
 Kalman filter (:class:`KalmanEstimator`)

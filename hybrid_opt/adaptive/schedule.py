@@ -11,7 +11,14 @@ Cells
     design's grid, :mod:`hybrid_opt.design.robust`).  Cell ``j`` is designed at its centre
     ``k_j`` (midpoint in ``log(1 + k_e)``).
 
-Design per cell
+Design per cell (``choose="sampled"``, the default)
+    Each cell's gains are chosen on the sampled loop they run in
+    (:func:`hybrid_opt.adaptive.tune.select_gains`: scored impacts and kicks, the
+    free-space gains held in contact unless another gain is clearly better or they are
+    unstable there).  The rule below (``choose="map"``) was issue 13's; on the digital loop
+    its ranking lost to a fixed gain by up to 12x (issue 20).
+
+Design per cell (``choose="map"``)
     For each ``n`` of a small grid (``n_grid``; with ``sample_time`` rounded to a whole
     number of samples, the ``n`` the digital loop runs, :func:`hybrid_opt.digital.lifted.schedule`)
     the Moore-Penrose gain ``K_h(k_j, n)`` (3.58), (5.96), (5.109), (5.111)

@@ -15,23 +15,34 @@ Why not the continuous map
 
 What is done instead (:func:`select_gains`, the default of
 :func:`hybrid_opt.adaptive.schedule.design_schedule`)
-    Per cell, candidates are scored by what the controller does: a sampled run
+    Candidates are scored by what the controller does: sampled runs
     (:func:`hybrid_opt.adaptive.runner.scenario_run`, fixed gains, no estimator) from rest at
-    0 onto a surface at :data:`SURFACE` of the cell's stiffness at both of its ends (free
-    space for ``k_e = 0``), :data:`DURATION` s, with the schedule's sample time (1 ms for a
-    continuous-map schedule), delay, the force noise ``noise`` (seeded) and the controller's
-    mass estimate exact (and ``m (1 -+ mass_error)`` when given: worst of the runs).  The
-    score of a run is its RMS of ``x - x_ideal`` against the desired impedance (2.2) on the
-    same surface (``inf`` when unstable).  The candidates of cell ``j`` are the Moore-Penrose
-    gains of every ``n`` of the grid at the cell's centre, those at the first cell's centre
-    (the free-space designs), the gains chosen for cell ``j - 1`` and impedance control
-    (``n = 0``, no reset).  The candidate with the fewest unstable runs, then the least worst
-    *ratio* of its RMS to the best candidate's at each end point, wins: so each end of the
-    cell counts equally, however small its errors.  Runs are cached by (gains, stiffness), so
-    the free-space designs and impedance are run once per end point.
+    0 towards ``x_0 = 1`` with a surface at :data:`SURFACE`, :data:`DURATION` s, the
+    schedule's sample time (1 ms for a continuous-map schedule), delay, the force noise
+    ``noise`` (seeded) and the controller's mass estimate exact (and ``m (1 -+ mass_error)``
+    when given: worst of the runs).  Two kinds of run per stiffness: an *impact* (the surface
+    is there from the start) and a *kick* (it appears at :data:`KICK` s, the link already
+    beyond it).  The score of a run is its RMS of ``x - x_ideal`` against the desired
+    impedance (2.2) on the same surface (``inf`` when unstable), compared as a ratio to the
+    best candidate's (admittance control included) at the same point.
 
-Cost: about (cells x (2 n-grid + 2) + n-grid) x 2 runs of :data:`DURATION` s (8 cells, five
-``n``: ~150 runs, 5-10 s on one core).
+    * Candidates: the Moore-Penrose gains of every ``n`` at the free-space cell's centre,
+      each cell's best own design (an impact at its centre) and impedance (``n = 0``, no
+      reset).
+    * The free-space cell's gains are the ones every impact happens under: the candidate
+      with the least worst ratio over impacts and kicks onto free space and
+      :data:`FREE_POINTS` cell edges across the range, each run holding the candidate
+      through the impact period and then impedance (a contact cell takes over there).
+    * A contact cell is scored at its centre (impact and kick) with the free-space gains
+      through the impact period, among the :data:`CONTACT_POOL` best free-space candidates,
+      impedance and its own best design.  It keeps the free-space gains unless a candidate's
+      worst ratio is better by more than ``switch`` (:data:`SWITCH`) or the free-space gains
+      are unstable there (a diverged run, or with ``stable_in`` a lifted map on the cell's
+      grid with rho >= 1); among the better ones (within ``margin`` of the best) the one
+      accepted along the longest run of cells is taken, so changes are few.
+
+Cost: about ``(n-grid + cells) x (2 FREE_POINTS + 1) + cells x (CONTACT_POOL + 2) x 2``
+runs of :data:`DURATION` s (8 cells, five ``n``: ~150 runs, about 15 CPU-s).
 """
 
 from __future__ import annotations
