@@ -199,7 +199,8 @@ def test_certificate_verified_independently(name, request):
     assert cert["maps"] == sum(len(c) for c in allc)
     if sched.certified:
         assert sched.dwell_periods is None and cert["kind"] == "common"
-        P = np.array(cert["P"])
+        ti = 1.0 / np.array(cert["scaling"])  # P in the maps' own coordinates: T^-1 P~ T^-1
+        P = ti[:, None] * np.array(cert["P"]) * ti[None, :]
         assert np.linalg.eigvalsh(P).min() > 0
         for c in allc:
             for A in c:
@@ -321,3 +322,18 @@ def test_no_common_certificate_confirmed_by_eigenvalues():
     out = common_certificate([A, B])
     assert out["solver"] == "eigenvalues" and not out["certified"]
     assert no_common_certificate([0.5 * np.eye(2), 0.4 * np.eye(2)]) is None
+
+
+def test_selector_follows_the_estimate_by_default_and_changes_at_once(dwell_sched):
+    """The certificate's dwell time is a condition on the environment; the selector does not
+    hold gains for it unless asked, and a dwell asked for starts full (the first contact is
+    taken at once, not dwell periods after t = 0)."""
+    assert dwell_sched.dwell_periods is not None and dwell_sched.dwell_periods > 1
+    seq = [0.0, 0.0, 500.0, 0.0, 900.0]
+    want = [dwell_sched.cell_index(k) for k in seq]
+    assert [GainSelector(dwell_sched).update(k).cell for k in seq[:1]] == want[:1]
+    sel = GainSelector(dwell_sched)
+    assert [sel.update(k).cell for k in seq] == want
+    sel = GainSelector(dwell_sched, dwell_periods=3)
+    cells = [sel.update(k).cell for k in seq]
+    assert cells[2] == want[2] and cells[3] == want[2] and cells[4] == want[2]

@@ -34,7 +34,8 @@ def test_schedule_json_and_certificate_line(capsys, tmp_path):
     # the certificate in the file checks by eigenvalues
     from hybrid_opt.adaptive.schedule import schedule_maps
 
-    P = np.array(d["certificate"]["P"])
+    ti = 1.0 / np.array(d["certificate"]["scaling"])  # P~ is of T^-1 Phi T
+    P = ti[:, None] * np.array(d["certificate"]["P"]) * ti[None, :]
     cells, nbs = schedule_maps(s)
     for A in [A for c in cells + nbs for A in c]:
         assert np.linalg.eigvalsh(A.T @ P @ A - P).max() < 0

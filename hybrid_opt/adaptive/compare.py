@@ -155,8 +155,8 @@ def compare_scenario(model: str, profile: Profile, schedule: GainSchedule, *,
     m_hat : float, optional
         The controller's mass estimate (``m`` stays the plant's): the model error.
     dwell : int, optional
-        Periods between gain changes of the scheduled controller (default: the
-        schedule's ``dwell_periods``, or every period where it has none).
+        Periods between gain changes of the scheduled controller (default 1: every period;
+        :class:`~hybrid_opt.adaptive.schedule.GainSelector`).
     preset : str, optional
         Parameter preset of ``model`` (default: the schedule's stored parameters where
         ``model`` is the schedule's model, else the model's defaults).

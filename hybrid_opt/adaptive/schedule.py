@@ -69,7 +69,8 @@ Certification (:func:`certify_schedule`)
     quadratic certificate ``P`` for all of them (stability under arbitrary switching of
     ``k_e`` and of the cells) or else (b) a dwell time: gain changes at least
     ``dwell_periods`` periods apart keep the loop stable (the controller must
-    enforce it: :class:`GainSelector`).  The certificate found is then re-checked on cell
+    stays in a cell at least that long; :class:`GainSelector` can enforce a dwell on the gains,
+    ``--dwell N``, but does not by default).  The certificate found is then re-checked on cell
     grids :data:`FINE` times finer (``"fine_grid"``): the common ``P`` by eigenvalues, each
     cell's ``P_j`` of the dwell bound by its rate; where that fails, nothing is claimed
     (``certified`` false, ``dwell_periods`` null).  ``"certified"`` and ``"dwell_periods"`` of the
@@ -105,6 +106,8 @@ from pathlib import Path
 import numpy as np
 
 from hybrid_opt.adaptive.switching import (
+    balance,
+    balancing,
     certify_switching,
     induced_norm,
     rerated_dwell,
@@ -250,8 +253,12 @@ class GainSelector:
     """Online cell selection with the dwell time enforced (module doc).
 
     :meth:`update` is called once per period with the current estimate; the cell changes
-    only if the last change is at least ``dwell_periods`` periods ago (``dwell_periods``
-    of the schedule, or 1 - every period - where none is needed).  The first lookup is not
+    only if the last change is at least ``dwell_periods`` periods ago (default 1: every
+    period).  Not the certificate's dwell time by default: its maps pair each cell's gains
+    with the stiffnesses of that cell, so it is a condition on how often the *environment*
+    (seen through the estimate) changes cell; holding the old gains after the estimate has
+    moved gives a map (old gains, new stiffness) that no certificate covers, and held the
+    free-space gains through the first contacts (issue 20: 21 periods).  The first lookup is not
     a change: the first change (the first contact) is allowed at once, not ``dwell``
     periods after the start (issue 20: counted from ``t = 0`` it held the free-space gains
     into the first contact).
@@ -259,8 +266,7 @@ class GainSelector:
 
     def __init__(self, schedule: GainSchedule, dwell_periods: int | None = None) -> None:
         self.schedule = schedule
-        d = schedule.dwell_periods if dwell_periods is None else dwell_periods
-        self.dwell = max(int(d or 1), 1)
+        self.dwell = 1 if dwell_periods is None else max(int(dwell_periods), 1)
         self.cell: int | None = None
         self.since = 0
 
@@ -508,7 +514,7 @@ def _fine_maps(s: GainSchedule, mb: _MapBuilder, j: int) -> list[np.ndarray]:
 
 
 def _fine_check(s: GainSchedule, final: dict, preset: str | None, *, tau_max: int,
-                seed: int) -> tuple[dict, dict]:
+                seed: int, scale: np.ndarray) -> tuple[dict, dict]:
     """The certificate found on the cell grids, re-checked on grids :data:`FINE` times
     finer (the maps between the grid points): the common ``P`` by eigenvalues
     (:func:`~hybrid_opt.design.lyapunov.verify_certificate`), or each cell's ``P_j`` of the
@@ -518,7 +524,7 @@ def _fine_check(s: GainSchedule, final: dict, preset: str | None, *, tau_max: in
     brute force on those maps. Returns the ``"fine_grid"`` summary and ``final`` (replaced
     by the re-rated bound where that holds)."""
     mb = _builder(s, preset)
-    fine = [_fine_maps(s, mb, j) for j in range(len(s.cells))]
+    fine = [balance(_fine_maps(s, mb, j), scale) for j in range(len(s.cells))]
     out = {"factor": FINE, "maps": sum(len(f) for f in fine), "verified": None}
     if final["certified"]:
         out["verified"] = bool(verify_certificate(final["common"]["P"],
@@ -556,11 +562,16 @@ def certify_schedule(s: GainSchedule, *, seed: int = 0, tau_max: int = 10_000,
         See :func:`schedule_maps`.
     """
     cells, nbs = schedule_maps(s, preset=preset)
+    # one exact power-of-two scaling of every map (switching.balancing): P, P_j, rates and
+    # mu are all in these coordinates, as are the maps the JSON holds
+    t = balancing([A for c in cells + nbs for A in c])
+    cells = [balance(c, t) for c in cells]
+    nbs = [balance(c, t) if c else [] for c in nbs]
     with_err = s.ke_error > 0 and any(nbs)
     res = certify_switching(cells, neighbours=nbs if with_err else None, seed=seed,
                             tau_max=tau_max, lmi_tau_max=16)
     final = res["with_error"] if with_err else res
-    fine, final = _fine_check(s, final, preset, tau_max=tau_max, seed=seed)
+    fine, final = _fine_check(s, final, preset, tau_max=tau_max, seed=seed, scale=t)
     fine_maps = fine.pop("_maps")
     used = fine_maps if fine.get("rerated") else [c + n for c, n in zip(cells, nbs,
                                                                           strict=True)]
@@ -591,6 +602,7 @@ def certify_schedule(s: GainSchedule, *, seed: int = 0, tau_max: int = 10_000,
     # the maps the certificate is about (per cell; the finer grid's where the rates were
     # re-measured there): with P / P_j, rates and mu a reader checks it with numpy alone
     cert["cell_maps"] = [[np.asarray(A).tolist() for A in maps] for maps in used]
+    cert["scaling"] = np.asarray(t).tolist()  # cell_maps = T^-1 Phi T, T = diag(scaling)
     fields = {k: getattr(s, k) for k in s.__dataclass_fields__}
     fields.update(certified=certified, dwell_periods=dwell, certificate=cert)
     return GainSchedule(**fields)

@@ -59,7 +59,7 @@ from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.lyapunov import MARGIN_TOL, certify_maps, verify_certificate
 
 __all__ = ["common_certificate", "cell_certificates", "dwell_time", "dwell_time_lmi",
-           "verify_dwell", "rerated_dwell", "no_common_certificate",
+           "verify_dwell", "rerated_dwell", "no_common_certificate", "balancing", "balance",
            "certify_switching", "induced_norm", "TAU_MAX"]
 
 #: largest dwell time (periods) searched
@@ -101,6 +101,29 @@ def induced_norm(A, P) -> float:
     Q = A.T @ P @ A
     ev = scipy.linalg.eigh(0.5 * (Q + Q.T), P, eigvals_only=True)
     return float(np.sqrt(max(float(ev.max()), 0.0)))
+
+
+def balancing(maps) -> np.ndarray:
+    """Diagonal power-of-two scaling ``t`` balancing ``sum |A|`` over ``maps``
+    (:func:`scipy.linalg.matrix_balance`, no permutation; entries at rounding level dropped
+    first, so an exactly-zero column of a state the switch overwrites keeps scale 1).
+
+    ``A~ = T^-1 A T`` with ``T = diag(t)`` is exact in floating point; a certificate of the
+    ``A~`` (``P~``) is one of the ``A`` (``P = T^-1 P~ T^-1``).  The lifted maps mix
+    positions, velocities and forces (entries from 1e-4 to 1e3): in those coordinates a
+    verified decrease of 1e-8 is below the rounding bound, in the balanced ones it is 0.1.
+    """
+    S = sum(np.abs(np.asarray(A, dtype=float)) for A in maps)
+    S = S / max(float(S.max()), 1e-300)
+    S[S <= 100 * S.shape[0] * np.finfo(float).eps] = 0.0
+    _, (t, _perm) = scipy.linalg.matrix_balance(S, permute=False, separate=True)
+    return np.asarray(t, dtype=float)
+
+
+def balance(maps, t: np.ndarray) -> list[np.ndarray]:
+    """``T^-1 A T`` for every map (``T = diag(t)``, :func:`balancing`)."""
+    t = np.asarray(t, dtype=float)
+    return [np.asarray(A, dtype=float) * t[None, :] / t[:, None] for A in maps]
 
 
 def no_common_certificate(maps) -> str | None:

@@ -27,8 +27,9 @@ def add_arguments(s) -> None:
     g.add_argument("--forgetting", type=float, default=None,
                    help="RLS forgetting factor in (0, 1] (default 0.98; not an option of "
                         "--estimator kalman)")
-    g.add_argument("--dwell", type=int, help="periods between gain changes (default: the "
-                                             "schedule's dwell_periods, else 1)")
+    g.add_argument("--dwell", type=int, help="periods between gain changes (default 1; the "
+                                             "certificate's dwell_periods is a condition on "
+                                             "the environment, not enforced)")
     g.add_argument("--compare", action="store_true",
                    help="also impedance, admittance and each fixed-n hybrid of the schedule")
     g.add_argument("--noise-states", type=float, default=0.0,

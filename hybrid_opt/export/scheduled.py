@@ -71,7 +71,7 @@ def scheduled_functions(s: GainSchedule, estimator: RLSEstimator | None = None, 
     est = RLSEstimator() if estimator is None else estimator
     edges, n_c, K, kpa = _table(s)
     ncell, ni = K.shape
-    dw = max(int(s.dwell_periods or 1) if dwell is None else int(dwell), 1)
+    dw = 1 if dwell is None else max(int(dwell), 1)  # as GainSelector: 1 by default
     rls = rls_step_function(est.regressor, f"{name}_rls")
     st = ca.SX.sym("state", len(RLS_STATE) + 2)
     u = ca.SX.sym("sample", 3)
@@ -222,7 +222,7 @@ def export_scheduled_c(out_dir, s: GainSchedule, estimator: RLSEstimator | None 
     estimator : RLSEstimator, optional
         The estimator options (default ``RLSEstimator()``).
     dwell : int, optional
-        Periods between gain changes (default: the schedule's ``dwell_periods``, else 1).
+        Periods between gain changes (default 1, as :class:`GainSelector`).
     period : int, optional
         Samples per period of the harness's ``latch`` (default ``delta / 1 ms``).
     name : str
