@@ -238,6 +238,7 @@ def test_lwr_joint_runs_a_flexible_schedule():
                          schedule(TUNED), duration=0.1)
 
 
+@pytest.mark.slow
 def test_sampled_choice_keeps_impedance_where_the_hybrid_fails_with_a_mass_error():
     """One stiff cell [3343, 5e4] N/m, 2 ms delay, m_hat 20 % off: the cell's hybrid gain
     (n = 0.2) is unstable at 5e4 N/m with m_hat = 0.8 m; impedance control (always a
