@@ -176,7 +176,7 @@ def adaptive_study(out_dir: Path, fast: bool) -> dict:
     name = "study-adaptive.png"
     save_figure(fig, out_dir / name)
     text = (f"{MODEL} at its defaults, delta = {DELTA * 1e3:g} ms, 1 kHz sampling. Rows "
-            "'estimator': RLS / Kalman on plant-free contact signals (hybrid_opt.design."
+            "'estimator': RLS / Kalman on plant-free contact signals (hybrid_opt.adaptive."
             "estimator_study, seeded). Rows 'schedule': the table over k_e in "
             f"[{KE_RANGE[0]:g}, {KE_RANGE[1]:g}] N/m ({len(sched.cells)} cells; "
             f"{_certificate_text(sched)}) by the continuous-map J, and the default design "
