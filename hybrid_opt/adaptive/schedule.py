@@ -11,7 +11,14 @@ Cells
     design's grid, :mod:`hybrid_opt.design.robust`).  Cell ``j`` is designed at its centre
     ``k_j`` (midpoint in ``log(1 + k_e)``).
 
-Design per cell
+Design per cell (``choose="sampled"``, the default)
+    Each cell's gains are chosen on the sampled loop they run in
+    (:func:`hybrid_opt.adaptive.tune.select_gains`: scored impacts and kicks, the
+    free-space gains held in contact unless another gain is clearly better or they are
+    unstable there).  The rule below (``choose="map"``) was issue 13's; on the digital loop
+    its ranking lost to a fixed gain by up to 12x (issue 20).
+
+Design per cell (``choose="map"``)
     For each ``n`` of a small grid (``n_grid``; with ``sample_time`` rounded to a whole
     number of samples, the ``n`` the digital loop runs, :func:`hybrid_opt.digital.lifted.schedule`)
     the Moore-Penrose gain ``K_h(k_j, n)`` (3.58), (5.96), (5.109), (5.111)
@@ -62,7 +69,8 @@ Certification (:func:`certify_schedule`)
     quadratic certificate ``P`` for all of them (stability under arbitrary switching of
     ``k_e`` and of the cells) or else (b) a dwell time: gain changes at least
     ``dwell_periods`` periods apart keep the loop stable (the controller must
-    enforce it: :class:`GainSelector`).  The certificate found is then re-checked on cell
+    stays in a cell at least that long; :class:`GainSelector` can enforce a dwell on the gains,
+    ``--dwell N``, but does not by default).  The certificate found is then re-checked on cell
     grids :data:`FINE` times finer (``"fine_grid"``): the common ``P`` by eigenvalues, each
     cell's ``P_j`` of the dwell bound by its rate; where that fails, nothing is claimed
     (``certified`` false, ``dwell_periods`` null).  ``"certified"`` and ``"dwell_periods"`` of the
@@ -98,6 +106,8 @@ from pathlib import Path
 import numpy as np
 
 from hybrid_opt.adaptive.switching import (
+    balance,
+    balancing,
     certify_switching,
     induced_norm,
     rerated_dwell,
@@ -129,6 +139,8 @@ PERIODS = 20
 FINE = 4
 #: file format tag
 FORMAT = "hybrid-opt-schedule/1"
+#: how a cell's gains are chosen (:func:`design_schedule`)
+CHOOSE = ("sampled", "map")
 #: largest ``|Phi[active, inactive]|`` accepted as "the inactive states are not read"
 LEAK_TOL = 1e-12
 
@@ -152,6 +164,7 @@ class ScheduleCell:
     rho_max: float | None = None
     rho_max_error: float | None = None
     tracking: float | None = None
+    origin: str | None = None
 
 
 class Gains(tuple):
@@ -225,7 +238,8 @@ class GainSchedule:
             cells.append({"ke_lo": c.ke_lo, "ke_hi": c.ke_hi, "ke_design": c.ke_design,
                           "n": c.n, "k_h": list(c.k_h), "k_switch": list(c.k_switch),
                           "k_pa": c.k_pa, "gamma": c.gamma, "rho_max": c.rho_max,
-                          "rho_max_error": c.rho_max_error, "tracking": c.tracking})
+                          "rho_max_error": c.rho_max_error, "tracking": c.tracking,
+                          "origin": c.origin})
         out = {"format": FORMAT, "model": self.model, "params": dict(self.params),
                "desired": self.desired, "delta": self.delta, "sample_time": self.sample_time,
                "delay": self.delay, "ke_range": list(self.ke_range), "ke_error": self.ke_error,
@@ -241,14 +255,20 @@ class GainSelector:
     """Online cell selection with the dwell time enforced (module doc).
 
     :meth:`update` is called once per period with the current estimate; the cell changes
-    only if the last change is at least ``dwell_periods`` periods ago (``dwell_periods``
-    of the schedule, or 1 - every period - where none is needed).
+    only if the last change is at least ``dwell_periods`` periods ago (default 1: every
+    period).  Not the certificate's dwell time by default: its maps pair each cell's gains
+    with the stiffnesses of that cell, so it is a condition on how often the *environment*
+    (seen through the estimate) changes cell; holding the old gains after the estimate has
+    moved gives a map (old gains, new stiffness) that no certificate covers, and held the
+    free-space gains through the first contacts (issue 20: 21 periods).  The first lookup is not
+    a change: the first change (the first contact) is allowed at once, not ``dwell``
+    periods after the start (issue 20: counted from ``t = 0`` it held the free-space gains
+    into the first contact).
     """
 
     def __init__(self, schedule: GainSchedule, dwell_periods: int | None = None) -> None:
         self.schedule = schedule
-        d = schedule.dwell_periods if dwell_periods is None else dwell_periods
-        self.dwell = max(int(d or 1), 1)
+        self.dwell = 1 if dwell_periods is None else max(int(dwell_periods), 1)
         self.cell: int | None = None
         self.since = 0
 
@@ -256,10 +276,10 @@ class GainSelector:
         """Gains for this period (held for the whole period)."""
         want = self.schedule.cell_index(k_hat)
         self.since += 1
-        if self.cell is None or (want != self.cell and self.since >= self.dwell):
-            if want != self.cell:
-                self.since = 0
-            self.cell = want
+        if self.cell is None:  # the first lookup is no change: the dwell starts full
+            self.cell, self.since = want, self.dwell
+        elif want != self.cell and self.since >= self.dwell:
+            self.cell, self.since = want, 0
         c = self.schedule.cells[self.cell]
         return Gains(c.n, np.array([c.k_switch]), k_h=np.array([c.k_h]), k_pa=c.k_pa,
                      gamma=c.gamma, cell=self.cell)
@@ -536,7 +556,7 @@ def _fine_maps(s: GainSchedule, mb: _MapBuilder, j: int) -> list[np.ndarray]:
 
 
 def _fine_check(s: GainSchedule, final: dict, preset: str | None, *, tau_max: int,
-                seed: int) -> tuple[dict, dict]:
+                seed: int, scale: np.ndarray) -> tuple[dict, dict]:
     """The certificate found on the cell grids, re-checked on grids :data:`FINE` times
     finer (the maps between the grid points): the common ``P`` by eigenvalues
     (:func:`~hybrid_opt.design.lyapunov.verify_certificate`), or each cell's ``P_j`` of the
@@ -546,7 +566,7 @@ def _fine_check(s: GainSchedule, final: dict, preset: str | None, *, tau_max: in
     brute force on those maps. Returns the ``"fine_grid"`` summary and ``final`` (replaced
     by the re-rated bound where that holds)."""
     mb = _builder(s, preset)
-    fine = [_fine_maps(s, mb, j) for j in range(len(s.cells))]
+    fine = [balance(_fine_maps(s, mb, j), scale) for j in range(len(s.cells))]
     out = {"factor": FINE, "maps": sum(len(f) for f in fine), "verified": None}
     if final["certified"]:
         out["verified"] = bool(verify_certificate(final["common"]["P"],
@@ -563,6 +583,7 @@ def _fine_check(s: GainSchedule, final: dict, preset: str | None, *, tau_max: in
                 final = {**final, "dwell_periods": tau, "dwell": rerated,
                          "verification": verify_dwell(fine, tau, seed=seed)}
                 out["verified"], out["rerated"] = True, True
+    out["_maps"] = fine
     return out, final
 
 
@@ -583,11 +604,19 @@ def certify_schedule(s: GainSchedule, *, seed: int = 0, tau_max: int = 10_000,
         See :func:`schedule_maps`.
     """
     cells, nbs = schedule_maps(s, preset=preset)
+    # one exact power-of-two scaling of every map (switching.balancing): P, P_j, rates and
+    # mu are all in these coordinates, as are the maps the JSON holds
+    t = balancing([A for c in cells + nbs for A in c])
+    cells = [balance(c, t) for c in cells]
+    nbs = [balance(c, t) if c else [] for c in nbs]
     with_err = s.ke_error > 0 and any(nbs)
     res = certify_switching(cells, neighbours=nbs if with_err else None, seed=seed,
                             tau_max=tau_max, lmi_tau_max=16)
     final = res["with_error"] if with_err else res
-    fine, final = _fine_check(s, final, preset, tau_max=tau_max, seed=seed)
+    fine, final = _fine_check(s, final, preset, tau_max=tau_max, seed=seed, scale=t)
+    fine_maps = fine.pop("_maps")
+    used = fine_maps if fine.get("rerated") else [c + n for c, n in zip(cells, nbs,
+                                                                          strict=True)]
     proven = fine["verified"] is not False
     certified = bool(final["certified"]) and proven
     dwell = final["dwell_periods"] if proven else None
@@ -607,11 +636,38 @@ def certify_schedule(s: GainSchedule, *, seed: int = 0, tau_max: int = 10_000,
                                  "sequences", "length", "seed")}}
     if final["dwell"] is not None:
         d = final["dwell"]
+        certs = d["certificates"]
         cert["dwell"] = {"rates": d["rates"], "mu": d["mu"], "closed_form": d["closed_form"],
-                         "per_cell": d["per_cell"]}
+                         "per_cell": d["per_cell"], "mu_ij": d["mu_ij"],
+                         "P": [None if c["P"] is None else np.asarray(c["P"]).tolist()
+                               for c in certs]}
+    # the maps the certificate is about (per cell; the finer grid's where the rates were
+    # re-measured there): with P / P_j, rates and mu a reader checks it with numpy alone
+    cert["cell_maps"] = [[np.asarray(A).tolist() for A in maps] for maps in used]
+    cert["scaling"] = np.asarray(t).tolist()  # cell_maps = T^-1 Phi T, T = diag(scaling)
     fields = {k: getattr(s, k) for k in s.__dataclass_fields__}
     fields.update(certified=certified, dwell_periods=dwell, certificate=cert)
     return GainSchedule(**fields)
+
+
+def _candidates(mb: _MapBuilder, k_c: float, ns, gamma) -> list:
+    """The Moore-Penrose designs (3.58), (3.94) at ``k_c`` for every ``n`` of ``ns``."""
+    from hybrid_opt.adaptive.tune import Candidate
+
+    out = []
+    for n_req in ns:
+        n = mb.n_used(n_req)
+        if n <= 0:
+            continue
+        try:
+            g = moore_penrose_gain(mb.model, delta=mb.delta, n=n, k_e=k_c, desired=mb.desired,
+                                   gamma=gamma, preset=mb.preset, **mb.params)
+        except UnboundedGainError:
+            continue
+        out.append(Candidate(float(n), tuple(float(v) for v in g.K_h.ravel()),
+                             tuple(float(v) for v in g.K_switch.ravel()), g.gamma,
+                             f"n={n:g} at k_e={k_c:.4g}"))
+    return out
 
 
 def design_schedule(model, *, ke_range, cells: int, delta: float, n_grid=DEFAULT_N_GRID,
@@ -619,7 +675,8 @@ def design_schedule(model, *, ke_range, cells: int, delta: float, n_grid=DEFAULT
                     ke_error: float = KE_ERROR, cell_points: int = CELL_POINTS,
                     sample_time: float | None = None, delay: float = 0.0,
                     certify: bool = True, seed: int = 0, preset: str | None = None,
-                    **params) -> GainSchedule:
+                    choose: str = "sampled", noise: float | None = None,
+                    mass_error: float | None = None, **params) -> GainSchedule:
     """Tabulate the switching design over ``k_e`` cells and certify the scheduled loop.
 
     Parameters
@@ -646,9 +703,18 @@ def design_schedule(model, *, ke_range, cells: int, delta: float, n_grid=DEFAULT
     certify : bool
         Run :func:`certify_schedule` (else ``certified`` and ``dwell_periods`` are None).
     seed : int
-        Seed of the dwell-time check.
+        Seed of the dwell-time check and of the scoring runs' noise.
     preset : str, optional
         Parameter preset.
+    choose : {"sampled", "map"}
+        How a cell's gains are chosen: ``"sampled"`` (default) by sampled runs onto the
+        cell's stiffnesses (:func:`hybrid_opt.adaptive.tune.select_gains`: the Moore-Penrose
+        designs of the cell and of free space, the previous cell's gains and impedance);
+        ``"map"``: the cell's own design with the least continuous tracking ``J`` among
+        the ones whose maps are stable (module doc; issue 13's rule).
+    noise, mass_error : float, optional
+        Force noise (N) and ``m_hat`` error of the scoring runs (``"sampled"``; defaults
+        :data:`hybrid_opt.adaptive.tune.NOISE`, :data:`~hybrid_opt.adaptive.tune.MASS_ERROR`).
     **params
         Model parameter overrides.
 
@@ -656,11 +722,15 @@ def design_schedule(model, *, ke_range, cells: int, delta: float, n_grid=DEFAULT
     -------
     GainSchedule
     """
+    from hybrid_opt.adaptive import tune
+
     model_id = model.id if hasattr(model, "spec") else str(model)
     if model_id not in SCHEDULE_MODELS:
         raise ScheduleError(f"the gain schedule is implemented for {', '.join(SCHEDULE_MODELS)}"
                             f" (a Moore-Penrose design with a free reset input); not "
                             f"{model_id}")
+    if choose not in CHOOSE:
+        raise ScheduleError(f"choose must be one of {', '.join(CHOOSE)}, got {choose!r}")
     if desired is None and model_id == "flexible-1dof-pd":
         desired = "combined"
     desired = resolve_desired(model_id, desired)
@@ -684,14 +754,67 @@ def design_schedule(model, *, ke_range, cells: int, delta: float, n_grid=DEFAULT
     if not (isinstance(delta, int | float) and math.isfinite(delta) and delta > 0):
         raise ScheduleError(f"delta must be a finite number > 0 (the period in s), got "
                             f"{delta!r}")
+    noise = tune.NOISE if noise is None else noise
+    mass_error = tune.MASS_ERROR if mass_error is None else mass_error
+    for name, v, hi in (("noise", noise, math.inf), ("mass_error", mass_error, 1.0)):
+        if isinstance(v, bool) or not isinstance(v, int | float) or not 0 <= v < hi:
+            raise ScheduleError(f"{name} must be a number in [0, {hi:g}), got {v!r}")
     mb = _MapBuilder(model_id, desired, delta, sample_time, delay, preset, params)
-    out = tuple(_design_cell(mb, float(edges[j]), float(edges[j + 1]), ns, gamma,
-                             cell_points, err) for j in range(len(edges) - 1))
+    extra: dict = {}
+    if choose == "map":
+        out = tuple(_design_cell(mb, float(edges[j]), float(edges[j + 1]), ns, gamma,
+                                 cell_points, err) for j in range(len(edges) - 1))
+    else:
+        centres = [float(np.expm1(0.5 * (math.log1p(edges[j]) + math.log1p(edges[j + 1]))))
+                   for j in range(len(edges) - 1)]
+        own = [_candidates(mb, k_c, ns, gamma) for k_c in centres]
+        if not all(own):
+            j = next(i for i, o in enumerate(own) if not o)
+            raise ScheduleError(f"no n of n_grid {list(ns)} gives a bounded Moore-Penrose "
+                                f"gain in the cell [{edges[j]:g}, {edges[j + 1]:g}]; use n > 0")
+        dt = 0.001 if sample_time is None else float(sample_time)
+        grids = [cell_grid(float(edges[j]), float(edges[j + 1]), cell_points)
+                 for j in range(len(edges) - 1)]
+        rho_memo: dict[tuple, bool] = {}
+
+        def stable_in(c, j: int) -> bool:
+            """The candidate's lifted maps on cell ``j``'s grid all have rho < 1 (only with
+            ``sample_time``: the continuous map is not the loop the runs score)."""
+            key = (c.key, j)
+            if key not in rho_memo:
+                rho_memo[key] = _rho(mb.maps(grids[j], c.n, np.array([c.k_switch]))) < 1
+            return rho_memo[key]
+
+        chosen, rep = tune.select_gains(model_id, dict(mb.ctx.values), edges, own,
+                                        delta=float(delta), dt=dt, delay=float(delay),
+                                        noise=float(noise), seed=seed,
+                                        mass_error=float(mass_error),
+                                        stable_in=None if sample_time is None else stable_in)
+        cells_out = []
+        for j, c in enumerate(chosen):
+            grid = cell_grid(float(edges[j]), float(edges[j + 1]), cell_points)
+            errs = _error_points(grid, err)
+            K = np.array([c.k_switch])
+            cells_out.append(ScheduleCell(
+                ke_lo=float(edges[j]), ke_hi=float(edges[j + 1]), ke_design=centres[j],
+                n=c.n, k_h=c.k_h, k_switch=c.k_switch, k_pa=None, gamma=c.gamma,
+                rho_max=_rho(mb.maps(grid, c.n, K)),
+                rho_max_error=_rho(mb.maps(errs, c.n, K)) if errs.size else None,
+                tracking=max(rep[j]["rms"]),
+                origin=c.origin))
+        out = tuple(cells_out)
+        extra["selection"] = {"rule": "sampled", "dt": dt, "delay": float(delay),
+                              "noise": float(noise), "mass_error": float(mass_error),
+                              "duration": tune.DURATION, "surface": tune.SURFACE,
+                              "ratio": [r["ratio"] for r in rep],
+                              "free_ratio": [r["free_ratio"] for r in rep],
+                              "free_space_ratio": rep[0]["free_space"]["ratio"]}
     s = GainSchedule(model=mb.model, params=dict(mb.ctx.values), desired=desired,
                      delta=float(delta),
                      sample_time=None if sample_time is None else float(sample_time),
                      delay=float(delay), ke_range=(float(edges[0]), float(edges[-1])),
-                     ke_error=err, cells=out, n_grid=ns, cell_points=int(cell_points))
+                     ke_error=err, cells=out, n_grid=ns, cell_points=int(cell_points),
+                     extra=extra)
     return certify_schedule(s, seed=seed) if certify else s
 
 
@@ -773,8 +896,12 @@ def schedule_from_dict(d, *, model: str | None = None) -> GainSchedule:
         for key in ("ke_design", "k_pa", "gamma", "rho_max", "rho_max_error", "tracking"):
             v = c.get(key)
             opt[key] = None if v is None else _num(v, f"cells[{j}].{key}")
+        origin = c.get("origin")
+        if origin is not None and not isinstance(origin, str):
+            raise ScheduleError(f"schedule: cells[{j}].origin must be a string or null")
         cells.append(ScheduleCell(ke_lo=a, ke_hi=b, n=n, **gains,
-                                  ke_design=opt.pop("ke_design") or 0.5 * (a + b), **opt))
+                                  ke_design=opt.pop("ke_design") or 0.5 * (a + b), **opt,
+                                  origin=origin))
     tol = 1e-9 * max(1.0, hi)
     if abs(cells[0].ke_lo - lo) > tol or abs(cells[-1].ke_hi - hi) > tol:
         raise ScheduleError(f"schedule: missing cells: the cells cover [{cells[0].ke_lo:g}, "

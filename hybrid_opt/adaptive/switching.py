@@ -59,11 +59,15 @@ from hybrid_opt.design.context import DesignError
 from hybrid_opt.design.lyapunov import MARGIN_TOL, certify_maps, verify_certificate
 
 __all__ = ["common_certificate", "cell_certificates", "dwell_time", "dwell_time_lmi",
-           "verify_dwell", "rerated_dwell",
+           "verify_dwell", "rerated_dwell", "no_common_certificate", "balancing", "balance",
            "certify_switching", "induced_norm", "TAU_MAX"]
 
 #: largest dwell time (periods) searched
 TAU_MAX = 100_000
+#: solvers of the common-certificate SDP: Clarabel only (its "infeasible_inaccurate" is
+#: taken as "none found"; the SCS fallback took 400-550 s on the 8-cell lifted maps,
+#: issue 20)
+COMMON_SOLVERS = ("CLARABEL",)
 
 
 def _cells(cells) -> list[list[np.ndarray]]:
@@ -107,6 +111,51 @@ def induced_norm(A, P) -> float:
     return float(np.sqrt(max(float(ev.max()), 0.0)))
 
 
+def balancing(maps) -> np.ndarray:
+    """Diagonal power-of-two scaling ``t`` balancing ``sum |A|`` over ``maps``
+    (:func:`scipy.linalg.matrix_balance`, no permutation; entries at rounding level dropped
+    first, so an exactly-zero column of a state the switch overwrites keeps scale 1).
+
+    ``A~ = T^-1 A T`` with ``T = diag(t)`` is exact in floating point; a certificate of the
+    ``A~`` (``P~``) is one of the ``A`` (``P = T^-1 P~ T^-1``).  The lifted maps mix
+    positions, velocities and forces (entries from 1e-4 to 1e3): in those coordinates a
+    verified decrease of 1e-8 is below the rounding bound, in the balanced ones it is 0.1.
+    """
+    S = sum(np.abs(np.asarray(A, dtype=float)) for A in maps)
+    S = S / max(float(S.max()), 1e-300)
+    S[S <= 100 * S.shape[0] * np.finfo(float).eps] = 0.0
+    _, (t, _perm) = scipy.linalg.matrix_balance(S, permute=False, separate=True)
+    return np.asarray(t, dtype=float)
+
+
+def balance(maps, t: np.ndarray) -> list[np.ndarray]:
+    """``T^-1 A T`` for every map (``T = diag(t)``, :func:`balancing`)."""
+    t = np.asarray(t, dtype=float)
+    return [np.asarray(A, dtype=float) * t[None, :] / t[:, None] for A in maps]
+
+
+def no_common_certificate(maps) -> str | None:
+    """Why no common quadratic certificate can exist, from eigenvalues alone, or None.
+
+    ``A^T P A < P`` for every map implies ``(A_i A_j)^T P (A_i A_j) < P`` for every product,
+    so a map or a product of two maps with spectral radius >= 1 rules a common ``P`` out
+    (a solver's "infeasible" is then confirmed, and none need be run).
+    """
+    rho = [float(np.abs(np.linalg.eigvals(A)).max()) for A in maps]
+    worst = int(np.argmax(rho))
+    if rho[worst] >= 1:
+        return f"map {worst} has spectral radius {rho[worst]:.6g} >= 1"
+    M = np.asarray(maps, dtype=float)
+    prod = np.einsum("iab,jbc->ijac", M, M)
+    r2 = np.abs(np.linalg.eigvals(prod.reshape(-1, *M.shape[1:]))).max(axis=-1)
+    r2 = r2.reshape(len(maps), len(maps))
+    i, j = np.unravel_index(int(np.argmax(r2)), r2.shape)
+    if r2[i, j] >= 1:
+        return (f"the product of maps {i} and {j} has spectral radius {r2[i, j]:.6g} >= 1 "
+                "(switching between them diverges)")
+    return None
+
+
 def common_certificate(cells, *, min_margin: float = MARGIN_TOL) -> dict:
     """(a) One ``P`` for every map of every cell (module doc).
 
@@ -127,7 +176,11 @@ def common_certificate(cells, *, min_margin: float = MARGIN_TOL) -> dict:
             and min_margin > 0):
         raise DesignError(f"min_margin must be a finite number > 0, got {min_margin!r}")
     maps = [A for c in _cells(cells) for A in c]
-    res = certify_maps(maps)
+    why = no_common_certificate(maps)
+    if why is not None:  # infeasible, confirmed by eigenvalues: no SDP solved
+        return {"certified": False, "P": None, "margin": None, "contraction": None,
+                "solver": "eigenvalues", "status": f"infeasible: {why}", "maps": len(maps)}
+    res = certify_maps(maps, solvers=COMMON_SOLVERS)
     P = res["P"]
     out = {"certified": False, "P": None, "margin": None, "contraction": None,
            "solver": res["solver"], "status": res["status"], "maps": len(maps)}

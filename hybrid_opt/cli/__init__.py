@@ -6,8 +6,8 @@ written before the inputs have all been checked.
 
 One module per command (``models``, ``derive``, ``check``, ``simulate``, ``stability``
 with ``boundary``, ``margins``, ``design`` with one module per method, ``export``,
-``reproduce``);
-each parses its options, calls the public API and prints.  No module outside this
+``scenarios``, ``validate``, ``reproduce``); each parses its options, calls the public API
+and prints.  No module outside this
 package imports it.  Only the module of the command run is imported (:data:`COMMAND_TABLE`),
 so ``hybrid-opt --help`` loads none of the numerics.
 
@@ -48,12 +48,14 @@ COMMAND_TABLE = {
     "design": ("design", "switching gains K_h (Moore-Penrose) or K_ei (eigenvalues)"),
     "export": ("export", "the whole digital controller as C99 (hybrid_controller.h/.c): "
                          "hc_init, hc_step, hc_reset"),
+    "scenarios": ("scenarios", "the scenario library: scheduled against the best fixed "
+                               "controller on each profile"),
     "reproduce": ("reproduce", "regenerate the thesis figures and write a report "
                                "(index.html, report.md)"),
 }
 #: the commands in the order the "missing command" message names them
 COMMANDS = ("models", "derive", "check", "stability", "boundary", "margins", "simulate",
-            "design", "export", "reproduce")
+            "design", "export", "scenarios", "reproduce")
 
 
 def _command_module(name: str):

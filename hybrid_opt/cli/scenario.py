@@ -26,9 +26,11 @@ def add_arguments(s) -> None:
     g.add_argument("--estimator", choices=["rls", "kalman"],
                    help="stiffness estimator (default rls)")
     g.add_argument("--forgetting", type=float,
-                   help="RLS forgetting factor in (0, 1] (default 0.98)")
-    g.add_argument("--dwell", type=int, help="periods between gain changes (default: the "
-                                             "schedule's dwell_periods, else 1)")
+                   help="RLS forgetting factor in (0, 1] (default 0.98; not an option of "
+                        "--estimator kalman)")
+    g.add_argument("--dwell", type=int, help="periods between gain changes (default 1; the "
+                                             "certificate's dwell_periods is a condition on "
+                                             "the environment, not enforced)")
     g.add_argument("--compare", action="store_true",
                    help="also impedance, admittance and each fixed-n hybrid of the schedule")
     g.add_argument("--noise-states", type=float,
@@ -79,7 +81,11 @@ def cmd_scenario(args) -> None:
     profile = read_profile(args.profile)
     from hybrid_opt.adaptive.estimator import RLSEstimator
 
-    RLSEstimator(forgetting=args.forgetting)  # the forgetting factor, before any run
+    if args.forgetting is not None and args.estimator != "rls":
+        raise UsageError("--forgetting is an option of --estimator rls; the Kalman filter "
+                         "has none")
+    if args.forgetting is not None:
+        RLSEstimator(forgetting=args.forgetting)  # the forgetting factor, before any run
     schedule = load_schedule(args.schedule, model=None)
     controllers = (("impedance", "admittance", "fixed", "scheduled") if args.compare
                    else ("scheduled",))

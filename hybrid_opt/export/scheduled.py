@@ -83,7 +83,7 @@ def scheduled_functions(s: GainSchedule, estimator: RLSEstimator | None = None, 
     est = RLSEstimator() if estimator is None else estimator
     edges, n_c, K, kpa = _table(s)
     ncell, ni = K.shape
-    dw = max(int(s.dwell_periods or 1) if dwell is None else int(dwell), 1)
+    dw = 1 if dwell is None else max(int(dwell), 1)  # as GainSelector: 1 by default
     rls = rls_step_function(est.regressor, f"{name}_rls")
     st = ca.SX.sym("state", len(RLS_STATE) + 2)
     u = ca.SX.sym("sample", 3)
@@ -98,7 +98,9 @@ def scheduled_functions(s: GainSchedule, estimator: RLSEstimator | None = None, 
     since1 = since + 1
     change = ca.logic_or(cell < -0.5, ca.logic_and(want != cell, since1 >= dw))
     new_cell = ca.if_else(latch > 0.5, ca.if_else(change, want, cell), cell)
-    new_since = ca.if_else(latch > 0.5, ca.if_else(change, 0, since1), since)
+    first = cell < -0.5  # the first lookup is no change (GainSelector): the dwell starts full
+    new_since = ca.if_else(latch > 0.5, ca.if_else(first, dw, ca.if_else(change, 0, since1)),
+                           since)
     n_out, v = 0, 0
     for j in range(ncell):
         on = ca.if_else(ca.fabs(new_cell - j) < 0.5, 1, 0)
@@ -254,7 +256,7 @@ def export_scheduled_c(out_dir, s: GainSchedule, estimator: RLSEstimator | None 
     estimator : RLSEstimator, optional
         The estimator options (default ``RLSEstimator()``).
     dwell : int, optional
-        Periods between gain changes (default: the schedule's ``dwell_periods``, else 1).
+        Periods between gain changes (default 1, as :class:`GainSelector`).
     period : int, optional
         Samples per period of the harness's ``latch`` (default ``delta / 1 ms``).
     name : str
