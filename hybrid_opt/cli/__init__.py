@@ -5,7 +5,8 @@ printed as one line on stderr with exit status 2, never a traceback, and nothing
 written before the inputs have all been checked.
 
 One module per command (``models``, ``derive``, ``check``, ``simulate``, ``stability``
-with ``boundary``, ``margins``, ``design`` with one module per method, ``reproduce``);
+with ``boundary``, ``margins``, ``design`` with one module per method, ``validate``,
+``reproduce``);
 each parses its options, calls the public API and prints.  No module outside this
 package imports it.
 
@@ -17,7 +18,16 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 
-from hybrid_opt.cli import check, derive, margins, models, reproduce, simulate, stability
+from hybrid_opt.cli import (
+    check,
+    derive,
+    margins,
+    models,
+    reproduce,
+    simulate,
+    stability,
+    validate,
+)
 from hybrid_opt.cli import design as design_cmd
 from hybrid_opt.cli._args import Parser, SpecError, UsageError, parse_range, parse_set, parse_spec
 from symbolic.errors import HybridOptError
@@ -27,7 +37,7 @@ __all__ = ["build_parser", "main", "UsageError", "SpecError", "parse_set", "pars
            "parse_range"]
 
 COMMANDS = ("models", "derive", "check", "stability", "boundary", "margins", "simulate",
-            "design", "reproduce")
+            "design", "validate", "reproduce")
 
 
 def build_parser() -> Parser:
@@ -41,6 +51,7 @@ def build_parser() -> Parser:
     stability.add_parsers(sub)
     margins.add_parser(sub)
     design_cmd.add_parser(sub)
+    validate.add_parser(sub)
     reproduce.add_parser(sub)
     return p
 

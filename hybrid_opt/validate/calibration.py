@@ -120,6 +120,7 @@ def press(scene, force: float | None = None, *, seconds: float = 30.0) -> Press:
     model.opt.gravity[:] = 0.0
     model.opt.integrator = mj.mjtIntegrator.mjINT_EULER  # implicit in the joint damping
     data = mj.MjData(model)
+    data.qpos[scene.qadr] = scene.info.get("q_star", 0.0)  # touching the table
     inv = np.diag(_mass_inverse(mj, model, data))
     # damping of each joint from its own inertia: overdamped against the contact spring
     model.dof_damping[:] = 4.0 * np.sqrt(k / np.maximum(inv, 1e-12))

@@ -4,7 +4,7 @@
 simulator and the lifted map ``Phi`` are built from (:func:`hybrid_opt.digital.steps.
 sampled_step` for the 1-DOF models, :func:`hybrid_opt.simulate.ndof_steps.sampled_step` for
 the rigid N-DOF ones), unchanged: its sensor FIFO (``delay`` samples), its reset, its laws,
-its ZOH of the command and of the force reading, its exact reference filter. Only its plant
+its ZOH of the command and of the force reading, its reference filter. Only its plant
 output is dropped: MuJoCo moves the plant.
 
 What the step measures is MuJoCo's: the plant state ``z`` is MuJoCo's ``qpos``/``qvel``,
@@ -14,14 +14,53 @@ as that input, ``noise_F = F_MuJoCo - F_model(z)``, so the controller sees exact
 ``F_MuJoCo`` (and zero noise on ``z``). The step's spring model then serves only where the
 laws use the environment's stiffness themselves (the force rate ``-k_e xdot`` of the reset
 of ``rigid-1dof``/``flexible-1dof``, (2.22)-(2.23); ``K_e`` of (4.21)-(4.22)).
+
+The step is evaluated in three specialisations, as :mod:`hybrid_opt.digital.lifted` does:
+its ``c = [mode, reset, update = 1, noise]`` with the sample kind fixed (impedance,
+reset-then-admittance, admittance), so that CasADi drops the branches a sample does not
+take (the reset of an arm's law is ten times the rest). With ``compile_c`` the impedance
+and admittance samples run as C (:func:`hybrid_opt.runtime.codegen.compiled`, cached on
+disk), the reset in CasADi's VM.
 """
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import casadi as ca
 import numpy as np
 
-__all__ = ["DigitalController"]
+from hybrid_opt.runtime.codegen import compiled
+
+__all__ = ["DigitalController", "specialised"]
+
+KINDS = ((0, 0), (1, 1), (1, 0))  # impedance, reset-then-admittance, admittance
+
+
+@lru_cache(maxsize=16)
+def specialised(step: ca.Function, compile_c: bool) -> tuple[ca.Function, ...]:
+    """``(X, noise, p, s, e) -> X1`` of ``step`` for each sample kind of :data:`KINDS`."""
+    X = ca.SX.sym("X", step.nnz_in(0))
+    noise = ca.SX.sym("noise", step.nnz_in(1) - 3)
+    p, s, e = (ca.SX.sym(nm, step.nnz_in(i)) for i, nm in ((2, "p"), (3, "s"), (4, "e")))
+    out = []
+    for mode, reset in KINDS:
+        X1, _ = step(X, ca.vertcat(mode, reset, 1.0, noise), p, s, e)
+        f = ca.Function(f"controller_{mode}{reset}", [X, noise, p, s, e], [ca.densify(X1)])
+        out.append(compiled(f) if compile_c and not reset else f)
+    return tuple(out)
+
+
+class _Call:
+    """A function called through its buffer API on fixed numpy arrays."""
+
+    def __init__(self, fun: ca.Function, X: np.ndarray, noise: np.ndarray, p, s, e) -> None:
+        self.keep = [np.ascontiguousarray(a, dtype=float) for a in (p, s, e)]
+        self.out = np.zeros(fun.size1_out(0))
+        self.buf, self.trigger = fun.buffer()
+        for i, a in enumerate((X, noise, *self.keep)):
+            self.buf.set_arg(i, memoryview(a))
+        self.buf.set_res(0, memoryview(self.out))
 
 
 class DigitalController:
@@ -40,25 +79,19 @@ class DigitalController:
     f_model : callable
         ``z -> F_model(z)``: the step's own force measurement of the spring model (one
         entry per force channel).
+    compile_c : bool
+        Run the impedance and admittance samples as compiled C (module doc).
     """
 
     def __init__(self, step: ca.Function, X0, p, s, e, nz: int, nw: int, nu: int,
-                 f_model) -> None:
+                 f_model, compile_c: bool = False) -> None:
         self.X = np.asarray(X0, dtype=float).copy()
         self.nz, self.nw, self.nu = nz, nw, nu
-        self.nf = step.nnz_in(1) - 3 - nz
         self.f_model = f_model
-        ins = [ca.MX.sym(step.name_in(i), step.sparsity_in(i)) for i in range(step.n_in())]
-        self._fun = ca.Function("controller", [ins[0], ins[1]],
-                                [ca.densify(step.call([ins[0], ins[1], ca.DM(p), ca.DM(s),
-                                                       ca.DM(e)])[0])])
-        self._buf, self._trigger = self._fun.buffer()
-        self._c = np.zeros(self._fun.size1_in(1))
-        self._out = np.zeros(self._fun.size1_out(0))
-        self._in = np.zeros(self._fun.size1_in(0))
-        self._buf.set_arg(0, memoryview(self._in))
-        self._buf.set_arg(1, memoryview(self._c))
-        self._buf.set_res(0, memoryview(self._out))
+        self._in = np.zeros(step.nnz_in(0))
+        self._noise = np.zeros(step.nnz_in(1) - 3)
+        self._calls = [_Call(f, self._in, self._noise, p, s, e)
+                       for f in specialised(step, bool(compile_c))]
 
     @property
     def command(self) -> np.ndarray:
@@ -81,10 +114,10 @@ class DigitalController:
         z = np.asarray(z, dtype=float)
         self._in[:] = self.X
         self._in[:self.nz] = z
-        self._c[:] = 0.0
-        self._c[0], self._c[1], self._c[2] = float(mode), float(reset), 1.0
-        self._c[3 + self.nz:] = np.atleast_1d(force) - np.atleast_1d(self.f_model(z))
-        self._trigger()
-        self.X = self._out.copy()
+        self._noise[:self.nz] = 0.0
+        self._noise[self.nz:] = np.atleast_1d(force) - np.atleast_1d(self.f_model(z))
+        call = self._calls[0 if not mode else (1 if reset else 2)]
+        call.trigger()
+        self.X = call.out.copy()
         self.X[:self.nz] = z  # the step's own plant output is not used (module doc)
         return self.command

@@ -17,8 +17,6 @@ sinks deeper than the tool radius; the growth rate is fitted
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from hybrid_opt.digital.discretise import sample_vector
@@ -95,7 +93,7 @@ def run_1dof(model: str, *, n: float, delta: float, k_e: float, sample_time: flo
     else:
         scene = flexible_scene(values["m"], values["B"], values["K_m"], ke,
                                physics_dt=physics_dt, integrator=integrator, radius=radius)
-    step = sampled_step(model, sample_time, 1, "rk4", sch.delay, False)
+    step = sampled_step(model, sample_time, 1, "rk4", sch.delay, True)  # plant output unused
     e = sample_vector(model, np.zeros(laws.nz), p, s, sample_time, False)
     half = laws.nz // 2
     zeq = np.concatenate([_equilibrium(kind, values, pen, ke), np.zeros(half)])
@@ -140,7 +138,8 @@ def run_1dof(model: str, *, n: float, delta: float, k_e: float, sample_time: flo
     fit = growth_rate(S)
     lm = lifted_map(model, delta=delta, n=n, k_e=ke, sample_time=sample_time,
                     delay=sch.delay * sample_time, preset=preset, k_h=k_h, k_pa=k_pa, **params)
-    assert len(idx) == S.shape[1] if len(S) else True
+    if len(S) and len(idx) != S.shape[1]:
+        raise AssertionError("the boundary states are not Phi's active states")
     return {"scene": scene, "schedule": sch, "substeps": substeps, "t": np.array(t),
             "z": np.array(zs), "force": np.array(fs), "command": np.array(us),
             "boundary_states": S, "fit": fit, "rho_phi": float(lm.spectral_radius),
@@ -148,6 +147,3 @@ def run_1dof(model: str, *, n: float, delta: float, k_e: float, sample_time: flo
             "penetration": pen, "force_steady": F, "coords": laws.coord_names,
             "values": values, "k_e": ke}
 
-
-def _isfinite(v) -> bool:
-    return v is not None and math.isfinite(v)

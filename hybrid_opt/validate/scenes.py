@@ -81,7 +81,7 @@ class Scene:
 
 def _option(physics_dt: float, integrator: str) -> str:
     return (f'<option timestep="{physics_dt!r}" gravity="0 0 0" integrator="{integrator}"/>'
-            '<size memory="2M"/>')
+            "")
 
 
 def _table(radius: float) -> str:
