@@ -141,7 +141,8 @@ def mujoco_run(model: str, *, n: float, delta: float, k_e: float, sample_time: f
         except (HybridOptError, TypeError) as exc:
             rho_phi, note = None, f"rho(Phi) unavailable: {exc}"
         scene = r["scene"]
-        position = (r["z"][:, :arm.dof] @ -r["Jz"]) if len(r["z"]) else np.zeros(0)
+        position = (r["penetration"] - r["z"][:, :arm.dof] @ r["Jz"]) if len(r["z"]) \
+            else np.zeros(0)
         from hybrid_opt.validate.arm_scene import inertia_check
 
         setup = {"scene": "arm", "arm": arm.name, "q_star": q_star, "ee": arm.ee,

@@ -9,10 +9,12 @@ z). It measures ``q``, ``qdot`` from MuJoCo and the contact force from the tool'
 sensor, mapped to the joints as ``tau_ext = J_z(q)^T F`` with the arm's own Jacobian
 (pinocchio), i.e. what a wrist force sensor and the kinematics give.
 
-The virtual equilibrium ``q_0`` is chosen so that the desired impedance (4.36) rests with
-the tool ``F / k_e`` deep in the table (``K_theta (e - e_0) = -K_e e``, ``e`` the
-least-norm joint offset that lowers the tool by that much); the run starts at rest at
-``(1 - EPSILON) e``. The reference filter (4.41) of the step is integrated by one RK4 step
+The table top is ``F / k_e`` above the tool's lowest point at ``q*``, so that the tool
+rests in it at ``q*`` itself, the linearisation point of the predictions: the spring the
+controller knows is ``tau_ext = -K_e (e - e_t)`` with ``e_t`` the least-norm joint offset
+that lifts the tool to the table top, and the virtual equilibrium ``q_0 = -K_theta^-1 K_e
+e_t`` makes ``e = 0`` the rest of the desired impedance (4.36). The run starts at rest at
+``e = EPSILON e_t``. The reference filter (4.41) of the step is integrated by one RK4 step
 per sample.
 """
 
@@ -79,22 +81,24 @@ def run_arm(arm, q_star, *, n: float, delta: float, k_e: float, sample_time: flo
     dof = arm.dof
     Jz = arm.jacobian(q_star)[2]
     shape = np.outer(Jz, Jz)
-    e_eq = -pen * Jz / (Jz @ Jz)  # least-norm offset lowering the tool by pen
+    e_t = pen * Jz / (Jz @ Jz)  # least-norm offset lifting the tool to the table top
     values0, _, _ = arm_vectors(laws, k_e, shape, preset, params, np.zeros(dof), m_hat)
     Kt = np.asarray(values0["K_theta"], dtype=float)
-    q0 = np.linalg.solve(Kt, (Kt + k_e * shape) @ e_eq)
+    K = k_e * shape
+    q0 = -np.linalg.solve(Kt, K @ e_t)
     values, p, s = arm_vectors(laws, k_e, shape, preset, params, q0, m_hat)
+    s[dof * dof:dof * dof + dof] = e_t  # the spring's rest
     scene = arm_scene(arm, q_star, k_e, physics_dt=physics_dt, integrator=integrator,
-                      radius=radius, urdf=urdf)
+                      radius=radius, urdf=urdf, depth=pen)
     step = sampled_step(ARM_MODEL, dof, sample_time, 1, "rk4", sch.delay, True, plant)
     e = np.zeros(2 * dof * (3 * dof + 1))  # the step's plant output is not used
-    K = k_e * shape
-    e0 = (1.0 - EPSILON) * e_eq
+    e0 = EPSILON * e_t
     z0 = np.concatenate([e0, np.zeros(dof)])
-    f0 = -K @ e0
+    f0 = -K @ (e0 - e_t)
     X0 = np.concatenate([z0, z0, np.zeros(dof), f0, np.tile(np.concatenate([z0, f0]),
                                                            sch.delay)])
-    ctrl = DigitalController(step, X0, p, s, e, 2 * dof, 2 * dof, dof, lambda z: -K @ z[:dof])
+    ctrl = DigitalController(step, X0, p, s, e, 2 * dof, 2 * dof, dof,
+                             lambda z: -K @ (z[:dof] - e_t))
     data = mj.MjData(scene.model)
     data.qpos[scene.qadr] = q_star + e0
     total = sch.samples * int(periods)
@@ -131,5 +135,5 @@ def run_arm(arm, q_star, *, n: float, delta: float, k_e: float, sample_time: flo
             "z": np.array(zs), "force": np.array(fs), "command": np.array(us),
             "boundary_states": S, "fit": growth_rate(S), "stop": stop, "stop_at": stop_at,
             "penetration": pen, "force_steady": F, "values": values, "k_e": k_e,
-            "q0": q0, "shape": shape, "Jz": Jz,
+            "q0": q0, "shape": shape, "Jz": Jz, "e_t": e_t,
             "coords": laws.coord_names}

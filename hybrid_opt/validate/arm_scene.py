@@ -13,7 +13,8 @@ mujoco-menagerie and robot-descriptions fetch their models at run time; the URDF
 * the URDF's joint damping, friction and limits off (the model (4.35) has none);
 * a motor of gain 1 on every joint (the joint torques of the controller), a massless tool
   sphere of radius ``radius`` centred at the end-effector frame (``panda_hand_tcp``) with a
-  touch sensor, and a table whose top touches the sphere at ``q*``.
+  touch sensor, and a table whose top is ``depth`` above the sphere's lowest point at
+  ``q*``.
 
 As in the 1-DOF scenes the only contact is the frictionless pair tool - table with the
 calibrated stiffness along z (:mod:`hybrid_opt.validate.calibration`); gravity is on (the
@@ -61,10 +62,11 @@ def _share_folder(path: Path) -> Path | None:
 
 def arm_scene(arm, q_star, k_e: float, *, physics_dt: float, integrator: str = "RK4",
               radius: float = ARM_RADIUS, damping: float = 0.0, urdf: Path | None = None,
-              lock: tuple[str, ...] = ()) -> Scene:
+              lock: tuple[str, ...] = (), depth: float = 0.0) -> Scene:
     """The arm (a :class:`hybrid_opt.models.robots.Arm`) at ``q_star`` on a table of
-    ``k_e`` N/m (module doc). ``urdf`` is its file (the Panda's by default) and ``lock``
-    the joints pinocchio locked (the Panda's fingers)."""
+    ``k_e`` N/m (module doc), its top ``depth`` above the tool's lowest point at ``q*``.
+    ``urdf`` is its file (the Panda's by default) and ``lock`` the joints pinocchio locked
+    (the Panda's fingers)."""
     mj = require_mujoco()
     from hybrid_opt.models.robots import panda_urdf_path
 
@@ -92,7 +94,7 @@ def arm_scene(arm, q_star, k_e: float, *, physics_dt: float, integrator: str = "
     site.name, site.type, site.size = "tool", mj.mjtGeom.mjGEOM_SPHERE, [1.5 * radius, 0, 0]
     site.rgba = [0, 0, 0, 0]
     pos = np.asarray(arm.ee_position(q_star), dtype=float)
-    top = float(pos[2]) - radius
+    top = float(pos[2]) - radius + float(depth)
     table = spec.worldbody.add_geom()
     table.name, table.type = "table", mj.mjtGeom.mjGEOM_BOX
     table.size = [0.3, 0.3, 0.02]
@@ -137,7 +139,10 @@ def arm_scene(arm, q_star, k_e: float, *, physics_dt: float, integrator: str = "
 
 def inertia_check(scene, q) -> dict:
     """MuJoCo's ``M(q)`` against pinocchio's (``crba``) at ``q``: the largest relative
-    entry difference, and the effective z-mass ``1/(J_z M^-1 J_z^T)`` of both."""
+    entry difference, the effective z-mass ``1/(J_z M^-1 J_z^T)`` of both, and the one
+    MuJoCo's contact sees, ``1/(J_c M^-1 J_c^T)`` of the contact row ``J_c`` of its
+    constraint Jacobian with the tool 1 mm in the table (``None`` without contact), beside
+    pinocchio's at that configuration."""
     mj = require_mujoco()
     model = scene.model
     data = mj.MjData(model)
@@ -149,6 +154,27 @@ def inertia_check(scene, q) -> dict:
     arm = scene.info["arm"]
     M_pin = arm.mass(q)
     Jz = arm.jacobian(q)[2]
+    contact_mass = there = None
+    pen = 1e-3
+    q_in = np.asarray(q, dtype=float) - pen * Jz / (Jz @ Jz)
+    data.qpos[scene.qadr] = q_in
+    mj.mj_forward(model, data)
+    if data.nefc:
+        Jc = np.zeros((data.nefc, model.nv))
+        mj.mj_forward(model, data)
+        if mj.mj_isSparse(model):
+            mj.mju_sparse2dense(Jc, data.efc_J, data.efc_J_rownnz, data.efc_J_rowadr,
+                                data.efc_J_colind)
+        else:
+            Jc[:] = np.asarray(data.efc_J).reshape(data.nefc, model.nv)
+        full = np.zeros((model.nv, model.nv))
+        mj.mj_fullM(model, data, full)
+        row = Jc[0, scene.vadr]
+        contact_mass = float(1.0 / (row @ np.linalg.solve(full[np.ix_(scene.vadr,
+                                                                       scene.vadr)], row)))
+        J_in = arm.jacobian(q_in)[2]
+        there = float(1.0 / (J_in @ np.linalg.solve(arm.mass(q_in), J_in)))
     return {"max_rel_difference": float(np.abs(M_mj - M_pin).max() / np.abs(M_pin).max()),
             "z_mass_mujoco": float(1.0 / (Jz @ np.linalg.solve(M_mj, Jz))),
-            "z_mass_pinocchio": float(1.0 / (Jz @ np.linalg.solve(M_pin, Jz)))}
+            "z_mass_pinocchio": float(1.0 / (Jz @ np.linalg.solve(M_pin, Jz))),
+            "z_mass_contact": contact_mass, "z_mass_pinocchio_in_contact": there}

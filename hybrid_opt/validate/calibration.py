@@ -17,7 +17,8 @@ like ``(1/A + 1/R) rddot = F - (s/(d R)) r - (b/(d R)) rdot``. Hence
 
 :func:`press` measures ``K``: it pushes the tool into the table with a known force (gravity
 off, joint damping on, in a copy of the model) until it rests, reads the penetration from
-MuJoCo's contact distance and returns ``force / penetration`` beside the request.
+MuJoCo's contact distance and returns ``force / penetration`` beside the request (the
+static stiffness does not depend on the physics step; the press steps at ``PRESS_DT``).
 """
 
 from __future__ import annotations
@@ -36,6 +37,8 @@ __all__ = ["IMPEDANCE", "Contact", "Press", "solref_for", "contact_mass", "calib
 IMPEDANCE = 1e-4
 #: relative tolerance of the press check
 PRESS_TOL = 0.01
+#: the press's physics step (s): it only has to come to rest
+PRESS_DT = 1e-4
 
 
 @dataclass(frozen=True)
@@ -119,8 +122,9 @@ def press(scene, force: float | None = None, *, seconds: float = 30.0) -> Press:
     model = copy.copy(scene.model)
     model.opt.gravity[:] = 0.0
     model.opt.integrator = mj.mjtIntegrator.mjINT_EULER  # implicit in the joint damping
+    model.opt.timestep = PRESS_DT
     data = mj.MjData(model)
-    data.qpos[scene.qadr] = scene.info.get("q_star", 0.0)  # touching the table
+    data.qpos[scene.qadr] = scene.info.get("q_star", 0.0)  # at or in the table
     inv = np.diag(_mass_inverse(mj, model, data))
     # damping of each joint from its own inertia: overdamped against the contact spring
     model.dof_damping[:] = 4.0 * np.sqrt(k / np.maximum(inv, 1e-12))

@@ -18,9 +18,9 @@ of ``rigid-1dof``/``flexible-1dof``, (2.22)-(2.23); ``K_e`` of (4.21)-(4.22)).
 The step is evaluated in three specialisations, as :mod:`hybrid_opt.digital.lifted` does:
 its ``c = [mode, reset, update = 1, noise]`` with the sample kind fixed (impedance,
 reset-then-admittance, admittance), so that CasADi drops the branches a sample does not
-take (the reset of an arm's law is ten times the rest). With ``compile_c`` the impedance
-and admittance samples run as C (:func:`hybrid_opt.runtime.codegen.compiled`, cached on
-disk), the reset in CasADi's VM.
+take (the reset of an arm's law is ten times the rest). They run in CasADi's VM: the
+Panda's impedance sample is about 3e4 nodes (2.4 ms here), which gcc takes many minutes to
+compile, for at most a halving of the run's time (MuJoCo's ten RK4 steps cost as much).
 """
 
 from __future__ import annotations
@@ -30,15 +30,13 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from hybrid_opt.runtime.codegen import compiled
-
 __all__ = ["DigitalController", "specialised"]
 
 KINDS = ((0, 0), (1, 1), (1, 0))  # impedance, reset-then-admittance, admittance
 
 
 @lru_cache(maxsize=16)
-def specialised(step: ca.Function, compile_c: bool) -> tuple[ca.Function, ...]:
+def specialised(step: ca.Function) -> tuple[ca.Function, ...]:
     """``(X, noise, p, s, e) -> X1`` of ``step`` for each sample kind of :data:`KINDS`."""
     X = ca.SX.sym("X", step.nnz_in(0))
     noise = ca.SX.sym("noise", step.nnz_in(1) - 3)
@@ -47,7 +45,7 @@ def specialised(step: ca.Function, compile_c: bool) -> tuple[ca.Function, ...]:
     for mode, reset in KINDS:
         X1, _ = step(X, ca.vertcat(mode, reset, 1.0, noise), p, s, e)
         f = ca.Function(f"controller_{mode}{reset}", [X, noise, p, s, e], [ca.densify(X1)])
-        out.append(compiled(f) if compile_c and not reset else f)
+        out.append(f)
     return tuple(out)
 
 
@@ -79,19 +77,17 @@ class DigitalController:
     f_model : callable
         ``z -> F_model(z)``: the step's own force measurement of the spring model (one
         entry per force channel).
-    compile_c : bool
-        Run the impedance and admittance samples as compiled C (module doc).
     """
 
     def __init__(self, step: ca.Function, X0, p, s, e, nz: int, nw: int, nu: int,
-                 f_model, compile_c: bool = False) -> None:
+                 f_model) -> None:
         self.X = np.asarray(X0, dtype=float).copy()
         self.nz, self.nw, self.nu = nz, nw, nu
         self.f_model = f_model
         self._in = np.zeros(step.nnz_in(0))
         self._noise = np.zeros(step.nnz_in(1) - 3)
         self._calls = [_Call(f, self._in, self._noise, p, s, e)
-                       for f in specialised(step, bool(compile_c))]
+                       for f in specialised(step)]
 
     @property
     def command(self) -> np.ndarray:
