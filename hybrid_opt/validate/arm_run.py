@@ -14,7 +14,8 @@ rests in it at ``q*`` itself, the linearisation point of the predictions: the sp
 controller knows is ``tau_ext = -K_e (e - e_t)`` with ``e_t`` the least-norm joint offset
 that lifts the tool to the table top, and the virtual equilibrium ``q_0 = -K_theta^-1 K_e
 e_t`` makes ``e = 0`` the rest of the desired impedance (4.36). The run starts at rest at
-``e = EPSILON e_t``. The reference filter (4.41) of the step is integrated by one RK4 step
+``e = EPSILON (e_t + |e_t| xi)``, ``xi`` a seeded standard normal vector (every joint
+perturbed: the fit sees every mode). The reference filter (4.41) of the step is integrated by one RK4 step
 per sample.
 """
 
@@ -36,6 +37,16 @@ from symbolic.numeric import resolve
 __all__ = ["ARM_MODEL", "arm_vectors", "run_arm"]
 
 ARM_MODEL = "rigid-ndof-nonlinear"
+
+
+class _Seeded:
+    """The initial perturbation's generator, fresh (seed 0) at every draw: reproducible."""
+
+    def standard_normal(self, size: int) -> np.ndarray:
+        return np.random.default_rng(0).standard_normal(size)
+
+
+PERTURB = _Seeded()
 
 
 def arm_vectors(laws, k_e: float, shape: np.ndarray, preset: str | None, overrides: dict,
@@ -92,7 +103,9 @@ def run_arm(arm, q_star, *, n: float, delta: float, k_e: float, sample_time: flo
                       radius=radius, urdf=urdf, depth=pen)
     step = sampled_step(ARM_MODEL, dof, sample_time, 1, "rk4", sch.delay, True, plant)
     e = np.zeros(2 * dof * (3 * dof + 1))  # the step's plant output is not used
-    e0 = EPSILON * e_t
+    # every joint perturbed (seeded), so that the fit sees every mode, not only those the
+    # direction e_t excites
+    e0 = EPSILON * e_t + EPSILON * np.linalg.norm(e_t) * PERTURB.standard_normal(dof)
     z0 = np.concatenate([e0, np.zeros(dof)])
     f0 = -K @ (e0 - e_t)
     X0 = np.concatenate([z0, z0, np.zeros(dof), f0, np.tile(np.concatenate([z0, f0]),

@@ -24,8 +24,9 @@ __all__ = ["FLOOR", "Fit", "growth_rate", "norm_rate"]
 
 #: the error is fitted while |D_j| stays above this fraction of |D_0| (rounding below)
 FLOOR = 1e-9
-#: singular values below this fraction of the largest are dropped (the data's rank)
-RANK_TOL = 1e-10
+#: singular values below this fraction of the largest are dropped: the data's rank, above
+#: the second-order (nonlinear) residue of an arm's run (1e-8 keeps spurious modes there)
+RANK_TOL = 1e-6
 
 
 class Fit(dict):

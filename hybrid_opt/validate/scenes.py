@@ -131,7 +131,8 @@ def _build(kind: str, bodies: str, extra: str, actuated: str, k_e: float, dampin
                  contact, {"xml": xml})
 
 
-def rigid_scene(m: float, k_e: float, *, damping: float = 0.0, physics_dt: float, integrator: str = "RK4",
+def rigid_scene(m: float, k_e: float, *, damping: float = 0.0, physics_dt: float,
+                integrator: str = "RK4",
                 radius: float = DEFAULT_RADIUS) -> Scene:
     """The rigid 1-DOF plant (module doc): mass ``m`` (kg) on a slide joint, a contact of
     ``k_e`` N/m and ``damping`` N s/m."""
