@@ -338,6 +338,7 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
     -------
     dict
         The report data (``figures``, ``ledger``, ``boundaries``, ``design``, ``studies``,
+        ``digital``, ``mujoco`` (the section *On MuJoCo*, :mod:`hybrid_opt.report.mujoco`),
         ``modes``, ``disagreements``, ``files``, ``seconds``).
 
     Raises
@@ -358,7 +359,7 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
     out_dir.mkdir(parents=True, exist_ok=True)
     todo = sum(k not in reg.unavailable for k in ids)
     bar = Progress(todo + len(BOUNDARY_DELTAS) + len(DESIGN_CASES)
-                   + len(report_studies.STUDIES) + 2, "reproduce", enabled=progress)
+                   + len(report_studies.STUDIES) + 3, "reproduce", enabled=progress)
     figs = figures_section(reg, ids, out_dir, fast, bar)
     bar.step("errata ledger")
     led = ledger_section()
@@ -372,16 +373,28 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
         digital = {"id": "digital", "title": "The controller as it runs", "status": "failed",
                    "reason": f"{type(exc).__name__}: {exc}", "columns": [], "rows": [],
                    "findings": []}
+    bar.step("on MuJoCo")
+    from hybrid_opt.report.mujoco import mujoco_section
+
+    try:
+        on_mujoco = mujoco_section(out_dir, fast)
+    except Exception as exc:  # noqa: BLE001 - the section must not lose the report
+        on_mujoco = {"id": "mujoco", "title": "On MuJoCo", "status": "failed",
+                     "reason": f"{type(exc).__name__}: {exc}", "columns": [], "rows": [],
+                     "findings": []}
     bar.finish()
     modes = mode_section()
     data = {"fast": fast, "figures": figs, "ledger": led, "boundaries": bounds,
-            "design": design, "studies": studies, "digital": digital, "modes": modes,
+            "design": design, "studies": studies, "digital": digital, "mujoco": on_mujoco,
+            "modes": modes,
             "disagreements": disagreements(figs, led, modes, studies)}
     data["seconds"] = time.monotonic() - t0
     files = {"index.html": render_html(data), "report.md": render_markdown(data)}
     for name, text in files.items():
         atomic_write_text(out_dir / name, text, shared=True)
-    study_files = [out_dir / st["figure"] for st in [*studies, digital] if st.get("figure")]
+    study_files = [out_dir / st["figure"] for st in [*studies, digital, on_mujoco]
+                   if st.get("figure")]
+    study_files += [out_dir / im["file"] for im in on_mujoco.get("images", [])]
     data["files"] = [str(out_dir / f["path"]) for f in figs if f["status"] == "ok"]
     data["files"] += [str(p) for p in study_files] + [str(out_dir / name) for name in files]
     return data

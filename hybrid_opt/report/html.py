@@ -120,6 +120,11 @@ def render_markdown(data: dict) -> str:
         if data["digital"].get("designs"):
             L += _md_studies([data["digital"]["designs"]])[2:]
             L += [f"- {_md(t)}" for t in data["digital"]["designs"]["findings"]] + [""]
+    if data.get("mujoco"):  # on an independent engine (issue 19)
+        mj = data["mujoco"]
+        L += ["## On MuJoCo", ""] + _md_studies([mj])[4:]
+        L += [f"![{_md(im['alt'])}]({im['file']})" for im in mj.get("images", [])]
+        L += [""] + [f"- {_md(t)}" for t in mj.get("findings", [])] + [""]
     L += _md_studies(data.get("studies", []))
     L += _md_disagreements(data["disagreements"])
     return "\n".join(L).rstrip() + "\n"
@@ -192,6 +197,7 @@ def render_html(data: dict) -> str:
          '<li><a href="#boundaries">Stability boundaries</a></li>',
          '<li><a href="#design">Design</a></li>',
          '<li><a href="#study-digital">The controller as it runs</a></li>',
+         '<li><a href="#study-mujoco">On MuJoCo</a></li>',
          '<li><a href="#studies">Design studies</a></li>',
          '<li><a href="#disagreements">Where the toolkit disagrees with the thesis</a></li>',
          "</ul></nav>", '<h2 id="figures">Figures</h2>']
@@ -241,6 +247,12 @@ def render_html(data: dict) -> str:
         if data["digital"].get("designs"):
             H += _html_studies([data["digital"]["designs"]])[1:]
             H += [f"<p>{_e(t)}</p>" for t in data["digital"]["designs"]["findings"]]
+    if data.get("mujoco"):  # on an independent engine (issue 19)
+        mj = data["mujoco"]
+        H += ['<h2 id="study-mujoco">On MuJoCo</h2>'] + _html_studies([mj])[2:]
+        H += [f'<figure><img src="{_e(im["file"])}" alt="{_e(im["alt"])}"><figcaption>'
+              f'{_e(im["alt"])}</figcaption></figure>' for im in mj.get("images", [])]
+        H += [f"<p>{_e(t)}</p>" for t in mj.get("findings", [])]
     H += _html_studies(data.get("studies", []))
     H += _html_disagreements(data["disagreements"])
     H += ["</body>", "</html>"]

@@ -173,13 +173,15 @@ def mujoco_run(model: str, *, n: float, delta: float, k_e: float, sample_time: f
         growth_rate_norm=fit["norm_rate"], fit_periods=fit["periods"],
         fit_eigenvalues=fit["eigenvalues"][:4], rho_phi=rho_phi, rho_phi_note=note,
         rho_adis=rho_adis, stop=r["stop"], stop_at=r["stop_at"], calibration=cal,
-        setup=setup, t=r["t"], position=position, force=r["force"], command=r["command"])
+        setup=setup, t=r["t"], position=position, force=r["force"], command=r["command"],
+        states=r["z"])
 
 
 def _grid_point(model: str, n: float, k_e: float, kw: dict) -> ValidationRun:
     run = mujoco_run(model, n=n, k_e=k_e, calibrate=False, **kw)
     run.t = run.t[:0]  # the grid keeps the verdicts, not the traces
     run.position, run.force, run.command = run.position[:0], run.force[:0], run.command[:0]
+    run.states = run.states[:0]
     return run
 
 

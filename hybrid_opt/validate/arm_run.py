@@ -15,8 +15,8 @@ controller knows is ``tau_ext = -K_e (e - e_t)`` with ``e_t`` the least-norm joi
 that lifts the tool to the table top, and the virtual equilibrium ``q_0 = -K_theta^-1 K_e
 e_t`` makes ``e = 0`` the rest of the desired impedance (4.36). The run starts at rest at
 ``e = EPSILON (e_t + |e_t| xi)``, ``xi`` a seeded standard normal vector (every joint
-perturbed: the fit sees every mode). The reference filter (4.41) of the step is integrated by one RK4 step
-per sample.
+perturbed: the fit sees every mode). The reference filter (4.41) of the step is
+integrated by one RK4 step per sample.
 """
 
 from __future__ import annotations

@@ -57,6 +57,8 @@ class ValidationRun:
     position: np.ndarray = field(repr=False)
     force: np.ndarray = field(repr=False)
     command: np.ndarray = field(repr=False)
+    #: the plant states ``z`` at the samples (positions, velocities; offsets from ``q*``)
+    states: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 0)))
 
     @property
     def rho_predicted(self) -> float | None:
@@ -91,7 +93,7 @@ class ValidationRun:
     def summary(self) -> dict:
         """Every scalar of the run and the verdicts (JSON-ready, no traces)."""
         d = {k: v for k, v in asdict(self).items() if k not in ("t", "position", "force",
-                                                               "command")}
+                                                               "command", "states")}
         for k in ("growth_rate", "growth_rate_norm", "rho_phi", "rho_adis"):
             d[k] = _num(d[k])
         d |= {"rho_predicted": _num(self.rho_predicted),
