@@ -10,7 +10,10 @@ mujoco-menagerie and robot-descriptions fetch their models at run time; the URDF
 * the fingers welded (their joints made ``fixed``, the ``<mimic>`` dropped): pinocchio's
   arm (:func:`hybrid_opt.models.robots.panda`) locks them at 0 and keeps their mass on the
   hand, and so does this scene;
-* the URDF's joint damping, friction and limits off (the model (4.35) has none);
+* the URDF's joint damping, friction and limits off (the model (4.35) has none), and its
+  effort limits, which MuJoCo's importer turns into actuator force limits (87 Nm, 12 Nm):
+  with them a table of 1e5 N/m pushing 500 N saturates the torques and the tool leaves
+  the table at once, a saturation the models do not have;
 * a motor of gain 1 on every joint (the joint torques of the controller), a massless tool
   sphere of radius ``radius`` centred at the end-effector frame (``panda_hand_tcp``) with a
   touch sensor, and a table whose top is ``depth`` above the sphere's lowest point at
@@ -123,6 +126,7 @@ def arm_scene(arm, q_star, k_e: float, *, physics_dt: float, integrator: str = "
     model.dof_damping[:] = 0.0
     model.dof_frictionloss[:] = 0.0
     model.jnt_limited[:] = 0
+    model.jnt_actfrclimited[:] = 0  # the URDF's effort limits (87/12 Nm): no saturation
     jid = [mj.mj_name2id(model, mj.mjtObj.mjOBJ_JOINT, j) for j in names]
     if min(jid) < 0:
         missing = [j for j, i in zip(names, jid, strict=True) if i < 0]
