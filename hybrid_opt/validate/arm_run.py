@@ -14,9 +14,11 @@ rests in it at ``q*`` itself, the linearisation point of the predictions: the sp
 controller knows is ``tau_ext = -K_e (e - e_t)`` with ``e_t`` the least-norm joint offset
 that lifts the tool to the table top, and the virtual equilibrium ``q_0 = -K_theta^-1 K_e
 e_t`` makes ``e = 0`` the rest of the desired impedance (4.36). The run starts at rest at
-``e = EPSILON (e_t + |e_t| xi)``, ``xi`` a seeded standard normal vector (every joint
-perturbed: the fit sees every mode). The reference filter (4.41) of the step is
-integrated by one RK4 step per sample.
+``e = ARM_EPSILON (e_t + |e_t| xi)``, ``xi`` a seeded standard normal vector (every joint
+perturbed: the fit sees every mode). ``ARM_EPSILON = 1e-4``, smaller than the 1-DOF
+models' 1 %: the arm's loop is linear only to second order, and at 1 % of the contact depth
+its quadratic residue (about 1e-4 of the signal) puts spurious modes into the fit. The
+reference filter (4.41) of the step is integrated by one RK4 step per sample.
 """
 
 from __future__ import annotations
@@ -31,12 +33,13 @@ from hybrid_opt.validate.arm_scene import ARM_RADIUS, arm_scene
 from hybrid_opt.validate.controller import DigitalController
 from hybrid_opt.validate.engine import ValidateInputError, require_mujoco
 from hybrid_opt.validate.fit import growth_rate
-from hybrid_opt.validate.run import EPSILON
 from symbolic.numeric import resolve
 
 __all__ = ["ARM_MODEL", "arm_vectors", "run_arm"]
 
 ARM_MODEL = "rigid-ndof-nonlinear"
+#: the initial state's relative distance from the rest of the arm (module doc)
+ARM_EPSILON = 1e-4
 
 
 class _Seeded:
@@ -105,7 +108,7 @@ def run_arm(arm, q_star, *, n: float, delta: float, k_e: float, sample_time: flo
     e = np.zeros(2 * dof * (3 * dof + 1))  # the step's plant output is not used
     # every joint perturbed (seeded), so that the fit sees every mode, not only those the
     # direction e_t excites
-    e0 = EPSILON * e_t + EPSILON * np.linalg.norm(e_t) * PERTURB.standard_normal(dof)
+    e0 = ARM_EPSILON * (e_t + np.linalg.norm(e_t) * PERTURB.standard_normal(dof))
     z0 = np.concatenate([e0, np.zeros(dof)])
     f0 = -K @ (e0 - e_t)
     X0 = np.concatenate([z0, z0, np.zeros(dof), f0, np.tile(np.concatenate([z0, f0]),

@@ -10,6 +10,9 @@ mujoco-menagerie and robot-descriptions fetch their models at run time; the URDF
 * the fingers welded (their joints made ``fixed``, the ``<mimic>`` dropped): pinocchio's
   arm (:func:`hybrid_opt.models.robots.panda`) locks them at 0 and keeps their mass on the
   hand, and so does this scene;
+* MuJoCo's constraint solver run to its iteration limit (``tolerance = 0``): its default
+  early exit leaves noise of about 1e-6 of the signal in the contact force, enough to put
+  spurious modes into the growth-rate fit;
 * the URDF's joint damping, friction and limits off (the model (4.35) has none), and its
   effort limits, which MuJoCo's importer turns into actuator force limits (87 Nm, 12 Nm):
   with them a table of 1e5 N/m pushing 500 N saturates the torques and the tool leaves
@@ -82,6 +85,7 @@ def arm_scene(arm, q_star, k_e: float, *, physics_dt: float, integrator: str = "
         raise ValidateInputError(f"MuJoCo cannot load {str(path)!r}: "
                                  f"{str(exc).splitlines()[0]}") from None
     spec.option.timestep = float(physics_dt)
+    spec.option.tolerance = 0.0  # the solver to its iteration limit: no solver noise
     spec.option.integrator = getattr(mj.mjtIntegrator, f"mjINT_{integrator.upper()}")
     for g in spec.geoms:
         g.contype, g.conaffinity = 0, 0
