@@ -113,6 +113,20 @@ def test_panda_scene_inertia_and_calibration():
 
 @needs_panda
 @pytest.mark.slow
+def test_load_stiffness_is_the_derivative_of_the_contact_torque():
+    from hybrid_opt.models.robots import PANDA_Q, panda
+    from hybrid_opt.validate.arm_scene import load_stiffness
+
+    arm, q, F, h = panda(), np.array(PANDA_Q), 500.0, 1e-6
+    K = load_stiffness(arm, q, F)  # from the tool height's second differences
+    # independent path: differences of pinocchio's frame Jacobian, d(J_z^T F)/dq
+    D = np.column_stack([(arm.jacobian(q + h * e)[2] - arm.jacobian(q - h * e)[2]) * F / (2 * h)
+                         for e in np.eye(7)])
+    assert np.abs(K - D).max() < 1e-4 * np.abs(D).max()
+
+
+@needs_panda
+@pytest.mark.slow
 def test_panda_short_run_reports_rho():
     r = mujoco_run("rigid-ndof-nonlinear", robot="panda", n=0.5, delta=0.05, k_e=1e4,
                    periods=3, calibrate=False)

@@ -154,6 +154,20 @@ def _panda(out_dir: Path) -> tuple[list[dict], list[str]]:
         "contact's own added mass d/((1 - d) invweight0) is "
         f"{r.calibration['contact_mass'] * 1e3:.2g} g.",
     ]
+    try:
+        stiff = mujoco_run("rigid-ndof-nonlinear", robot="panda", n=0.0, delta=0.05, k_e=1e5,
+                           periods=20, calibrate=False)
+        found.append(
+            f"Panda at k_e = 1e5 N/m (500 N on the table), impedance: MuJoCo measures "
+            f"{_g(stiff.growth_rate)} (a real eigenvalue: divergence) where the project's "
+            "simulator and the models' joint-space spring k_e J_z^T J_z are stable (0.7725 "
+            "fitted on the simulator). The spring leaves out the load-dependent stiffness "
+            "-F d^2 z/dq^2 of the force's own geometry: with it, K_theta + k_e J_z^T J_z - "
+            f"F H_z has smallest eigenvalue {stiff.setup['net_stiffness_min_eig']:.3g} N m/rad "
+            f"here (at 1e4 N/m: {r.setup['net_stiffness_min_eig']:.3g}), so the rest under the "
+            "load is a saddle. MuJoCo is right; the linear model of (4.44) misses it.")
+    except Exception as exc:  # noqa: BLE001
+        found.append(f"The stiff Panda point was not run: {exc}")
     ok, why = gl_available()
     if not ok:
         return [], found + [f"No pictures: {why}; the plots above stand."]

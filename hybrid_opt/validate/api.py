@@ -143,11 +143,14 @@ def mujoco_run(model: str, *, n: float, delta: float, k_e: float, sample_time: f
         scene = r["scene"]
         position = (r["penetration"] - r["z"][:, :arm.dof] @ r["Jz"]) if len(r["z"]) \
             else np.zeros(0)
-        from hybrid_opt.validate.arm_scene import inertia_check
+        from hybrid_opt.validate.arm_scene import inertia_check, load_stiffness
 
+        net = (np.asarray(r["values"]["K_theta"], dtype=float) + k_e * r["shape"]
+               - load_stiffness(arm, q_star, r["force_steady"]))
         setup = {"scene": "arm", "arm": arm.name, "q_star": q_star, "ee": arm.ee,
                  "penetration": r["penetration"], "contact_force": r["force_steady"],
-                 "radius": scene.radius, "z_mass": inertia_check(scene, q_star)}
+                 "radius": scene.radius, "z_mass": inertia_check(scene, q_star),
+                 "net_stiffness_min_eig": float(np.linalg.eigvalsh((net + net.T) / 2).min())}
         adis_params = dict(params) | {"dof": arm.dof, "ke_shape": r["shape"]}
     try:
         rho_adis = float(spectral_radius(model, delta=delta, n=n, k_e=k_e, preset=preset,

@@ -38,7 +38,7 @@ from hybrid_opt.validate.calibration import IMPEDANCE, calibrate
 from hybrid_opt.validate.engine import ValidateInputError, require_mujoco
 from hybrid_opt.validate.scenes import Scene
 
-__all__ = ["ARM_RADIUS", "arm_scene", "urdf_for_mujoco", "inertia_check"]
+__all__ = ["ARM_RADIUS", "arm_scene", "urdf_for_mujoco", "inertia_check", "load_stiffness"]
 
 #: the arm's tool sphere radius (m)
 ARM_RADIUS = 0.02
@@ -186,3 +186,29 @@ def inertia_check(scene, q) -> dict:
             "z_mass_mujoco": float(1.0 / (Jz @ np.linalg.solve(M_mj, Jz))),
             "z_mass_pinocchio": float(1.0 / (Jz @ np.linalg.solve(M_pin, Jz))),
             "z_mass_contact": contact_mass, "z_mass_pinocchio_in_contact": there}
+
+
+def load_stiffness(arm, q, force: float, h: float = 1e-5) -> np.ndarray:
+    """The joint-space stiffness a vertical contact force adds through the arm's geometry,
+    ``-force * d^2 z_tool / dq^2`` at ``q`` (central differences of the forward kinematics,
+    step ``h``).
+
+    The joint torque of a force ``F`` up at the tool is ``J_z(q)^T F``; its derivative in
+    ``q`` is ``-k_e J_z^T J_z`` (the spring (4.44) the models use) plus ``F dJ_z^T/dq``, this
+    load-dependent term, which the linear joint-space spring leaves out. Where ``K_theta +
+    k_e J_z^T J_z - F H_z`` has a negative eigenvalue the arm's rest under the load is a
+    saddle: it diverges, whatever the controller's rate.
+    """
+    q = np.asarray(q, dtype=float)
+    n = q.size
+    H = np.zeros((n, n))
+    E = np.eye(n) * h
+
+    def z(x) -> float:
+        return float(arm.ee_position(x)[2])
+
+    for i in range(n):
+        for j in range(i, n):
+            H[i, j] = H[j, i] = (z(q + E[i] + E[j]) - z(q + E[i] - E[j])
+                                 - z(q - E[i] + E[j]) + z(q - E[i] - E[j])) / (4 * h * h)
+    return float(force) * H
