@@ -31,6 +31,7 @@ from hybrid_opt.design import (
 from hybrid_opt.digital.lifted import lifted_map
 from hybrid_opt.export.reset_c import export_reset_c
 from hybrid_opt.models.loop import Loop, loop
+from hybrid_opt.validate import mujoco_run
 from symbolic.errors import HybridOptError
 from symbolic.numeric import mode_stability, numeric_model, resolve
 
@@ -39,5 +40,5 @@ __all__ = ["HybridOptError", "mode_stability", "numeric_model", "resolve", "simu
            "moore_penrose_gain", "switch_gain", "eigen_match_gain", "optimal_gamma",
            "bounded_gain", "lyapunov_certificate", "montecarlo_robustness", "optimal_kpa",
            "reset_kernels", "export_reset_c", "robust_range", "robust_minimax", "Loop", "loop",
-           "lifted_map", "margins", "design_schedule"]
+           "lifted_map", "margins", "design_schedule", "mujoco_run"]
 __version__ = "0.1.0"

@@ -137,6 +137,8 @@ SHARED = {"test_raw_laws.py": "symbolic-ndof", "test_resets.py": "symbolic-ndof"
 #: 2026-12-22); what is not listed (under 2 s) counts as 1
 COST: dict[str, float] = {
     "test_docs.py": 39,
+    "test_validate.py": 60,  # MuJoCo runs; measured with the machine shared (issue 19)
+    "test_notebooks.py::test_notebook_executes[ch8_mujoco.py]": 15,
     "test_robust.py": 33,
     "test_golden.py::test_golden[reproduce_fast]": 33,
     "test_raw_laws.py": 28,
