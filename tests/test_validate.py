@@ -80,6 +80,15 @@ def test_rigid_growth_rate_matches_rho_phi(delay, stable):
     assert s["agree"] is True and len(s["traces"]["t"]) == len(r.t) > 0
 
 
+@pytest.mark.parametrize("n, delay", [(0.8, 0.001), (0.2, 0.001)])
+def test_lwr_joint_free_space_matches_rho_phi(n, delay):
+    r = mujoco_run("lwr-joint", n=n, delta=0.05, delay=delay, periods=12)
+    ref = lifted_map("lwr-joint", n=n, delta=0.05, sample_time=1e-3,
+                     delay=delay).spectral_radius
+    assert r.growth_rate == pytest.approx(ref, rel=1e-3)  # 0.918 stable, 1.697 unstable
+    assert r.observed_stable is (ref < 1) and "measured" not in r.calibration
+
+
 def test_unstable_run_stops_where_contact_is_lost():
     r = mujoco_run("rigid-1dof", preset="2.33", n=0.5, delta=0.05, k_e=1e4, delay=0.001,
                    periods=10, calibrate=False)
@@ -136,7 +145,8 @@ def test_panda_short_run_reports_rho():
 
 
 def test_cli_bad_input_is_one_line(capsys):
-    for argv, word in ((["validate", "lwr-joint"], "covers"),
+    for argv, word in ((["validate", "flexible-ndof-linear"], "covers"),
+                       (["validate", "lwr-joint", "--ke", "1"], "free-space"),
                        (["validate", "rigid-1dof", "--ke", "1", "--force", "10"], "radius"),
                        (["validate", "rigid-1dof", "--physics-dt", "3e-4"], "divide"),
                        (["validate", "rigid-ndof-nonlinear"], "--robot")):

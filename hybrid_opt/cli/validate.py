@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import sys
 
+import numpy as np
+
 from hybrid_opt.cli._args import UsageError, check_outputs, parse_set, parse_spec
 from hybrid_opt.cli._io import emit_text
 from hybrid_opt.cli.robot import ROBOTS
@@ -28,8 +30,8 @@ def add_parser(sub) -> None:
     s.add_argument("model")
     s.add_argument("--engine", choices=ENGINES, default="mujoco")
     s.add_argument("--n", default="0.5", help="SPEC of admittance fractions (2.13)")
-    s.add_argument("--ke", default="1e3", help="SPEC of table stiffnesses (N/m; along z for "
-                                               "an arm)")
+    s.add_argument("--ke", help="SPEC of table stiffnesses (N/m; along z for an arm; default "
+                                "1e3; lwr-joint: none, free space)")
     s.add_argument("--delta", type=float, default=0.05, help="switching period (s)")
     s.add_argument("--sample-time", type=float, default=0.001, help="controller period (s)")
     s.add_argument("--delay", type=float, default=0.0,
@@ -66,7 +68,10 @@ def cmd_validate(args) -> None:
     check_model_id(args.model)
     require_mujoco()  # the extra first: its message names the install command
     ns = parse_spec(args.n, "--n")
-    kes = parse_spec(args.ke, "--ke")
+    if args.ke is None and args.model == "lwr-joint":
+        kes = np.array([np.nan])
+    else:
+        kes = parse_spec("1e3" if args.ke is None else args.ke, "--ke")
     params = parse_set(args.set)
     q = None
     if args.q is not None:
@@ -79,7 +84,8 @@ def cmd_validate(args) -> None:
           "integrator": args.integrator, "force": args.force, "robot": args.robot,
           "urdf": args.urdf, "q": q, "ee": args.ee}
     if ns.size == 1 and kes.size == 1:
-        run = mujoco_run(args.model, n=float(ns[0]), k_e=float(kes[0]), **kw, **params)
+        ke = None if np.isnan(kes[0]) else float(kes[0])
+        run = mujoco_run(args.model, n=float(ns[0]), k_e=ke, **kw, **params)
         _write(args, run.to_json(), run.to_csv(), run, single=True)
         if args.json is None:
             _print_run(run)
@@ -111,7 +117,8 @@ def _print_run(run) -> None:
     s = run.summary()
     cal = run.calibration
     print(f"{run.model} on MuJoCo ({run.integrator}, physics {run.physics_dt:g} s): "
-          f"n = {run.n_used:.6g}, k_e = {run.k_e:g} N/m, delay {run.delay_samples} samples")
+          f"n = {run.n_used:.6g}, k_e = {'free space' if run.k_e is None else f'{run.k_e:g} N/m'}"
+          f", delay {run.delay_samples} samples")
     if "measured" in cal:
         print(f"contact: requested {cal['requested']:g} N/m, pressed {cal['measured']:.6g} "
               f"N/m ({100 * cal['relative_error']:+.4f} %)")

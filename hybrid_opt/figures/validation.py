@@ -25,7 +25,7 @@ def run_figure(run) -> Figure:
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     t = np.asarray(run.t)
     ax1.plot(t, 1e3 * np.asarray(run.position), lw=1)
-    ax1.set_ylabel("penetration (mm)")
+    ax1.set_ylabel("penetration (mm)" if run.k_e is not None else "link angle (mrad)")
     ax2.plot(t, -np.asarray(run.force), lw=1, color="C3")
     ax2.set_ylabel("contact force (N)")
     ax2.set_xlabel("t (s)")
@@ -36,7 +36,8 @@ def run_figure(run) -> Figure:
     if run.stop_at is not None:
         for ax in (ax1, ax2):
             ax.axvline(run.stop_at, color="k", ls="--", lw=0.8)
-    fig.suptitle(f"{run.model} on MuJoCo: n = {run.n_used:.3g}, k_e = {run.k_e:.4g} N/m, "
+    ke = "free space" if run.k_e is None else f"k_e = {run.k_e:.4g} N/m"
+    fig.suptitle(f"{run.model} on MuJoCo: n = {run.n_used:.3g}, {ke}, "
                  f"delay {run.delay_samples} samples\nmeasured rate {_g(run.growth_rate)}, "
                  f"rho(Phi) {_g(run.rho_phi)}, rho(A_dis) {_g(run.rho_adis)}"
                  + (f"; {run.stop} at {run.stop_at:.3g} s" if run.stop else ""), fontsize=9)

@@ -5,11 +5,11 @@ wrote, the measured growth rates beside rho(Phi).
 in: the contact calibration (a press at three stiffnesses), ``rigid-1dof`` (preset 2.33) at a
 stable and an unstable point with a sensor delay of 0, 1 and 2 samples, and one run's
 traces as the figure. The full report adds ``rigid-1dof-pd`` (3.26), the flexible joint
-(``flexible-1dof-pd`` at 10 kHz), the same point with MuJoCo's Euler integrator (why RK4 is
-the default), the Panda on its table (rho(A_dis); rho(Phi) where ``lifted_map`` takes the
-arm) and the pictures: a rendered frame and a GIF of the contact (``MUJOCO_GL=egl``; about
-3 s a frame here, so ``--fast`` renders nothing and says so). Without the extra the section
-says how to install it.
+(``flexible-1dof-pd`` at 10 kHz, ``lwr-joint`` in free space), the same point with
+MuJoCo's Euler integrator (why RK4 is the default), the Panda on its table (rho(A_dis);
+rho(Phi) where ``lifted_map`` takes the arm) and the pictures: a rendered frame and a GIF
+of the contact (``MUJOCO_GL=egl``; about 3 s a frame here, so ``--fast`` renders nothing
+and says so). Without the extra the section says how to install it.
 """
 
 from __future__ import annotations
@@ -33,7 +33,9 @@ POINTS = {
             + [("rigid-1dof-pd", "3.26", 1.0, 0.05, 1e5, 1e-3, d, "RK4") for d in (0, 1, 2)]
             + [("rigid-1dof", "2.33", 0.2, 0.05, 1e4, 1e-3, 1, "Euler"),
                ("flexible-1dof-pd", None, 0.4, 0.025, 1e4, 1e-4, 0, "RK4"),
-               ("flexible-1dof-pd", None, 0.2, 0.025, 1e5, 1e-4, 1, "RK4")]),
+               ("flexible-1dof-pd", None, 0.2, 0.025, 1e5, 1e-4, 1, "RK4"),
+               ("lwr-joint", None, 0.8, 0.05, None, 1e-3, 1, "RK4"),
+               ("lwr-joint", None, 0.2, 0.05, None, 1e-3, 1, "RK4")]),
 }
 PERIODS = {True: 15, False: 30}
 #: the 1-DOF tool of the presses (kg)
@@ -49,7 +51,8 @@ def _g(v, fmt: str = ".5g") -> str:
 def _row(r) -> list[str]:
     err = r.relative_error
     verdict = {True: "stable", False: "unstable", None: "n/a"}
-    return [r.model, _g(r.n_used, ".3g"), _g(r.k_e, ".3g"), _g(1e3 * r.sample_time, ".3g"),
+    ke = "free" if r.k_e is None else _g(r.k_e, ".3g")
+    return [r.model, _g(r.n_used, ".3g"), ke, _g(1e3 * r.sample_time, ".3g"),
             str(r.delay_samples), f"{r.integrator} {1e3 * r.physics_dt:g} ms",
             _g(r.rho_phi), _g(r.growth_rate), "-" if err is None else f"{100 * err:+.3f} %",
             _g(r.rho_adis), f"{verdict[r.predicted_stable]} / {verdict[r.observed_stable]}"]
@@ -93,7 +96,7 @@ def mujoco_section(out_dir: Path, fast: bool) -> dict:
         "with 0, 1 and 2 samples of sensor delay.",
     ]
     missed = [r for r in runs if r.rho_phi is not None and r.rho_adis is not None
-              and (r.rho_phi < 1) != (r.rho_adis < 1)]
+              and (r.rho_phi < 1) != (r.rho_adis < 1) and r.k_e is not None]
     if missed:
         findings.append("The continuous rho(A_dis) gets the verdict wrong at "
                         + "; ".join(f"{r.model} n = {r.n_used:.3g}, k_e = {r.k_e:g}, delay "

@@ -51,6 +51,12 @@ def _check(model: str, n, delta, k_e, sample_time, delay, physics_dt, periods, i
     if integrator not in INTEGRATORS:
         raise ValidateInputError(f"integrator must be one of {', '.join(INTEGRATORS)}, got "
                                  f"{integrator!r}")
+    if model == "lwr-joint":
+        if k_e is not None:
+            raise ValidateInputError("lwr-joint is the free-space joint: omit k_e (--ke)")
+        k_e = 1.0  # no contact: nothing to check
+    elif k_e is None:
+        raise ValidateInputError(f"{model} needs k_e (the table's stiffness, N/m; --ke)")
     for name, v in (("n", n), ("delta", delta), ("k_e", k_e), ("sample_time", sample_time),
                     ("delay", delay)):
         if not isinstance(v, (int, float, np.floating, np.integer)) or not math.isfinite(v):
@@ -65,7 +71,8 @@ def _check(model: str, n, delta, k_e, sample_time, delay, physics_dt, periods, i
     return h
 
 
-def mujoco_run(model: str, *, n: float, delta: float, k_e: float, sample_time: float = 1e-3,
+def mujoco_run(model: str, *, n: float, delta: float, k_e: float | None = None,
+               sample_time: float = 1e-3,
                delay: float = 0.0, preset: str | None = None, physics_dt: float | None = None,
                periods: int = 30, integrator: str = "RK4", force: float | None = None,
                robot: str | None = None, urdf=None, q=None, ee: str | None = None,
@@ -76,8 +83,9 @@ def mujoco_run(model: str, *, n: float, delta: float, k_e: float, sample_time: f
     Parameters
     ----------
     model : str
-        A 1-DOF model of :data:`MODELS` or ``rigid-ndof-nonlinear`` (with ``robot`` or
-        ``urdf``: the arm on a table).
+        A 1-DOF model of :data:`MODELS` (``lwr-joint``: the joint in free space, no
+        ``k_e``) or ``rigid-ndof-nonlinear`` (with ``robot`` or ``urdf``: the arm on a
+        table).
     n, delta, k_e, sample_time, delay
         Admittance fraction (2.13), switching period (s), table stiffness (N/m, along z for
         an arm), controller period (s) and sensor delay (s, whole samples).
@@ -110,7 +118,8 @@ def mujoco_run(model: str, *, n: float, delta: float, k_e: float, sample_time: f
     require_mujoco()
     h = _check(model, n, delta, k_e, sample_time, delay, physics_dt, periods, integrator,
                robot, urdf)
-    common = {"n": float(n), "delta": float(delta), "k_e": float(k_e),
+    common = {"n": float(n), "delta": float(delta),
+              "k_e": None if k_e is None else float(k_e),
               "sample_time": float(sample_time), "delay": float(delay), "preset": preset,
               "physics_dt": h, "periods": int(periods), "integrator": integrator,
               "force": force}
@@ -153,15 +162,15 @@ def mujoco_run(model: str, *, n: float, delta: float, k_e: float, sample_time: f
                  "net_stiffness_min_eig": float(np.linalg.eigvalsh((net + net.T) / 2).min())}
         adis_params = dict(params) | {"dof": arm.dof, "ke_shape": r["shape"]}
     try:
-        rho_adis = float(spectral_radius(model, delta=delta, n=n, k_e=k_e, preset=preset,
-                                         **adis_params))
+        rho_adis = float(spectral_radius(model, delta=delta, n=n, k_e=common["k_e"],
+                                         preset=preset, **adis_params))
     except HybridOptError:
         rho_adis = None
     scene = r["scene"]
     cal = {"requested": scene.contact.k_e, "solref": list(scene.contact.solref),
            "solimp": list(scene.contact.solimp), "invweight0": scene.contact.invweight,
            "contact_mass": scene.contact.mass}
-    if calibrate:
+    if calibrate and scene.touch >= 0:
         pr = press(scene)
         cal |= {"press_force": pr.force, "penetration": pr.penetration,
                 "measured": pr.measured, "relative_error": pr.error, "within_1_percent": pr.ok,
@@ -171,7 +180,7 @@ def mujoco_run(model: str, *, n: float, delta: float, k_e: float, sample_time: f
     rate = fit["rate"] if math.isfinite(fit["rate"]) else None
     return ValidationRun(
         model=model, engine="mujoco", n=float(n), n_used=sch.n, delta=float(delta),
-        k_e=float(k_e), sample_time=float(sample_time), delay=sch.delay * sch.sample_time,
+        k_e=common["k_e"], sample_time=float(sample_time), delay=sch.delay * sch.sample_time,
         delay_samples=sch.delay, physics_dt=h, integrator=integrator, growth_rate=rate,
         growth_rate_norm=fit["norm_rate"], fit_periods=fit["periods"],
         fit_eigenvalues=fit["eigenvalues"][:4], rho_phi=rho_phi, rho_phi_note=note,
@@ -194,15 +203,17 @@ def mujoco_grid(model: str, *, n, k_e, workers: int | None = None, progress: boo
     with the confusion table of the verdicts (:func:`hybrid_opt.validate.result.confusion`)."""
     require_mujoco()
     ns = np.atleast_1d(np.asarray(n, dtype=float)).ravel()
-    kes = np.atleast_1d(np.asarray(k_e, dtype=float)).ravel()
+    kes = (np.array([np.nan]) if model == "lwr-joint" else
+           np.atleast_1d(np.asarray(k_e, dtype=float)).ravel())
     if ns.size * kes.size > 10000:
         raise ValidateInputError(f"grid of {ns.size} x {kes.size} points; at most 10000")
-    _check(model, float(ns[0]), kw.get("delta", 0.05), float(kes[0]),
+    ke0 = None if model == "lwr-joint" else float(kes[0])
+    _check(model, float(ns[0]), kw.get("delta", 0.05), ke0,
            kw.get("sample_time", 1e-3), kw.get("delay", 0.0), kw.get("physics_dt"),
            kw.get("periods", 30), kw.get("integrator", "RK4"), kw.get("robot"),
            kw.get("urdf"))
     t0 = time.monotonic()
-    tasks = [(model, float(a), float(b), kw) for a in ns for b in kes]
+    tasks = [(model, float(a), None if np.isnan(b) else float(b), kw) for a in ns for b in kes]
     w = 1 if workers is None else workers
     runs = run_map(_grid_point, tasks, executor="serial" if w == 1 else "pool", workers=w,
                    desc="validate", progress=progress)

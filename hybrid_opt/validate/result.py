@@ -36,7 +36,7 @@ class ValidationRun:
     n: float
     n_used: float
     delta: float
-    k_e: float
+    k_e: float | None
     sample_time: float
     delay: float
     delay_samples: int

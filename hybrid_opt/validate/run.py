@@ -33,16 +33,21 @@ from hybrid_opt.digital.steps import sampled_step
 from hybrid_opt.validate.controller import DigitalController
 from hybrid_opt.validate.engine import ValidateInputError, require_mujoco
 from hybrid_opt.validate.fit import growth_rate
-from hybrid_opt.validate.scenes import DEFAULT_RADIUS, flexible_scene, rigid_scene
+from hybrid_opt.validate.scenes import DEFAULT_RADIUS, flexible_scene, lwr_scene, rigid_scene
 
 __all__ = ["MODELS_1DOF", "EPSILON", "run_1dof", "steady_penetration"]
 
 #: 1-DOF models with a MuJoCo scene: the rigid body and the flexible joint in contact
 MODELS_1DOF = {"rigid-1dof": "rigid", "rigid-1dof-pd": "rigid", "rigid-1dof-measured": "rigid",
                "flexible-1dof": "flexible", "flexible-1dof-pd": "flexible",
-               "flexible-1dof-measured": "flexible"}
+               "flexible-1dof-measured": "flexible", "lwr-joint": "lwr"}
 #: the initial state's relative distance from the equilibrium (module doc)
 EPSILON = 0.01
+#: lwr-joint (free space): the initial link and motor angles off the equilibrium (rad)
+LWR_OFFSET = 1e-3
+#: lwr-joint: the run (and the fit) stops this far off the equilibrium (rad), where the
+#: gravity's sin q is 0.04 % off its linearisation
+LWR_LINEAR = 0.05
 
 
 def steady_penetration(values: dict, x0: float, k_e: float) -> float:
@@ -57,6 +62,66 @@ def _equilibrium(kind: str, values: dict, pen: float, k_e: float) -> np.ndarray:
     return np.array([pen, pen + k_e * pen / values["K_m"]])  # K_m (y - x) = k_e x
 
 
+def _substeps(sample_time: float, physics_dt: float) -> int:
+    substeps = sample_time / physics_dt
+    if abs(substeps - round(substeps)) > 1e-9 * substeps or round(substeps) < 1:
+        raise ValidateInputError(f"physics_dt = {physics_dt:g} s must divide sample_time = "
+                                 f"{sample_time:g} s into whole steps")
+    return int(round(substeps))
+
+
+def _run_lwr(model: str, lp: SampledLoop, sch, a: dict) -> dict:
+    """``lwr-joint`` in free space about its equilibrium (``lp.z_lin``, gravity
+    compensated): both angles start :data:`LWR_OFFSET` off it; no contact, no force."""
+    mj = require_mujoco()
+    sample_time, substeps = a["sample_time"], _substeps(a["sample_time"], a["physics_dt"])
+    values = dict(lp.values)
+    laws = lp.laws
+    p, s = lp.at(None)
+    scene = lwr_scene(values["m"], values["B"], values["K_m"], values["D_m"],
+                      values["g_0"], physics_dt=a["physics_dt"], integrator=a["integrator"])
+    step = sampled_step(model, sample_time, 1, "rk4", sch.delay, True)
+    e = sample_vector(model, lp.z_lin, p, s, sample_time, False)
+    half = laws.nz // 2
+    z0 = lp.z_lin.copy()
+    z0[:half] += LWR_OFFSET
+    X0 = np.concatenate([z0, [z0[0], 0.0], [lp.u_lin, 0.0],
+                         np.tile(np.concatenate([z0, [0.0]]), sch.delay)])
+    ctrl = DigitalController(step, X0, p, s, e, laws.nz, laws.nw, 1, lambda z: 0.0)
+    data = mj.MjData(scene.model)
+    data.qpos[scene.qadr] = z0[:half]
+    t, zs, us, boundary = [], [], [], []
+    stop, stop_at = None, None
+    for k in range(sch.samples * int(a["periods"])):
+        mj.mj_forward(scene.model, data)
+        z = scene.state(data)
+        if k % sch.samples == 0:
+            boundary.append(np.concatenate([z, ctrl.buffer]))
+        if np.abs(z[:half] - lp.z_lin[:half]).max() > LWR_LINEAR:
+            stop, stop_at = f"{LWR_LINEAR:g} rad off the equilibrium", k * sample_time
+            break
+        phase = k % sch.samples
+        u = ctrl.update(z, 0.0, int(phase >= sch.impedance),
+                        bool(sch.admittance and phase == sch.impedance))
+        t.append(k * sample_time)
+        zs.append(z)
+        us.append(float(u[0]))
+        scene.set_command(data, u)
+        mj.mj_step(scene.model, data, substeps)
+    S = np.array(boundary)
+    if stop is not None and len(S) and round(stop_at / sample_time) % sch.samples == 0:
+        S = S[:-1]
+    lm = lifted_map(model, delta=a["delta"], n=a["n"], k_e=None, sample_time=sample_time,
+                    delay=sch.delay * sample_time, preset=a["preset"], k_h=a["k_h"],
+                    k_pa=a["k_pa"], **a["params"])
+    return {"scene": scene, "schedule": sch, "substeps": substeps, "t": np.array(t),
+            "z": np.array(zs), "force": np.zeros(len(t)), "command": np.array(us),
+            "boundary_states": S, "fit": growth_rate(S), "rho_phi": float(lm.spectral_radius),
+            "rho_phi_note": None, "stop": stop, "stop_at": stop_at, "x0": float(z0[0]),
+            "penetration": 0.0, "force_steady": 0.0, "coords": laws.coord_names,
+            "values": values, "k_e": None}
+
+
 def run_1dof(model: str, *, n: float, delta: float, k_e: float, sample_time: float,
              delay: float, preset: str | None, physics_dt: float, periods: int,
              integrator: str, force: float | None, radius: float = DEFAULT_RADIUS,
@@ -67,13 +132,11 @@ def run_1dof(model: str, *, n: float, delta: float, k_e: float, sample_time: flo
     sch = schedule(delta, n, sample_time, delay)
     lp: SampledLoop = sampled_loop(model, preset, k_h=k_h, k_pa=k_pa, **params)
     ke = stiffness_arg(lp, k_e)
+    if kind == "lwr":
+        return _run_lwr(model, lp, sch, locals())
     if not ke > 0:
         raise ValidateInputError("k_e must be > 0: the tool presses on a table of k_e N/m")
-    substeps = sample_time / physics_dt
-    if abs(substeps - round(substeps)) > 1e-9 * substeps or round(substeps) < 1:
-        raise ValidateInputError(f"physics_dt = {physics_dt:g} s must divide sample_time = "
-                                 f"{sample_time:g} s into whole steps")
-    substeps = int(round(substeps))
+    substeps = _substeps(sample_time, physics_dt)
     values = dict(lp.values)
     F = ke * radius / 4 if force is None else float(force)
     pen = F / ke

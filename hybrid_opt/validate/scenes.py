@@ -24,9 +24,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hybrid_opt.validate.calibration import IMPEDANCE, Contact, calibrate
-from hybrid_opt.validate.engine import require_mujoco
+from hybrid_opt.validate.engine import ValidateInputError, require_mujoco
 
-__all__ = ["Scene", "rigid_scene", "flexible_scene", "DEFAULT_RADIUS"]
+__all__ = ["Scene", "rigid_scene", "flexible_scene", "lwr_scene", "DEFAULT_RADIUS"]
 
 #: tool sphere radius of the 1-DOF scenes (m)
 DEFAULT_RADIUS = 0.05
@@ -39,7 +39,7 @@ class Scene:
     Attributes
     ----------
     kind : str
-        ``"rigid"``, ``"flexible"`` or ``"arm"``.
+        ``"rigid"``, ``"flexible"``, ``"lwr"`` (free space) or ``"arm"``.
     model : mujoco.MjModel
     tool : int
         Body id of the tool (the body that touches the table).
@@ -72,8 +72,8 @@ class Scene:
 
     def normal_force(self, data) -> float:
         """The tool's normal contact force (N, >= 0) of the touch sensor (current if
-        ``mj_forward`` ran since the last step)."""
-        return float(data.sensordata[self.touch])
+        ``mj_forward`` ran since the last step); 0 for a scene without contact."""
+        return 0.0 if self.touch < 0 else float(data.sensordata[self.touch])
 
     def set_command(self, data, u) -> None:
         data.ctrl[self.actuators] = np.atleast_1d(u)
@@ -152,3 +152,45 @@ def flexible_scene(m: float, B: float, K_m: float, k_e: float, *, damping: float
               '<joint joint="x" coef="1"/><joint joint="y" coef="-1"/></fixed></tendon>')
     return _build("flexible", link + motor, tendon, "y", k_e, damping, physics_dt, integrator,
                   radius, ("x", "y"))
+
+
+#: lever of the lwr-joint link's gravity mass (m): ``m_p 9.81 LWR_LEVER = g_0``
+LWR_LEVER = 0.25
+GRAVITY = 9.81
+
+
+def lwr_scene(m: float, B: float, K_m: float, D_m: float, g_0: float, *, physics_dt: float,
+              integrator: str = "RK4") -> Scene:
+    """The LWR joint (6.1)-(6.3) in free space: a link on a hinge (inertia ``m`` about it,
+    a point mass ``g_0 / (9.81 LWR_LEVER)`` at ``LWR_LEVER`` above the axis, so that
+    gravity acts as ``g_0 sin q``, ``q = 0`` upright) and a motor on its own hinge (inertia
+    ``B``), coupled by a fixed tendon ``q - theta`` of stiffness ``K_m`` and damping ``D_m``;
+    the command ``tau_m`` is a motor on ``theta``. No contact (``touch`` is -1)."""
+    mj = require_mujoco()
+    mp = g_0 / (GRAVITY * LWR_LEVER)
+    ic = m - mp * LWR_LEVER**2
+    if ic <= 0:
+        raise ValidateInputError(f"lwr-joint: g_0 = {g_0:g} needs a link inertia above "
+                                 f"{mp * LWR_LEVER**2:g} (m = {m:g}) for the scene's lever")
+    xml = (f'<mujoco model="hybrid-opt lwr-joint"><option timestep="{physics_dt!r}" '
+           f'gravity="0 0 {-GRAVITY!r}" integrator="{integrator}"/><worldbody>'
+           '<light pos="0 -1 2" dir="0 0.5 -1"/>'
+           '<body name="link"><joint name="q" type="hinge" axis="0 1 0"/>'
+           f'<inertial pos="0 0 {LWR_LEVER!r}" mass="{mp!r}" '
+           f'diaginertia="{ic!r} {ic!r} {ic!r}"/>'
+           f'<geom type="capsule" fromto="0 0 0 0 0 {LWR_LEVER!r}" size="0.02" mass="0" '
+           'contype="0" conaffinity="0" rgba="0.2 0.4 0.8 1"/></body>'
+           '<body name="motor" pos="0 0.1 0"><joint name="theta" type="hinge" axis="0 1 0"/>'
+           f'<inertial pos="0 0 0" mass="1" diaginertia="{B!r} {B!r} {B!r}"/>'
+           '<geom type="cylinder" size="0.03 0.01" euler="90 0 0" mass="0" contype="0" '
+           'conaffinity="0" rgba="0.8 0.3 0.2 1"/></body></worldbody>'
+           f'<tendon><fixed name="K_m" stiffness="{K_m!r}" damping="{D_m!r}" '
+           'springlength="0"><joint joint="q" coef="1"/><joint joint="theta" coef="-1"/>'
+           '</fixed></tendon><actuator><motor name="tau_m" joint="theta" gear="1"/>'
+           '</actuator></mujoco>')
+    model = _compile(xml)
+    jid = [mj.mj_name2id(model, mj.mjtObj.mjOBJ_JOINT, c) for c in ("q", "theta")]
+    link = mj.mj_name2id(model, mj.mjtObj.mjOBJ_BODY, "link")
+    return Scene("lwr", model, link, np.array([model.jnt_qposadr[j] for j in jid]),
+                 np.array([model.jnt_dofadr[j] for j in jid]), np.array([0]), -1, 0.0,
+                 Contact(0.0, 0.0, float(model.body_invweight0[link, 0])), {"xml": xml})
