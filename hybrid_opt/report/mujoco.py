@@ -144,15 +144,16 @@ def _panda(out_dir: Path) -> tuple[list[dict], list[str]]:
     found = [
         f"Panda, table of 1e4 N/m along z (pressed: {r.calibration['measured']:.6g} N/m), "
         f"n = 0.5, 1 ms: measured rate {_g(r.growth_rate)}, {rho}, rho(A_dis) "
-        f"{_g(r.rho_adis)}; the project's own simulator, fitted the same way, gives 0.7221 "
-        "(its mode -0.6973 +- 0.1874j against MuJoCo's -0.6964 +- 0.1912j).",
+        f"{_g(r.rho_adis)} (the README gives the project's own simulator at this point, "
+        "fitted the same way: 0.7221).",
         f"The effective z-mass: MuJoCo's M(q*) equals pinocchio's to "
         f"{zm['max_rel_difference']:.1e} (relative), and the mass MuJoCo's contact row sees "
         f"1 mm in the table, {zm['z_mass_contact']:.5g} kg, is pinocchio's 1/(J_z M^-1 J_z^T)"
         f" at that configuration ({zm['z_mass_pinocchio_in_contact']:.5g} kg); at q* it is "
         f"{zm['z_mass_pinocchio']:.5g} kg. So the z-mass moves by 0.4 % per mm of "
         "penetration: a 1-DOF reduction at q* of an arm resting mm deep in the table "
-        "predicts the wrong mass (the scout's 3 % lighter fit), while the joint-space loop "
+        "predicts a different mass (the likely cause of the scout's 3 % lighter fit), while "
+        "the joint-space loop "
         "here rests at q* itself (the table is placed so) and needs no reduction. The "
         "contact's own added mass d/((1 - d) invweight0) is "
         f"{r.calibration['contact_mass'] * 1e3:.2g} g.",
@@ -162,9 +163,9 @@ def _panda(out_dir: Path) -> tuple[list[dict], list[str]]:
                            periods=20, calibrate=False)
         found.append(
             f"Panda at k_e = 1e5 N/m (500 N on the table), impedance: MuJoCo measures "
-            f"{_g(stiff.growth_rate)} (a real eigenvalue: divergence) where the project's "
-            "simulator and the models' joint-space spring k_e J_z^T J_z are stable (0.7725 "
-            "fitted on the simulator). The spring leaves out the load-dependent stiffness "
+            f"{_g(stiff.growth_rate)} (a real eigenvalue: divergence) where the models' "
+            "joint-space spring k_e J_z^T J_z is stable (the README: 0.7725 fitted on the "
+            "project's simulator). The spring leaves out the load-dependent stiffness "
             "-F d^2 z/dq^2 of the force's own geometry: with it, K_theta + k_e J_z^T J_z - "
             f"F H_z has smallest eigenvalue {stiff.setup['net_stiffness_min_eig']:.3g} N m/rad "
             f"here (at 1e4 N/m: {r.setup['net_stiffness_min_eig']:.3g}), so the rest under the "

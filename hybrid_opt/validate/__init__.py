@@ -14,19 +14,19 @@ on the period-boundary states in contact, and reports it beside ``rho(Phi)``
 * :mod:`~hybrid_opt.validate.arm_scene`: the Panda (or a URDF arm) on a table;
 * :mod:`~hybrid_opt.validate.controller`: the project's sampled step as the controller;
 * :mod:`~hybrid_opt.validate.fit`: the growth rate fitted on period-boundary states;
-* :mod:`~hybrid_opt.validate.run`, :mod:`~hybrid_opt.validate.arm_run`: one run;
-* :mod:`~hybrid_opt.validate.result`: :class:`ValidationRun`, :class:`ValidationGrid`,
+* :mod:`~hybrid_opt.validate.one_dof`, :mod:`~hybrid_opt.validate.arm_run`: one run;
+* :mod:`~hybrid_opt.validate.outcome`: :class:`ValidationRun`, :class:`ValidationGrid`,
   the confusion table;
-* :mod:`~hybrid_opt.validate.api`: :func:`mujoco_run`, :func:`mujoco_grid`;
+* :mod:`~hybrid_opt.validate.points`: :func:`mujoco_run`, :func:`mujoco_grid`;
 * :mod:`~hybrid_opt.validate.render`: pictures (``MUJOCO_GL=egl``).
 
 May import: ``symbolic``, ``runtime``, ``numerics``, ``models``, ``continuous``,
 ``digital``, ``analysis``, ``simulate``, ``design``, ``adaptive``, ``export``.
 """
 
-from hybrid_opt.validate.api import ENGINES, INTEGRATORS, MODELS, mujoco_grid, mujoco_run
 from hybrid_opt.validate.engine import MuJoCoMissingError, ValidateInputError
-from hybrid_opt.validate.result import ValidationGrid, ValidationRun, confusion
+from hybrid_opt.validate.outcome import ValidationGrid, ValidationRun, confusion
+from hybrid_opt.validate.points import ENGINES, INTEGRATORS, MODELS, mujoco_grid, mujoco_run
 
 __all__ = ["ENGINES", "INTEGRATORS", "MODELS", "MuJoCoMissingError", "ValidateInputError",
            "ValidationGrid", "ValidationRun", "confusion", "mujoco_grid", "mujoco_run"]

@@ -13,8 +13,8 @@ from hybrid_opt.digital.lifted import lifted_map
 from hybrid_opt.runtime.executor import run_map
 from hybrid_opt.validate.calibration import press
 from hybrid_opt.validate.engine import ValidateInputError, require_mujoco
-from hybrid_opt.validate.result import ValidationGrid, ValidationRun
-from hybrid_opt.validate.run import MODELS_1DOF, run_1dof
+from hybrid_opt.validate.one_dof import MODELS_1DOF, run_1dof
+from hybrid_opt.validate.outcome import ValidationGrid, ValidationRun
 from symbolic.errors import HybridOptError
 
 __all__ = ["ENGINES", "INTEGRATORS", "MODELS", "mujoco_run", "mujoco_grid"]
@@ -200,7 +200,7 @@ def _grid_point(model: str, n: float, k_e: float, kw: dict) -> ValidationRun:
 def mujoco_grid(model: str, *, n, k_e, workers: int | None = None, progress: bool | None = None,
                 **kw) -> ValidationGrid:
     """:func:`mujoco_run` on every point of ``n x k_e`` (``workers`` processes; default 1),
-    with the confusion table of the verdicts (:func:`hybrid_opt.validate.result.confusion`)."""
+    with the confusion table of the verdicts (:func:`hybrid_opt.validate.outcome.confusion`)."""
     require_mujoco()
     ns = np.atleast_1d(np.asarray(n, dtype=float)).ravel()
     kes = (np.array([np.nan]) if model == "lwr-joint" else
