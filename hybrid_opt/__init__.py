@@ -32,6 +32,7 @@ _EXPORTS = {
     "export_reset_c": "hybrid_opt.export.reset_c",
     "Loop": "hybrid_opt.models.loop",
     "loop": "hybrid_opt.models.loop",
+    "mujoco_run": "hybrid_opt.validate",
     **{name: "hybrid_opt.design" for name in (
         "bounded_gain", "eigen_match_gain", "lyapunov_certificate", "montecarlo_robustness",
         "moore_penrose_gain", "optimal_gamma", "optimal_kpa", "reset_kernels",
@@ -43,7 +44,7 @@ __all__ = ["HybridOptError", "mode_stability", "numeric_model", "resolve", "simu
            "moore_penrose_gain", "switch_gain", "eigen_match_gain", "optimal_gamma",
            "bounded_gain", "lyapunov_certificate", "montecarlo_robustness", "optimal_kpa",
            "reset_kernels", "export_reset_c", "robust_range", "robust_minimax", "Loop", "loop",
-           "lifted_map", "margins", "design_schedule"]
+           "lifted_map", "margins", "design_schedule", "mujoco_run"]
 __version__ = "0.1.0"
 
 
@@ -89,5 +90,6 @@ if TYPE_CHECKING:  # the same names for type checkers and the import-graph test
     from hybrid_opt.digital.lifted import lifted_map
     from hybrid_opt.export.reset_c import export_reset_c
     from hybrid_opt.models.loop import Loop, loop
+    from hybrid_opt.validate import mujoco_run
     from symbolic.errors import HybridOptError
     from symbolic.numeric import mode_stability, numeric_model, resolve

@@ -7,9 +7,9 @@ written before the inputs have all been checked.
 One module per command (``models``, ``derive``, ``check``, ``simulate``, ``stability``
 with ``boundary``, ``margins``, ``design`` with one module per method, ``export``,
 ``scenarios``, ``validate``, ``reproduce``); each parses its options, calls the public API
-and prints.  No module outside this
-package imports it.  Only the module of the command run is imported (:data:`COMMAND_TABLE`),
-so ``hybrid-opt --help`` loads none of the numerics.
+and prints.  No module outside this package imports it.  Only the module of the command
+run is imported (:data:`COMMAND_TABLE`), so ``hybrid-opt --help`` loads none of the
+numerics.
 
 May import: everything.
 """
@@ -50,12 +50,14 @@ COMMAND_TABLE = {
                          "hc_init, hc_step, hc_reset"),
     "scenarios": ("scenarios", "the scenario library: scheduled against the best fixed "
                                "controller on each profile"),
+    "validate": ("validate", "run the digital controller on MuJoCo and compare the "
+                             "measured growth rate with rho(Phi)"),
     "reproduce": ("reproduce", "regenerate the thesis figures and write a report "
                                "(index.html, report.md)"),
 }
 #: the commands in the order the "missing command" message names them
 COMMANDS = ("models", "derive", "check", "stability", "boundary", "margins", "simulate",
-            "design", "export", "scenarios", "reproduce")
+            "design", "export", "scenarios", "validate", "reproduce")
 
 
 def _command_module(name: str):

@@ -323,7 +323,7 @@ def _check_out(out: Path) -> None:
 
 #: the report's computed sections besides the figures; a run with ``figures`` builds
 #: :data:`FIGURE_SECTIONS` only, unless ``sections`` names more
-SECTIONS = ("ledger", "modes", "boundaries", "design", "studies", "digital")
+SECTIONS = ("ledger", "modes", "boundaries", "design", "studies", "digital", "mujoco")
 FIGURE_SECTIONS = ("ledger", "modes")
 
 
@@ -365,7 +365,8 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
     -------
     dict
         The report data (``figures``, ``ledger``, ``boundaries``, ``design``, ``studies``,
-        ``digital``, ``modes``, ``disagreements``, ``omitted``, ``files``, ``seconds``).
+        ``digital``, ``mujoco`` (the section *On MuJoCo*, :mod:`hybrid_opt.report.mujoco`),
+        ``modes``, ``disagreements``, ``omitted``, ``files``, ``seconds``).
 
     Raises
     ------
@@ -393,7 +394,7 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
     todo = sum(k not in reg.unavailable for k in ids)
     study_list = (*report_studies.STUDIES, arms_digital_study)  # + the Panda as it runs
     has = todo_sections.__contains__
-    bar = Progress(todo + has("ledger") + has("digital")
+    bar = Progress(todo + has("ledger") + has("digital") + has("mujoco")
                    + has("boundaries") * len(BOUNDARY_DELTAS)
                    + has("design") * len(DESIGN_CASES)
                    + has("studies") * len(study_list), "reproduce",
@@ -417,18 +418,31 @@ def reproduce(figures: Iterable[str] | None = None, out: str | os.PathLike = DEF
                 digital = {"id": "digital", "title": "The controller as it runs",
                            "status": "failed", "reason": f"{type(exc).__name__}: {exc}",
                            "columns": [], "rows": [], "findings": []}
+        on_mujoco = None
+        if has("mujoco"):
+            bar.step("on MuJoCo")
+            from hybrid_opt.report.mujoco import mujoco_section
+
+            try:
+                on_mujoco = mujoco_section(out_dir, fast)
+            except Exception as exc:  # noqa: BLE001 - the section must not lose the report
+                on_mujoco = {"id": "mujoco", "title": "On MuJoCo", "status": "failed",
+                             "reason": f"{type(exc).__name__}: {exc}", "columns": [],
+                             "rows": [], "findings": []}
         bar.finish()
         modes = mode_section() if has("modes") else []
     data = {"fast": fast, "figures": figs, "ledger": led, "boundaries": bounds,
-            "design": design, "studies": studies, "digital": digital, "modes": modes,
+            "design": design, "studies": studies, "digital": digital, "mujoco": on_mujoco,
+            "modes": modes,
             "omitted": [s for s in SECTIONS if s not in todo_sections],
             "disagreements": disagreements(figs, led, modes, studies)}
     data["seconds"] = time.monotonic() - t0
     files = {"index.html": render_html(data), "report.md": render_markdown(data)}
     for name, text in files.items():
         write_output(out_dir / name, text)
-    study_files = [out_dir / st["figure"] for st in [*studies, digital or {}]
+    study_files = [out_dir / st["figure"] for st in [*studies, digital or {}, on_mujoco or {}]
                    if st.get("figure")]
+    study_files += [out_dir / im["file"] for im in (on_mujoco or {}).get("images", [])]
     data["files"] = [str(out_dir / f["path"]) for f in figs if f["status"] == "ok"]
     data["files"] += [str(p) for p in study_files] + [str(out_dir / name) for name in files]
     return data

@@ -176,6 +176,11 @@ def render_markdown(data: dict) -> str:
         if data["digital"].get("designs"):
             L += _md_studies([data["digital"]["designs"]])[2:]
             L += [f"- {_md(t)}" for t in data["digital"]["designs"]["findings"]] + [""]
+    if data.get("mujoco"):  # on an independent engine (issue 19)
+        mj = data["mujoco"]
+        L += ["## On MuJoCo", ""] + _md_studies([mj])[4:]
+        L += [f"![{_md(im['alt'])}]({im['file']})" for im in mj.get("images", [])]
+        L += [""] + [f"- {_md(t)}" for t in mj.get("findings", [])] + [""]
     L += _md_studies(data.get("studies", []))
     L += _md_disagreements(data["disagreements"])
     return "\n".join(L).rstrip() + "\n"
@@ -262,6 +267,7 @@ def render_html(data: dict) -> str:
              ("boundaries", "Stability boundaries", bool(b)),
              ("design", "Design", bool(data.get("design"))),
              ("study-digital", "The controller as it runs", bool(data.get("digital"))),
+             ("study-mujoco", "On MuJoCo", bool(data.get("mujoco"))),
              ("studies", "Design studies", bool(data.get("studies"))),
              ("disagreements", "Where the toolkit disagrees with the thesis", True)]
     H = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
@@ -324,6 +330,12 @@ def render_html(data: dict) -> str:
         if data["digital"].get("designs"):
             H += _html_studies([data["digital"]["designs"]])[1:]
             H += [f"<p>{_e(t)}</p>" for t in data["digital"]["designs"]["findings"]]
+    if data.get("mujoco"):  # on an independent engine (issue 19)
+        mj = data["mujoco"]
+        H += ['<h2 id="study-mujoco">On MuJoCo</h2>'] + _html_studies([mj])[2:]
+        H += [f'<figure><img src="{_e(im["file"])}" alt="{_e(im["alt"])}"><figcaption>'
+              f'{_e(im["alt"])}</figcaption></figure>' for im in mj.get("images", [])]
+        H += [f"<p>{_e(t)}</p>" for t in mj.get("findings", [])]
     H += _html_studies(data.get("studies", []))
     H += _html_disagreements(data["disagreements"])
     H += ["</body>", "</html>"]
