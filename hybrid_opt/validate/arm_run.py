@@ -28,7 +28,8 @@ import numpy as np
 from hybrid_opt.digital.lifted import schedule
 from hybrid_opt.models.robots import ArmPlant
 from hybrid_opt.simulate.ndof_laws import ndof_laws
-from hybrid_opt.simulate.ndof_steps import sampled_step
+from hybrid_opt.simulate.ndof_steps import reference_linearisation, sampled_step
+from hybrid_opt.simulate.run import zoh_discretisation
 from hybrid_opt.validate.arm_scene import ARM_RADIUS, arm_scene
 from hybrid_opt.validate.controller import DigitalController
 from hybrid_opt.validate.engine import ValidateInputError, require_mujoco
@@ -105,7 +106,11 @@ def run_arm(arm, q_star, *, n: float, delta: float, k_e: float, sample_time: flo
     scene = arm_scene(arm, q_star, k_e, physics_dt=physics_dt, integrator=integrator,
                       radius=radius, urdf=urdf, depth=pen)
     step = sampled_step(ARM_MODEL, dof, sample_time, 1, "rk4", sch.delay, True, plant)
-    e = np.zeros(2 * dof * (3 * dof + 1))  # the step's plant output is not used
+    # the step's plant part of e is not used (MuJoCo is the plant); its second half is the
+    # admittance filter's exact ZOH under the held force, as the simulator and Phi run it
+    ar, br, cr = (np.array(m) for m in reference_linearisation(ARM_MODEL, dof, plant)(p))
+    e = np.concatenate([np.zeros(2 * dof * (3 * dof + 1)),
+                        zoh_discretisation(ar, br, cr, sample_time)])
     # every joint perturbed (seeded), so that the fit sees every mode, not only those the
     # direction e_t excites
     e0 = ARM_EPSILON * (e_t + np.linalg.norm(e_t) * PERTURB.standard_normal(dof))
