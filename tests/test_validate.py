@@ -140,7 +140,7 @@ def test_panda_short_run_reports_rho():
     r = mujoco_run("rigid-ndof-nonlinear", robot="panda", n=0.5, delta=0.05, k_e=1e4,
                    periods=3, calibrate=False)
     assert r.stop is None and r.rho_adis is not None and r.t.size == 150
-    assert (r.rho_phi is None) == (r.rho_phi_note is not None)
+    assert r.rho_phi_note is None and r.rho_phi == pytest.approx(0.722062, rel=1e-5)
     assert np.all(-r.force > 0)  # in contact all along
 
 
