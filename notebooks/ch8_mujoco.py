@@ -29,9 +29,12 @@ import numpy as np
 
 from hybrid_opt.digital.lifted import lifted_map
 from hybrid_opt.figures.validation import run_figure
+from hybrid_opt.report.notebook import figure_dir, show_plot
 from hybrid_opt.validate import mujoco_run
 from hybrid_opt.validate.calibration import press
 from hybrid_opt.validate.scenes import rigid_scene
+
+FIG_DIR = figure_dir()  # PNGs to a temporary folder
 
 # %% [markdown]
 # ## The contact stiffness in N/m
@@ -68,7 +71,7 @@ for d in (0, 1, 2):
     assert r.rho_phi == ref and r.observed_stable == (ref < 1)
 
 # %%
-run_figure(runs[2])
+show_plot(run_figure(runs[2]), FIG_DIR, "ch8-run.png");
 
 # %% [markdown]
 # ## The flexible joint

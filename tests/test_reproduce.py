@@ -346,6 +346,7 @@ def test_figure_run_builds_only_what_the_figure_needs(tmp_path, monkeypatch):
     """``--figure``: the figure, the ledger and the mode checks; no boundary table, design
     table, design study or digital section is computed, and the report says so."""
     from hybrid_opt.report import digital_loop as report_digital
+    from hybrid_opt.report import mujoco as report_mujoco
     from hybrid_opt.report import studies as report_studies
 
     def forbidden(*args, **kwargs):
@@ -354,10 +355,11 @@ def test_figure_run_builds_only_what_the_figure_needs(tmp_path, monkeypatch):
     monkeypatch.setattr(report, "registries", lambda: _probe_registry([]))
     for mod, name in ((report, "boundary_section"), (report, "design_section"),
                       (report_studies, "studies_section"),
-                      (report_digital, "digital_section")):
+                      (report_digital, "digital_section"),
+                      (report_mujoco, "mujoco_section")):
         monkeypatch.setattr(mod, name, forbidden)
     data = report.reproduce(["2.5"], tmp_path, fast=True, progress=False)
-    assert data["omitted"] == ["boundaries", "design", "studies", "digital"]
+    assert data["omitted"] == ["boundaries", "design", "studies", "digital", "mujoco"]
     assert data["ledger"]["total"] > 0 and data["modes"]
     md, page = (tmp_path / "report.md").read_text(), (tmp_path / "index.html").read_text()
     assert "Sections not built in this run" in md and "design studies" in md

@@ -13,9 +13,9 @@ Why not the continuous map
     free space.  A schedule whose cells take their own centre's design loses to a fixed gain
     by 10x (issue 20).
 
-What is done instead (:func:`select_gains`, the default of
-:func:`hybrid_opt.adaptive.schedule.design_schedule`)
-    Candidates are scored by what the controller does: sampled runs
+What is done instead (:func:`select_gains`, the default of the schedule's design)
+    :func:`hybrid_opt.adaptive.schedule.design_schedule` scores its candidates by what the
+    controller does: sampled runs
     (:func:`hybrid_opt.adaptive.runner.scenario_run`, fixed gains, no estimator) from rest at
     0 towards ``x_0 = 1`` with a surface at :data:`SURFACE`, :data:`DURATION` s, the
     schedule's sample time (1 ms for a continuous-map schedule), delay, the force noise
@@ -94,6 +94,7 @@ class Candidate:
 
     @property
     def key(self) -> tuple:
+        """The candidate's identity (n and K_switch, rounded to 12 digits) for de-duplication."""
         return (round(self.n, 12),) + tuple(round(v, 12) for v in self.k_switch)
 
 

@@ -212,7 +212,15 @@ def controller_from_vectors(model: str, p, s, e_ref, sched: Schedule, *, dof: in
                                  int(substeps), method, 1, True)
         p = _check_vector(p, laws.n_p, "p")
         s = _check_vector(s, n_sim(dof), "s")
-        e = np.zeros(step.nnz_in(4))
+        # the plant half of e is unused (the robot is the plant); the other half is the
+        # admittance filter's exact ZOH under the held force, as the simulator runs it
+        from hybrid_opt.simulate.ndof_steps import reference_linearisation
+        from hybrid_opt.simulate.run import zoh_discretisation
+
+        ts = float(dt if dt is not None else sched.sample_time)
+        ar, br, cr = (np.array(m) for m in reference_linearisation(model, dof)(p))
+        e = np.concatenate([np.zeros(2 * dof * (3 * dof + 1)),
+                            zoh_discretisation(ar, br, cr, ts)])
         coords, refs, in_imp = laws.coord_names, laws.ref_names, laws.reference_in_impedance
     else:
         laws = model_laws(model)

@@ -52,10 +52,12 @@ class Contact:
 
     @property
     def solref(self) -> tuple[float, float]:
+        """MuJoCo's ``solref = (-s, -b)`` that makes the contact a spring of ``k_e`` N/m."""
         return solref_for(self.k_e, self.damping, self.invweight, self.d)
 
     @property
     def solimp(self) -> tuple[float, ...]:
+        """MuJoCo's ``solimp``: the flat impedance ``d`` at both ends (module doc)."""
         return (self.d, self.d, 0.001, 0.5, 2.0)
 
     @property
@@ -105,6 +107,7 @@ class Press:
 
     @property
     def ok(self) -> bool:
+        """Whether the pressed stiffness is within :data:`PRESS_TOL` of the request."""
         return abs(self.error) <= PRESS_TOL
 
 

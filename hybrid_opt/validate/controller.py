@@ -97,6 +97,7 @@ class DigitalController:
 
     @property
     def reference(self) -> np.ndarray:
+        """The controller's reference state ``w`` (the admittance filter's ``x_d, xdot_d``)."""
         return self.X[self.nz:self.nz + self.nw]
 
     @property

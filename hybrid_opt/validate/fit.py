@@ -22,7 +22,7 @@ import numpy as np
 
 __all__ = ["FLOOR", "Fit", "growth_rate", "norm_rate"]
 
-#: the error is fitted while |D_j| stays above this fraction of |D_0| (rounding below)
+#: the error is fitted while ``|D_j|`` stays above this fraction of ``|D_0|`` (rounding below)
 FLOOR = 1e-9
 #: singular values below this fraction of the largest are dropped: the data's rank, above
 #: the second-order (nonlinear) residue of an arm's run (1e-8 keeps spurious modes there)
@@ -30,7 +30,7 @@ RANK_TOL = 1e-6
 
 
 class Fit(dict):
-    """``rate`` (largest |eigenvalue|), ``eigenvalues``, ``periods`` used, ``rank``,
+    """``rate`` (the largest eigenvalue modulus), ``eigenvalues``, ``periods`` used, ``rank``,
     ``norm_rate``; a dict (JSON-ready)."""
 
 

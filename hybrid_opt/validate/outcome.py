@@ -67,6 +67,7 @@ class ValidationRun:
 
     @property
     def predicted_stable(self) -> bool | None:
+        """``rho < 1`` of the prediction (rho(Phi), else rho(A_dis)); None without one."""
         r = self.rho_predicted
         return None if r is None else bool(r < 1)
 
@@ -87,6 +88,7 @@ class ValidationRun:
 
     @property
     def near_one(self) -> bool:
+        """Whether the predicted rho is within :data:`NEAR_ONE` of 1 (left out of the table)."""
         r = self.rho_predicted
         return r is not None and abs(r - 1.0) < NEAR_ONE
 
@@ -105,6 +107,7 @@ class ValidationRun:
         return _clean(d)
 
     def to_json(self) -> str:
+        """The run as a JSON document: its summary and its traces."""
         d = self.summary()
         d["traces"] = {"t": _floats(self.t), "position": _floats(self.position),
                        "force": _floats(self.force),
@@ -112,6 +115,7 @@ class ValidationRun:
         return json.dumps(d, indent=1, allow_nan=False)
 
     def to_csv(self) -> str:
+        """The run's traces as CSV: time, position, force and the command per sample."""
         s = io.StringIO()
         w = csv.writer(s)
         cmd = np.asarray(self.command, dtype=float)
@@ -175,6 +179,7 @@ class ValidationGrid:
 
     @property
     def table(self) -> dict:
+        """The confusion table of the grid (predicted x observed stable, points near 1 out)."""
         return confusion(self.runs)
 
     def within(self, tol: float) -> dict:
@@ -185,6 +190,7 @@ class ValidationGrid:
                 "max_relative_error": max(errs) if errs else None}
 
     def to_json(self) -> str:
+        """The grid as a JSON document: the confusion table, the 2 % count and every point."""
         d = {"model": self.model, "n": _floats(self.n), "k_e": _floats(self.k_e),
              "seconds": self.seconds, "confusion": self.table,
              "within_2_percent": self.within(0.02),
@@ -192,6 +198,7 @@ class ValidationGrid:
         return json.dumps(_clean(d), indent=1, allow_nan=False)
 
     def to_csv(self) -> str:
+        """The grid as CSV: one row a point (rates, predictions, verdicts, stop)."""
         s = io.StringIO()
         w = csv.writer(s)
         cols = ["n", "n_used", "k_e", "growth_rate", "rho_phi", "rho_adis",

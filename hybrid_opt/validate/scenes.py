@@ -76,6 +76,7 @@ class Scene:
         return 0.0 if self.touch < 0 else float(data.sensordata[self.touch])
 
     def set_command(self, data, u) -> None:
+        """Write the controller's command ``u`` (force or joint torques) to the actuators."""
         data.ctrl[self.actuators] = np.atleast_1d(u)
 
 

@@ -90,6 +90,7 @@ class ArmDigitalGain:
     tracking_open: float
 
     def to_dict(self) -> dict:
+        """The design as plain JSON values (the gains as nested lists)."""
         out = {k: getattr(self, k) for k in self.__dataclass_fields__}
         for k in ("K_h", "K_continuous"):
             out[k] = np.asarray(out[k], dtype=float).tolist()
