@@ -101,7 +101,7 @@ def user_mode() -> int:
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes, *,
-                       shared: bool = False) -> Path:
+                       shared: bool = False, prefix: str | None = None) -> Path:
     """Write ``data`` to ``path`` atomically.
 
     The data goes to a temporary file (mode ``0o600``) in the same folder, is
@@ -116,6 +116,8 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes, *,
     shared : bool, optional
         Give the file the user's usual mode (:func:`user_mode`) instead of ``0o600``:
         for outputs (figures, JSON, reports), not for the private cache.
+    prefix : str, optional
+        Name prefix of the temporary file (default ``.NAME.``).
 
     Returns
     -------
@@ -123,7 +125,8 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes, *,
         ``path``.
     """
     dest = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=dest.parent, prefix=f".{dest.name}.", suffix=".tmp")
+    fd, tmp = tempfile.mkstemp(dir=dest.parent, prefix=prefix or f".{dest.name}.",
+                               suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)

@@ -22,7 +22,7 @@ import stat
 import tempfile
 from pathlib import Path
 
-from hybrid_opt.runtime.cache import user_mode
+from hybrid_opt.runtime.cache import atomic_write_bytes
 
 __all__ = ["STDOUT", "is_stdout", "output_problem", "folder_problem", "write_output",
            "temporary_prefix", "remove_stale_temporaries"]
@@ -163,17 +163,4 @@ def write_output(path: str | os.PathLike[str], data: bytes | str) -> Path:
             fh.write(raw)
         return dest
     remove_stale_temporaries(dest.parent, dest.name)
-    fd, tmp = tempfile.mkstemp(dir=dest.parent, prefix=temporary_prefix(dest.name),
-                               suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(raw)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, user_mode())
-        os.replace(tmp, dest)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-    return dest
+    return atomic_write_bytes(dest, raw, shared=True, prefix=temporary_prefix(dest.name))
