@@ -71,7 +71,7 @@ for d in (0, 1, 2):
     assert r.rho_phi == ref and r.observed_stable == (ref < 1)
 
 # %%
-show_plot(run_figure(runs[2]), FIG_DIR, "ch8-run.png");
+png = show_plot(run_figure(runs[2]), FIG_DIR, "ch8-run.png")
 
 # %% [markdown]
 # ## The flexible joint
