@@ -33,18 +33,6 @@ _NEXT = re.compile(r"^[ \t]*(Returns|Yields|Receives|Raises|Warns|Other Paramete
 #: module -> number of its public multi-parameter functions still without a complete
 #: Parameters section (module doc); only ever lowered
 PARAMETERS_TODO: dict[str, int] = {
-    "hybrid_opt.adaptive.compare": 2,
-    "hybrid_opt.adaptive.scenarios": 3,
-    "hybrid_opt.adaptive.schedule": 1,
-    "hybrid_opt.adaptive.switching": 1,
-    "hybrid_opt.adaptive.tune": 1,
-    "hybrid_opt.design.digital.arm_gain": 2,
-    "hybrid_opt.digital.arm_laws": 2,
-    "hybrid_opt.figures.arms_digital": 1,
-    "hybrid_opt.figures.scenarios": 1,
-    "hybrid_opt.report.adaptive": 1,
-    "hybrid_opt.report.arms_digital": 2,
-    "hybrid_opt.report.mujoco": 1,
     "hybrid_opt.validate.arm_run": 2,
     "hybrid_opt.validate.arm_scene": 4,
     "hybrid_opt.validate.calibration": 4,

@@ -68,6 +68,19 @@ def make_estimator(kind: str = "rls", *, forgetting: float | None = None, noise:
     ``n_on = 2`` in a row are needed; a 1 N contact at 0.05 N noise is detected).
     ``forgetting`` is the RLS's (None: 0.98); the Kalman filter has none and refuses it.
 
+    Parameters
+    ----------
+    kind : str
+        ``"rls"`` (:class:`RLSEstimator`) or ``"kalman"`` (:class:`KalmanEstimator`).
+    forgetting : float or None
+        The RLS forgetting factor in (0, 1] (None: 0.98); must be None for the Kalman filter.
+    noise : float
+        Standard deviation of the force-sensor noise (N); sets the default contact thresholds
+        and the estimator's assumed force noise (at least 0.1 N for RLS, 1e-3 N for Kalman).
+    f_on, f_off : float or None
+        Contact detector thresholds (N) on the measured force: contact declared above
+        ``f_on``, released below ``f_off`` (None: the defaults above).
+
     Raises
     ------
     EstimatorError
@@ -88,7 +101,16 @@ def make_estimator(kind: str = "rls", *, forgetting: float | None = None, noise:
 
 
 def schedule_for_model(schedule: GainSchedule, model: str) -> GainSchedule:
-    """``schedule`` if it may run on ``model`` (module doc), else a one-line error."""
+    """``schedule`` if it may run on ``model`` (module doc), else a one-line error.
+
+    Parameters
+    ----------
+    schedule : GainSchedule
+        A designed schedule (:func:`~hybrid_opt.adaptive.schedule.load_schedule`).
+    model : str
+        The scenario model the scheduled controller is to run on, one of
+        :data:`SCENARIO_MODELS`; the schedule must have been designed for its reset model.
+    """
     if model not in SCENARIO_MODELS:
         raise ScenarioError(f"the scheduled controller runs on {', '.join(SCENARIO_MODELS)}"
                             f" (a free reset input); not {model}")

@@ -96,7 +96,16 @@ def get_scenario(name: str) -> Scenario:
 
 def ratio_row(name: str, cmp) -> dict:
     """Scheduled RMS, the best fixed controller of the table (impedance and admittance
-    included), their ratio and impedance's RMS of one comparison."""
+    included), their ratio and impedance's RMS of one comparison.
+
+    Parameters
+    ----------
+    name : str
+        The scenario's name, copied into the row's ``"scenario"``.
+    cmp : Comparison
+        The scenario's comparison (:func:`run_scenario`); its ``rows()`` must hold a
+        ``"scheduled"`` row.
+    """
     rows = {r["label"]: r for r in cmp.rows()}
     sch = rows["scheduled"]
     fixed = [r for lbl, r in rows.items() if lbl != "scheduled" and r["stable"]]
@@ -113,7 +122,27 @@ def ratio_row(name: str, cmp) -> dict:
 
 def run_scenario(model: str, schedule, scenario: Scenario, *, estimator: str = "rls",
                  seed: int = 0, duration: float | None = None, preset: str | None = None):
-    """:func:`~hybrid_opt.adaptive.compare.compare_scenario` of one library scenario."""
+    """:func:`~hybrid_opt.adaptive.compare.compare_scenario` of one library scenario.
+
+    Parameters
+    ----------
+    model : str
+        The scenario model (:data:`~hybrid_opt.adaptive.compare.SCENARIO_MODELS`).
+    schedule : GainSchedule
+        The gain schedule; its ``params["m"]`` (default 1 kg) scales the scenario's relative
+        mass estimate ``m_hat``.
+    scenario : Scenario
+        The library entry: stiffness profile, force noise (N), sensor delay (s), relative mass
+        estimate and duration (s).
+    estimator : str
+        ``"rls"`` or ``"kalman"`` (:func:`~hybrid_opt.adaptive.compare.make_estimator`).
+    seed : int
+        Seed of the force noise.
+    duration : float or None
+        Simulated time (s); None: the scenario's own.
+    preset : str or None
+        Parameter preset of ``model`` (None: the model's default).
+    """
     m = float(schedule.params.get("m", 1.0))
     return compare_scenario(model, parse_profile(scenario.profile), schedule,
                             estimator=estimator, noise=scenario.noise, delay=scenario.delay,
@@ -124,7 +153,19 @@ def run_scenario(model: str, schedule, scenario: Scenario, *, estimator: str = "
 
 def run_library(model: str, schedule, names=None, **kw) -> list[tuple[dict, object]]:
     """Run ``names`` (default: every scenario) with ``schedule``: ``(ratio_row, comparison)``
-    per scenario (:func:`ratio_row`)."""
+    per scenario (:func:`ratio_row`).
+
+    Parameters
+    ----------
+    model : str
+        The scenario model (:data:`~hybrid_opt.adaptive.compare.SCENARIO_MODELS`).
+    schedule : GainSchedule
+        The gain schedule every scenario runs with.
+    names : iterable of str or None
+        Scenario names (:func:`scenario_names`); None: all of them, in library order.
+    **kw
+        Keywords of :func:`run_scenario` (``estimator``, ``seed``, ``duration``, ``preset``).
+    """
     out = []
     for name in (scenario_names() if names is None else names):
         cmp = run_scenario(model, schedule, get_scenario(name), **kw)

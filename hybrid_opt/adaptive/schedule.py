@@ -947,7 +947,16 @@ def save_schedule(s: GainSchedule, path) -> None:
 
 
 def load_schedule(path, *, model: str | None = None) -> GainSchedule:
-    """Read and validate a schedule file (:func:`schedule_from_dict`)."""
+    """Read and validate a schedule file (:func:`schedule_from_dict`).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        A JSON schedule file (as written by ``design --method schedule --json FILE``).
+    model : str or None
+        If given, the model the schedule must be for (checked by
+        :func:`schedule_from_dict`); None accepts any.
+    """
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")

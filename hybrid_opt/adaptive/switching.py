@@ -129,7 +129,16 @@ def balancing(maps) -> np.ndarray:
 
 
 def balance(maps, t: np.ndarray) -> list[np.ndarray]:
-    """``T^-1 A T`` for every map (``T = diag(t)``, :func:`balancing`)."""
+    """``T^-1 A T`` for every map (``T = diag(t)``, :func:`balancing`).
+
+    Parameters
+    ----------
+    maps : iterable of array_like
+        Square one-period maps ``A``, each ``(N, N)``.
+    t : array_like
+        The ``N`` positive diagonal entries of the balancing transform ``T``
+        (:func:`balancing`).
+    """
     t = np.asarray(t, dtype=float)
     return [np.asarray(A, dtype=float) * t[None, :] / t[:, None] for A in maps]
 

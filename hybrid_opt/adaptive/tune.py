@@ -133,7 +133,34 @@ def score_run(model: str, k: float, cand: Candidate | None, p: np.ndarray, *, de
     approach and an impact); ``"kick"``: it appears at :data:`KICK` s, the link already
     beyond it (a sudden force).  ``cand`` None: admittance control alone.  With ``free``,
     that gain runs until the first period that starts in contact (the impact happens under
-    the free-space cell's gains, as in a scheduled run)."""
+    the free-space cell's gains, as in a scheduled run).
+
+    Parameters
+    ----------
+    model : str
+        The scenario model the run simulates.
+    k : float
+        Surface stiffness ``k_e`` (N/m); 0 is free space.
+    cand : Candidate or None
+        The gains held during the run (``n``, ``K_switch`` (3.94)); None: admittance control.
+    p : numpy.ndarray
+        The model's parameter vector of the run (the runner's ``p``; the mass variants of
+        ``mass_error`` are separate vectors).
+    delta : float
+        Switching period (s).
+    dt : float
+        Controller sample time (s).
+    delay : float
+        Sensor delay (s).
+    noise : float
+        Standard deviation of the force noise (N).
+    seed : int
+        Seed of the force noise.
+    free : Candidate or None
+        The free-space cell's gains, held until the first period starting in contact.
+    kind : str
+        ``"impact"`` or ``"kick"`` (above).
+    """
     prof = _profile(k, kind)
     common = dict(delta=delta, duration=DURATION, dt=dt, delay=delay, noise=noise,
                   seed=seed, surface=SURFACE, p=p)

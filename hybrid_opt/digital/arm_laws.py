@@ -209,7 +209,16 @@ def _reset(spec: MatrixSpec, k_h: np.ndarray | None) -> np.ndarray:
 def free_reset(S_ai: np.ndarray, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
     """``(S_ai', B_ai)``: the reset (4.23) of ``rigid-ndof-linear`` with the ``edot_d`` rows
     handed to an input (its torque continuity (4.21) kept, the rate (4.22) dropped;
-    :mod:`hybrid_opt.design.arms.rigid`)."""
+    :mod:`hybrid_opt.design.arms.rigid`).
+
+    Parameters
+    ----------
+    S_ai : numpy.ndarray
+        The reset matrix (4.23) of ``rigid-ndof-linear``, ``(N_x, N_x)`` over the states
+        ``names``.
+    names : list of str
+        The state names in order; the rows ``edot_d_1 .. edot_d_N`` are freed.
+    """
     N = sum(1 for s in names if s.startswith("edot_d_"))
     free = [names.index(f"edot_d_{j + 1}") for j in range(N)]
     S = np.array(S_ai, dtype=float)
@@ -254,7 +263,19 @@ def _reset_parts(spec: MatrixSpec):
 def reset_input(model: str, dof: int, values: dict, E: np.ndarray) -> ResetInput:
     """The reset of ``model`` with its free input (``rigid-ndof-linear``: ``edot_d`` freed
     as in (3.56)-(3.60); the flexible models' ``B_ai`` (5.82)), affine in ``s`` (checked
-    at a third value; ``B_w``, ``T`` independent of it)."""
+    at a third value; ``B_w``, ``T`` independent of it).
+
+    Parameters
+    ----------
+    model : str
+        An arm model with a free reset input (``rigid-ndof-linear`` or a flexible N-DOF model).
+    dof : int
+        Number of joints ``N``.
+    values : dict
+        The model's resolved parameter values (``k_e`` is overridden).
+    E : numpy.ndarray
+        The ``(N, N)`` stiffness shape: ``k_e = s E``.
+    """
     parts = [_reset_parts(_declare(model, values | {"k_e": c * E}, dof)) for c in (0, 1, 2)]
     R_0, R_1 = parts[0][0], parts[1][0] - parts[0][0]
     if np.abs(R_0 + 2 * R_1 - parts[2][0]).max(initial=0.0) > \

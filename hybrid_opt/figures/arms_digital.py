@@ -17,7 +17,25 @@ def arm_digital_figure(n, k_e, continuous, digital: dict, critical, *, title: st
     """``rho`` maps (log colour, the ``rho = 1`` contour in black) of the continuous loop
     (``continuous``, ``(len(n), len(k_e))``) and of the digital loop per delay in samples
     (``digital``: ``{d: map}``), and the critical delay (samples, ``-1``: unstable without
-    delay; ``delay_cap``: stable up to the cap)."""
+    delay; ``delay_cap``: stable up to the cap).
+
+    Parameters
+    ----------
+    n : array_like
+        The grid's ``n`` values (rows of the maps).
+    k_e : array_like
+        The grid's stiffnesses along z (N/m, columns of the maps, log axis).
+    continuous : array_like
+        ``rho(A_dis)`` of the continuous loop, ``(len(n), len(k_e))``.
+    digital : dict
+        ``{d: map}``: ``rho(Phi)`` per delay ``d`` in samples, each ``(len(n), len(k_e))``.
+    critical : array_like
+        The critical delay in samples per grid point, ``(len(n), len(k_e))``.
+    title : str
+        The figure's title.
+    delay_cap : int
+        The largest delay searched (samples): top of the critical-delay colour scale.
+    """
     panels = [("continuous (A_dis)", continuous)] + [
         (f"digital, delay {d} sample{'s' if d != 1 else ''}", m) for d, m in digital.items()]
     fig, axes = subplots(1, len(panels) + 1, figsize=(3.2 * (len(panels) + 1), 3.4),

@@ -107,7 +107,15 @@ def _library_axes(ax, rows, title: str | None = None) -> None:
 def library_figure(rows, title: str | None = None):
     """The scenario library (:func:`hybrid_opt.adaptive.scenarios.run_library` rows): per
     scenario the RMS of the scheduled controller, of the best fixed controller of the same
-    table and of impedance (log scale), and their ratio on a second axis."""
+    table and of impedance (log scale), and their ratio on a second axis.
+
+    Parameters
+    ----------
+    rows : iterable of dict
+        The :func:`~hybrid_opt.adaptive.scenarios.ratio_row` rows, one per scenario.
+    title : str or None
+        The axes' title (None: none).
+    """
     rows = list(rows)
     fig, ax = subplots(1, 1, figsize=(max(6.0, 0.9 * len(rows) + 2), 4.2))
     _library_axes(ax, rows, title)

@@ -83,7 +83,15 @@ def _certificate_text(s) -> str:
 
 def adaptive_study(out_dir: Path, fast: bool) -> dict:
     """The study of the module doc: ``id``, ``title``, ``text``, ``columns``, ``rows``,
-    ``figure``, ``findings`` and the structured ``facts``."""
+    ``figure``, ``findings`` and the structured ``facts``.
+
+    Parameters
+    ----------
+    out_dir : pathlib.Path
+        Directory the study's figure is written to.
+    fast : bool
+        The reduced settings of ``reproduce --fast`` (fewer cells, seeds, shorter runs).
+    """
     from hybrid_opt.adaptive.compare import compare_scenario, default_profiles
     from hybrid_opt.adaptive.estimator_study import convergence_table
     from hybrid_opt.adaptive.profile import parse_profile

@@ -51,7 +51,19 @@ def panda_parameters() -> dict:
 def panda_digital_maps(n, k_e, delay_cap: int, params: dict | None = None) -> dict:
     """``rho`` maps on ``n x k_e``: ``continuous``, ``digital`` (``{d: map}`` for
     ``d = 0 .. max(delay_cap, DELAYS)``), ``critical`` (samples; -1: unstable at d = 0),
-    ``n_used`` (the whole-sample n of the digital rows)."""
+    ``n_used`` (the whole-sample n of the digital rows).
+
+    Parameters
+    ----------
+    n : array_like
+        The ``n`` values of the grid.
+    k_e : array_like
+        Stiffnesses along z (N/m) of the grid.
+    delay_cap : int
+        The largest delay (samples of 1 ms) searched for the critical delay.
+    params : dict or None
+        The Panda's model parameters (None: :func:`panda_parameters`).
+    """
     p = panda_parameters() if params is None else params
     cont = np.asarray(stability_map(MODEL, delta=DELTA, n=n, k_e=k_e, **p).rho)
     dig, n_used = {}, None
@@ -75,7 +87,15 @@ def _edge(row: np.ndarray, ke: np.ndarray) -> str:
 
 
 def arms_digital_study(out_dir: Path, fast: bool) -> dict:
-    """The Panda as it runs: continuous and digital (1 kHz, 0/1/2 ms) stability maps."""
+    """The Panda as it runs: continuous and digital (1 kHz, 0/1/2 ms) stability maps.
+
+    Parameters
+    ----------
+    out_dir : pathlib.Path
+        Directory the study's figure is written to.
+    fast : bool
+        The coarse grid of ``reproduce --fast``.
+    """
     title = "The Panda as it runs: continuous and digital stability maps (1 kHz)"
     try:
         params = panda_parameters()

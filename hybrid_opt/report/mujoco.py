@@ -65,7 +65,15 @@ def _unavailable(why: str) -> dict:
 
 def mujoco_section(out_dir: Path, fast: bool) -> dict:
     """The section of the module doc (``id``, ``title``, ``text``, ``columns``, ``rows``,
-    ``figure``, ``images``, ``findings``, ``facts``)."""
+    ``figure``, ``images``, ``findings``, ``facts``).
+
+    Parameters
+    ----------
+    out_dir : pathlib.Path
+        Directory the section's figure is written to.
+    fast : bool
+        The fewer points and shorter runs of ``reproduce --fast``.
+    """
     if importlib.util.find_spec("mujoco") is None:
         return _unavailable("the MuJoCo engine is not installed: pip install -e '.[mujoco]'")
     from hybrid_opt.figures.validation import run_figure

@@ -99,7 +99,19 @@ class ArmDigitalGain:
 
 def arm_gain_structure(lp: ArmLoop, s: float, sch) -> dict:
     """``Phi_0, g, L, T_x`` of ``Phi(K) = Phi_0 + g K L`` (module doc) at ``k_e = s E`` and
-    the active states (plant, reference, buffer)."""
+    the active states (plant, reference, buffer).
+
+    Parameters
+    ----------
+    lp : ArmLoop
+        The arm's digital loop at fixed parameters (a model of :data:`ARM_DIGITAL_MODELS`).
+    s : float
+        Environment stiffness along the contact direction (N/m): ``k_e = s E`` with ``E``
+        the loop's stiffness shape.
+    sch : Schedule
+        The sample grid of one period (:func:`hybrid_opt.digital.lifted.schedule`): sample
+        time, delay in samples, impedance and admittance samples.
+    """
     pc = lp.pieces
     if lp.model not in ARM_DIGITAL_MODELS:
         raise DesignError(f"the digital Moore-Penrose design of the arms is for "
@@ -145,7 +157,15 @@ def _closed(st: dict, K) -> np.ndarray:
 
 
 def arm_closed_rho(st: dict, K) -> float:
-    """``rho(Phi(K))`` over the active states of the structure ``st``."""
+    """``rho(Phi(K))`` over the active states of the structure ``st``.
+
+    Parameters
+    ----------
+    st : dict
+        The structure of :func:`arm_gain_structure` (``phi0``, ``g``, ``L``, ``active``).
+    K : array_like
+        The reset gain ``K`` of ``Phi(K) = Phi_0 + g K L``, shaped ``(g.shape[1], L.shape[0])``.
+    """
     sub = _closed(st, K)
     return float(np.abs(np.linalg.eigvals(sub)).max()) if np.all(np.isfinite(sub)) \
         else float("inf")
