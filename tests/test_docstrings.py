@@ -33,14 +33,6 @@ _NEXT = re.compile(r"^[ \t]*(Returns|Yields|Receives|Raises|Warns|Other Paramete
 #: module -> number of its public multi-parameter functions still without a complete
 #: Parameters section (module doc); only ever lowered
 PARAMETERS_TODO: dict[str, int] = {
-    "hybrid_opt.validate.arm_run": 2,
-    "hybrid_opt.validate.arm_scene": 4,
-    "hybrid_opt.validate.calibration": 4,
-    "hybrid_opt.validate.controller": 1,
-    "hybrid_opt.validate.one_dof": 2,
-    "hybrid_opt.validate.points": 1,
-    "hybrid_opt.validate.render": 3,
-    "hybrid_opt.validate.scenes": 4,
 }
 
 

@@ -58,7 +58,28 @@ def arm_vectors(laws, k_e: float, shape: np.ndarray, preset: str | None, overrid
                                                                               np.ndarray]:
     """The step's ``p`` and ``s`` (:mod:`hybrid_opt.simulate.ndof_steps`) for the arm:
     the model's matrices (``K_e = k_e shape``), ``q_0``, ``m_hat``, gravity ``g`` for the
-    plant and the controller (compensated); no friction, no saturation, rest at 0."""
+    plant and the controller (compensated); no friction, no saturation, rest at 0.
+
+    Parameters
+    ----------
+    laws : NdofLaws
+        The arm model's laws (``dof``, ``spec``, ``param_names``, ``arm_names``).
+    k_e : float
+        Table stiffness along z (N/m).
+    shape : numpy.ndarray
+        The ``(N, N)`` joint-space shape of the spring: ``K_e = k_e shape`` (``J_z^T J_z`` at
+        ``q*`` for a table, the spring (4.44)).
+    preset : str or None
+        Parameter preset of the model (None: its default).
+    overrides : dict
+        Parameter overrides (``k_e`` is replaced).
+    q0 : numpy.ndarray
+        The ``N`` joint offsets ``q_0`` of the desired impedance.
+    m_hat : float
+        Relative mass estimate of the controller (1: exact).
+    g : float
+        Gravity (m/s^2) of the plant and of the controller's compensation.
+    """
     n = laws.dof
     over = dict(overrides)
     over["k_e"] = k_e * shape
@@ -75,7 +96,44 @@ def run_arm(arm, q_star, *, n: float, delta: float, k_e: float, sample_time: flo
             delay: float, preset: str | None, physics_dt: float, periods: int,
             integrator: str, force: float | None, radius: float = ARM_RADIUS,
             m_hat: float = 1.0, urdf=None, **params) -> dict:
-    """One point of the arm (module doc): traces, fit and the scene."""
+    """One point of the arm (module doc): traces, fit and the scene.
+
+    Parameters
+    ----------
+    arm : Arm
+        The arm (:class:`hybrid_opt.models.robots.Arm`), linearised at ``q_star``.
+    q_star : array_like
+        The ``N`` joint angles (rad) of the contact configuration ``q*``.
+
+    n : float
+        Admittance fraction of the period (2.13).
+    delta : float
+        Switching period (s).
+    k_e : float
+        Table stiffness (N/m, along z), > 0.
+    sample_time : float
+        Controller period (s).
+    delay : float
+        Sensor delay (s, whole samples).
+    preset : str or None
+        Parameter preset of the model (None: its default).
+    physics_dt : float
+        MuJoCo's step (s); it must divide ``sample_time``.
+    periods : int
+        Switching periods to run (the run stops earlier where contact is lost).
+    integrator : str
+        MuJoCo's integrator (``"RK4"``, ``"Euler"``, ...).
+    force : float or None
+        Steady contact force (N); None: the one a quarter of the tool radius deep.
+    radius : float
+        Tool sphere radius (m); the penetration ``force / k_e`` must stay below it.
+    m_hat : float
+        Relative mass estimate of the controller (1: exact).
+    urdf : str or pathlib.Path or None
+        The arm's URDF for the MuJoCo scene (None: the Panda's).
+    **params
+        Parameter overrides of the model (``K_p``, ``k_h``, ...).
+    """
     mj = require_mujoco()
     sch = schedule(delta, n, sample_time, delay)
     if not k_e > 0:

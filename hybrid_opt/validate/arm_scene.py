@@ -45,7 +45,15 @@ ARM_RADIUS = 0.02
 
 
 def urdf_for_mujoco(path: Path, lock: tuple[str, ...] = ()) -> str:
-    """The URDF text as MuJoCo's importer takes it (module doc); ``lock``: joints welded."""
+    """The URDF text as MuJoCo's importer takes it (module doc); ``lock``: joints welded.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The URDF file (its ``package://example-robot-data/`` meshes resolved when installed).
+    lock : tuple of str
+        Names of the joints made ``fixed``.
+    """
     text = Path(path).read_text()
     text = re.sub(r"<visual\b.*?</visual>", "", text, flags=re.S)
     text = re.sub(r"<mimic\b[^>]*/>", "", text)
@@ -72,7 +80,31 @@ def arm_scene(arm, q_star, k_e: float, *, physics_dt: float, integrator: str = "
     """The arm (a :class:`hybrid_opt.models.robots.Arm`) at ``q_star`` on a table of
     ``k_e`` N/m (module doc), its top ``depth`` above the tool's lowest point at ``q*``.
     ``urdf`` is its file (the Panda's by default) and ``lock`` the joints pinocchio locked
-    (the Panda's fingers)."""
+    (the Panda's fingers).
+
+    Parameters
+    ----------
+    arm : Arm
+        The arm; ``arm.ee`` names the end-effector body the tool sphere is added to.
+    q_star : array_like
+        The ``N`` joint angles (rad) at which the table is placed under the tool.
+    k_e : float
+        Table stiffness along its normal (N/m), calibrated (:mod:`hybrid_opt.validate.calibration`).
+    physics_dt : float
+        MuJoCo's step (s).
+    integrator : str
+        MuJoCo's integrator (``"RK4"``, ``"Euler"``, ...).
+    radius : float
+        Tool sphere radius (m).
+    damping : float
+        Contact damping (N s/m).
+    urdf : pathlib.Path or None
+        The arm's URDF (None: the Panda's).
+    lock : tuple of str
+        Joints welded (default for the Panda: its two fingers).
+    depth : float
+        Height (m) of the table top above the tool's lowest point at ``q*``.
+    """
     mj = require_mujoco()
     from hybrid_opt.models.robots import panda_urdf_path
 
@@ -150,7 +182,15 @@ def inertia_check(scene, q) -> dict:
     entry difference, the effective z-mass ``1/(J_z M^-1 J_z^T)`` of both, and the one
     MuJoCo's contact sees, ``1/(J_c M^-1 J_c^T)`` of the contact row ``J_c`` of its
     constraint Jacobian with the tool 1 mm in the table (``None`` without contact), beside
-    pinocchio's at that configuration."""
+    pinocchio's at that configuration.
+
+    Parameters
+    ----------
+    scene : Scene
+        An arm scene (:func:`arm_scene`); its ``info["arm"]`` is the pinocchio arm.
+    q : array_like
+        The ``N`` joint angles (rad) compared at.
+    """
     mj = require_mujoco()
     model = scene.model
     data = mj.MjData(model)
@@ -198,6 +238,17 @@ def load_stiffness(arm, q, force: float, h: float = 1e-5) -> np.ndarray:
     load-dependent term, which the linear joint-space spring leaves out. Where ``K_theta +
     k_e J_z^T J_z - F H_z`` has a negative eigenvalue the arm's rest under the load is a
     saddle: it diverges, whatever the controller's rate.
+
+    Parameters
+    ----------
+    arm : Arm
+        The arm (its ``ee_position``, forward kinematics of the tool).
+    q : array_like
+        The ``N`` joint angles (rad).
+    force : float
+        The vertical contact force (N, upwards on the tool).
+    h : float
+        Finite-difference step (rad).
     """
     q = np.asarray(q, dtype=float)
     n = q.size

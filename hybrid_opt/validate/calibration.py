@@ -68,19 +68,53 @@ class Contact:
 
 def solref_for(k_e: float, damping: float, invweight: float, d: float = IMPEDANCE
                ) -> tuple[float, float]:
-    """The negative ``solref`` that makes the contact ``k_e`` N/m and ``damping`` N s/m."""
+    """The negative ``solref`` that makes the contact ``k_e`` N/m and ``damping`` N s/m.
+
+    Parameters
+    ----------
+    k_e : float
+        Requested contact stiffness (N/m).
+    damping : float
+        Requested contact damping (N s/m).
+    invweight : float
+        ``Ahat``: the tool body's ``body_invweight0`` (1/kg).
+    d : float
+        The contact impedance ``d`` of ``solimp`` (:data:`IMPEDANCE`).
+    """
     scale = (1.0 - d) * invweight
     return (-float(k_e) * scale, -float(damping) * scale)
 
 
 def contact_mass(invweight: float, d: float = IMPEDANCE) -> float:
-    """``M_c = d / ((1 - d) Ahat)`` (module doc)."""
+    """``M_c = d / ((1 - d) Ahat)`` (module doc).
+
+    Parameters
+    ----------
+    invweight : float
+        ``Ahat``: the tool body's ``body_invweight0`` (1/kg).
+    d : float
+        The contact impedance ``d`` of ``solimp`` (:data:`IMPEDANCE`).
+    """
     return d / ((1.0 - d) * invweight)
 
 
 def calibrate(model, tool: int, k_e: float, damping: float = 0.0, d: float = IMPEDANCE
               ) -> Contact:
-    """Set the compiled ``model``'s (one) contact pair to ``k_e`` N/m, ``damping`` N s/m."""
+    """Set the compiled ``model``'s (one) contact pair to ``k_e`` N/m, ``damping`` N s/m.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        The compiled model, changed in place (its first contact pair).
+    tool : int
+        Body id of the tool (its ``body_invweight0`` is ``Ahat``).
+    k_e : float
+        Contact stiffness (N/m), finite and > 0.
+    damping : float
+        Contact damping (N s/m).
+    d : float
+        The contact impedance ``d`` of ``solimp`` (:data:`IMPEDANCE`).
+    """
     if not (math.isfinite(k_e) and k_e > 0):
         raise ValidateInputError(f"k_e must be > 0 for a contact (N/m), got {k_e:g}")
     c = Contact(float(k_e), float(damping), float(model.body_invweight0[tool, 0]), d)
@@ -118,6 +152,16 @@ def press(scene, force: float | None = None, *, seconds: float = 30.0) -> Press:
     The push is ``xfrc_applied`` at the tool body's centre of mass, straight down; on a
     sphere over a flat table it and the contact force pass through the centre, so the arm's
     joints feel no net torque and rest wherever they are damped.
+
+    Parameters
+    ----------
+    scene : Scene
+        A scene with a calibrated contact (:mod:`hybrid_opt.validate.scenes`); left unchanged
+        (the press runs on a copy of its model).
+    force : float or None
+        The push (N); None: ``k_e radius / 4``.
+    seconds : float
+        The longest simulated time (s) to wait for rest.
     """
     mj = require_mujoco()
     k = scene.contact.k_e

@@ -107,7 +107,19 @@ class DigitalController:
 
     def update(self, z, force, mode: int, reset: bool) -> np.ndarray:
         """One controller sample at MuJoCo's measured state ``z`` and force ``force``
-        (the project's sign, ``F_ext``): the new held command."""
+        (the project's sign, ``F_ext``): the new held command.
+
+        Parameters
+        ----------
+        z : array_like
+            The measured plant state (``nz`` entries, the step's order).
+        force : float or array_like
+            The measured external force per force channel (N, or N m for joints).
+        mode : int
+            0 in the impedance phase, 1 in the admittance phase of the period.
+        reset : bool
+            True at the admittance phase's first sample (the reset is applied).
+        """
         z = np.asarray(z, dtype=float)
         self._in[:] = self.X
         self._in[:self.nz] = z

@@ -52,7 +52,17 @@ LWR_LINEAR = 0.05
 
 def steady_penetration(values: dict, x0: float, k_e: float) -> float:
     """The static equilibrium of the desired impedance (2.2) on the spring (2.35):
-    ``K_theta (x_0 - x) = k_e x``, ``x = K_theta x_0 / (K_theta + k_e)``."""
+    ``K_theta (x_0 - x) = k_e x``, ``x = K_theta x_0 / (K_theta + k_e)``.
+
+    Parameters
+    ----------
+    values : dict
+        The model's resolved parameters (``K_theta``, N/m).
+    x0 : float
+        The desired impedance's rest ``x_0`` (m).
+    k_e : float
+        Environment stiffness (N/m).
+    """
     return values["K_theta"] * x0 / (values["K_theta"] + k_e)
 
 
@@ -126,7 +136,42 @@ def run_1dof(model: str, *, n: float, delta: float, k_e: float, sample_time: flo
              delay: float, preset: str | None, physics_dt: float, periods: int,
              integrator: str, force: float | None, radius: float = DEFAULT_RADIUS,
              k_h=None, k_pa: float = 0.0, **params) -> dict:
-    """One point of a 1-DOF model (module doc): the traces, the fit and the predictions."""
+    """One point of a 1-DOF model (module doc): the traces, the fit and the predictions.
+
+    Parameters
+    ----------
+    model : str
+        A 1-DOF model (:data:`MODELS_1DOF`: rigid, flexible or ``lwr-joint``).
+
+    n : float
+        Admittance fraction of the period (2.13).
+    delta : float
+        Switching period (s).
+    k_e : float
+        Table stiffness (N/m), > 0.
+    sample_time : float
+        Controller period (s).
+    delay : float
+        Sensor delay (s, whole samples).
+    preset : str or None
+        Parameter preset of the model (None: its default).
+    physics_dt : float
+        MuJoCo's step (s); it must divide ``sample_time``.
+    periods : int
+        Switching periods to run (the run stops earlier where contact is lost).
+    integrator : str
+        MuJoCo's integrator (``"RK4"``, ``"Euler"``, ...).
+    force : float or None
+        Steady contact force (N); None: the one a quarter of the tool radius deep.
+    radius : float
+        Tool sphere radius (m); the penetration ``force / k_e`` must stay below it.
+    k_h : array_like or None
+        Reset gain ``K_h`` on the measured ``X_i`` (:func:`hybrid_opt.digital.lifted.sampled_loop`).
+    k_pa : float
+        Measured-force reset gain ``K_pa`` (6.20).
+    **params
+        Parameter overrides of the model.
+    """
     mj = require_mujoco()
     kind = MODELS_1DOF[model]
     sch = schedule(delta, n, sample_time, delay)

@@ -200,7 +200,23 @@ def _grid_point(model: str, n: float, k_e: float, kw: dict) -> ValidationRun:
 def mujoco_grid(model: str, *, n, k_e, workers: int | None = None, progress: bool | None = None,
                 **kw) -> ValidationGrid:
     """:func:`mujoco_run` on every point of ``n x k_e`` (``workers`` processes; default 1),
-    with the confusion table of the verdicts (:func:`hybrid_opt.validate.outcome.confusion`)."""
+    with the confusion table of the verdicts (:func:`hybrid_opt.validate.outcome.confusion`).
+
+    Parameters
+    ----------
+    model : str
+        The model (:func:`mujoco_run`); for ``lwr-joint`` ``k_e`` is ignored.
+    n : array_like
+        The grid's admittance fractions (2.13).
+    k_e : array_like
+        The grid's table stiffnesses (N/m); at most 10000 points in all.
+    workers : int or None
+        Worker processes (None: 1, serial).
+    progress : bool or None
+        Show a progress bar (None: when interactive).
+    **kw
+        The other keywords of :func:`mujoco_run` (``delta``, ``sample_time``, ``delay``, ...).
+    """
     require_mujoco()
     ns = np.atleast_1d(np.asarray(n, dtype=float)).ravel()
     kes = (np.array([np.nan]) if model == "lwr-joint" else

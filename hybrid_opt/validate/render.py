@@ -48,7 +48,17 @@ def _camera(mj, scene):
 
 
 def render_frames(scene, qpos_list, width: int = 640, height: int = 480) -> list[np.ndarray]:
-    """RGB frames of ``scene`` at each full ``qpos`` of ``qpos_list``."""
+    """RGB frames of ``scene`` at each full ``qpos`` of ``qpos_list``.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene to draw.
+    qpos_list : iterable of array_like
+        Full ``qpos`` vectors (``model.nq`` entries each), one per frame.
+    width, height : int
+        Frame size (pixels).
+    """
     mj = require_mujoco()
     data = mj.MjData(scene.model)
     cam = _camera(mj, scene)
@@ -63,14 +73,32 @@ def render_frames(scene, qpos_list, width: int = 640, height: int = 480) -> list
 
 
 def save_frame(frame: np.ndarray, path) -> None:
-    """Write one RGB frame as PNG."""
+    """Write one RGB frame as PNG.
+
+    Parameters
+    ----------
+    frame : numpy.ndarray
+        An RGB image, ``(height, width, 3)`` of ``uint8``.
+    path : str or pathlib.Path
+        The PNG file written.
+    """
     from PIL import Image
 
     Image.fromarray(frame).save(Path(path), format="PNG")
 
 
 def save_gif(frames, path, seconds_per_frame: float = 0.1) -> None:
-    """Write RGB frames as a looping GIF."""
+    """Write RGB frames as a looping GIF.
+
+    Parameters
+    ----------
+    frames : sequence of numpy.ndarray
+        RGB images, ``(height, width, 3)`` of ``uint8``, at least one.
+    path : str or pathlib.Path
+        The GIF file written.
+    seconds_per_frame : float
+        Display time of each frame (s).
+    """
     from PIL import Image
 
     imgs = [Image.fromarray(f) for f in frames]

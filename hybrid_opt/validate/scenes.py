@@ -76,7 +76,15 @@ class Scene:
         return 0.0 if self.touch < 0 else float(data.sensordata[self.touch])
 
     def set_command(self, data, u) -> None:
-        """Write the controller's command ``u`` (force or joint torques) to the actuators."""
+        """Write the controller's command ``u`` (force or joint torques) to the actuators.
+
+        Parameters
+        ----------
+        data : mujoco.MjData
+            The simulation state whose ``ctrl`` is written.
+        u : float or array_like
+            The command, one entry per actuator (N for a slide, N m for a hinge).
+        """
         data.ctrl[self.actuators] = np.atleast_1d(u)
 
 
@@ -136,7 +144,23 @@ def rigid_scene(m: float, k_e: float, *, damping: float = 0.0, physics_dt: float
                 integrator: str = "RK4",
                 radius: float = DEFAULT_RADIUS) -> Scene:
     """The rigid 1-DOF plant (module doc): mass ``m`` (kg) on a slide joint, a contact of
-    ``k_e`` N/m and ``damping`` N s/m."""
+    ``k_e`` N/m and ``damping`` N s/m.
+
+    Parameters
+    ----------
+    m : float
+        Tool mass (kg).
+    k_e : float
+        Contact stiffness (N/m), calibrated.
+    damping : float
+        Contact damping (N s/m).
+    physics_dt : float
+        MuJoCo's step (s).
+    integrator : str
+        MuJoCo's integrator (``"RK4"``, ``"Euler"``, ...).
+    radius : float
+        Tool sphere radius (m).
+    """
     body = _slide_body("tool", "x", (0.0, 0.0, radius), m, radius, "0.2 0.4 0.8 1", True)
     return _build("rigid", body, "", "x", k_e, damping, physics_dt, integrator, radius, ("x",))
 
@@ -145,7 +169,27 @@ def flexible_scene(m: float, B: float, K_m: float, k_e: float, *, damping: float
                    physics_dt: float,
                    integrator: str = "RK4", radius: float = DEFAULT_RADIUS) -> Scene:
     """The flexible joint (module doc): link mass ``m``, motor mass ``B`` (kg), spring
-    ``K_m`` (N/m)."""
+    ``K_m`` (N/m).
+
+    Parameters
+    ----------
+    m : float
+        Link (tool) mass (kg).
+    B : float
+        Motor mass (kg).
+    K_m : float
+        Joint spring stiffness (N/m) between motor and link.
+    k_e : float
+        Contact stiffness (N/m), calibrated.
+    damping : float
+        Contact damping (N s/m).
+    physics_dt : float
+        MuJoCo's step (s).
+    integrator : str
+        MuJoCo's integrator (``"RK4"``, ``"Euler"``, ...).
+    radius : float
+        Tool sphere radius (m).
+    """
     link = _slide_body("tool", "x", (0.0, 0.0, radius), m, radius, "0.2 0.4 0.8 1", True)
     motor = _slide_body("motor", "y", (3 * radius, 0.0, 3 * radius), B, 0.6 * radius,
                         "0.8 0.3 0.2 1", False)
@@ -166,7 +210,25 @@ def lwr_scene(m: float, B: float, K_m: float, D_m: float, g_0: float, *, physics
     a point mass ``g_0 / (9.81 LWR_LEVER)`` at ``LWR_LEVER`` above the axis, so that
     gravity acts as ``g_0 sin q``, ``q = 0`` upright) and a motor on its own hinge (inertia
     ``B``), coupled by a fixed tendon ``q - theta`` of stiffness ``K_m`` and damping ``D_m``;
-    the command ``tau_m`` is a motor on ``theta``. No contact (``touch`` is -1)."""
+    the command ``tau_m`` is a motor on ``theta``. No contact (``touch`` is -1).
+
+    Parameters
+    ----------
+    m : float
+        Link inertia about the hinge (kg m^2), above ``g_0 LWR_LEVER / 9.81``.
+    B : float
+        Motor inertia (kg m^2).
+    K_m : float
+        Joint stiffness (N m/rad).
+    D_m : float
+        Joint damping (N m s/rad).
+    g_0 : float
+        Gravity torque amplitude (N m): gravity acts as ``g_0 sin q``.
+    physics_dt : float
+        MuJoCo's step (s).
+    integrator : str
+        MuJoCo's integrator (``"RK4"``, ``"Euler"``, ...).
+    """
     mj = require_mujoco()
     mp = g_0 / (GRAVITY * LWR_LEVER)
     ic = m - mp * LWR_LEVER**2
