@@ -42,6 +42,7 @@ import scipy.linalg
 from hybrid_opt.design.arms.flexible import flexible_ndof_gain
 from hybrid_opt.design.arms.rigid import rigid_ndof_gain
 from hybrid_opt.design.context import DesignError
+from hybrid_opt.design.digital.moore_penrose import DigitalGain
 from hybrid_opt.design.moore_penrose import combined_weight
 from hybrid_opt.digital.arm_laws import reset_input
 from hybrid_opt.digital.arms import (
@@ -63,34 +64,17 @@ DESIRED = ("passive", "rigid", "combined")
 
 
 @dataclass(frozen=True)
-class ArmDigitalGain:
-    """Result of :func:`arm_digital_gain` (module doc): ``K_h`` the digital ``N x 4N`` gain
-    (on ``X_i`` of the delayed measurement at the reset sample), ``K_continuous`` the
-    continuous design's ``K_switch`` applied to the same loop; ``rho_*`` are ``rho(Phi)``,
-    ``tracking_*`` the relative one-period errors."""
+class ArmDigitalGain(DigitalGain):
+    """Result of :func:`arm_digital_gain` (module doc): the fields of the 1-DOF
+    :class:`~hybrid_opt.design.digital.moore_penrose.DigitalGain` with ``K_h`` the digital
+    ``N x 4N`` gain (on ``X_i`` of the delayed measurement at the reset sample),
+    ``K_continuous`` the continuous design's ``K_switch`` applied to the same loop, and the
+    number of joints ``dof``."""
 
-    model: str
     dof: int
-    desired: str
-    delta: float
-    n: float
-    n_requested: float
-    k_e: float
-    sample_time: float
-    delay: float
-    gamma: float | None
-    K_h: np.ndarray
-    K_continuous: np.ndarray
-    rho_digital: float
-    rho_continuous_design: float
-    rho_open: float
-    rho_continuous_closed: float
-    tracking_digital: float
-    tracking_continuous_design: float
-    tracking_open: float
 
     def to_dict(self) -> dict:
-        """The design as plain JSON values (the gains as nested lists)."""
+        """The design as plain JSON values (the gains as nested ``N x 4N`` lists)."""
         out = {k: getattr(self, k) for k in self.__dataclass_fields__}
         for k in ("K_h", "K_continuous"):
             out[k] = np.asarray(out[k], dtype=float).tolist()
