@@ -39,7 +39,6 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from hybrid_opt.digital.arm_laws import (
     ARM_MODELS,
@@ -48,6 +47,7 @@ from hybrid_opt.digital.arm_laws import (
     arm_pieces,
     arm_values,
 )
+from hybrid_opt.digital.discretise import zoh
 from hybrid_opt.models.ndof.resolve import check_dof, ke_matrix
 from hybrid_opt.models.robots import ArmPlant, arm_parameters, load_urdf, panda
 
@@ -237,41 +237,6 @@ def arm_state_size(lp: ArmLoop, delay: int) -> int:
     return pc.nz + pc.nw + 2 * pc.dof + delay * (pc.nz + pc.dof)
 
 
-def zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """``(Phi, Gamma)`` of ``xdot = a x + b u`` with ``u`` held over ``dt`` (Van Loan).
-
-    Parameters
-    ----------
-    a : numpy.ndarray
-        ``nx x nx`` state matrix.
-    b : numpy.ndarray
-        ``nx x nu`` input matrix.
-    dt : float
-        Hold time in seconds (the sample time).
-
-    Returns
-    -------
-    tuple of numpy.ndarray
-        ``Phi = e^(a dt)`` (``nx x nx``) and ``Gamma = int_0^dt e^(a t) dt b`` (``nx x nu``),
-        read off the exponential of the augmented matrix ``[[a, b], [0, 0]] dt``.
-    """
-    nx, nu = b.shape
-    aug = np.zeros((nx + nu, nx + nu))
-    aug[:nx, :nx] = a
-    aug[:nx, nx:] = b
-    e = scipy.linalg.expm(aug * dt)
-    return e[:nx, :nx], e[:nx, nx:]
-
-
-def _zoh_stack(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    K, nx, nu = b.shape
-    aug = np.zeros((K, nx + nu, nx + nu))
-    aug[:, :nx, :nx] = a
-    aug[:, :nx, nx:] = b
-    e = scipy.linalg.expm(aug * dt)
-    return e[:, :nx, :nx], e[:, :nx, nx:]
-
-
 def arm_step_matrices(lp: ArmLoop, s: float, sample_time: float, delay: int
                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The per-sample maps ``(A_imp, R, A_adm)`` on the full state ``X`` (module doc) at
@@ -401,7 +366,7 @@ def _reduced(lp: ArmLoop, ss: np.ndarray, sample_time: float, delay: int):
     m = (delay + 1) * nz
     ma = m + nw
     A = pc.A[None] + ss[:, None, None] * (pc.B_f @ pc.F_z)[None]
-    Phi, Gam = _zoh_stack(A, np.broadcast_to(pc.B_u, (K, nz, n)), sample_time)
+    Phi, Gam = zoh(A, np.broadcast_to(pc.B_u, (K, nz, n)), sample_time)
     Phi_r, Gam_r = zoh(pc.A_r, pc.B_r, sample_time)
     Fz = ss[:, None, None] * pc.F_z[None]  # (K, n, nz)
     Lz_i = pc.L_i[0][None] + pc.L_i[1][None] @ Fz  # u = Lz z_m

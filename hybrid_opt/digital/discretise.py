@@ -18,6 +18,33 @@ from hybrid_opt.digital.laws import model_laws
 from hybrid_opt.digital.steps import plant_linearisation, reference_linearisation
 
 
+def zoh(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(Phi, Gamma)`` of ``xdot = a x + b u`` with ``u`` held over ``dt`` (Van Loan).
+
+    Parameters
+    ----------
+    a : numpy.ndarray
+        ``nx x nx`` state matrix, or a stack ``(K, nx, nx)``.
+    b : numpy.ndarray
+        ``nx x nu`` input matrix, or a stack ``(K, nx, nu)`` (each with its ``a``).
+    dt : float
+        Hold time in seconds (the sample time).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        ``Phi = e^(a dt)`` (``nx x nx``) and ``Gamma = int_0^dt e^(a t) dt b`` (``nx x nu``),
+        read off the exponential of the augmented matrix ``[[a, b], [0, 0]] dt``.
+    """
+    b = np.asarray(b, dtype=float)
+    nx, nu = b.shape[-2:]
+    aug = np.zeros(b.shape[:-2] + (nx + nu, nx + nu))
+    aug[..., :nx, :nx] = a
+    aug[..., :nx, nx:] = b
+    e = scipy.linalg.expm(aug * dt)
+    return e[..., :nx, :nx], e[..., :nx, nx:]
+
+
 def zoh_discretisation(a: np.ndarray, b: np.ndarray, c0: np.ndarray, dt: float) -> np.ndarray:
     """``e = [Phi, Gamma]`` (column-major) of ``zdot = a z + b u + c0`` with ``u`` held over
     ``dt``: ``z(dt) = Phi z + Gamma [u; 1]``, from the augmented matrix exponential
@@ -36,12 +63,8 @@ def zoh_discretisation(a: np.ndarray, b: np.ndarray, c0: np.ndarray, dt: float) 
         Hold time (s).
     """
     nz = a.shape[0]
-    gam = np.column_stack([np.reshape(b, (nz, -1)), np.reshape(c0, (nz, 1))])
-    aug = np.zeros((nz + gam.shape[1], nz + gam.shape[1]))
-    aug[:nz, :nz] = a
-    aug[:nz, nz:] = gam
-    phi = scipy.linalg.expm(aug * dt)[:nz]
-    return np.concatenate([phi[:, :nz].ravel(order="F"), phi[:, nz:].ravel(order="F")])
+    phi, gam = zoh(a, np.column_stack([np.reshape(b, (nz, -1)), np.reshape(c0, (nz, 1))]), dt)
+    return np.concatenate([phi.ravel(order="F"), gam.ravel(order="F")])
 
 
 def zoh_discretisation_stack(a: np.ndarray, b: np.ndarray, c0: np.ndarray,
