@@ -4,23 +4,13 @@ skip without example-robot-data."""
 
 from __future__ import annotations
 
-import importlib.metadata
-
 import pytest
+from robot_data import needs_panda
 
 from hybrid_opt.report import arms_digital
 
 
-def _has_example_robot_data() -> bool:
-    try:
-        importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
-        return False
-    return True
-
-
-@pytest.mark.skipif(not _has_example_robot_data(),
-                    reason="example-robot-data is not installed (pip install -e '.[robots]')")
+@needs_panda
 @pytest.mark.slow
 def test_fast_study_against_lifted_map(tmp_path):
     pytest.importorskip("pinocchio")

@@ -3,10 +3,10 @@ construction at N = 1 and against 1-DOF loops of a decoupled (simultaneously
 diagonalisable, full SPD) arm, the full-state map against the reduced-state grid, the
 nonlinear linearisation, bad input."""
 
-import importlib.metadata
 
 import numpy as np
 import pytest
+from robot_data import needs_panda
 
 from hybrid_opt.digital import arms
 from hybrid_opt.digital.arm_laws import ArmInputError
@@ -141,15 +141,7 @@ def test_nonlinear_linearisation_with_exact_model_matches_the_cancelling_continu
     assert abs(off - exact) > 1e-3  # model error shows
 
 
-def _example_robot_data() -> bool:
-    try:
-        importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
-        return False
-    return True
-
-
-@pytest.mark.skipif(not _example_robot_data(), reason="example-robot-data is not installed")
+@needs_panda
 def test_panda_arm_keywords_and_limit_warning():
     pytest.importorskip("pinocchio")
     lm = lifted_map("rigid-ndof-linear", delta=DELTA, n=0.7, k_e=1e6, sample_time=TS,

@@ -4,12 +4,12 @@ dependency) or pinocchio."""
 
 from __future__ import annotations
 
-import importlib.metadata
 import os
 from pathlib import Path
 
 import pytest
 from conftest import ONE_THREAD
+from robot_data import needs_panda
 
 pytest.importorskip("pinocchio")
 jupytext = pytest.importorskip("jupytext")
@@ -20,16 +20,7 @@ nbclient = pytest.importorskip("nbclient")
 NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "ch4_panda.py"
 
 
-def _has_example_robot_data() -> bool:
-    try:
-        importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
-        return False
-    return True
-
-
-@pytest.mark.skipif(not _has_example_robot_data(),
-                    reason="example-robot-data is not installed (pip install -e '.[robots]')")
+@needs_panda
 @pytest.mark.slow
 def test_panda_notebook_executes(monkeypatch):
     root = str(NOTEBOOK.parents[1])

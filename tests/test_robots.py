@@ -10,6 +10,7 @@ import json
 import numpy as np
 import pytest
 import scipy.linalg
+from robot_data import needs_panda
 
 pin = pytest.importorskip("pinocchio")
 
@@ -234,17 +235,6 @@ def test_nonlinear_model_takes_no_mass_matrix(urdf3):
 
 
 # -------------------------------------------------------------------------------- Panda
-def _example_robot_data() -> bool:
-    try:
-        importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError:
-        return False
-    return True
-
-
-needs_panda = pytest.mark.skipif(not _example_robot_data(),
-                                 reason="example-robot-data is not installed")
-
 
 def _full_panda(q):
     """The full 9-joint Panda of example-robot-data read by pinocchio directly, its data and

@@ -4,12 +4,13 @@ short runs against rho(Phi), and bad input. Skipped without the extra ``[mujoco]
 from __future__ import annotations
 
 import copy
-import importlib.metadata
+import importlib.util
 import json
 import sys
 
 import numpy as np
 import pytest
+from robot_data import has_example_robot_data
 
 mujoco = pytest.importorskip("mujoco", reason="the optional extra [mujoco] is not installed "
                                               "(pip install -e '.[mujoco]')")
@@ -23,12 +24,7 @@ from hybrid_opt.validate.scenes import flexible_scene, rigid_scene  # noqa: E402
 
 
 def _has_panda() -> bool:
-    try:
-        importlib.metadata.distribution("example-robot-data")
-        import pinocchio  # noqa: F401
-    except (importlib.metadata.PackageNotFoundError, ImportError):
-        return False
-    return True
+    return has_example_robot_data() and importlib.util.find_spec("pinocchio") is not None
 
 
 needs_panda = pytest.mark.skipif(not _has_panda(), reason="example-robot-data / pinocchio "
