@@ -9,7 +9,6 @@ Everything is validated before any computation; the JSON is written once, at the
 from __future__ import annotations
 
 import json
-import math
 
 import numpy as np
 
@@ -26,18 +25,11 @@ from hybrid_opt.cli._io import emit_text
 from hybrid_opt.cli.robot import add_robot_arguments, arm_params
 from hybrid_opt.digital.arms import ARM_MODELS
 from hybrid_opt.digital.lifted import check_size, delay_samples, sampled_loop, schedule
+from hybrid_opt.runtime.jsonable import finite_or_none
 from symbolic.errors import HybridOptError
 
 #: most (n, k_e) points of one run (about a second each; an arm's about ten)
 MAX_POINTS = 2000
-
-
-def _json_value(v):
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    if isinstance(v, list):
-        return [_json_value(x) for x in v]
-    return v
 
 
 def cmd_margins(args) -> None:
@@ -83,7 +75,7 @@ def cmd_margins(args) -> None:
                             preset=args.preset,
                             max_delay=None if cap is None else cap * sch.sample_time,
                             kp_range=kp, **params)
-            points.append({k: _json_value(v) for k, v in m.as_dict().items()})
+            points.append({k: finite_or_none(v) for k, v in m.as_dict().items()})
     doc = {"model": args.model,
            "params": echo_params({k: v for k, v in lp.values.items() if k != "k_e"}),
            "delta": float(args.delta), "sample_time": float(sch.sample_time),

@@ -6,11 +6,11 @@ every fixed-n hybrid of the schedule (``--compare``)."""
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 from hybrid_opt.cli._args import UsageError
 from hybrid_opt.cli._io import emit_text, jsonable
+from hybrid_opt.runtime.jsonable import finite_or_none
 
 __all__ = ["add_arguments", "cmd_scenario", "wants_scenario", "read_profile"]
 
@@ -51,17 +51,6 @@ def read_profile(text: str):
     if text.lstrip().startswith(("[", "{")):
         return parse_profile(text)
     return load_profile(Path(text))
-
-
-def _finite(v):
-    """NaN and infinities as null (strict JSON)."""
-    if isinstance(v, float):
-        return v if math.isfinite(v) else None
-    if isinstance(v, dict):
-        return {k: _finite(x) for k, x in v.items()}
-    if isinstance(v, list):
-        return [_finite(x) for x in v]
-    return v
 
 
 def cmd_scenario(args) -> None:
@@ -107,7 +96,7 @@ def cmd_scenario(args) -> None:
                "runs": [{"label": r.label, "t": r.t, "x": r.x, "x_ideal": r.x_ideal,
                          "force": r.force, "k_hat": r.k_hat, "n": r.n, "cell": r.cell,
                          "diverged_at": r.diverged_at} for r in cmp.runs]}
-        emit_text(json.dumps(_finite(jsonable(doc))) + "\n", args.json)
+        emit_text(json.dumps(finite_or_none(jsonable(doc))) + "\n", args.json)
         return
     print(f"{cmp.model} scenario: {cmp.profile.kind} profile, {args.estimator} estimator, "
           f"delta {cmp.schedule.delta:g} s, dwell {cmp.settings['dwell']} period(s), "

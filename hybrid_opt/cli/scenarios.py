@@ -12,22 +12,12 @@ design input).  Everything is validated before any run.
 from __future__ import annotations
 
 import json
-import math
 
 from hybrid_opt.cli._args import SpecError, parse_range, parse_set
 from hybrid_opt.cli._io import emit_text, jsonable
+from hybrid_opt.runtime.jsonable import finite_or_none
 
 __all__ = ["add_parser", "cmd_scenarios"]
-
-
-def _finite(v):
-    if isinstance(v, float):
-        return v if math.isfinite(v) else None
-    if isinstance(v, dict):
-        return {k: _finite(x) for k, x in v.items()}
-    if isinstance(v, list):
-        return [_finite(x) for x in v]
-    return v
 
 
 def cmd_scenarios(args) -> None:
@@ -80,7 +70,7 @@ def cmd_scenarios(args) -> None:
         doc = {"model": args.model, "rows": table,
                "schedules": ([one.to_dict()] if args.schedule is not None else
                              [s.to_dict() for s in schedules.values()])}
-        emit_text(json.dumps(_finite(jsonable(doc))), args.json)
+        emit_text(json.dumps(finite_or_none(jsonable(doc))), args.json)
         return
     sch = one if args.schedule is not None else next(iter(schedules.values()))
     how = ("the given schedule" if args.schedule is not None else

@@ -45,8 +45,9 @@ def cmd_stability(args) -> None:
     check_outputs(args)
     res = stability_map(args.model, delta=args.delta, n=ns, k_e=kes, preset=args.preset,
                         **sampled, **arm_params(args))
-    if res.rounding_note():
-        print(f"hybrid-opt: note: {res.rounding_note()}", file=sys.stderr)
+    note = res.rounding_note()
+    if note:
+        print(f"hybrid-opt: note: {note}", file=sys.stderr)
     fig = None
     if args.plot:
         from hybrid_opt.figures.maps import stability_map_figure
