@@ -186,8 +186,9 @@ def _laws(spec: MatrixSpec):
             A_r, B_r)
 
 
-def _reset(spec: MatrixSpec, k_h: np.ndarray | None) -> np.ndarray:
-    """``w`` of the reset as a matrix on ``z`` (module doc)."""
+def _reset_setup(spec: MatrixSpec):
+    """``(nz, D_i, D_a, mats)``: the plant size, the Jacobians of the impedance and
+    admittance states on ``[z; w]`` and the route's derived matrices (``S_ai``, ``B_ai``)."""
     pos, vel, _, ref = _blocks(spec)
     inputs = pos + vel + ref
     nz = 2 * sum(s for _, s in pos)
@@ -196,6 +197,12 @@ def _reset(spec: MatrixSpec, k_h: np.ndarray | None) -> np.ndarray:
     D_a = _jacobian(spec, lambda s: np.concatenate([f(s) for _, f in spec.states_a]), inputs,
                     "the admittance states")
     mats = derive_matrices(spec)
+    return nz, D_i, D_a, mats
+
+
+def _reset(spec: MatrixSpec, k_h: np.ndarray | None) -> np.ndarray:
+    """``w`` of the reset as a matrix on ``z`` (module doc)."""
+    nz, D_i, D_a, mats = _reset_setup(spec)
     S = mats["S_ai"]
     if "B_ai" in mats and k_h is not None:
         S = S + mats["B_ai"] @ k_h
@@ -242,14 +249,7 @@ class ResetInput:
 
 
 def _reset_parts(spec: MatrixSpec):
-    pos, vel, _, ref = _blocks(spec)
-    inputs = pos + vel + ref
-    nz = 2 * sum(s for _, s in pos)
-    D_i = _jacobian(spec, lambda s: np.concatenate([f(s) for _, f in spec.states_i]), inputs,
-                    "the impedance states")
-    D_a = _jacobian(spec, lambda s: np.concatenate([f(s) for _, f in spec.states_a]), inputs,
-                    "the admittance states")
-    mats = derive_matrices(spec)
+    nz, D_i, D_a, mats = _reset_setup(spec)
     if "B_ai" in mats:
         S, B = mats["S_ai"], mats["B_ai"]
     elif spec.model_id == "rigid-ndof-linear":
